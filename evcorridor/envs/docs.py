@@ -9,11 +9,9 @@ from __future__ import annotations
 import dataclasses
 import inspect
 
-import gymnasium as gym
-
 from evcorridor.envs.metrics import __doc__ as METRICS_DOC
 from evcorridor.envs.observation import __doc__ as OBSERVATION_DOC
-from evcorridor.envs.registration import ENV_IDS
+from evcorridor.envs.registration import ENV_IDS, env_class
 
 
 def _config_table(config_class) -> list[str]:
@@ -36,9 +34,7 @@ def render() -> str:
         "",
     ]
     for env_id in ENV_IDS:
-        cls = gym.spec(env_id).entry_point
-        module, name = cls.split(":")
-        env_cls = getattr(__import__(module, fromlist=[name]), name)
+        env_cls = env_class(env_id)
         doc = inspect.cleandoc(env_cls.__doc__ or "").replace("## ", "### ")  # nest under the env heading
         out += [f"## `{env_id}`", "", doc, "", "### Configuration", ""]
         out += _config_table(env_cls.config_class)

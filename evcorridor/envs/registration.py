@@ -7,6 +7,7 @@ a new version and the old id stays registered.
 from __future__ import annotations
 
 import gymnasium as gym
+from gymnasium.envs.registration import load_env_creator
 
 _ENTRY_POINTS = {
     "EVCorridor/Intersection-v0": "evcorridor.envs.intersection:IntersectionEnv",
@@ -21,3 +22,9 @@ def register_envs() -> None:
     for env_id in ENV_IDS:
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=_ENTRY_POINTS[env_id])
+
+
+def env_class(env_id: str) -> type:
+    """Return the class registered for ``env_id`` (imports its module; builds no env)."""
+    entry_point = gym.spec(env_id).entry_point
+    return load_env_creator(entry_point) if isinstance(entry_point, str) else entry_point

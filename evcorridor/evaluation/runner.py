@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Callable, Iterable
 from typing import Any
 
@@ -15,6 +16,12 @@ ControllerFactory = Callable[[gym.Env], Controller]
 
 class ControllerError(RuntimeError):
     """A controller raised or returned an invalid action; the message names the episode."""
+
+
+def duplicate_seeds(seeds: Iterable[int]) -> list[int]:
+    """Return the seeds that occur more than once in ``seeds``, sorted."""
+    counts = Counter(int(s) for s in seeds)
+    return sorted(s for s, n in counts.items() if n > 1)
 
 
 def run_episode(env: gym.Env, controller: Controller, seed: int) -> dict[str, Any]:
@@ -49,14 +56,19 @@ def evaluate(
     """Return one metrics dict per seed (with its ``seed``), in the order of ``seeds``.
 
     A fresh controller is built for each episode from the env, so no state leaks
-    between seeds; ``on_episode`` is called after each finished episode.
+    between seeds; ``on_episode`` is called after each finished episode. A repeated seed
+    raises ValueError: it would replay the same episode and count it as independent.
     """
+    seeds = [int(s) for s in seeds]
+    repeated = duplicate_seeds(seeds)
+    if repeated:
+        raise ValueError(f"seeds repeat {repeated}: each seed must be a distinct episode")
     env = gym.make(env_id, config=config or {})
     results = []
     try:
         for seed in seeds:
             controller = make_controller(env)
-            result = run_episode(env, controller, int(seed))
+            result = run_episode(env, controller, seed)
             results.append(result)
             if on_episode is not None:
                 on_episode(result)

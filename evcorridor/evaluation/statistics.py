@@ -11,21 +11,32 @@ from scipy import stats
 
 @dataclass(frozen=True)
 class Summary:
-    """Mean of a metric over episodes with its 95% bootstrap CI (percentile method)."""
+    """Mean of a metric over episodes with its 95% bootstrap CI (percentile method).
+
+    With one value there is no interval: ``low`` and ``high`` are NaN (``has_ci`` False).
+    """
 
     mean: float
     low: float
     high: float
     n: int
 
+    @property
+    def has_ci(self) -> bool:
+        """Return whether there is an interval (at least two values)."""
+        return self.n >= 2
+
 
 def summarize(values: list[float] | np.ndarray, *, confidence: float = 0.95, seed: int = 0) -> Summary:
-    """Return the mean and bootstrap CI of ``values`` (CI collapses to the mean if n < 2)."""
+    """Return the mean and bootstrap CI of ``values``: NaN bounds from one value (no spread to
+    resample), a zero-width interval when all values are equal (every resample is)."""
     x = np.asarray(values, dtype=np.float64)
     if x.size == 0:
         raise ValueError("cannot summarize an empty list of values")
     mean = float(x.mean())
-    if x.size < 2 or np.all(x == x[0]):
+    if x.size < 2:
+        return Summary(mean, float("nan"), float("nan"), 1)
+    if np.all(x == x[0]):
         return Summary(mean, mean, mean, int(x.size))
     res = stats.bootstrap(
         (x,),
@@ -38,16 +49,19 @@ def summarize(values: list[float] | np.ndarray, *, confidence: float = 0.95, see
     return Summary(mean, float(res.confidence_interval.low), float(res.confidence_interval.high), int(x.size))
 
 
-NUMERIC_METRICS: tuple[str, ...] = (
-    "ev_response_time_s",
-    "ev_delay_s",
-    "ev_stops",
-    "mean_delay_s",
-    "mean_queue_veh",
-    "max_queue_veh",
-    "throughput_vph",
-    "collisions",
-)
+# What each summarized key of ``info["metrics"]`` measures, as the evaluate table shows it
+# (the full definitions are in evcorridor.envs.metrics).
+METRIC_DEFINITIONS: dict[str, str] = {
+    "ev_response_time_s": "ambulance: scheduled entry to exit (s)",
+    "ev_delay_s": "ambulance: response time minus free-flow time (s)",
+    "ev_stops": "ambulance: times its speed fell below the halt speed",
+    "mean_delay_s": "control delay per ordinary vehicle (s/veh)",
+    "mean_queue_veh": "total queue, all approaches and backlogs, mean over steps (veh)",
+    "max_queue_veh": "longest single-approach queue with its backlog, max over steps (veh)",
+    "throughput_vph": "ordinary vehicles leaving the network (veh/h)",
+    "collisions": "overlaps between vehicles (0 by construction)",
+}
+NUMERIC_METRICS: tuple[str, ...] = tuple(METRIC_DEFINITIONS)
 
 
 def summarize_episodes(episodes: list[dict[str, Any]]) -> dict[str, Summary]:

@@ -9,6 +9,9 @@ from typing import Any
 
 import gymnasium as gym
 
+from evcorridor.envs.registration import env_class
+from evcorridor.evaluation.runner import duplicate_seeds
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -46,12 +49,13 @@ def load_suite(path: str | Path) -> Suite:
     seeds = data.get("seeds")
     if not isinstance(seeds, list) or not seeds or not all(isinstance(s, int) and s >= 0 for s in seeds):
         raise SuiteError(f"{path}: 'seeds' must be a non-empty list of non-negative integers, got {seeds!r}")
+    repeated = duplicate_seeds(seeds)
+    if repeated:
+        raise SuiteError(f"{path}: 'seeds' repeat {repeated}: a repeated seed replays the same episode")
     scenarios = data.get("scenarios")
     if not isinstance(scenarios, dict) or not scenarios:
         raise SuiteError(f"{path}: 'scenarios' must be a table of named scenario configs")
-    config_class = gym.spec(env_id).entry_point
-    module, name = config_class.split(":")
-    env_cls = getattr(__import__(module, fromlist=[name]), name)
+    env_cls = env_class(env_id)
     for scen, cfg in scenarios.items():
         try:
             env_cls.config_class.from_dict(cfg)
