@@ -2,16 +2,19 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 import evcorridor
-from evcorridor.evaluation.statistics import NUMERIC_METRICS, summarize_episodes
+from evcorridor.controllers import registry
 
 app = typer.Typer(
     help="evcorridor: ambulances through signalized traffic. Evaluate controllers, benchmark speed.",
@@ -19,46 +22,69 @@ app = typer.Typer(
     add_completion=False,
 )
 console = Console()
+err_console = Console(stderr=True)
 
-CONTROLLERS = ("fixed-time", "actuated", "green-wave")
+
+def _fail(message: str) -> typer.Exit:
+    """Print ``message`` as one red line on stderr; return the exit (code 2, a usage error) to raise."""
+    err_console.print(f"[red]error:[/red] {escape(message)}", soft_wrap=True)
+    return typer.Exit(2)
 
 
-def _controller_factory(name: str):
-    """Return ``env -> controller`` for a controller name (fixed-time: Intersection-v0;
-    actuated and green-wave: the operator action space of Corridor-v0 / Grid-v0)."""
-    if name == "fixed-time":
-        from evcorridor.controllers.fixed_time import FixedTimeController
-
-        return FixedTimeController.for_env
-    if name == "actuated":
-        from evcorridor.controllers.actuated import ActuatedController
-
-        return ActuatedController.for_env
-    if name == "green-wave":
-        from evcorridor.controllers.actuated import OperatorRuleController
-
-        return lambda env: OperatorRuleController.for_env(env, "green_wave")
-    raise typer.BadParameter(f"unknown controller {name!r}; available: {', '.join(CONTROLLERS)}")
+def _seed_label(seeds: list[int]) -> str:
+    """Return ``seeds`` as "0..4" when consecutive, else "0, 3, 7"."""
+    if seeds == list(range(seeds[0], seeds[0] + len(seeds))) and len(seeds) > 2:
+        return f"{seeds[0]}..{seeds[-1]}"
+    return ", ".join(map(str, seeds))
 
 
 def _print_summary(title: str, episodes: list[dict]) -> None:
+    from evcorridor.evaluation.statistics import METRIC_DEFINITIONS, summarize_episodes
+
+    episodes = sorted(episodes, key=lambda e: e["seed"])
+    n = len(episodes)
     summary = summarize_episodes(episodes)
-    table = Table(title=f"{title}: {len(episodes)} seeds, mean [95% bootstrap CI]")
-    table.add_column("metric")
-    table.add_column("mean", justify="right")
-    table.add_column("95% CI", justify="right")
-    for key in NUMERIC_METRICS:
+    table = Table(title=escape(f"{title}: {n} seed{'s' if n != 1 else ''}, mean and 95% bootstrap CI"))
+    for col, justify in (("metric", "left"), ("definition", "left"), ("mean", "right"), ("95% CI", "right")):
+        table.add_column(col, justify=justify)
+    for key, definition in METRIC_DEFINITIONS.items():
         s = summary[key]
-        table.add_row(key, f"{s.mean:.2f}", f"[{s.low:.2f}, {s.high:.2f}]")
+        ci = f"[{s.low:.2f}, {s.high:.2f}]" if s.has_ci else f"n/a ({s.n} seed)"
+        table.add_row(key, escape(definition), f"{s.mean:.2f}", escape(ci))
     completed = sum(bool(e["ev_completed"]) for e in episodes)
-    table.add_row("ev_completed", f"{completed}/{len(episodes)}", "")
-    table.add_row("los (per seed)", ", ".join(sorted({e["los"] for e in episodes})), "")
+    table.add_row("ev_completed", "ambulance left the network before the horizon", f"{completed}/{n}", "")
+    seeds = _seed_label([int(e["seed"]) for e in episodes])
+    table.add_row(
+        f"los by seed {seeds}", "HCM level of service from mean_delay_s", " ".join(e["los"] for e in episodes), ""
+    )
     console.print(table)
+
+
+def _resolve_controller(name: str | None, env_id: str, configs: list[dict]) -> registry.ControllerEntry:
+    """Return the registry entry for ``name`` (default: the env's baseline) after checking that it
+    supports ``env_id`` under every config; a failure exits with one line."""
+    if name is not None and ":" in name and os.getcwd() not in sys.path:
+        # as for any module:attr command-line target, a module in the current directory is importable
+        sys.path.insert(0, os.getcwd())
+    try:
+        entry = registry.get(name or registry.baseline_name(env_id))
+        for cfg in configs:
+            entry.check(env_id, registry.action_mode(env_id, cfg))
+    except (registry.ControllerLookupError, registry.ControllerSupportError) as exc:
+        raise _fail(str(exc)) from exc
+    return entry
 
 
 @app.command()
 def evaluate(
-    controller: Annotated[str, typer.Option(help=f"Controller: {', '.join(CONTROLLERS)}.")] = "fixed-time",
+    controller: Annotated[
+        str | None,
+        typer.Option(
+            help="Controller name from 'evcorridor controllers', or module:factory. "
+            "Default: the env's baseline, fixed-time on Intersection-v0, actuated on Corridor-v0 and Grid-v0.",
+            show_default=False,
+        ),
+    ] = None,
     env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v0",
     seeds: Annotated[int, typer.Option(min=1, help="Number of seeds (first_seed .. first_seed + N - 1).")] = 5,
     first_seed: Annotated[int, typer.Option(min=0, help="First seed.")] = 0,
@@ -70,20 +96,20 @@ def evaluate(
     from evcorridor.evaluation.runner import evaluate as run
     from evcorridor.evaluation.suite import SuiteError, load_suite
 
-    factory = _controller_factory(controller)
     if suite is not None:
         try:
             s = load_suite(suite)
         except SuiteError as exc:
-            raise typer.BadParameter(str(exc), param_hint="--suite") from exc
-        runs = [
-            (f"{controller} on {s.env_id} ({name})", s.env_id, cfg, list(s.seeds)) for name, cfg in s.scenarios.items()
-        ]
+            raise _fail(str(exc)) from exc
+        env_id = s.env_id
+        scenarios = [(f" ({name})", cfg, list(s.seeds)) for name, cfg in s.scenarios.items()]
     else:
         if env_id not in evcorridor.ENV_IDS:
-            raise typer.BadParameter(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
-        runs = [(f"{controller} on {env_id}", env_id, {}, list(range(first_seed, first_seed + seeds)))]
-    total = sum(len(r[3]) for r in runs)
+            raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
+        scenarios = [("", {}, list(range(first_seed, first_seed + seeds)))]
+    # every mismatch is refused here, before an env is built
+    entry = _resolve_controller(controller, env_id, [cfg for _, cfg, _ in scenarios])
+    total = sum(len(seed_list) for _, _, seed_list in scenarios)
     with Progress(
         TextColumn("[bold]{task.description}"),
         BarColumn(),
@@ -93,17 +119,44 @@ def evaluate(
         transient=True,
     ) as progress:
         task = progress.add_task("episodes", total=total)
-        results = [
-            (title, run(env, factory, seed_list, config=cfg, on_episode=lambda _: progress.advance(task)))
-            for title, env, cfg, seed_list in runs
-        ]
+        try:
+            results = [
+                (
+                    f"{entry.name} on {env_id}{suffix}",
+                    run(env_id, entry.make, seed_list, config=cfg, on_episode=lambda _: progress.advance(task)),
+                )
+                for suffix, cfg, seed_list in scenarios
+            ]
+        except registry.ControllerSupportError as exc:  # a factory that declares no support refused the env
+            raise _fail(str(exc)) from exc
     for title, episodes in results:
         _print_summary(title, episodes)
 
 
 @app.command()
+def controllers() -> None:
+    """List the available controllers: built-ins and those installed packages register."""
+    found, errors = registry.entries()
+    table = Table(title="Controllers (evcorridor evaluate --controller NAME)")
+    for col in ("name", "envs", "action modes"):
+        table.add_column(col, no_wrap=True)
+    table.add_column("description", overflow="fold")
+    for e in found:
+        params = ", ".join(f"{k}={v}" for k, v in e.parameters.items())
+        table.add_row(
+            escape(e.name),
+            escape("\n".join(e.env_names())),
+            escape(", ".join(e.action_modes) if e.action_modes is not None else "any"),
+            escape(f"{e.description} ({params})" if params else e.description),
+        )
+    console.print(table)
+    for message in errors:
+        err_console.print(f"[red]error:[/red] {escape(message)}", soft_wrap=True)
+
+
+@app.command()
 def bench(
-    seconds: Annotated[float, typer.Option(min=0.2, help="Measured wall time per figure [s].")] = 2.0,
+    seconds: Annotated[float, typer.Option(min=0.2, help="Measured wall time per figure, in seconds.")] = 2.0,
     skip_highway_env: Annotated[bool, typer.Option(help="Skip stock highway-env's intersection-v0.")] = False,
 ) -> None:
     """Print core vehicle updates/s, env steps/s per registered id, and stock highway-env for the ratio."""

@@ -1,4 +1,4 @@
-"""Controllers: every one exposes stable-baselines3's ``predict()``."""
+"""Controllers: every one exposes stable-baselines3's ``predict()``; :mod:`.registry` names them."""
 
 from __future__ import annotations
 
@@ -8,15 +8,9 @@ from evcorridor.controllers.base import Controller
 def baseline_for(env) -> Controller:
     """Return the default non-learning baseline of ``env``: Webster fixed time for the
     intersection, the actuated timing for the multi-junction envs."""
-    from evcorridor.envs.intersection import IntersectionEnv
+    from evcorridor.controllers import registry
 
-    if isinstance(env.unwrapped, IntersectionEnv):
-        from evcorridor.controllers.fixed_time import FixedTimeController
-
-        return FixedTimeController.for_env(env)
-    from evcorridor.controllers.actuated import ActuatedController
-
-    return ActuatedController.for_env(env)
+    return registry.get(registry.baseline_name(env)).make(env)
 
 
 __all__ = ["Controller", "baseline_for"]

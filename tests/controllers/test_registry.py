@@ -1,0 +1,116 @@
+"""The controller registry: built-ins, declared support, entry points and module:factory names."""
+
+from __future__ import annotations
+
+import importlib.metadata
+import sys
+import textwrap
+
+import gymnasium as gym
+import pytest
+
+import evcorridor
+from evcorridor.controllers import baseline_for, registry
+from evcorridor.controllers.actuated import ActuatedController
+from evcorridor.controllers.fixed_time import FixedTimeController
+
+INTERSECTION, CORRIDOR, GRID = evcorridor.ENV_IDS
+PLUGIN = '''
+from evcorridor.controllers.actuated import OperatorRuleController
+from evcorridor.controllers.registry import ControllerEntry
+from evcorridor.envs.network_env import NetworkEnv
+
+
+def make(env):
+    """Preempt the next junction every step."""
+    return OperatorRuleController.for_env(env, "preempt")
+
+
+ENTRY = ControllerEntry("ignored", make, "preempt ahead of the ambulance", envs=(NetworkEnv,), action_modes=("operator",))
+'''
+
+
+@pytest.fixture
+def plugin(tmp_path, monkeypatch) -> str:
+    """Return the name of an importable module holding a controller entry and a factory."""
+    name = f"evc_plugin_{tmp_path.name.replace('-', '_')}"
+    (tmp_path / f"{name}.py").write_text(textwrap.dedent(PLUGIN))
+    monkeypatch.syspath_prepend(str(tmp_path))
+    yield name
+    sys.modules.pop(name, None)
+
+
+def fake_entry_points(monkeypatch, **values: str) -> None:
+    """Make importlib.metadata report ``name=value`` entry points in the controllers group."""
+    eps = [importlib.metadata.EntryPoint(n, v, registry.ENTRY_POINT_GROUP) for n, v in values.items()]
+    real = importlib.metadata.entry_points
+
+    def entry_points(**kw):
+        return eps if kw.get("group") == registry.ENTRY_POINT_GROUP else real(**kw)
+
+    monkeypatch.setattr(importlib.metadata, "entry_points", entry_points)
+
+
+def test_builtins_declare_what_they_support() -> None:
+    fixed, actuated, wave = (registry.get(n) for n in ("fixed-time", "actuated", "green-wave"))
+    assert fixed.supports(INTERSECTION, None) and not fixed.supports(CORRIDOR, "operator")
+    for entry in (actuated, wave):
+        assert entry.supports(CORRIDOR, "operator") and entry.supports(GRID, "operator")
+        assert not entry.supports(GRID, "raw") and not entry.supports(INTERSECTION, None)
+    assert registry.action_mode(GRID) == "operator" and registry.action_mode(GRID, {"action_mode": "raw"}) == "raw"
+    assert registry.action_mode(INTERSECTION) is None
+
+
+def test_check_names_controller_env_and_what_is_supported() -> None:
+    with pytest.raises(registry.ControllerSupportError) as exc:
+        registry.get("actuated").check(INTERSECTION, None)
+    msg = str(exc.value)
+    assert "\n" not in msg and "'actuated'" in msg and INTERSECTION in msg and CORRIDOR in msg and "operator" in msg
+    with pytest.raises(registry.ControllerSupportError, match="Grid-v0 with action_mode 'raw'"):
+        registry.get("green-wave").check(GRID, "raw")
+
+
+def test_every_env_has_a_baseline_that_supports_it() -> None:
+    for env_id in evcorridor.ENV_IDS:
+        entry = registry.get(registry.baseline_name(env_id))
+        assert entry.supports(env_id, registry.action_mode(env_id)), env_id
+    assert isinstance(baseline_for(gym.make(INTERSECTION)), FixedTimeController)
+    assert isinstance(baseline_for(gym.make(GRID)), ActuatedController)
+
+
+def test_make_builds_with_parameters_and_refuses_in_one_line() -> None:
+    wave = registry.get("green-wave").make(gym.make(CORRIDOR))
+    assert wave.action == 3  # OPERATOR_ACTIONS.index("green_wave")
+    with pytest.raises(registry.ControllerSupportError, match="cannot drive EVCorridor/Grid-v0"):
+        registry.get("actuated").make(gym.make(GRID, config={"action_mode": "raw"}))
+
+
+def test_unknown_names_list_what_is_available() -> None:
+    with pytest.raises(registry.ControllerLookupError, match="unknown controller 'nope'; available: fixed-time"):
+        registry.get("nope")
+    with pytest.raises(registry.ControllerLookupError, match="cannot load 'no_such_module:make'"):
+        registry.get("no_such_module:make")
+
+
+def test_module_factory_names_a_factory_or_an_entry(plugin) -> None:
+    entry = registry.get(f"{plugin}:make")
+    assert entry.name == f"{plugin}:make" and entry.description == "Preempt the next junction every step."
+    assert entry.envs is None and entry.make(gym.make(GRID)).action == 2
+    declared = registry.get(f"{plugin}:ENTRY")
+    assert declared.name == f"{plugin}:ENTRY" and declared.supports(GRID, "operator")
+    assert declared.env_names() == [CORRIDOR, GRID]  # a class is shown as the ids registered for it
+
+
+def test_entry_points_are_listed_and_resolved(plugin, monkeypatch) -> None:
+    fake_entry_points(
+        monkeypatch, preempt=f"{plugin}:ENTRY", bare=f"{plugin}:make", broken="no_such_module:x", actuated="x:y"
+    )
+    found, errors = registry.entries()
+    names = [e.name for e in found]
+    assert names[:3] == ["fixed-time", "actuated", "green-wave"] and {"preempt", "bare"} <= set(names)
+    assert len(errors) == 1 and "'broken'" in errors[0] and "no_such_module" in errors[0]
+    entry = registry.get("preempt")
+    assert entry.description == "preempt ahead of the ambulance" and not entry.supports(INTERSECTION, None)
+    assert registry.get("actuated").factory != "x:y"  # a built-in name is not taken over
+    with pytest.raises(registry.ControllerLookupError, match="'broken'.*cannot be loaded"):
+        registry.get("broken")
