@@ -48,9 +48,12 @@ class NetworkViewer:
             half = np.array([view_radius_m, view_radius_m])
         scaling = min(MAX_WIDTH_PX / (2 * half[0]), MAX_HEIGHT_PX / (2 * half[1]), SCREEN_PX / (2 * MIN_RADIUS_M))
         size = (int(2 * half[0] * scaling), max(int(2 * half[1] * scaling), MIN_HEIGHT_PX))
-        pygame.init()
+        # Only a window needs an initialised pygame module (the display). Offscreen frames are
+        # drawn on plain Surfaces: pygame.init() would also start audio (ALSA errors on stderr)
+        # and the display (SDL's XDG_RUNTIME_DIR complaint) for nothing.
         self.window = None
         if env.render_mode == "human":
+            pygame.display.init()
             self.window = pygame.display.set_mode(size)
             pygame.display.set_caption("evcorridor")
         self.surface = WorldSurface(size, 0, pygame.Surface(size))
