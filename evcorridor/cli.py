@@ -32,7 +32,7 @@ def _fail(message: str) -> typer.Exit:
 
 
 def _seed_label(seeds: list[int]) -> str:
-    """Return ``seeds`` as "0..4" when consecutive, else "0, 3, 7"."""
+    """Return ``seeds`` as "0..4" when three or more are consecutive, else listed: "0, 3, 7"."""
     if seeds == list(range(seeds[0], seeds[0] + len(seeds))) and len(seeds) > 2:
         return f"{seeds[0]}..{seeds[-1]}"
     return ", ".join(map(str, seeds))
