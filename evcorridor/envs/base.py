@@ -53,8 +53,7 @@ class TrafficEnv(AbstractEnv):
         if config:
             if not isinstance(config, dict):
                 raise ConfigError(f"config must be a dict, got {type(config).__name__}")
-            merged = {**self.config, **config}
-            self.scenario = self.config_class.from_dict(merged)
+            self.scenario = self.scenario.replace(**config)  # keys the user set stay set; derived ones follow
             self.config = self.scenario.to_dict()
 
     def _apply_reset_options(self, options: dict | None) -> None:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from evcorridor.envs.network_env import NetworkEnv
-from evcorridor.scenario.config import APPROACHES, ConfigError, GridConfig
+from evcorridor.scenario.config import GridConfig
 
 
 class GridEnv(NetworkEnv):
@@ -68,23 +68,14 @@ class GridEnv(NetworkEnv):
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
         cfg, g = self.scenario, self.network.graph
-        n_entries = len(g.entry_approach)
-        if len(cfg.demand_vph) not in (1, n_entries):
-            raise ConfigError(f"config field 'demand_vph' needs 1 or {n_entries} values, got {len(cfg.demand_vph)}")
+        n_entries = len(g.entry_approach)  # the config checked 1 or 2 (rows + cols) values
         demand = np.broadcast_to(np.array(cfg.demand_vph, dtype=np.float64), (n_entries,)).copy()
         return demand, np.tile(np.array(cfg.turn_ratios), (g.approach_lanes.shape[0], 1))
 
-    def _boundary(self, spec: tuple[int, str], name: str) -> tuple[int, int]:
-        j = spec[0] if spec[0] >= 0 else self.network.n_junctions + spec[0]
-        arm = APPROACHES.index(spec[1])
-        if not 0 <= j < self.network.n_junctions or self.network.neighbour(j, arm) >= 0:
-            raise ConfigError(f"config field '{name}' = {spec!r} is not a boundary arm of the grid")
-        return j, arm
-
     def _ev_trip(self) -> tuple[int, int, int, float]:
         g = self.network.graph
-        j0, a0 = self._boundary(self.scenario.ev_origin, "ev_origin")
-        j1, a1 = self._boundary(self.scenario.ev_destination, "ev_destination")
+        j0, a0 = self.scenario.boundary_arm("ev_origin")
+        j1, a1 = self.scenario.boundary_arm("ev_destination")
         entry = int(np.flatnonzero(g.entry_approach == j0 * 4 + a0)[0])
         exit_ = int(np.flatnonzero((g.exit_junction_arm[:, 0] == j1) & (g.exit_junction_arm[:, 1] == a1))[0])
         return entry, exit_, -1, 0.0

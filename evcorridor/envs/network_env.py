@@ -6,7 +6,6 @@ and where the ambulance goes; everything else is here.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -137,8 +136,8 @@ class NetworkEnv(TrafficEnv):
             self._reserved[self._arterial_approaches()] = True
         det_cfg, ev_cfg = SENSING_PRESETS[cfg.sensing]
         if cfg.detector_noise_std_veh >= 0:
-            det_cfg = dataclasses.replace(
-                det_cfg, count_noise_std_veh=cfg.detector_noise_std_veh, queue_noise_std_veh=cfg.detector_noise_std_veh
+            det_cfg = det_cfg.replace(
+                count_noise_std_veh=cfg.detector_noise_std_veh, queue_noise_std_veh=cfg.detector_noise_std_veh
             )
         ev_over = {
             k: v

@@ -6,6 +6,8 @@ a new version and the old id stays registered.
 
 from __future__ import annotations
 
+import importlib
+
 import gymnasium as gym
 
 _ENTRY_POINTS = {
@@ -21,3 +23,15 @@ def register_envs() -> None:
     for env_id in ENV_IDS:
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=_ENTRY_POINTS[env_id])
+
+
+def env_class(env_id: str) -> type:
+    """Return the env class registered as ``env_id``; raises ValueError naming the valid ids."""
+    register_envs()
+    if env_id not in gym.registry:
+        raise ValueError(f"unknown env id {env_id!r}; evcorridor ids: {', '.join(ENV_IDS)}")
+    entry_point = gym.spec(env_id).entry_point
+    if not isinstance(entry_point, str):
+        return entry_point
+    module, name = entry_point.split(":")
+    return getattr(importlib.import_module(module), name)

@@ -9,6 +9,8 @@ from typing import Any
 
 import gymnasium as gym
 
+from evcorridor.envs.registration import env_class
+
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover
@@ -49,9 +51,7 @@ def load_suite(path: str | Path) -> Suite:
     scenarios = data.get("scenarios")
     if not isinstance(scenarios, dict) or not scenarios:
         raise SuiteError(f"{path}: 'scenarios' must be a table of named scenario configs")
-    config_class = gym.spec(env_id).entry_point
-    module, name = config_class.split(":")
-    env_cls = getattr(__import__(module, fromlist=[name]), name)
+    env_cls = env_class(env_id)
     for scen, cfg in scenarios.items():
         try:
             env_cls.config_class.from_dict(cfg)

@@ -1,18 +1,42 @@
-"""Typed, frozen, validated scenario configuration.
+"""Typed, frozen, validated scenario configuration (pydantic models).
 
 highway-env configures an env with a plain dict that is shallow-updated, so a typo is
-silently ignored. Here every env has a frozen dataclass: ``from_dict`` rejects unknown
-keys (listing the valid ones) and ``__post_init__`` rejects out-of-range values,
-naming the field and the allowed range.
+silently ignored. Here every env has a frozen pydantic model: unknown keys are refused
+(listing the valid ones, with a did-you-mean), every value is checked for its type and
+range, and every failure is a :class:`ConfigError` whose message names the field (a
+dotted path for nested fields, ``[i]`` for an element), what was expected and what was
+given.
+
+Input rules:
+
+* numbers: an int is accepted where a float is expected; NaN and infinities never are;
+* integer fields (counts such as ``lanes``) take integers only, so ``3.0`` is refused
+  (a count written as a float is more likely a slip than a convenience); the exception is
+  ``simulation_frequency_hz``, which accepts integral floats such as ``5.0``;
+* booleans: only ``True`` / ``False``; strings such as ``"False"`` and the ints 0 and 1
+  are refused;
+* numpy scalars (``np.float32``, ``np.int64``, ``np.bool_``, 0-d arrays) count as the
+  Python value; lists and numpy arrays are accepted where a tuple is expected and stored
+  as tuples, so configs stay hashable;
+* a scalar is never taken for a one-element tuple, nor a one-element list for a scalar;
+* string options are ``Literal`` choices.
+
+Some defaults follow other fields: the ambulance entry window ``ev_entry_time_s`` is
+(0.1, 0.3) x ``horizon_s`` unless given, so a short horizon works without setting it.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
+import functools
 from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Any, ClassVar, TypeVar
+from dataclasses import FrozenInstanceError
+from typing import Annotated, Any, ClassVar, Literal, TypeVar, get_args
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from evcorridor.errors import ConfigError
 
 APPROACHES: tuple[str, ...] = ("N", "E", "S", "W")
 """Approach names, in the order used by every per-approach array (clockwise)."""
@@ -20,389 +44,590 @@ APPROACHES: tuple[str, ...] = ("N", "E", "S", "W")
 TURNS: tuple[str, ...] = ("L", "T", "R")
 """Turn names: left, through, right; index = turn code in the core."""
 
+Approach = Literal["N", "E", "S", "W"]
+Movement = Literal["NL", "NT", "NR", "EL", "ET", "ER", "SL", "ST", "SR", "WL", "WT", "WR"]
+IdmPreset = Literal["urban", "highway-env"]
+ActionMode = Literal["operator", "raw"]
+DemandProfile = Literal["flat", "am_peak"]
+WeatherName = Literal["clear", "rain", "snow"]
+SensingPreset = Literal["perfect", "default", "camera", "siren", "v2i"]
+"""Names of :data:`evcorridor.sensing.presets.SENSING_PRESETS` (a test keeps them equal)."""
+
+DEMAND_PROFILES: tuple[str, ...] = get_args(DemandProfile)
+WEATHER: tuple[str, ...] = get_args(WeatherName)
+SENSING_PRESET_NAMES: tuple[str, ...] = get_args(SensingPreset)
+
+# Element types of tuple fields: a bound per element.
+Ratio = Annotated[float, Field(ge=0.0, le=1.0)]
+ENTRY_TIME_MAX_S = 7200.0
+EntryTime = Annotated[float, Field(ge=0.0, le=ENTRY_TIME_MAX_S)]
+Vph3000 = Annotated[float, Field(ge=0.0, le=3000.0)]
+Vph2000 = Annotated[float, Field(ge=0.0, le=2000.0)]
+Spacing = Annotated[float, Field(ge=150.0, le=400.0)]
+GridJunction = Annotated[int, Field(ge=-25, le=24)]  # 5 x 5 junctions at most; negative counts from the last
+
 C = TypeVar("C", bound="ConfigBase")
 
 
-class ConfigError(ValueError):
-    """A configuration value or key is invalid; the message names it."""
-
-
-def _check_range(name: str, value: float, lo: float, hi: float) -> None:
-    if not (lo <= float(value) <= hi):
-        raise ConfigError(f"config field '{name}' = {value!r} is out of range; allowed: [{lo}, {hi}]")
-
-
-def _freeze(value: Any) -> Any:
-    """Lists (from TOML/JSON) become tuples so configs stay hashable and frozen."""
-    if isinstance(value, list):
-        return tuple(_freeze(v) for v in value)
+def _plain(value: Any) -> Any:
+    """Return ``value`` with numpy scalars as Python scalars and lists / arrays as tuples."""
+    if isinstance(value, np.ndarray):
+        value = value.tolist()  # a 0-d array gives its scalar
+    elif isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, (list, tuple)):
+        return tuple(_plain(v) for v in value)
     return value
 
 
-@dataclass(frozen=True)
-class ConfigBase:
-    """Shared mechanics: dict round trip with strict key checking and range checks.
+class _ConfigMeta(type(BaseModel)):
+    """Turns pydantic's ValidationError into ConfigError when a config class is called.
 
-    Subclasses declare ``RANGES = {field: (lo, hi)}`` for numeric fields; nested
-    dataclass fields are built from nested dicts.
+    A metaclass rather than an ``__init__`` override: pydantic validates nested configs
+    through ``__init__`` when a class defines one, which would lose the parent's path.
     """
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {}
+    def __call__(cls, **data: Any) -> Any:
+        try:
+            return super().__call__(**data)
+        except ValidationError as exc:
+            raise _config_error(cls, exc, data) from None
 
-    def __post_init__(self) -> None:
-        for name, (lo, hi) in self.RANGES.items():
-            value = getattr(self, name)
-            values = value if isinstance(value, tuple) else (value,)
-            for v in values:
-                if isinstance(v, bool) or not isinstance(v, (int, float)):
-                    raise ConfigError(f"config field '{name}' must be a number, got {v!r}")
-                _check_range(name, v, lo, hi)
+
+class ConfigBase(BaseModel, metaclass=_ConfigMeta):
+    """Shared mechanics: strict validation, friendly errors, dict round trip.
+
+    Subclasses declare fields with ``Field(default, ge=..., le=..., description="... [unit]")``;
+    nested config fields are built from nested mappings.
+    """
+
+    model_config = ConfigDict(frozen=True, extra="forbid", strict=True, allow_inf_nan=False)
+
+    RANGE_NOTES: ClassVar[dict[str, str]] = {}
+    """Why a field's range is what it is; added to out-of-range messages."""
+
+    @model_validator(mode="before")
+    @classmethod
+    def _plain_input(cls, data: Any) -> Any:
+        return {k: _plain(v) for k, v in data.items()} if isinstance(data, Mapping) else data
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise FrozenInstanceError(f"{type(self).__name__} is frozen; use .replace({name}=...)")
 
     @classmethod
     def field_names(cls) -> list[str]:
         """Return the valid configuration keys, in declaration order."""
-        return [f.name for f in dataclasses.fields(cls)]
+        return list(cls.model_fields)
 
     @classmethod
     def from_dict(cls: type[C], data: Mapping[str, Any] | None = None) -> C:
-        """Return a config built from defaults updated by ``data`` (strict keys)."""
-        data = dict(data or {})
-        valid = cls.field_names()
-        unknown = [k for k in data if k not in valid]
-        if unknown:
-            hints = []
-            for k in unknown:
-                close = difflib.get_close_matches(str(k), valid, n=1)
-                hints.append(f"'{k}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
-            raise ConfigError(
-                f"unknown config key(s) for {cls.__name__}: {', '.join(hints)}; valid keys: {', '.join(valid)}"
-            )
-        kwargs: dict[str, Any] = {}
-        for f in dataclasses.fields(cls):
-            if f.name not in data:
-                continue
-            value = data[f.name]
-            nested = f.default_factory() if f.default_factory is not dataclasses.MISSING else None
-            if isinstance(nested, ConfigBase) and not isinstance(value, ConfigBase):
-                if not isinstance(value, Mapping):
-                    raise ConfigError(f"config field '{f.name}' must be a mapping, got {value!r}")
-                value = type(nested).from_dict(value)
-            kwargs[f.name] = _freeze(value)
-        return cls(**kwargs)
+        """Return a config built from defaults updated by ``data`` (strict keys and values)."""
+        if data is None:
+            data = {}
+        if not isinstance(data, Mapping):
+            raise ConfigError(f"config for {cls.__name__} must be a mapping of keys to values, got {_show(data)}")
+        bad = [k for k in data if not isinstance(k, str)]
+        if bad:
+            raise ConfigError(_unknown_keys_message(cls, (), [repr(k) for k in bad]))
+        return cls(**data)
 
     def to_dict(self) -> dict[str, Any]:
-        """Return the config as plain data (nested configs as dicts)."""
-        out: dict[str, Any] = {}
-        for f in dataclasses.fields(self):
-            v = getattr(self, f.name)
-            out[f.name] = v.to_dict() if isinstance(v, ConfigBase) else v
-        return out
+        """Return the config as plain data (tuples; nested configs as dicts)."""
+        return self.model_dump()
 
     def replace(self: C, **changes: Any) -> C:
-        """Return a copy with ``changes`` applied (validated like ``from_dict``)."""
-        merged = self.to_dict()
-        merged.update(changes)
-        return type(self).from_dict(merged)
+        """Return a copy with ``changes`` applied, validated like ``from_dict``.
+
+        Fields this config took from defaults (or derived, like the ambulance entry
+        window) are derived again from the changed values.
+        """
+        explicit = {name: getattr(self, name) for name in self.model_fields_set}
+        return type(self).from_dict({**explicit, **changes})
 
 
-@dataclass(frozen=True)
+# ------------------------------------------------------------------ error messages
+def _short(value: Any, limit: int = 60) -> str:
+    """Return the repr of ``value``, cut to ``limit`` characters (10**400 has 401 digits)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 3] + "..."
+
+
+def _show(value: Any) -> str:
+    """Return a short repr of ``value`` with its type name."""
+    return f"{_short(value)} ({type(value).__name__})"
+
+
+def _path(loc: tuple) -> str:
+    """Return a field path like ``reward_weights.ev_delay`` or ``demand_vph[0]``."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _given(data: Any, loc: tuple, fallback: Any) -> Any:
+    """Return the value at ``loc`` in the input as the user gave it (before normalisation)."""
+    node = data
+    for part in loc:
+        if isinstance(part, str) and isinstance(node, Mapping) and part in node:
+            node = node[part]
+        elif isinstance(part, str) and isinstance(node, ConfigBase):
+            node = getattr(node, part)
+        elif isinstance(part, int) and isinstance(node, (list, tuple, np.ndarray)) and -len(node) <= part < len(node):
+            node = node[part]
+        else:
+            return fallback
+    return node
+
+
+@functools.cache
+def _schema(model: type[ConfigBase]) -> dict[str, Any]:
+    return model.model_json_schema()
+
+
+def _resolve(root: dict[str, Any], node: dict[str, Any]) -> dict[str, Any]:
+    while "$ref" in node:
+        node = root["$defs"][node["$ref"].split("/")[-1]]
+    return node
+
+
+def _schema_at(model: type[ConfigBase], loc: tuple) -> dict[str, Any]:
+    """Return the JSON subschema of the field or element at ``loc`` ({} if none)."""
+    root = _schema(model)
+    node = root
+    for part in loc:
+        node = _resolve(root, node)
+        if isinstance(part, str):
+            node = node.get("properties", {}).get(part, {})
+        elif "prefixItems" in node:
+            items = node["prefixItems"]
+            node = items[part] if 0 <= part < len(items) else {}
+        else:
+            node = node.get("items", {})
+    return _resolve(root, node)
+
+
+def _model_at(model: type[ConfigBase], loc: tuple) -> type[ConfigBase]:
+    """Return the (nested) config class at field path ``loc``."""
+    for part in loc:
+        info = model.model_fields.get(part) if isinstance(part, str) else None
+        if info is None or not (isinstance(info.annotation, type) and issubclass(info.annotation, ConfigBase)):
+            break
+        model = info.annotation
+    return model
+
+
+def _bounds(schema: dict[str, Any]) -> str:
+    lo, hi = schema.get("minimum"), schema.get("maximum")
+    return f"[{lo}, {hi}]" if lo is not None or hi is not None else ""
+
+
+def _expected(schema: dict[str, Any]) -> str:
+    """Return a phrase for what ``schema`` accepts, e.g. 'a number in [0.0, 1.0]'."""
+    kind = schema.get("type")
+    if "enum" in schema:
+        return "one of " + ", ".join(repr(v) for v in schema["enum"])
+    if kind in ("number", "integer"):
+        bounds = _bounds(schema)
+        return ("a number" if kind == "number" else "an integer") + (f" in {bounds}" if bounds else "")
+    if kind == "boolean":
+        return "True or False"
+    if kind == "string":
+        return "a string"
+    if kind == "array":
+        n_min, n_max = schema.get("minItems", 0), schema.get("maxItems")
+        if n_min == n_max:
+            count = f"a list of {n_min} value" + ("s" if n_min != 1 else "")
+        else:
+            count = f"a list of at least {n_min} value" + ("s" if n_min != 1 else "") if n_min else "a list"
+        items = schema.get("prefixItems")
+        if items and any(i != items[0] for i in items):
+            return f"{count} ({', '.join(_expected(i) for i in items)})"
+        item = items[0] if items else schema.get("items", {})
+        return f"{count}, each {_expected(item)}" if item else count
+    if kind == "object":
+        return f"a mapping of {schema.get('title', '')} keys".replace("  ", " ")
+    return "a valid value"
+
+
+def _unknown_keys_message(model: type[ConfigBase], parent: tuple, keys: list[str]) -> str:
+    valid = model.field_names()
+    hints = []
+    for k in keys:
+        close = difflib.get_close_matches(k, valid, n=1)
+        hints.append(f"'{k}'" + (f" (did you mean '{close[0]}'?)" if close else ""))
+    where = f"'{_path(parent)}' ({model.__name__})" if parent else model.__name__
+    return f"unknown config key(s) for {where}: {', '.join(hints)}; valid keys: {', '.join(valid)}"
+
+
+_RANGE_ERRORS = ("greater_than_equal", "less_than_equal", "greater_than", "less_than", "finite_number")
+_LENGTH_ERRORS = ("too_short", "too_long")
+
+
+def _message(model: type[ConfigBase], err: dict[str, Any], data: Mapping[str, Any]) -> str:
+    """Return the message of one pydantic error: field path, what is expected, what was given."""
+    kind, loc = err["type"], tuple(err["loc"])
+    if kind == "value_error":
+        cause = err.get("ctx", {}).get("error")
+        return str(cause) if isinstance(cause, ConfigError) else f"config field '{_path(loc)}': {err['msg']}"
+    if kind == "missing" and loc and isinstance(loc[-1], int):
+        kind, loc = "too_short", loc[:-1]  # a fixed-length tuple given too few values
+    path, schema = _path(loc), _schema_at(model, loc)
+    given = _given(data, loc, err["input"])
+    if kind in _RANGE_ERRORS or (kind == "float_type" and isinstance(given, int) and not isinstance(given, bool)):
+        # an int that fails float conversion is too large for a float
+        what = "is not a finite number" if kind == "finite_number" else "is out of range"
+        note = _model_at(model, loc[:-1]).RANGE_NOTES.get(str(loc[-1]), "") if loc else ""
+        return f"config field '{path}' = {_short(given)} {what}; allowed: {_bounds(schema)}" + (
+            f" ({note})" if note else ""
+        )
+    if kind in _LENGTH_ERRORS:
+        n = len(given) if hasattr(given, "__len__") else "?"
+        return f"config field '{path}' must be {_expected(schema)}, got {n} values: {_show(given)}"
+    if kind == "literal_error":
+        shown = _short(given) if isinstance(given, str) else _show(given)
+        return f"config field '{path}' = {shown}; allowed: {', '.join(repr(v) for v in schema.get('enum', ()))}"
+    return f"config field '{path}' must be {_expected(schema)}, got {_show(given)}"
+
+
+def _config_error(model: type[ConfigBase], exc: ValidationError, data: Mapping[str, Any]) -> ConfigError:
+    """Return one ConfigError describing every problem pydantic found."""
+    messages: list[str] = []
+    unknown: dict[tuple, list[str]] = {}
+    for err in exc.errors():
+        loc = tuple(err["loc"])
+        if err["type"] == "extra_forbidden":
+            unknown.setdefault(loc[:-1], []).append(str(loc[-1]))
+            continue
+        msg = _message(model, err, data)
+        if msg not in messages:
+            messages.append(msg)
+    for parent, keys in unknown.items():
+        messages.insert(0, _unknown_keys_message(_model_at(model, parent), parent, keys))
+    return ConfigError("; ".join(messages))
+
+
+def _fail(message: str) -> None:
+    """Raise a cross-field error from a validator (pydantic keeps it as the cause)."""
+    raise ConfigError(message)
+
+
+def _check_ratios(name: str, ratios: tuple[float, ...]) -> None:
+    if abs(sum(ratios) - 1.0) > 1e-6:
+        _fail(
+            f"config field '{name}' = {ratios!r} must be (left, through, right) summing to 1, sums to {sum(ratios):.6g}"
+        )
+
+
+def _check_count(name: str, values: tuple, allowed: tuple[int, ...], why: str) -> None:
+    if len(values) not in allowed:
+        counts = " or ".join(str(n) for n in dict.fromkeys(allowed))
+        _fail(f"config field '{name}' needs {counts} values ({why}), got {len(values)}: {values!r}")
+
+
+# ------------------------------------------------------------------ configs
 class RewardWeights(ConfigBase):
     """Weights of the reward components (reward = -sum(weight * component))."""
 
-    ev_delay: float = 1.0  # per second the ambulance lost this step [s/s]
-    others_delay: float = 0.02  # per vehicle-second lost by ordinary vehicles [1/(veh s)]
-    queue: float = 0.01  # per queued vehicle, at the end of the step [1/veh]
-    switch: float = 0.1  # per phase change started
-
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        "ev_delay": (0.0, 1e3),
-        "others_delay": (0.0, 1e3),
-        "queue": (0.0, 1e3),
-        "switch": (0.0, 1e3),
-    }
+    ev_delay: float = Field(1.0, ge=0.0, le=1e3, description="per second the ambulance lost this step [s/s]")
+    others_delay: float = Field(
+        0.02, ge=0.0, le=1e3, description="per vehicle-second lost by ordinary vehicles [1/(veh s)]"
+    )
+    queue: float = Field(0.01, ge=0.0, le=1e3, description="per queued vehicle, at the end of the step [1/veh]")
+    switch: float = Field(0.1, ge=0.0, le=1e3, description="per phase change started [1/switch]")
 
 
-@dataclass(frozen=True)
+def default_entry_window(horizon_s: float) -> tuple[float, float]:
+    """Return the default ambulance entry window for ``horizon_s``: (0.1, 0.3) x horizon [s]."""
+    return (min(0.1 * horizon_s, ENTRY_TIME_MAX_S), min(0.3 * horizon_s, ENTRY_TIME_MAX_S))
+
+
 class TrafficConfig(ConfigBase):
     """Fields every env shares: signals, vehicles, the ambulance, the episode, the reward."""
 
-    speed_limit_mps: float = 13.9  # 50 km/h
-    turn_lateral_accel_mps2: float = 3.0  # sets turn speed sqrt(a * radius) [m/s2]
-    # Signals. phases: tuple of movement names like "NT" (approach + turn). Empty means
-    # the default four-phase plan: NS through+right, NS left, EW through+right, EW left.
-    phases: tuple[tuple[str, ...], ...] = ()
-    min_green_s: float = 5.0
-    yellow_s: float = 3.0
-    all_red_s: float = 2.0
-    # Vehicles
-    idm_preset: str = "urban"  # "urban" (calibrated) or "highway-env" (IDMVehicle's constants)
-    vehicle_length_m: float = 5.0
-    ev_speed_factor: float = 1.3  # ambulance desired speed / speed limit
-    ev_red_crawl_speed_mps: float = 5.0  # max ambulance speed crossing on red
-    ev_yield_distance_m: float = 100.0  # vehicles this far ahead of the ambulance yield
-    ev_entry_time_s: tuple[float, float] = (30.0, 90.0)  # seeded uniform range after start
-    # Episode
-    horizon_s: float = 300.0  # decisions are one simulated second apart
-    warmup_s: float = 120.0  # simulated under the default plan before the first decision
-    simulation_frequency_hz: float = 5.0  # core substeps per simulated second
-    halt_speed_mps: float = 0.1  # "queued" below this speed (SUMO / sumo-rl convention)
-    reward_weights: RewardWeights = field(default_factory=RewardWeights)
+    speed_limit_mps: float = Field(13.9, ge=3.0, le=35.0, description="speed limit (13.9 = 50 km/h) [m/s]")
+    turn_lateral_accel_mps2: float = Field(
+        3.0, ge=0.5, le=8.0, description="lateral acceleration setting turn speed sqrt(a * radius) [m/s2]"
+    )
+    phases: tuple[tuple[Movement, ...], ...] = Field(
+        (),
+        description="signal phases, each a list of movements (approach + turn, e.g. 'NT'); "
+        "empty: NS through+right, NS left, EW through+right, EW left",
+    )
+    min_green_s: float = Field(5.0, ge=1.0, le=120.0, description="minimum green [s]")
+    yellow_s: float = Field(3.0, ge=2.0, le=6.0, description="yellow interval on every change [s]")
+    all_red_s: float = Field(2.0, ge=0.0, le=6.0, description="all-red interval after yellow [s]")
+    idm_preset: IdmPreset = Field("urban", description="'urban' (calibrated) or 'highway-env' (IDMVehicle's constants)")
+    vehicle_length_m: float = Field(5.0, ge=2.0, le=20.0, description="length of ordinary vehicles [m]")
+    ev_speed_factor: float = Field(1.3, ge=0.5, le=3.0, description="ambulance desired speed / speed limit")
+    ev_red_crawl_speed_mps: float = Field(5.0, ge=0.5, le=15.0, description="max ambulance speed crossing on red [m/s]")
+    ev_yield_distance_m: float = Field(
+        100.0, ge=0.0, le=500.0, description="vehicles this far ahead of the ambulance yield [m]"
+    )
+    ev_entry_time_s: tuple[EntryTime, EntryTime] = Field(
+        (30.0, 90.0),
+        description="ambulance entry: seeded uniform (min, max) after the warm-up; default (0.1, 0.3) x horizon_s [s]",
+    )
+    horizon_s: float = Field(300.0, ge=10.0, le=36000.0, description="decisions, one simulated second apart [s]")
+    warmup_s: float = Field(
+        120.0, ge=0.0, le=3600.0, description="simulated under the default plan before the first decision [s]"
+    )
+    simulation_frequency_hz: int = Field(
+        5,
+        ge=2,
+        le=50,
+        description="core substeps per simulated second, an integer (5.0 accepted); 1 is too coarse for safe junction "
+        "entry [1/s]",
+    )
+    halt_speed_mps: float = Field(
+        0.1, ge=0.0, le=2.0, description="'queued' below this speed (SUMO / sumo-rl convention) [m/s]"
+    )
+    reward_weights: RewardWeights = Field(RewardWeights(), description="weights of the reward components")
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        "speed_limit_mps": (3.0, 35.0),
-        "turn_lateral_accel_mps2": (0.5, 8.0),
-        "min_green_s": (1.0, 120.0),
-        "yellow_s": (2.0, 6.0),
-        "all_red_s": (0.0, 6.0),
-        "vehicle_length_m": (2.0, 20.0),
-        "ev_speed_factor": (0.5, 3.0),
-        "ev_red_crawl_speed_mps": (0.5, 15.0),
-        "ev_yield_distance_m": (0.0, 500.0),
-        "ev_entry_time_s": (0.0, 7200.0),
-        "horizon_s": (10.0, 36000.0),
-        "warmup_s": (0.0, 3600.0),
-        "simulation_frequency_hz": (1.0, 50.0),
-        "halt_speed_mps": (0.0, 2.0),
+    RANGE_NOTES: ClassVar[dict[str, str]] = {
+        "simulation_frequency_hz": "at 1 Hz the ambulance moves about 18 m per substep, too coarse for safe junction "
+        "entry and stopping at the line",
     }
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        for name in ("lanes", "junctions", "rows", "cols"):
-            value = getattr(self, name, 1)
-            if not isinstance(value, int) or isinstance(value, bool):
-                raise ConfigError(f"config field '{name}' must be an integer, got {value!r}")
-        if len(self.ev_entry_time_s) != 2 or self.ev_entry_time_s[0] > self.ev_entry_time_s[1]:
-            raise ConfigError(
-                f"config field 'ev_entry_time_s' must be (min, max) with min <= max, got {self.ev_entry_time_s!r}"
+    @field_validator("simulation_frequency_hz", mode="before")
+    @classmethod
+    def _whole_frequency(cls, value: Any) -> Any:
+        # a fractional frequency would silently change the 1 s decision step (1.5 Hz gives 1.333 s)
+        if isinstance(value, float):
+            if not value.is_integer():
+                _fail(
+                    f"config field 'simulation_frequency_hz' = {value!r} must be a whole number of substeps per "
+                    "second: a fractional frequency would change the 1 s decision step"
+                )
+            return int(value)
+        return value
+
+    @model_validator(mode="after")
+    def _entry_window(self) -> TrafficConfig:
+        window = self.ev_entry_time_s
+        if window[0] > window[1]:
+            _fail(f"config field 'ev_entry_time_s' must be (min, max) with min <= max, got {window!r}")
+        if "ev_entry_time_s" not in self.model_fields_set:
+            # derived, so a short horizon works without setting the window; (30, 90) at 300 s
+            object.__setattr__(self, "ev_entry_time_s", default_entry_window(self.horizon_s))
+        elif window[1] >= self.horizon_s:
+            given = "'horizon_s'" if "horizon_s" in self.model_fields_set else "'horizon_s' (default)"
+            _fail(
+                f"config field 'ev_entry_time_s' = {window!r} must end before horizon_s = {self.horizon_s} "
+                f"(fields 'ev_entry_time_s' and {given}): lower ev_entry_time_s, raise horizon_s, or leave "
+                "ev_entry_time_s unset for (0.1, 0.3) x horizon_s"
             )
-        if self.ev_entry_time_s[1] >= self.horizon_s:
-            raise ConfigError(
-                f"config field 'ev_entry_time_s' = {self.ev_entry_time_s!r} must end before horizon_s = {self.horizon_s}"
-            )
-        if self.idm_preset not in ("urban", "highway-env"):
-            raise ConfigError(f"config field 'idm_preset' = {self.idm_preset!r}; allowed: 'urban', 'highway-env'")
-        if not isinstance(self.reward_weights, RewardWeights):
-            raise ConfigError("config field 'reward_weights' must be a mapping of reward weights")
-        for phase in self.phases:
-            for m in phase:
-                if not (isinstance(m, str) and len(m) == 2 and m[0] in APPROACHES and m[1] in TURNS):
-                    raise ConfigError(
-                        f"config field 'phases': unknown movement {m!r}; movements are approach+turn, e.g. 'NT', 'EL'"
-                    )
-        # Conflicts between movements of a phase are checked against the network
-        # geometry when the network is built (evcorridor.network.grid).
+        return self
 
     @property
     def dt(self) -> float:
-        """Core time step [s]."""
+        """Return the core time step [s]."""
         return 1.0 / self.simulation_frequency_hz
 
 
-def _check_choice(name: str, value: object, allowed: tuple) -> None:
-    if value not in allowed:
-        raise ConfigError(f"config field '{name}' = {value!r}; allowed: {', '.join(repr(a) for a in allowed)}")
-
-
-def _check_ratios(name: str, ratios: tuple) -> None:
-    if len(ratios) != 3 or abs(sum(ratios) - 1.0) > 1e-6:
-        raise ConfigError(f"config field '{name}' needs 3 values (left, through, right) summing to 1, got {ratios!r}")
-
-
-@dataclass(frozen=True)
 class IntersectionConfig(TrafficConfig):
-    """Configuration of ``EVCorridor/Intersection-v0`` (units in the field names)."""
+    """Configuration of ``EVCorridor/Intersection-v0``."""
 
-    lanes: int = 3  # lanes per approach and per exit; lane 0 is the median (left) lane
-    approach_length_m: float = 250.0  # stop line to network entry [m]
-    exit_length_m: float = 150.0  # junction box to network exit [m]
-    demand_vph: tuple[float, float, float, float] = (900.0, 600.0, 900.0, 600.0)  # N,E,S,W [veh/h]
-    turn_ratios: tuple[float, float, float] = (0.15, 0.70, 0.15)  # left, through, right
-    ev_approaches: tuple[str, ...] = APPROACHES  # seeded choice among these
-    ev_turn: str = "T"  # "L", "T", "R" or "random" (turn_ratios)
+    lanes: int = Field(3, ge=2, le=4, description="lanes per approach and per exit; lane 0 is the median (left) lane")
+    approach_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="stop line to network entry [m]")
+    exit_length_m: float = Field(150.0, ge=30.0, le=1000.0, description="junction box to network exit [m]")
+    demand_vph: tuple[Vph3000, Vph3000, Vph3000, Vph3000] = Field(
+        (900.0, 600.0, 900.0, 600.0), description="demand per approach N, E, S, W [veh/h]"
+    )
+    turn_ratios: tuple[Ratio, Ratio, Ratio] = Field((0.15, 0.70, 0.15), description="left, through, right; sum 1")
+    ev_approaches: tuple[Approach, ...] = Field(
+        APPROACHES, min_length=1, description="approaches the ambulance may come from (seeded choice)"
+    )
+    ev_turn: Literal["L", "T", "R", "random"] = Field("T", description="ambulance turn; 'random': by turn_ratios")
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        **TrafficConfig.RANGES,
-        "lanes": (2, 4),
-        "approach_length_m": (50.0, 2000.0),
-        "exit_length_m": (30.0, 1000.0),
-        "demand_vph": (0.0, 3000.0),
-        "turn_ratios": (0.0, 1.0),
-    }
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        if len(self.demand_vph) != 4:
-            raise ConfigError(f"config field 'demand_vph' needs 4 values (N, E, S, W), got {len(self.demand_vph)}")
+    @model_validator(mode="after")
+    def _intersection_rules(self) -> IntersectionConfig:
         _check_ratios("turn_ratios", self.turn_ratios)
-        bad = [a for a in self.ev_approaches if a not in APPROACHES]
-        if bad or not self.ev_approaches:
-            raise ConfigError(
-                f"config field 'ev_approaches' = {self.ev_approaches!r}; allowed: non-empty subset of {APPROACHES}"
-            )
-        _check_choice("ev_turn", self.ev_turn, (*TURNS, "random"))
+        return self
 
 
-DEMAND_PROFILES = ("flat", "am_peak")
-WEATHER = ("clear", "rain", "snow")
-
-
-@dataclass(frozen=True)
 class NetworkConfig(TrafficConfig):
     """Fields of the multi-junction envs (corridor, grid): sensing, control, what-if options."""
 
-    lanes: int = 3  # lanes per road and direction; lane 0 is the median lane
-    spacing_m: tuple[float, ...] = (250.0,)  # junction spacing: one value for all links, or one per link [m]
-    exit_length_m: float = 100.0  # boundary exits [m]
-    # Control
-    action_mode: str = "operator"  # "operator": Discrete interventions; "raw": MultiDiscrete of everything
-    green_wave_junctions: int = 3  # junctions ahead of the ambulance a green wave covers
-    max_green_s: float = 45.0  # actuated default timing: longest green while demand persists
-    detection_zone_m: float = 40.0  # actuated default timing: demand = vehicles this close to the line
-    sensing: str = "default"  # sensing preset: see evcorridor.sensing.presets
-    # Overrides of the preset's numbers (-1: keep the preset's)
-    detector_noise_std_veh: float = -1.0  # lane count and queue noise [veh]
-    ev_detection_precision: float = -1.0
-    ev_detection_recall: float = -1.0
-    ev_detection_range_m: float = -1.0
-    ev_detection_latency_s: float = -1.0
-    # What-if options
-    reserved_lane: bool = False  # lane 0 of the arterial reserved for buses and emergency vehicles
-    parking_zone_m: float = 0.0  # parked cars in the arterial curb lane up to this far upstream of lines; 0: none
-    pedestrian_phases: bool = False  # walk intervals at green start; turning traffic yields to pedestrians
-    demand_profile: str = "flat"  # "flat" or "am_peak" (ramps up to 1.5x and back within the episode)
-    weather: str = "clear"  # "clear", "rain" or "snow" (lower speeds, longer headways; see docs)
-    emissions: bool = True  # fuel and CO2 of ordinary traffic (SUMO's HBEFA3 PC_G_EU4 model)
+    lanes: int = Field(3, ge=2, le=3, description="lanes per road and direction; lane 0 is the median lane")
+    spacing_m: tuple[Spacing, ...] = Field(
+        (250.0,), min_length=1, description="junction spacing: one value for all links, or one per link [m]"
+    )
+    exit_length_m: float = Field(100.0, ge=30.0, le=1000.0, description="boundary exits [m]")
+    action_mode: ActionMode = Field(
+        "operator", description="'operator': Discrete interventions; 'raw': MultiDiscrete of everything"
+    )
+    green_wave_junctions: int = Field(3, ge=1, le=8, description="junctions ahead of the ambulance a green wave covers")
+    max_green_s: float = Field(
+        45.0, ge=5.0, le=180.0, description="actuated timing: longest green while demand persists [s]"
+    )
+    detection_zone_m: float = Field(
+        40.0, ge=5.0, le=200.0, description="actuated timing: demand = vehicles this close to the line [m]"
+    )
+    sensing: SensingPreset = Field("default", description="sensing preset (evcorridor.sensing.presets)")
+    detector_noise_std_veh: float = Field(
+        -1.0, ge=-1.0, le=50.0, description="lane count and queue noise; -1: the preset's [veh]"
+    )
+    ev_detection_precision: float = Field(-1.0, ge=-1.0, le=1.0, description="-1: the preset's; else 0.1 .. 1")
+    ev_detection_recall: float = Field(-1.0, ge=-1.0, le=1.0, description="-1: the preset's; else 0 .. 1")
+    ev_detection_range_m: float = Field(-1.0, ge=-1.0, le=1e6, description="-1: the preset's [m]")
+    ev_detection_latency_s: float = Field(-1.0, ge=-1.0, le=60.0, description="-1: the preset's [s]")
+    reserved_lane: bool = Field(False, description="lane 0 of the arterial reserved for buses and emergency vehicles")
+    parking_zone_m: float = Field(
+        0.0, ge=0.0, le=150.0, description="parked cars in the arterial curb lane this far upstream; 0 or >= 40 [m]"
+    )
+    pedestrian_phases: bool = Field(
+        False, description="walk intervals at green start; turning traffic yields to pedestrians"
+    )
+    demand_profile: DemandProfile = Field(
+        "flat", description="'flat' or 'am_peak' (ramps up to 1.5x and back within the episode)"
+    )
+    weather: WeatherName = Field("clear", description="'clear', 'rain' or 'snow' (lower speeds, longer headways)")
+    emissions: bool = Field(True, description="fuel and CO2 of ordinary traffic (SUMO's HBEFA3 PC_G_EU4)")
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        **TrafficConfig.RANGES,
-        "lanes": (2, 3),
-        "spacing_m": (150.0, 400.0),
-        "exit_length_m": (30.0, 1000.0),
-        "green_wave_junctions": (1, 8),
-        "max_green_s": (5.0, 180.0),
-        "detection_zone_m": (5.0, 200.0),
-        "parking_zone_m": (0.0, 150.0),
-        "detector_noise_std_veh": (-1.0, 50.0),
-        "ev_detection_precision": (-1.0, 1.0),
-        "ev_detection_recall": (-1.0, 1.0),
-        "ev_detection_range_m": (-1.0, 1e6),
-        "ev_detection_latency_s": (-1.0, 60.0),
+    # -1 keeps the preset's value; otherwise the detector model's own lower bound applies
+    _OVERRIDE_MIN: ClassVar[dict[str, float]] = {
+        "detector_noise_std_veh": 0.0,
+        "ev_detection_precision": 0.1,
+        "ev_detection_recall": 0.0,
+        "ev_detection_range_m": 1.0,
+        "ev_detection_latency_s": 0.0,
     }
 
-    def __post_init__(self) -> None:
-        super().__post_init__()
-        _check_choice("action_mode", self.action_mode, ("operator", "raw"))
-        _check_choice("demand_profile", self.demand_profile, DEMAND_PROFILES)
-        _check_choice("weather", self.weather, WEATHER)
-        from evcorridor.sensing.presets import SENSING_PRESETS
-
-        _check_choice("sensing", self.sensing, tuple(SENSING_PRESETS))
-        if not isinstance(self.green_wave_junctions, int) or isinstance(self.green_wave_junctions, bool):
-            raise ConfigError(
-                f"config field 'green_wave_junctions' must be an integer, got {self.green_wave_junctions!r}"
-            )
+    @model_validator(mode="after")
+    def _network_rules(self) -> NetworkConfig:
         if self.max_green_s < self.min_green_s:
-            raise ConfigError(
-                f"config field 'max_green_s' = {self.max_green_s} must be >= min_green_s = {self.min_green_s}"
+            _fail(
+                f"config fields 'max_green_s' = {self.max_green_s} and 'min_green_s' = {self.min_green_s}: "
+                "max_green_s must be >= min_green_s; raise max_green_s or lower min_green_s"
             )
-        for name in (
-            "ev_detection_precision",
-            "ev_detection_recall",
-            "ev_detection_range_m",
-            "ev_detection_latency_s",
-            "detector_noise_std_veh",
-        ):
+        for name, lo in self._OVERRIDE_MIN.items():
             value = getattr(self, name)
-            if value != -1.0 and value < 0.0:
-                raise ConfigError(f"config field '{name}' = {value}; allowed: -1 (the preset's value) or >= 0")
-        if self.ev_detection_precision != -1.0 and self.ev_detection_precision < 0.1:
-            raise ConfigError(
-                f"config field 'ev_detection_precision' = {self.ev_detection_precision}; allowed: [0.1, 1]"
-            )
+            if value != -1.0 and value < lo:
+                _fail(f"config field '{name}' = {value}; allowed: -1 (the preset's value) or >= {lo}")
         if 0.0 < self.parking_zone_m < 40.0:
-            raise ConfigError(
-                f"config field 'parking_zone_m' = {self.parking_zone_m}: parking starts 25 m before the line; use 0 or >= 40"
+            _fail(
+                f"config field 'parking_zone_m' = {self.parking_zone_m}: parking starts 25 m before the line; "
+                "use 0 or >= 40"
             )
+        return self
 
 
-@dataclass(frozen=True)
 class CorridorConfig(NetworkConfig):
     """Configuration of ``EVCorridor/Corridor-v0``: an arterial W-E through ``junctions`` signals."""
 
-    junctions: int = 4
-    arterial_entry_length_m: float = 250.0  # boundary approaches of the arterial [m]
-    side_entry_length_m: float = 150.0  # boundary approaches of the side streets [m]
-    arterial_demand_vph: tuple[float, float] = (1000.0, 1000.0)  # W and E entries [veh/h]
-    side_demand_vph: tuple[float, ...] = (250.0,)  # each side-street entry, or one per entry (N, S per junction)
-    arterial_turn_ratios: tuple[float, float, float] = (0.1, 0.8, 0.1)
-    side_turn_ratios: tuple[float, float, float] = (0.2, 0.6, 0.2)
-    ev_origin: str = "W"  # arterial end the ambulance enters: "W" or "E"
-    ev_incident_segment: int = -1  # destination: -1 the far end; k: on link k (0 .. junctions-2) or past the last
-    ev_incident_offset_m: float = 100.0  # distance of the incident along that link [m]
+    junctions: int = Field(4, ge=2, le=8, description="signalized junctions along the arterial")
+    arterial_entry_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="arterial boundary approaches [m]")
+    side_entry_length_m: float = Field(150.0, ge=50.0, le=2000.0, description="side-street boundary approaches [m]")
+    arterial_demand_vph: tuple[Vph3000, Vph3000] = Field((1000.0, 1000.0), description="W and E entries [veh/h]")
+    side_demand_vph: tuple[Vph2000, ...] = Field(
+        (250.0,), min_length=1, description="each side-street entry, or one per entry (N, S per junction) [veh/h]"
+    )
+    arterial_turn_ratios: tuple[Ratio, Ratio, Ratio] = Field((0.1, 0.8, 0.1), description="left, through, right")
+    side_turn_ratios: tuple[Ratio, Ratio, Ratio] = Field((0.2, 0.6, 0.2), description="left, through, right")
+    ev_origin: Literal["W", "E"] = Field("W", description="arterial end the ambulance enters")
+    ev_incident_segment: int = Field(
+        -1, ge=-1, le=7, description="destination: -1 the far end; k: on link k (0 .. junctions - 2)"
+    )
+    ev_incident_offset_m: float = Field(100.0, ge=0.0, le=400.0, description="incident distance along that link [m]")
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        **NetworkConfig.RANGES,
-        "junctions": (2, 8),
-        "arterial_entry_length_m": (50.0, 2000.0),
-        "side_entry_length_m": (50.0, 2000.0),
-        "arterial_demand_vph": (0.0, 3000.0),
-        "side_demand_vph": (0.0, 2000.0),
-        "arterial_turn_ratios": (0.0, 1.0),
-        "side_turn_ratios": (0.0, 1.0),
-        "ev_incident_segment": (-1, 7),
-        "ev_incident_offset_m": (0.0, 400.0),
-    }
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
+    @model_validator(mode="after")
+    def _corridor_rules(self) -> CorridorConfig:
+        k = self.junctions
         _check_ratios("arterial_turn_ratios", self.arterial_turn_ratios)
         _check_ratios("side_turn_ratios", self.side_turn_ratios)
-        _check_choice("ev_origin", self.ev_origin, ("W", "E"))
-        if len(self.spacing_m) not in (1, self.junctions - 1):
-            raise ConfigError(
-                f"config field 'spacing_m' needs 1 or {self.junctions - 1} values, got {len(self.spacing_m)}"
+        _check_count("spacing_m", self.spacing_m, (1, k - 1), f"one, or one per link with junctions = {k}")
+        _check_count("side_demand_vph", self.side_demand_vph, (1, 2 * k), f"one, or N and S per junction for {k}")
+        if self.ev_incident_segment > k - 2:
+            _fail(
+                f"config fields 'ev_incident_segment' = {self.ev_incident_segment} and 'junctions' = {k}: "
+                f"allowed segments are -1 .. {k - 2}; lower ev_incident_segment or add junctions"
             )
-        if len(self.side_demand_vph) not in (1, 2 * self.junctions):
-            raise ConfigError(
-                f"config field 'side_demand_vph' needs 1 or {2 * self.junctions} values, got {len(self.side_demand_vph)}"
-            )
-        if len(self.arterial_demand_vph) != 2:
-            raise ConfigError("config field 'arterial_demand_vph' needs 2 values (W, E)")
-        if self.ev_incident_segment > self.junctions - 2:
-            raise ConfigError(
-                f"config field 'ev_incident_segment' = {self.ev_incident_segment}; allowed: -1 .. {self.junctions - 2}"
-            )
+        return self
 
 
-@dataclass(frozen=True)
 class GridConfig(NetworkConfig):
     """Configuration of ``EVCorridor/Grid-v0``: ``rows`` x ``cols`` signalized junctions."""
 
-    rows: int = 3
-    cols: int = 3
-    spacing_m: tuple[float, ...] = (200.0,)  # one value: every link; else cols-1 values then rows-1 values [m]
-    entry_length_m: float = 150.0  # boundary approaches [m]
-    demand_vph: tuple[float, ...] = (300.0,)  # each boundary entry, or one value per entry
-    turn_ratios: tuple[float, float, float] = (0.15, 0.7, 0.15)
-    ev_origin: tuple[int, str] = (0, "W")  # junction and boundary arm the ambulance enters at
-    ev_destination: tuple[int, str] = (-1, "E")  # junction (-1: the last) and boundary arm it leaves by
+    rows: int = Field(3, ge=1, le=5, description="junction rows")
+    cols: int = Field(3, ge=2, le=5, description="junction columns")
+    spacing_m: tuple[Spacing, ...] = Field(
+        (200.0,), min_length=1, description="one value: every link; else cols-1 values then rows-1 values [m]"
+    )
+    entry_length_m: float = Field(150.0, ge=50.0, le=2000.0, description="boundary approaches [m]")
+    demand_vph: tuple[Vph2000, ...] = Field(
+        (300.0,), min_length=1, description="each boundary entry, or one value per entry [veh/h]"
+    )
+    turn_ratios: tuple[Ratio, Ratio, Ratio] = Field((0.15, 0.7, 0.15), description="left, through, right")
+    ev_origin: tuple[GridJunction, Approach] = Field(
+        (0, "W"), description="junction (row-major; -1: the last) and boundary arm the ambulance enters at"
+    )
+    ev_destination: tuple[GridJunction, Approach] = Field(
+        (-1, "E"), description="junction (-1: the last) and boundary arm it leaves by"
+    )
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        **NetworkConfig.RANGES,
-        "rows": (1, 5),
-        "cols": (2, 5),
-        "entry_length_m": (50.0, 2000.0),
-        "demand_vph": (0.0, 2000.0),
-        "turn_ratios": (0.0, 1.0),
-    }
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
+    @model_validator(mode="after")
+    def _grid_rules(self) -> GridConfig:
+        rows, cols = self.rows, self.cols
         _check_ratios("turn_ratios", self.turn_ratios)
-        n_links = (self.cols - 1) + (self.rows - 1)
-        if len(self.spacing_m) not in (1, n_links):
-            raise ConfigError(f"config field 'spacing_m' needs 1 or {n_links} values, got {len(self.spacing_m)}")
+        n_links = (cols - 1) + (rows - 1)
+        _check_count("spacing_m", self.spacing_m, (1, n_links), f"one, or cols-1 then rows-1 for {rows} x {cols}")
+        n_entries = 2 * (rows + cols)
+        _check_count(
+            "demand_vph", self.demand_vph, (1, n_entries), f"one, or one per boundary entry of {rows} x {cols}"
+        )
         for name in ("ev_origin", "ev_destination"):
-            value = getattr(self, name)
-            if len(value) != 2 or not isinstance(value[0], int) or value[1] not in APPROACHES:
-                raise ConfigError(f"config field '{name}' = {value!r}; expected (junction, arm), arm in {APPROACHES}")
+            self.boundary_arm(name)
+        return self
+
+    def boundary_arm(self, name: str) -> tuple[int, int]:
+        """Return (junction, arm index) of field ``name`` (``ev_origin`` / ``ev_destination``), -1 resolved."""
+        spec = getattr(self, name)
+        n = self.rows * self.cols
+        j, arm = spec[0] + n if spec[0] < 0 else spec[0], APPROACHES.index(spec[1])
+        if not 0 <= j < n:
+            _fail(
+                f"config field '{name}' = {spec!r}: junction {spec[0]} is outside the {self.rows} x {self.cols} grid "
+                f"(fields 'rows', 'cols'); allowed: {-n} .. {n - 1}"
+            )
+        r, c = divmod(j, self.cols)
+        boundary = {"N": r == 0, "S": r == self.rows - 1, "W": c == 0, "E": c == self.cols - 1}
+        if not boundary[spec[1]]:
+            arms = [a for a in APPROACHES if boundary[a]]
+            where = f"its boundary arms are {', '.join(arms)}" if arms else "it is not on the boundary"
+            _fail(
+                f"config field '{name}' = {spec!r} is not a boundary arm of the {self.rows} x {self.cols} grid "
+                f"(fields 'rows', 'cols'): junction {j} is at row {r}, col {c}; {where}"
+            )
+        return j, arm
+
+
+def json_schema(env: str | type) -> dict[str, Any]:
+    """Return the JSON Schema (draft 2020-12) of an env's config; ``env`` is an env id, env class or config class."""
+    if isinstance(env, str):
+        from evcorridor.envs.registration import env_class  # lazy: the envs import this module
+
+        env = env_class(env)
+    config_class = getattr(env, "config_class", env)
+    if not (isinstance(config_class, type) and issubclass(config_class, ConfigBase)):
+        raise ConfigError(f"expected an env id, an env class or a config class, got {_show(env)}")
+    return {"$schema": "https://json-schema.org/draft/2020-12/schema", **config_class.model_json_schema()}
+
+
+__all__ = [
+    "APPROACHES",
+    "DEMAND_PROFILES",
+    "SENSING_PRESET_NAMES",
+    "TURNS",
+    "WEATHER",
+    "ConfigBase",
+    "ConfigError",
+    "CorridorConfig",
+    "GridConfig",
+    "IntersectionConfig",
+    "NetworkConfig",
+    "RewardWeights",
+    "TrafficConfig",
+    "default_entry_window",
+    "json_schema",
+]

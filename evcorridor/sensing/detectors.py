@@ -24,29 +24,25 @@ same noise realisation for different noise levels (common random numbers).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import ClassVar
 
 import numpy as np
 from numba import njit
+from pydantic import Field
 
 from evcorridor.scenario.config import ConfigBase
 
 
-@dataclass(frozen=True)
 class DetectorConfig(ConfigBase):
     """Noise model of the per-lane detectors (units in the field names)."""
 
-    count_noise_std_veh: float = 0.5  # Gaussian std on vehicles per lane [veh]
-    queue_noise_std_veh: float = 0.5  # Gaussian std on halted vehicles per lane [veh]
-    occupancy_noise_std: float = 0.02  # Gaussian std on occupancy [fraction of time]
-    dropout_prob: float = 0.01  # per lane and step: report the previous reading instead
-
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        "count_noise_std_veh": (0.0, 50.0),
-        "queue_noise_std_veh": (0.0, 50.0),
-        "occupancy_noise_std": (0.0, 1.0),
-        "dropout_prob": (0.0, 1.0),
-    }
+    count_noise_std_veh: float = Field(0.5, ge=0.0, le=50.0, description="Gaussian std on vehicles per lane [veh]")
+    queue_noise_std_veh: float = Field(
+        0.5, ge=0.0, le=50.0, description="Gaussian std on halted vehicles per lane [veh]"
+    )
+    occupancy_noise_std: float = Field(0.02, ge=0.0, le=1.0, description="Gaussian std on occupancy [fraction of time]")
+    dropout_prob: float = Field(
+        0.01, ge=0.0, le=1.0, description="per lane and step: report the previous reading instead"
+    )
 
 
 @dataclass(frozen=True)

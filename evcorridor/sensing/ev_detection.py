@@ -42,44 +42,45 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import ClassVar
+from typing import Annotated
 
 import numpy as np
+from pydantic import Field, model_validator
 
-from evcorridor.scenario.config import ConfigBase, ConfigError
+from evcorridor.errors import ConfigError
+from evcorridor.scenario.config import ConfigBase
 
 FALSE_ALARM_MAX_START_M = 400.0  # cap on a false alarm's first distance: a plausible approach length [m]
 FALSE_ALARM_SPEED_MPS = (5.0, 15.0)  # speed range of a false alarm's apparent approach [m/s]
 
 
-@dataclass(frozen=True)
+FalseAlarmDuration = Annotated[float, Field(ge=1.0, le=600.0)]
+
+
 class EVDetectionConfig(ConfigBase):
     """Ambulance detector model (units in the field names)."""
 
-    range_m: float = 300.0  # detection range upstream of the stop line [m]
-    latency_s: float = 1.0  # from entering range to the first report [s], rounded up to steps
-    precision: float = 0.98  # expected true detected events / all reported events
-    recall: float = 0.98  # probability that an approach event is detected
-    distance_noise_std_m: float = 5.0  # Gaussian std on the reported distance [m]
-    false_alarm_duration_s: tuple[float, float] = (3.0, 10.0)  # uniform range of a false event's length [s]
-    false_alarm_delay_max_s: float = 30.0  # false event starts up to this long after its trigger [s]
+    range_m: float = Field(300.0, ge=1.0, le=1e7, description="detection range upstream of the stop line [m]")
+    latency_s: float = Field(
+        1.0, ge=0.0, le=60.0, description="from entering range to the first report, rounded up to steps [s]"
+    )
+    # Below 0.1 there would be more than 9 false events per true one.
+    precision: float = Field(0.98, ge=0.1, le=1.0, description="expected true detected events / all reported events")
+    recall: float = Field(0.98, ge=0.0, le=1.0, description="probability that an approach event is detected")
+    distance_noise_std_m: float = Field(5.0, ge=0.0, le=1000.0, description="Gaussian std on the reported distance [m]")
+    false_alarm_duration_s: tuple[FalseAlarmDuration, FalseAlarmDuration] = Field(
+        (3.0, 10.0), description="uniform (min, max) length of a false event [s]"
+    )
+    false_alarm_delay_max_s: float = Field(
+        30.0, ge=0.0, le=3600.0, description="false event starts up to this long after its trigger [s]"
+    )
 
-    RANGES: ClassVar[dict[str, tuple[float, float]]] = {
-        "range_m": (1.0, 1e7),
-        "latency_s": (0.0, 60.0),
-        # Below 0.1 there would be more than 9 false events per true one.
-        "precision": (0.1, 1.0),
-        "recall": (0.0, 1.0),
-        "distance_noise_std_m": (0.0, 1000.0),
-        "false_alarm_duration_s": (1.0, 600.0),
-        "false_alarm_delay_max_s": (0.0, 3600.0),
-    }
-
-    def __post_init__(self) -> None:
-        super().__post_init__()
+    @model_validator(mode="after")
+    def _ordered_duration(self) -> EVDetectionConfig:
         d = self.false_alarm_duration_s
-        if len(d) != 2 or d[0] > d[1]:
+        if d[0] > d[1]:
             raise ConfigError(f"config field 'false_alarm_duration_s' must be (min, max) with min <= max, got {d!r}")
+        return self
 
 
 @dataclass(frozen=True)

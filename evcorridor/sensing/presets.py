@@ -6,7 +6,7 @@ of magnitude for each technology; they are not calibrated against a field study.
 
 from __future__ import annotations
 
-from evcorridor.scenario.config import ConfigError
+from evcorridor.errors import ConfigError
 from evcorridor.sensing.detectors import DetectorConfig
 from evcorridor.sensing.ev_detection import EVDetectionConfig
 

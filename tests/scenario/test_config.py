@@ -27,7 +27,7 @@ def test_unknown_nested_key() -> None:
 @pytest.mark.parametrize(
     ("key", "value", "needle"),
     [
-        ("demand_vph", (-5.0, 0.0, 0.0, 0.0), "'demand_vph' = -5.0 is out of range; allowed: [0.0, 3000.0]"),
+        ("demand_vph", (-5.0, 0.0, 0.0, 0.0), "'demand_vph[0]' = -5.0 is out of range; allowed: [0.0, 3000.0]"),
         ("lanes", 0, "'lanes' = 0 is out of range; allowed: [2, 4]"),
         ("lanes", 2.5, "'lanes' must be an integer"),
         ("approach_length_m", 10.0, "'approach_length_m' = 10.0 is out of range"),
@@ -50,7 +50,7 @@ def test_phase_with_conflicting_movements_is_rejected() -> None:
 
 
 def test_unknown_movement_in_phase() -> None:
-    with pytest.raises(ConfigError, match="unknown movement 'NX'"):
+    with pytest.raises(ConfigError, match=r"'phases\[0\]\[0\]' = 'NX'; allowed: 'NL', 'NT'"):
         IntersectionConfig.from_dict({"phases": [["NX"]]})
 
 
