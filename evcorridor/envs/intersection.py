@@ -108,10 +108,8 @@ class IntersectionEnv(TrafficEnv):
         self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
 
     # ----------------------------------------------------------------- episode
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+    def _new_episode(self) -> tuple[np.ndarray, dict]:
         """Return the first observation and info of a new episode (warm-up done)."""
-        gym.Env.reset(self, seed=seed)
-        self._apply_reset_options(options)
         cfg = self.scenario
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
@@ -162,10 +160,8 @@ class IntersectionEnv(TrafficEnv):
             self.layout.ev_speed_mps,
         )
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+    def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
-        if self.done:
-            raise RuntimeError("step() called after the episode ended; call reset()")
         a = check_discrete_action(action, self.action_space.n)
         core = self.core
         phase, em = a % self.n_phases, a // self.n_phases

@@ -89,9 +89,10 @@ class SignalsParallelEnv(ParallelEnv):
     dict for every agent).
 
     ## Reset options
-    ``options={"config": {...}}`` reconfigures the wrapped env (``action_mode`` stays
-    ``"raw"``); the agents and spaces follow the new network. Other option keys are
-    ignored with a warning (PettingZoo's API test passes arbitrary options).
+    ``options={"config": {...}}`` changes the wrapped env's config for that episode only
+    (``action_mode`` stays ``"raw"``); a change that would alter the agents' spaces (more
+    junctions, lanes or phases) raises ``ConfigError``: make a new env for that. Other
+    option keys are ignored with a warning (PettingZoo's API test passes arbitrary options).
     """
 
     metadata = {
@@ -197,8 +198,6 @@ class SignalsParallelEnv(ParallelEnv):
                 _check_action_mode(cfg)
                 env_options = {"config": {**cfg, "action_mode": "raw"}}
         obs, _info = self.env.reset(seed=seed, options=env_options)
-        if env_options is not None:
-            self._setup()
         self.agents = list(self.possible_agents)
         self._global_obs = obs
         zero = {"ev_delay": 0.0, "others_delay": 0.0, "queue": 0.0, "switch": 0.0}

@@ -194,10 +194,8 @@ class NetworkEnv(TrafficEnv):
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
 
     # ------------------------------------------------------------ episode
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+    def _new_episode(self) -> tuple[np.ndarray, dict]:
         """Return the first observation and info of a new episode (warm-up done)."""
-        gym.Env.reset(self, seed=seed)
-        self._apply_reset_options(options)
         cfg, g, core = self.scenario, self.network.graph, self.core
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
@@ -449,10 +447,8 @@ class NetworkEnv(TrafficEnv):
             uniforms,
         )
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+    def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
-        if self.done:
-            raise RuntimeError("step() called after the episode ended; call reset()")
         core = self.core
         if self.scenario.action_mode == "raw":
             self._apply_raw(check_multidiscrete_action(action, self._raw_nvec, self._raw_names))

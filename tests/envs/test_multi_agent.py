@@ -13,6 +13,7 @@ with warnings.catch_warnings():  # pettingzoo.test imports its own deprecated en
     from pettingzoo.test import parallel_api_test
 
 from evcorridor.envs.multi_agent import CorridorParallelEnv, GridParallelEnv  # noqa: E402
+from evcorridor.scenario.config import ConfigError  # noqa: E402
 from evcorridor.sim import kernel as K  # noqa: E402
 
 SHORT = {"horizon_s": 40, "warmup_s": 20, "ev_entry_time_s": (0.0, 10.0)}
@@ -235,13 +236,16 @@ def test_step_after_end_raises() -> None:
         env.step({})
 
 
-def test_reset_config_option_rebuilds_agents() -> None:
+def test_reset_config_option_is_for_one_episode_and_keeps_the_spaces() -> None:
     env = _corridor()
-    obs, _ = env.reset(seed=0, options={"config": {"junctions": 3}})
-    assert env.possible_agents == ["junction_0", "junction_1", "junction_2"]
-    assert set(obs) == set(env.agents) == set(env.possible_agents)
+    env.reset(seed=0, options={"config": {"side_demand_vph": [0.0]}})
+    assert env.network_env.scenario.side_demand_vph == (0.0,)
     assert env.network_env.scenario.action_mode == "raw"
-    assert env.state().shape == env.state_space.shape
+    env.reset(seed=0)
+    assert env.network_env.scenario.side_demand_vph == (250.0,)
+    with pytest.raises(ConfigError, match="'junctions'"):
+        env.reset(seed=0, options={"config": {"junctions": 3}})
+    assert env.possible_agents == [f"junction_{j}" for j in range(4)]
     with pytest.raises(ValueError, match="action_mode"):
         env.reset(options={"config": {"action_mode": "operator"}})
 
