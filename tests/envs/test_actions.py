@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-import evcorridor  # noqa: F401
+import evcorridor
 
 ENV = "EVCorridor/Intersection-v0"
 
@@ -53,3 +53,54 @@ def test_emergency_lane_action_opens_the_lane(env) -> None:
     env.step(0)
     assert env.decode(env._obs).emergency_lane == -1
     assert not env.core.em_lane.any()
+
+
+# ---------------------------------------------------------------- every action type x every env
+MATRIX_CONFIG = {"horizon_s": 60, "warmup_s": 5, "ev_entry_time_s": (0.0, 5.0)}
+RAW_ENVS = [e for e in evcorridor.ENV_IDS if e != ENV]  # the network envs also have a MultiDiscrete mode
+
+
+def _discrete_cases(n: int) -> tuple[list, list]:
+    ints = [np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64]
+    valid = [0, n - 1, *(t(1) for t in ints), np.array(1), np.array([1]), np.array([2], dtype=np.int32)]
+    valid += [np.array(1, dtype=np.uint16)]
+    invalid = [1.0, np.float32(1.0), np.float64(2.0), True, False, np.bool_(True), "1", b"1", None, 1 + 0j, {}]
+    invalid += [-1, n, 10**30, np.int64(-1), np.uint64(n), [1], (1,), [[1]], np.array([[1]]), np.array([[[1]]])]
+    invalid += [np.array([1, 2]), np.array([]), np.array([1.0]), np.array(1.0), np.array([True]), np.array(["1"])]
+    return valid, invalid
+
+
+def _multidiscrete_cases(nvec: np.ndarray) -> tuple[list, list]:
+    n = nvec.shape[0]
+    zeros = np.zeros(n, dtype=np.int64)
+    valid = [zeros, zeros.tolist(), tuple(zeros.tolist()), zeros.astype(np.int32), zeros.astype(np.uint8), nvec - 1]
+    too_big, negative = zeros.copy(), zeros.copy()
+    too_big[-1], negative[0] = nvec[-1], -1
+    invalid = [zeros[:-1], np.zeros(n + 1, dtype=np.int64), zeros.reshape(1, n), zeros.astype(np.float64)]
+    invalid += [zeros.astype(bool), ["0"] * n, None, 0, np.int64(0), too_big, negative, [[0], [0, 0]]]
+    invalid += [[0.0] * n, [True] * n, "0" * n]
+    return valid, invalid
+
+
+def _check_matrix(env, valid: list, invalid: list, space: str) -> None:
+    env.reset(seed=0)
+    for action in invalid:
+        with pytest.raises(ValueError, match=r"invalid action") as err:
+            env.step(action)
+        assert space in str(err.value), (action, str(err.value))
+    for action in valid:
+        env.step(action)
+
+
+@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+def test_every_action_type_discrete(env_id: str) -> None:
+    env = gym.make(env_id, config=MATRIX_CONFIG).unwrapped
+    n = int(env.action_space.n)
+    _check_matrix(env, *_discrete_cases(n), f"Discrete({n})")
+
+
+@pytest.mark.parametrize("env_id", RAW_ENVS)
+def test_every_action_type_multidiscrete(env_id: str) -> None:
+    env = gym.make(env_id, config={**MATRIX_CONFIG, "action_mode": "raw"}).unwrapped
+    nvec = env.action_space.nvec
+    _check_matrix(env, *_multidiscrete_cases(nvec), "MultiDiscrete(")
