@@ -294,8 +294,12 @@ def _config_error(model: type[ConfigBase], exc: ValidationError, data: Mapping[s
     """Return one ConfigError describing every problem pydantic found."""
     messages: list[str] = []
     unknown: dict[tuple, list[str]] = {}
-    for err in exc.errors():
+    errors = exc.errors()
+    bad_elements = {tuple(e["loc"][:-1]) for e in errors if e["loc"] and isinstance(e["loc"][-1], int)}
+    for err in errors:
         loc = tuple(err["loc"])
+        if err["type"] in _LENGTH_ERRORS and loc in bad_elements:
+            continue  # pydantic counts only the valid elements: the element's own error says it all
         if err["type"] == "extra_forbidden":
             unknown.setdefault(loc[:-1], []).append(str(loc[-1]))
             continue
@@ -527,7 +531,7 @@ class CorridorConfig(NetworkConfig):
     side_turn_ratios: tuple[Ratio, Ratio, Ratio] = Field((0.2, 0.6, 0.2), description="left, through, right")
     ev_origin: Literal["W", "E"] = Field("W", description="arterial end the ambulance enters")
     ev_incident_segment: int = Field(
-        -1, ge=-1, le=7, description="destination: -1 the far end; k: on link k (0 .. junctions - 2)"
+        -1, ge=-1, le=6, description="destination: -1 the far end; k: on link k (0 .. junctions - 2)"
     )
     ev_incident_offset_m: float = Field(100.0, ge=0.0, le=400.0, description="incident distance along that link [m]")
 
