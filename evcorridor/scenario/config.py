@@ -580,8 +580,13 @@ class GridConfig(NetworkConfig):
         _check_count(
             "demand_vph", self.demand_vph, (1, n_entries), f"one, or one per boundary entry of {rows} x {cols}"
         )
-        for name in ("ev_origin", "ev_destination"):
-            self.boundary_arm(name)
+        (j0, a0), (j1, a1) = self.boundary_arm("ev_origin"), self.boundary_arm("ev_destination")
+        if not _reachable(rows, cols, j0, a0, j1, a1):
+            _fail(
+                f"config fields 'ev_origin' = {self.ev_origin!r} and 'ev_destination' = {self.ev_destination!r}: "
+                f"the ambulance cannot reach that exit on a {rows} x {cols} grid (no U-turns; a single row has no "
+                "block to go around); choose another ev_destination or add rows"
+            )
         return self
 
     def boundary_arm(self, name: str) -> tuple[int, int]:
@@ -604,6 +609,30 @@ class GridConfig(NetworkConfig):
                 f"(fields 'rows', 'cols'): junction {j} is at row {r}, col {c}; {where}"
             )
         return j, arm
+
+
+def _reachable(rows: int, cols: int, j0: int, arm0: int, j1: int, arm1: int) -> bool:
+    """Return whether a vehicle entering junction ``j0`` by boundary arm ``arm0`` can leave ``j1`` by ``arm1``.
+
+    Breadth-first over (junction, heading) with left, through and right turns (no U-turns).
+    """
+    steps = {0: (-1, 0), 1: (0, 1), 2: (1, 0), 3: (0, -1)}  # arm / heading index -> (row, col) step
+    start = (j0, (arm0 + 2) % 4)  # entering by the W arm means heading E
+    seen, todo = {start}, [start]
+    while todo:
+        j, heading = todo.pop()
+        for out in (heading, (heading + 3) % 4, (heading + 1) % 4):  # through, left, right
+            r, c = divmod(j, cols)
+            dr, dc = steps[out]
+            if not (0 <= r + dr < rows and 0 <= c + dc < cols):
+                if (j, out) == (j1, arm1):
+                    return True
+                continue
+            state = ((r + dr) * cols + c + dc, out)
+            if state not in seen:
+                seen.add(state)
+                todo.append(state)
+    return False
 
 
 def json_schema(env: str | type) -> dict[str, Any]:

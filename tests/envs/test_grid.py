@@ -9,13 +9,17 @@ short at free flow.
 
 from __future__ import annotations
 
+import itertools
+
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import evcorridor  # noqa: F401  (registers the env ids)
 from evcorridor.network.lane_graph import KIND_APPROACH
+from evcorridor.scenario.config import APPROACHES, ConfigError, GridConfig
 from evcorridor.sim import kernel as K
+from evcorridor.sim.routing import cost_to_go
 
 ENV_ID = "EVCorridor/Grid-v0"
 ENTRY = 0 * 4 + 3  # junction 0, arm W: where the ambulance enters
@@ -251,3 +255,21 @@ def test_random_actions_are_safe(mode, seed):
     m = info["metrics"]
     assert m["collisions"] == 0 and m["red_violations"] == 0
     assert m["vehicles_served"] > 100 and m["throughput_vph"] > 0
+
+
+@pytest.mark.parametrize(("rows", "cols"), [(1, 3), (2, 2)])
+def test_config_reachability_agrees_with_routing(rows: int, cols: int) -> None:
+    # GridConfig refuses an ambulance trip the network cannot route; check it against the env's own cost-to-go
+    env = gym.make("EVCorridor/Grid-v0", config={"rows": rows, "cols": cols}).unwrapped
+    g = env.network.graph
+    arms = [(j, a) for j in range(rows * cols) for a in range(4) if env.network.neighbour(j, a) < 0]
+    for (j0, a0), (j1, a1) in itertools.product(arms, arms):
+        entry = g.entry_approach[int(np.flatnonzero(g.entry_approach == j0 * 4 + a0)[0])]
+        exit_ = int(np.flatnonzero((g.exit_junction_arm[:, 0] == j1) & (g.exit_junction_arm[:, 1] == a1))[0])
+        routable = bool(np.isfinite(cost_to_go(g, exit_)[entry]))
+        trip = {"ev_origin": (j0, APPROACHES[a0]), "ev_destination": (j1, APPROACHES[a1])}
+        if routable:
+            GridConfig.from_dict({"rows": rows, "cols": cols, **trip})
+        else:
+            with pytest.raises(ConfigError, match="cannot reach that exit"):
+                GridConfig.from_dict({"rows": rows, "cols": cols, **trip})

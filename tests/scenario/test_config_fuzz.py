@@ -207,6 +207,8 @@ def _cross_field_cases() -> Iterator[Case]:
     yield Case(g, "demand_vph", (1.0, 2.0), False)
     yield Case(g, "spacing_m", (200.0, 200.0, 200.0), False)
     yield Case(g, "ev_destination", (0, "S"), False, {"rows": 2}, names=("ev_destination", "rows"))
+    trip = ("ev_origin", "ev_destination")
+    yield Case(g, "ev_destination", (0, "W"), False, {"rows": 1, "cols": 2}, names=trip)  # would need a U-turn
     for env_id, name in ((i, "turn_ratios"), (c, "side_turn_ratios"), (g, "turn_ratios")):
         yield Case(env_id, name, (0.5, 0.5, 0.5), False)
     yield Case(c, "parking_zone_m", 20.0, False)
