@@ -23,6 +23,13 @@ Input rules:
 
 Some defaults follow other fields: the ambulance entry window ``ev_entry_time_s`` is
 (0.1, 0.3) x ``horizon_s`` unless given, so a short horizon works without setting it.
+Rules between fields (``max_green_s >= min_green_s``, value counts that depend on the
+network size, a grid trip the ambulance can drive) are checked when the config is built,
+and their messages name every field involved.
+
+``json_schema(env_id)`` returns the JSON Schema of an env's config (defaults, bounds,
+units in the descriptions). ``reset(options={"config": {...}})`` changes the config of
+one episode only and may not change the observation or action space.
 """
 
 from __future__ import annotations
