@@ -14,6 +14,7 @@ import evcorridor
 from evcorridor.envs.registration import env_class
 from evcorridor.scenario.config import (
     SENSING_PRESET_NAMES,
+    WEATHER,
     ConfigError,
     CorridorConfig,
     GridConfig,
@@ -21,6 +22,8 @@ from evcorridor.scenario.config import (
     json_schema,
 )
 from evcorridor.sensing.presets import SENSING_PRESETS
+from evcorridor.sim.params import PRESETS
+from evcorridor.sim.weather import WEATHER_PRESETS
 
 ENV = "EVCorridor/Intersection-v0"
 
@@ -110,8 +113,10 @@ def test_json_schema_of_unknown_env() -> None:
         json_schema("EVCorridor/Nope-v0")
 
 
-def test_sensing_preset_names_match_the_presets() -> None:
+def test_config_choices_match_their_tables() -> None:
     assert tuple(SENSING_PRESETS) == SENSING_PRESET_NAMES
+    assert tuple(WEATHER_PRESETS) == WEATHER
+    assert set(PRESETS) == set(json_schema(IntersectionConfig)["properties"]["idm_preset"]["enum"])
 
 
 def test_frequency_is_a_whole_number_of_substeps() -> None:

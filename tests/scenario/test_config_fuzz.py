@@ -5,12 +5,13 @@ scalar for a tuple, wrong lengths, strings for bools, cross-field conflicts) mus
 a ConfigError naming the field. Valid values (boundaries, ints for floats, numpy scalars
 and arrays) must be accepted, be stored as plain Python data equal to the Python value,
 and build the env. The default run builds envs from valid values packed several fields
-to a config; the slow run builds one env per valid value.
+to a config; ``EVCORRIDOR_FULL_FUZZ=1`` adds the slow run, one env per valid value.
 """
 
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -324,15 +325,35 @@ def test_valid_values_build_the_env(env_id: str) -> None:
         gym.make(env_id, config=cfg).close()
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("case", VALID, ids=lambda c: c.id)
-def test_each_valid_value_builds_the_env(case: Case) -> None:
-    gym.make(case.env_id, config=case.config()).close()
+def test_bad_values_are_refused_by_make() -> None:
+    # the env applies its config through the same validation; one bad value per field suffices here
+    first = {(c.env_id, c.path): c for c in reversed(BAD)}
+    for case in first.values():
+        with pytest.raises(ConfigError) as err:
+            gym.make(case.env_id, config=case.config())
+        assert all(name in str(err.value) for name in case.names or (case.path,)), case.id
+
+
+FULL = os.environ.get("EVCORRIDOR_FULL_FUZZ") == "1"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("case", BAD, ids=lambda c: c.id)
-def test_each_bad_value_is_refused_by_make(case: Case) -> None:
-    with pytest.raises(ConfigError) as err:
-        gym.make(case.env_id, config=case.config())
-    assert all(name in str(err.value) for name in case.names or (case.path,))
+@pytest.mark.skipif(not FULL, reason="set EVCORRIDOR_FULL_FUZZ=1 to build one env per valid value (minutes)")
+@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+def test_each_valid_value_builds_the_env(env_id: str) -> None:
+    failures = []
+    for case in (c for c in VALID if c.env_id == env_id):
+        try:
+            gym.make(case.env_id, config=case.config()).close()
+        except Exception as err:  # noqa: BLE001 - collected and reported together
+            failures.append((case.id, f"{type(err).__name__}: {err}"))
+    assert not failures, failures[:20]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(not FULL, reason="set EVCORRIDOR_FULL_FUZZ=1 to pass every bad value through gym.make")
+def test_each_bad_value_is_refused_by_make() -> None:
+    for case in BAD:
+        with pytest.raises(ConfigError) as err:
+            gym.make(case.env_id, config=case.config())
+        assert all(name in str(err.value) for name in case.names or (case.path,)), case.id
