@@ -38,7 +38,7 @@ import difflib
 import functools
 from collections.abc import Mapping
 from dataclasses import FrozenInstanceError
-from typing import Annotated, Any, ClassVar, Literal, TypeVar, get_args
+from typing import Annotated, Any, ClassVar, Literal, NoReturn, TypeVar, get_args
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -318,7 +318,7 @@ def _config_error(model: type[ConfigBase], exc: ValidationError, data: Mapping[s
     return ConfigError("; ".join(messages))
 
 
-def _fail(message: str) -> None:
+def _fail(message: str) -> NoReturn:
     """Raise a cross-field error from a validator (pydantic keeps it as the cause)."""
     raise ConfigError(message)
 
