@@ -6,7 +6,6 @@ and where the ambulance goes; everything else is here.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -137,8 +136,8 @@ class NetworkEnv(TrafficEnv):
             self._reserved[self._arterial_approaches()] = True
         det_cfg, ev_cfg = SENSING_PRESETS[cfg.sensing]
         if cfg.detector_noise_std_veh >= 0:
-            det_cfg = dataclasses.replace(
-                det_cfg, count_noise_std_veh=cfg.detector_noise_std_veh, queue_noise_std_veh=cfg.detector_noise_std_veh
+            det_cfg = det_cfg.replace(
+                count_noise_std_veh=cfg.detector_noise_std_veh, queue_noise_std_veh=cfg.detector_noise_std_veh
             )
         ev_over = {
             k: v
@@ -195,10 +194,8 @@ class NetworkEnv(TrafficEnv):
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
 
     # ------------------------------------------------------------ episode
-    def reset(self, *, seed: int | None = None, options: dict | None = None) -> tuple[np.ndarray, dict]:
+    def _new_episode(self) -> tuple[np.ndarray, dict]:
         """Return the first observation and info of a new episode (warm-up done)."""
-        gym.Env.reset(self, seed=seed)
-        self._apply_reset_options(options)
         cfg, g, core = self.scenario, self.network.graph, self.core
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
@@ -450,10 +447,8 @@ class NetworkEnv(TrafficEnv):
             uniforms,
         )
 
-    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+    def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
-        if self.done:
-            raise RuntimeError("step() called after the episode ended; call reset()")
         core = self.core
         if self.scenario.action_mode == "raw":
             self._apply_raw(check_multidiscrete_action(action, self._raw_nvec, self._raw_names))

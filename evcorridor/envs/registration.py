@@ -25,6 +25,9 @@ def register_envs() -> None:
 
 
 def env_class(env_id: str) -> type:
-    """Return the class registered for ``env_id`` (imports its module; builds no env)."""
+    """Return the env class registered as ``env_id``; raises ValueError naming the valid ids."""
+    register_envs()
+    if env_id not in gym.registry:
+        raise ValueError(f"unknown env id {env_id!r}; evcorridor ids: {', '.join(ENV_IDS)}")
     entry_point = gym.spec(env_id).entry_point
     return load_env_creator(entry_point) if isinstance(entry_point, str) else entry_point
