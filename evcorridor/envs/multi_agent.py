@@ -262,9 +262,7 @@ class SignalsParallelEnv(ParallelEnv):
             raw[j] = a % p
             raw[self._em_slots[j]] = a // p
         if self._routable:
-            env = self.network_env
-            idx = env._ev_route_index()
-            raw[-2] = env._plan[idx][1] if idx < len(env._plan) else 1
+            raw[-2] = self.network_env.ev_planned_turn()  # the plan stands: no agent reroutes
             raw[-1] = 0
         return raw
 

@@ -365,8 +365,7 @@ class NetworkEnv(TrafficEnv):
         self._set_em(em)
         if self._routable:
             turn, reroute = int(action[-2]), int(action[-1])
-            idx = self._ev_route_index()
-            if idx < len(self._plan) and self._plan[idx][1] != turn:
+            if turn != self.ev_planned_turn():
                 self._reroute_ev(turn)
             if reroute:
                 self._reroute_traffic()
@@ -383,7 +382,7 @@ class NetworkEnv(TrafficEnv):
             return
         g = self.network.graph
         core = self.core
-        idx = self._ev_route_index()
+        here, idx = self._ev_route_index(), self._ev_decision_index()
         if idx >= len(self._plan):
             return
         approach, current = self._plan[idx]
@@ -403,25 +402,25 @@ class NetworkEnv(TrafficEnv):
             return  # it would leave the network away from its destination: refused
         self._plan = self._plan[:idx] + plan_from(g, approach, self._ctg, self._dest_exit, first_turn=turn)
         self._plan_version += 1
-        turns = np.array([t for _, t in self._plan], dtype=np.int64)
-        if core.si[K.SI_EV_STATE] == K.EV_IN_NETWORK:
-            s = core.si[K.SI_EV_SLOT]
-            r0 = core.vi[K.I_RIDX, s]
-            # the plan index and the route index agree: one entry per junction
-            core.vr[r0 : r0 + len(turns) - idx, s] = turns[idx:]
-            core.vi[K.I_TURN, s] = core.vr[r0, s]
-        else:
-            core.ev_route[: len(turns)] = turns
-            core.si[K.SI_EV_TURN] = turns[0]
+        core.set_ev_route(np.array([t for _, t in self._plan[here:]], dtype=np.int64))
         self._ev_free_flow_s = self._plan_free_flow()
+
+    def _ev_decision_index(self) -> int:
+        # in its last metres before a junction its turn there is fixed: the next open choice is after it
+        return self._ev_route_index() + int(self.core.ev_turn_locked())
+
+    def ev_planned_turn(self) -> int:
+        """Return the ambulance's planned turn (0 L, 1 T, 2 R) at the next junction where its turn
+        can still be chosen (1 when none is left)."""
+        idx = self._ev_decision_index()
+        return self._plan[idx][1] if idx < len(self._plan) else 1
 
     def _ev_route_index(self) -> int:
         """Return the plan index of the junction the ambulance heads for: its navigation
         re-plans from where it really is, whatever the detectors last saw."""
-        core = self.core
-        if core.si[K.SI_EV_STATE] == K.EV_IN_NETWORK:
-            return int(core.vi[K.I_RIDX, core.si[K.SI_EV_SLOT]])
-        return 0 if core.si[K.SI_EV_STATE] != K.EV_DONE else len(self._plan)
+        if self.core.si[K.SI_EV_STATE] == K.EV_DONE:
+            return len(self._plan)
+        return self.core.ev_junctions_passed()
 
     def _reroute_traffic(self) -> None:
         core, g = self.core, self.network.graph

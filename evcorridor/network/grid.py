@@ -296,6 +296,7 @@ def build_grid(spec: GridSpec) -> Network:
     movement = col("movement", -1, np.int64)
     perm = col("perm", PERM_NORMAL, np.int64)
     conflict = _path_conflicts(hw, kind, source, col("junction", -1, np.int64))
+    shared = _shared_starts(hw, kind, source, col("junction", -1, np.int64))
     # Junction 0's local conflicts stand for every junction (same geometry).
     mov_conflict = np.zeros((12, 12), dtype=bool)
     regular = col("wide", 0, np.int64) == 0
@@ -337,6 +338,7 @@ def build_grid(spec: GridSpec) -> Network:
         movement=movement,
         source=source,
         conflict=conflict,
+        shared_m=shared,
         entry_lanes=approach_lanes[np.array(entries, dtype=np.int64)],
         exit_lanes=exit_lanes,
         phase_movements=phase_mov,
@@ -395,6 +397,29 @@ def _path_conflicts(
     for j in np.unique(junction[kind == KIND_CONNECTOR]):
         ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))  # same creation order as junction 0
         out[np.ix_(ids, ids)] = local
+    return out
+
+
+def _shared_starts(
+    lanes: list[AbstractLane], kind: np.ndarray, source: np.ndarray, junction: np.ndarray, width_m: float = 2.0
+) -> np.ndarray:
+    """Return [L] for each connector the length along it [m] over which it still shares the road with
+    another connector from the same approach lane (centre lines closer than a vehicle ``width_m``);
+    0 for other lanes. Junction 0's pattern is translated to the others (same box shape)."""
+    out = np.zeros(len(lanes))
+    ids0 = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == 0))
+    step = 0.25
+    pts = {int(c): np.array([lanes[c].position(s, 0) for s in np.arange(0.0, lanes[c].length, step)]) for c in ids0}
+    local = np.zeros(len(ids0))
+    for a, x in enumerate(ids0):
+        for y in ids0:
+            if x == y or source[x] != source[y]:
+                continue
+            n = min(len(pts[int(x)]), len(pts[int(y)]))
+            apart = np.flatnonzero(np.linalg.norm(pts[int(x)][:n] - pts[int(y)][:n], axis=1) >= width_m)
+            local[a] = max(local[a], (apart[0] if apart.size else n) * step)
+    for j in np.unique(junction[kind == KIND_CONNECTOR]):
+        out[np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))] = local
     return out
 
 

@@ -45,6 +45,7 @@ class LaneGraph:
     movement: np.ndarray  # int64 [L] movement id of a connector (junction * 12 + arm * 3 + turn), -1
     source: np.ndarray  # int64 [L] approach lane a connector starts from, -1
     conflict: np.ndarray  # bool [L, L] connectors of one junction whose paths cross or merge
+    shared_m: np.ndarray  # float64 [L] connectors: length along which it shares the road with a sibling [m]
     entry_lanes: np.ndarray  # int64 [E, n] approach lanes of each network entry (boundary approach)
     exit_lanes: np.ndarray  # int64 [X, n] lanes of each network exit
     phase_movements: np.ndarray  # bool [J, P, 12] local movements green in each phase

@@ -8,10 +8,11 @@ state as arrays.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
-from evcorridor.network.lane_graph import LaneGraph
+from evcorridor.network.lane_graph import KIND_APPROACH, LaneGraph
 from evcorridor.scenario.config import TrafficConfig
 from evcorridor.sim import kernel as K
 from evcorridor.sim.demand import ArrivalSchedule
@@ -47,6 +48,14 @@ class CoreSettings:
         }
         values.update(overrides)
         return cls(**values)
+
+
+class SubstepMonitor(Protocol):
+    """Anything watching the core substep by substep (e.g. :class:`evcorridor.safety.SafetyMonitor`)."""
+
+    def before_substep(self, core: TrafficCore) -> None: ...
+    def after_substep(self, core: TrafficCore) -> None: ...
+    def after_second(self, core: TrafficCore) -> None: ...
 
 
 class TrafficCore:
@@ -111,6 +120,7 @@ class TrafficCore:
             np.zeros(n_app, dtype=np.int64),
         )
         self.arr_ptr = np.zeros(n_app, dtype=np.int64)
+        self._monitor: SubstepMonitor | None = None
         self.reset(self.arrivals, ev_time=np.inf, ev_approach=0, ev_turn=1)
 
     def reset(
@@ -169,6 +179,7 @@ class TrafficCore:
         self.em_lane[:] = False
         self.em_approach_open[:] = False
         self.last_entrant[:] = -1
+        self._ev_route_offset = 0
         self.arrivals = arrivals
         self.arr_ptr = np.zeros(len(arrivals.count), dtype=np.int64)
         self._bind()
@@ -191,6 +202,44 @@ class TrafficCore:
         self.em_lane[:] = False
         self.em_lane[self.graph.approach_lanes[:, 0][open_approaches]] = True
 
+    def set_ev_route(self, turns: np.ndarray) -> None:
+        """Replace the ambulance's remaining route: ``turns[0]`` at the next junction it reaches.
+
+        The route buffer is refilled from its start, so re-planning any number of times never
+        outgrows it; :meth:`ev_junctions_passed` keeps counting across re-plans.
+        """
+        turns = np.asarray(turns, dtype=np.int64)
+        if not 1 <= turns.size <= self.route_len:
+            raise ValueError(f"an ambulance route needs 1 to {self.route_len} turns, got {turns.size}")
+        state = self.si[K.SI_EV_STATE]
+        if state == K.EV_IN_NETWORK:
+            s = self.si[K.SI_EV_SLOT]
+            self._ev_route_offset += int(self.vi[K.I_RIDX, s])
+            self.vr[:, s] = 1
+            self.vr[: turns.size, s] = turns
+            self.vi[K.I_RIDX, s] = 0
+            self.vi[K.I_TURN, s] = turns[0]
+        elif state != K.EV_DONE:
+            self.ev_route[:] = 1
+            self.ev_route[: turns.size] = turns
+            self.si[K.SI_EV_TURN] = turns[0]
+
+    def ev_turn_locked(self) -> bool:
+        """Return whether the ambulance's turn at its next junction is fixed: it is on an approach
+        lane within ``WIDE_LOCK_M`` of the stop line (drivers keep the path they chose there)."""
+        if self.si[K.SI_EV_STATE] != K.EV_IN_NETWORK:
+            return False
+        s = self.si[K.SI_EV_SLOT]
+        lane = self.vi[K.I_LANE, s]
+        g = self.graph
+        return bool(g.kind[lane] == KIND_APPROACH and g.length[lane] - self.vf[K.F_POS, s] < K.WIDE_LOCK_M)
+
+    def ev_junctions_passed(self) -> int:
+        """Return how many junctions the ambulance has entered (its index along its route)."""
+        if self.si[K.SI_EV_STATE] != K.EV_IN_NETWORK:
+            return int(self.si[K.SI_EV_PATH_N]) if self.si[K.SI_EV_STATE] == K.EV_DONE else 0
+        return self._ev_route_offset + int(self.vi[K.I_RIDX, self.si[K.SI_EV_SLOT]])
+
     def park(self, lane: int, positions_m: np.ndarray) -> None:
         """Place parked cars (standing obstacles) with their fronts at ``positions_m`` on ``lane``."""
         for x in np.sort(np.asarray(positions_m, dtype=np.float64)):
@@ -206,6 +255,7 @@ class TrafficCore:
             self.vi[K.I_CLASS, slot] = K.CLASS_PARKED
             self.vi[K.I_LASTCONN, slot] = -1
             self.vi[K.I_WIDE, slot] = -1
+            self.vi[K.I_RESERVED, slot] = -1
             self.order[self.si[K.SI_N]] = slot
             self.si[K.SI_N] += 1
 
@@ -236,6 +286,7 @@ class TrafficCore:
             g.movement,
             g.source,
             g.conflict,
+            g.shared_m,
             self.conf_ptr,
             self.conf_idx,
             g.entry_lanes,
@@ -267,11 +318,37 @@ class TrafficCore:
 
     def advance(self, seconds: float) -> None:
         """Simulate ``seconds`` (a whole number of substeps)."""
-        K.advance(int(round(seconds / self.settings.dt)), *self._args)
+        self._run(int(round(seconds / self.settings.dt)))
 
     def advance_second(self) -> None:
         """Simulate one second: the env's decision interval."""
-        K.advance(self.substeps_per_s, *self._args)
+        self._run(self.substeps_per_s)
+
+    def attach_monitor(self, monitor: SubstepMonitor | None) -> None:
+        """Call ``monitor`` around every substep from now on (None: detach).
+
+        A monitored core runs one substep per kernel call; the results are identical.
+        """
+        self._monitor = monitor
+
+    def _run(self, n_sub: int) -> None:
+        m = self._monitor
+        if m is None:
+            K.advance(n_sub, *self._args)
+            return
+        # the per-call step counters are summed over the single-substep calls
+        exited = loss = ev_loss = 0.0
+        for _ in range(n_sub):
+            m.before_substep(self)
+            K.advance(1, *self._args)
+            exited += self.si[K.SI_EXITED_STEP]
+            loss += self.sf[K.SF_LOSS_STEP]
+            ev_loss += self.sf[K.SF_EV_LOSS_STEP]
+            m.after_substep(self)
+        self.si[K.SI_EXITED_STEP] = int(exited)
+        self.sf[K.SF_LOSS_STEP] = loss
+        self.sf[K.SF_EV_LOSS_STEP] = ev_loss
+        m.after_second(self)
 
     # ----------------------------------------------------------------- reading
     @property

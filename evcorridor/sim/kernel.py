@@ -53,10 +53,10 @@ from evcorridor.sim.params import (
 F_POS, F_SPEED, F_ACC, F_LEN, F_V0F, F_LOSS, F_ARRIVE, F_LC_TIMER = range(8)
 NF = 8
 # Vehicle int fields vi[I_*, slot]
-I_ALIVE, I_LANE, I_CLASS, I_TURN, I_COMMIT, I_ORIGIN, I_LASTCONN, I_RIDX, I_WIDE = range(9)
-NI = 9
+I_ALIVE, I_LANE, I_CLASS, I_TURN, I_COMMIT, I_ORIGIN, I_LASTCONN, I_RIDX, I_WIDE, I_HOLD, I_RESERVED = range(11)
+NI = 11
 CLASS_CAR, CLASS_EV, CLASS_PARKED = 0, 1, 2
-COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL = 0, 1, 2
+COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 
 # Scalar float state sf[SF_*]
 SF_TIME, SF_EV_SPAWN, SF_EV_EXIT, SF_EV_LOSS, SF_DT, SF_MIN_GREEN, SF_YELLOW, SF_ALL_RED = range(8)
@@ -66,8 +66,8 @@ NSF = 18
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
-SI_EV_DEST_APPROACH, SI_EV_PATH_N = range(13, 15)
-NSI = 15
+SI_EV_DEST_APPROACH, SI_EV_PATH_N, SI_MAKE_WAY = range(13, 16)
+NSI = 16
 EV_PENDING, EV_WAITING, EV_IN_NETWORK, EV_DONE = 0, 1, 2, 3
 # Signal int state sig_i[j, G_*] and float state sig_f[j, G_T]
 G_STATE, G_PHASE, G_NEXT, G_REQ = range(4)
@@ -90,6 +90,11 @@ MISSED_TURN_M = 10.0  # a car halted this close to the line in a wrong lane give
 LC_STRIDE = 2  # ordinary drivers decide on lane changes every 2nd substep (0.4 s by default)
 LC_ENTRY_GUARD = 40.0  # no change into a lane this close to its start while the box feeds it [m]
 PARKED_LOOKAHEAD = 80.0  # a parked car this close ahead makes a driver leave the lane [m]
+EV_CLEAR_BONUS_M = 50.0  # ambulance lane choice: a lane with nobody standing ahead counts this much extra [m]
+EV_PREFER_M = 5.0  # ... its preferred lanes (open emergency lane, else serving its turn) this much [m]
+EV_LANE_HYST_M = 10.0  # ... another lane must be this much better to change [m]
+EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
+COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
 
 
 @njit(cache=True, error_model="numpy")
@@ -122,6 +127,12 @@ def _line_gap(dist_to_line: float, p: np.ndarray) -> float:
     # A stop line acts as a standing leader whose equilibrium gap puts the front
     # bumper LINE_MARGIN before the line.
     return dist_to_line - LINE_MARGIN + p[P_S0]
+
+
+@njit(cache=True, error_model="numpy")
+def _past_stop_point(v: float, dist: float, dt: float, p: np.ndarray) -> bool:
+    # After this substep it could no longer stop comfortably (at b) before the line.
+    return v * v / (2.0 * p[P_B]) + v * dt + COMMIT_MARGIN > dist
 
 
 @njit(cache=True, error_model="numpy")
@@ -237,6 +248,48 @@ def _neighbours_at(lane, x, order, lane_start, lane_n, vf):
 
 
 @njit(cache=True, error_model="numpy")
+def _ev_lane_score(lane, x, preferred, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state):
+    """How good ``lane`` is for the ambulance at x [m]: the free run to the first standing vehicle
+    ahead (to the stop line plus EV_CLEAR_BONUS_M if there is none; a queue whose front vehicle has
+    green counts as free to the line), plus EV_PREFER_M if it is one of its preferred lanes (its
+    open emergency lane, else the lanes serving its turn)."""
+    lead, _ = _neighbours_at(lane, x, order, lane_start, lane_n, vf)
+    score = g_length[lane] - x + EV_CLEAR_BONUS_M
+    if lead >= 0:
+        k = lane_start[lane] + lane_n[lane] - 1
+        front = order[k]
+        if mov_state[g_movement[g_conn[lane, vi[I_TURN, front]]]] == SIG_GREEN:
+            return g_length[lane] - x + (EV_PREFER_M if preferred else 0.0)  # discharging
+        i = k
+        while i >= lane_start[lane] and order[i] != lead:
+            i -= 1
+        for q in range(i, k + 1):  # from the nearest vehicle ahead towards the line
+            o = order[q]
+            if vf[F_SPEED, o] < JAM_SPEED:
+                score = vf[F_POS, o] - vf[F_LEN, o] - x
+                break
+    return score + (EV_PREFER_M if preferred else 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _sibling_gap(own, src, x_along, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p):
+    """Return (gap, leader speed) to the nearest vehicle ahead on another path from approach lane
+    ``src`` whose rear is still where the paths share the road; ``x_along`` is the front position
+    measured along the paths (negative before the stop line). (BIG, 0) if none."""
+    best, v_best = BIG, 0.0
+    for t in range(3):
+        for cc in (g_conn[src, t], g_conn_wide[src, t]):
+            if cc < 0 or cc == own or lane_n[cc] == 0:
+                continue
+            o = order[lane_start[cc]]  # the last vehicle on that path
+            if vf[F_POS, o] - vf[F_LEN, o] < g_shared[cc] and vf[F_POS, o] > x_along:
+                gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x_along, p)
+                if gap < best:
+                    best, v_best = gap, vf[F_SPEED, o]
+    return best, v_best
+
+
+@njit(cache=True, error_model="numpy")
 def _v0(s, lane, vi, vf, g_speed, g_speed_ev):
     if vi[I_CLASS, s] == CLASS_EV:
         return g_speed_ev[lane]
@@ -277,6 +330,7 @@ def advance(
     g_movement,
     g_source,
     g_conflict,
+    g_shared,
     conf_ptr,
     conf_idx,
     g_entry,
@@ -327,12 +381,16 @@ def advance(
             if g_kind[ln] == KIND_CONNECTOR:
                 occ[ln] += 1
                 pend[g_next[ln]] += 1
-            elif vi[I_LASTCONN, s] >= 0:
-                # rear still inside the box
-                if vf[F_POS, s] < vf[F_LEN, s]:
-                    occ[vi[I_LASTCONN, s]] += 1
-                else:
-                    vi[I_LASTCONN, s] = -1
+            else:
+                if vi[I_RESERVED, s] >= 0:
+                    # a yielding vehicle past its last point to stop has its path reserved
+                    occ[vi[I_RESERVED, s]] += 1
+                if vi[I_LASTCONN, s] >= 0:
+                    # rear still inside the box
+                    if vf[F_POS, s] < vf[F_LEN, s]:
+                        occ[vi[I_LASTCONN, s]] += 1
+                    else:
+                        vi[I_LASTCONN, s] = -1
             if k + 1 < n:
                 o = order[k + 1]
                 if vi[I_LANE, o] == ln and vf[F_POS, o] - vf[F_LEN, o] < vf[F_POS, s] - 1e-6:
@@ -421,7 +479,30 @@ def advance(
                 and vi[I_CLASS, order[nxt_k]] == CLASS_PARKED
                 and vf[F_POS, order[nxt_k]] - x < PARKED_LOOKAHEAD
             )
-            if parked_ahead:
+            if cls == CLASS_EV:
+                # the ambulance takes the lane with the longest free run ahead (it may take any path from
+                # any lane, yielding where it is not the usual one), never kept behind a standing vehicle
+                # while another lane is free
+                pref = g_perm[g_conn[ln, turn]] == PERM_NORMAL
+                best = EV_LANE_HYST_M + _ev_lane_score(
+                    ln, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
+                )
+                for dirn in (-1, 1):
+                    q = lft if dirn < 0 else rgt
+                    steps = 0
+                    while q >= 0:
+                        pref = g_perm[g_conn[q, turn]] == PERM_NORMAL
+                        sc = _ev_lane_score(
+                            q, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
+                        )
+                        sc -= steps * EV_LANE_STEP_M
+                        if sc > best:
+                            best, target_dir, mandatory = sc, dirn, True
+                        q = g_left[q] if dirn < 0 else g_right[q]
+                        steps += 1
+                if not mandatory:
+                    continue
+            elif parked_ahead:
                 target_dir, mandatory = (-1 if lft >= 0 else 1), True
             elif cls == CLASS_CAR and em_lane[ln]:
                 target_dir, mandatory = 1, True
@@ -465,6 +546,8 @@ def advance(
                     elif ok_l:
                         target_dir = -1
                     mandatory = target_dir != 0
+            if _past_stop_point(v, g_length[ln] - x, dt, p):
+                continue  # too late to stop in another lane should its path be held: keep the lane
             n_cand = 1 if mandatory else 2
             if not mandatory:
                 if vf[F_LC_TIMER, s] < p[P_LC_DELAY] or (v < 1.0 and cls != CLASS_EV):
@@ -558,25 +641,32 @@ def advance(
                 lc_into[best_lane] = True
                 lc_into[ln] = True  # the freed lane takes no entrant this substep either
                 vi[I_COMMIT, s] = COMMIT_NONE
+                vi[I_RESERVED, s] = -1
                 any_change = True
         if any_change:
             n = _sort(order, n, vi, vf, free_slots)
             _segments(order, n, vi, lane_start, lane_n, rank)
         # ---- 4. accelerations (positions are read before any is moved)
+        ev_lane = vi[I_LANE, ev] if ev >= 0 else -1
         for j in range(n_junc):
             jf[j, JF_SPILL_NOW] = 0.0
         for k in range(n):
             s = order[k]
             ln = vi[I_LANE, s]
             cls = vi[I_CLASS, s]
+            # may it cross its stop line in this substep? only the lane's front vehicle, and
+            # only if it was let go below (I_HOLD 0); the integration enforces this
+            vi[I_HOLD, s] = 1
             if cls == CLASS_PARKED:
                 vf[F_ACC, s] = 0.0
                 continue
             x = vf[F_POS, s]
             v = vf[F_SPEED, s]
             v0 = _v0(s, ln, vi, vf, g_speed, g_speed_ev)
-            if cls == CLASS_EV and vi[I_COMMIT, s] == COMMIT_RED_CRAWL and g_kind[ln] == KIND_CONNECTOR:
-                v0 = min(v0, sf[SF_CRAWL])
+            if (vi[I_COMMIT, s] == COMMIT_RED_CRAWL or vi[I_COMMIT, s] == COMMIT_MAKE_WAY) and g_kind[
+                ln
+            ] == KIND_CONNECTOR:
+                v0 = min(v0, sf[SF_CRAWL])  # against the signal: through the box at crawl speed
             # speed to reach by the stop line: a slower turn ahead (anticipated by the
             # urban preset), or the crawl speed of a yielding vehicle (set below)
             v_line = BIG
@@ -593,10 +683,12 @@ def advance(
             gap = BIG
             v_lead = 0.0
             has_lead = False
+            stop = True  # only the front vehicle of an approach lane may be let go at its line (below)
             if k + 1 < n and vi[I_LANE, order[k + 1]] == ln:
                 o = order[k + 1]
                 gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x, p)
                 v_lead, has_lead = vf[F_SPEED, o], True
+                vi[I_RESERVED, s] = -1  # not at the line (any more): nothing to reserve
             else:
                 dist = g_length[ln] - x  # distance from front bumper to lane end
                 stop = False
@@ -610,14 +702,34 @@ def advance(
                         vi[I_WIDE, s] = 1 if c == g_conn_wide[ln, turn] else 0
                     nl = c
                     j = g_junction[ln]
+                    if vi[I_RESERVED, s] != c:
+                        vi[I_RESERVED, s] = -1  # its path changed: a reservation holds for one path
+                    # committed: past its last point to stop with its path reserved; only the
+                    # signal rules (yellow) can still hold it, and it can still stop for those
+                    committed = vi[I_RESERVED, s] >= 0
                     allowed = _may_proceed(c, cls, dist, g_perm, g_approach, em_approach_open)
                     ms = mov_state[g_movement[c]]
+                    # making way: a car held at the line with the ambulance behind it in its lane
+                    # crosses against the signal, yielding as the ambulance does (a commitment
+                    # to it, once made, holds)
+                    make_way = (
+                        cls == CLASS_CAR
+                        and allowed
+                        and ms != SIG_GREEN
+                        and (
+                            (committed and vi[I_COMMIT, s] == COMMIT_MAKE_WAY)
+                            or (ev_lane == ln and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST])
+                        )
+                    )
                     # off the standard paths (a shared turn, the ambulance against the signal
                     # or on an ambulance-only path) a vehicle yields: it comes to the line
                     # slowly and enters only when no crossing path is occupied and nobody
                     # who cannot stop is about to enter one
                     yielding = (
-                        g_perm[c] != PERM_NORMAL or c == g_conn_wide[ln, turn] or (cls == CLASS_EV and ms != SIG_GREEN)
+                        g_perm[c] != PERM_NORMAL
+                        or c == g_conn_wide[ln, turn]
+                        or (cls == CLASS_EV and ms != SIG_GREEN)
+                        or make_way
                     )
                     crawl = yielding and (cls == CLASS_CAR or ms != SIG_GREEN)
                     if crawl:
@@ -626,6 +738,8 @@ def advance(
                     if cls == CLASS_CAR:
                         if not allowed:
                             stop = True
+                        elif make_way:
+                            pass
                         elif ms == SIG_RED:
                             stop = True
                         elif ms == SIG_YELLOW:
@@ -641,8 +755,8 @@ def advance(
                             vi[I_COMMIT, s] = COMMIT_NONE
                         if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
                             stop = True  # hold for the ambulance waiting at a red
-                    if not stop and yielding:
-                        stop = (crawl and v > sf[SF_CRAWL] + 0.3) or not _yield_clear(
+                    if not stop and yielding and not committed:
+                        stop = not _yield_clear(
                             c,
                             j,
                             order,
@@ -665,13 +779,17 @@ def advance(
                         )
                     if cls == CLASS_EV:
                         vi[I_COMMIT, s] = COMMIT_RED_CRAWL if (crawl and not stop) else COMMIT_NONE
-                    if not stop:
-                        # box conflicts: wait while a crossing path is occupied
+                    elif make_way:
+                        vi[I_COMMIT, s] = COMMIT_MAKE_WAY if not stop else COMMIT_NONE
+                    elif vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
+                        vi[I_COMMIT, s] = COMMIT_NONE
+                    if not stop and not committed:
+                        # box conflicts: wait while a crossing path is occupied (or reserved)
                         for ci in range(conf_ptr[c], conf_ptr[c + 1]):
                             if occ[conf_idx[ci]] > 0:
                                 stop = True
                                 break
-                    if not stop:
+                    if not stop and not committed:
                         # do not block the box: the exit lane must have room
                         el = g_next[c]
                         room = g_length[el]
@@ -686,15 +804,21 @@ def advance(
                             stop = True
                             if mov_state[g_movement[c]] == SIG_GREEN:
                                 jf[j, JF_SPILL_NOW] = 1.0  # green, but the queue downstream reaches back
-                    if not stop and dist < v * dt + 1e-3:
-                        # it crosses the line in this substep: its path is taken from now,
-                        # for every vehicle decided after it too
+                    if not stop and not committed and _past_stop_point(v, dist, dt, p):
+                        # the last substep in which it could still stop comfortably, and the way
+                        # is clear: it commits and reserves its path (seen by every vehicle decided
+                        # after it now, by all from the next substep on), so a crossing path is
+                        # only ever taken by a vehicle that can still stop for it
+                        vi[I_RESERVED, s] = c
                         occ[c] += 1
+                    if not stop and dist < v * dt + 1e-3:
                         pend[g_next[c]] += 1
                     if stop:
                         gap = _line_gap(dist, p)
                         v_lead, has_lead = 0.0, True
+                        vi[I_RESERVED, s] = -1  # held at the line after all: it blocks no one's path
                     else:
+                        vi[I_HOLD, s] = 0
                         # follow the last vehicle entered from this lane (paths share their start)
                         le = last_entrant[ln]
                         if le >= 0 and vi[I_ALIVE, le] == 1 and g_kind[vi[I_LANE, le]] == KIND_CONNECTOR:
@@ -714,6 +838,15 @@ def advance(
                             break
                         acc_dist += g_length[q]
                         q = g_next[q] if g_kind[q] != KIND_APPROACH else -1
+            # paths leaving one lane share their first metres: keep behind a vehicle on a sibling path there
+            if g_kind[ln] == KIND_CONNECTOR and x < g_shared[ln]:
+                gs, vs = _sibling_gap(ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p)
+                if gs < gap:
+                    gap, v_lead, has_lead = gs, vs, True
+            elif g_kind[ln] == KIND_APPROACH and not stop:
+                gs, vs = _sibling_gap(-1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p)
+                if gs < gap:
+                    gap, v_lead, has_lead = gs, vs, True
             acc = idm(v, v0, gap, v_lead, has_lead, p)
             if v > v_line:
                 # brake along the constant deceleration that reaches v_line at the line,
@@ -749,16 +882,20 @@ def advance(
             if x_new >= g_length[ln] and g_kind[ln] == KIND_APPROACH:
                 c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
                 ms = mov_state[g_movement[c]]
-                legal = ms == SIG_GREEN or (ms == SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW)
+                legal = (
+                    ms == SIG_GREEN
+                    or (ms == SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW)
+                    or vi[I_COMMIT, s] == COMMIT_MAKE_WAY
+                )
                 if cls == CLASS_EV:
                     legal = ms == SIG_GREEN or vi[I_COMMIT, s] == COMMIT_RED_CRAWL
-                if not legal and cls == CLASS_CAR:
-                    # safety net: an ordinary vehicle never crosses on red; braking beyond
-                    # acc_max is counted so tests can assert it stays rare
-                    x_new = g_length[ln] - 1e-3
-                    v_new = 0.0
-                    si[SI_HARD_STOPS] += 1
-                elif not legal:
+                if not legal or vi[I_HOLD, s] == 1:
+                    # a vehicle told to stop never rolls over the line on its old speed (the
+                    # box rules decided on it being stopped); the stop is counted as hard
+                    # when it needs more braking than acc_max, so tests can assert it is rare
+                    d = max(g_length[ln] - vf[F_POS, s], 1e-6)
+                    if v * v > 2.0 * p[P_ACC_MAX] * d:
+                        si[SI_HARD_STOPS] += 1
                     x_new = g_length[ln] - 1e-3
                     v_new = 0.0
             if cls == CLASS_EV:
@@ -782,7 +919,10 @@ def advance(
                 if g_kind[ln] == KIND_APPROACH:
                     c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
                     if cls == CLASS_CAR and mov_state[g_movement[c]] == SIG_RED:
-                        si[SI_RED_VIOLATIONS] += 1
+                        if vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
+                            si[SI_MAKE_WAY] += 1
+                        else:
+                            si[SI_RED_VIOLATIONS] += 1
                     last_entrant[ln] = s
                     if cls == CLASS_CAR:
                         jf[g_junction[ln], JF_CROSS] += 1.0
@@ -791,6 +931,7 @@ def advance(
                         si[SI_EV_PATH_N] += 1
                     ln = c
                     vi[I_WIDE, s] = -1
+                    vi[I_RESERVED, s] = -1  # it occupies the path itself now
                     # the next turn on the route, for the junction after this one
                     r = vi[I_RIDX, s] + 1
                     vi[I_RIDX, s] = r
@@ -1035,6 +1176,7 @@ def _insert(
     vi[I_ORIGIN, s] = a
     vi[I_LASTCONN, s] = -1
     vi[I_WIDE, s] = -1
+    vi[I_RESERVED, s] = -1
     lc_into[best_lane] = True
     order[si[SI_N]] = s
     si[SI_N] += 1

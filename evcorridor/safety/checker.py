@@ -1,0 +1,294 @@
+"""An independent per-substep safety checker for any network the core runs on.
+
+It reads only raw vehicle state (lane, position, length, speed, class) and the lane
+graph, never the kernel's own counters or decisions, so a bug in the kernel's rules
+cannot hide from it. Attached to a core (:meth:`TrafficCore.attach_monitor`), it is
+called around every substep and records, as readable strings:
+
+- ``overlaps``: two vehicles of a lane overlap; also across a lane boundary (the rear of
+  a vehicle that has just entered a connector still covers the end of its approach
+  lane, the rear of one that has just left a connector covers the connector's end),
+  and between vehicles on connectors leaving the same lane while their paths still
+  share the road (the first metres, ``LaneGraph.shared_m``);
+- ``red_entries``: an ordinary vehicle moved from an approach lane onto a connector
+  whose movement was red before or after that substep's signal update, unless it was
+  making way for the ambulance (the ambulance behind it on the same approach, within
+  its yield distance; counted as ``make_way`` instead);
+- ``skipped_box``: a vehicle left an approach lane other than onto a connector;
+- ``ev_only_connector``: an ordinary vehicle on a connector only the ambulance may use;
+- ``emergency_lane_entries``: an ordinary vehicle entered an open emergency lane, unless it
+  was already committed to that path when the lane opened (inside the junction box, or
+  within ``WIDE_LOCK_M`` of its stop line, where drivers keep the path they chose);
+- ``box_conflicts``: two vehicles inside one junction box on paths that cross or merge
+  (the onset of each such pair is recorded once);
+- ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
+  taken from the backlogs + the ambulance;
+- ``bad_state``: a non-finite or negative speed, a position off its lane.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from evcorridor.network.lane_graph import KIND_APPROACH, KIND_CONNECTOR, PERM_EV, SIG_RED, LaneGraph
+from evcorridor.sim import kernel as K
+
+TOL_M = 1e-6  # positions closer than this are not an overlap [m]
+MAX_EXAMPLES = 5  # violations quoted per category
+CHECKS: tuple[str, ...] = (
+    "overlaps",
+    "red_entries",
+    "skipped_box",
+    "ev_only_connector",
+    "emergency_lane_entries",
+    "box_conflicts",
+    "conservation",
+    "bad_state",
+)
+KERNEL_COUNTERS: dict[str, int] = {
+    "collisions": K.SI_COLLISIONS,
+    "red_violations": K.SI_RED_VIOLATIONS,
+    "hard_stops": K.SI_HARD_STOPS,
+}
+
+
+@dataclass
+class SafetyReport:
+    """Findings of one or more monitored episodes: counts per check and a few examples."""
+
+    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(CHECKS, 0))
+    examples: dict[str, list[str]] = field(default_factory=lambda: {c: [] for c in CHECKS})
+    kernel: dict[str, int] = field(default_factory=lambda: dict.fromkeys(KERNEL_COUNTERS, 0))
+    substeps: int = 0
+    crossings: int = 0  # ordinary vehicles entering a junction box
+    ev_crossings: int = 0
+    make_way: int = 0  # ordinary vehicles crossing on red to make way for the ambulance
+
+    def add(self, check: str, message: str) -> None:
+        """Record one finding of ``check``."""
+        self.counts[check] += 1
+        if len(self.examples[check]) < MAX_EXAMPLES:
+            self.examples[check].append(message)
+
+    def merge(self, other: SafetyReport) -> None:
+        """Add ``other``'s findings and counters to this report."""
+        for c in CHECKS:
+            self.counts[c] += other.counts[c]
+            room = MAX_EXAMPLES - len(self.examples[c])
+            self.examples[c] += other.examples[c][: max(room, 0)]
+        for k in KERNEL_COUNTERS:
+            self.kernel[k] += other.kernel[k]
+        self.substeps += other.substeps
+        self.crossings += other.crossings
+        self.ev_crossings += other.ev_crossings
+        self.make_way += other.make_way
+
+    @property
+    def findings(self) -> int:
+        """Return the number of findings of the independent checks plus the kernel's counters."""
+        return sum(self.counts.values()) + sum(self.kernel.values())
+
+    def summary(self) -> str:
+        """Return the non-zero counts with their examples, one category a line ("" if clean)."""
+        lines = [f"{c}: {self.counts[c]}, e.g. " + " | ".join(self.examples[c]) for c in CHECKS if self.counts[c]]
+        lines += [f"kernel {k}: {v}" for k, v in self.kernel.items() if v]
+        return "\n".join(lines)
+
+
+class SafetyMonitor:
+    """Checks a core substep by substep; attach with ``core.attach_monitor(monitor)``."""
+
+    def __init__(self, graph: LaneGraph) -> None:
+        self.graph = graph
+        self.report = SafetyReport()
+        self._pairs: set[tuple[int, int]] = set()  # conflicting pairs in the box at the last substep
+        self._lane0 = np.zeros(0, dtype=np.int64)
+        self._alive0 = np.zeros(0, dtype=bool)
+        self._ms0 = np.zeros(0, dtype=np.int64)
+        self._x0 = np.zeros(0)
+        self._ev0 = -1
+        self._counters0 = dict.fromkeys(KERNEL_COUNTERS, 0)
+        self._em0 = np.zeros(graph.n_lanes, dtype=bool)
+        self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
+
+    @classmethod
+    def for_env(cls, env) -> SafetyMonitor:
+        """Return a monitor attached to the core of ``env`` (a gymnasium env or wrapper of an evcorridor env)."""
+        u = env.unwrapped
+        monitor = cls(u.network.graph)
+        u.core.attach_monitor(monitor)
+        return monitor
+
+    def start(self, core) -> None:
+        """Take the counters' baseline (call after ``reset``; warm-up findings are excluded)."""
+        self._counters0 = {k: int(core.si[i]) for k, i in KERNEL_COUNTERS.items()}
+        self._pairs = set()
+
+    def finish(self, core) -> SafetyReport:
+        """Return the report with the kernel's counters since ``start`` folded in."""
+        for k, i in KERNEL_COUNTERS.items():
+            self.report.kernel[k] = int(core.si[i]) - self._counters0[k]
+        return self.report
+
+    # -------------------------------------------------------------- per substep
+    def before_substep(self, core) -> None:
+        """Remember the state the substep starts from."""
+        self._alive0 = core.vi[K.I_ALIVE] == 1
+        self._lane0 = core.vi[K.I_LANE].copy()
+        self._x0 = core.vf[K.F_POS].copy()
+        self._ev0 = int(core.si[K.SI_EV_SLOT])
+        self._ms0 = core.mov_state.copy()
+        em = core.em_lane
+        if not np.array_equal(em, self._em0):
+            g = self.graph
+            al = np.flatnonzero(self._alive0)
+            ln = self._lane0[al]
+            dist = g.length[ln] - core.vf[K.F_POS, al]
+            committed = al[(g.kind[ln] == KIND_CONNECTOR) | ((g.kind[ln] == KIND_APPROACH) & (dist < K.WIDE_LOCK_M))]
+            for lane in np.flatnonzero(em & ~self._em0):
+                self._committed[int(lane)] = {int(s) for s in committed}
+            for lane in np.flatnonzero(~em & self._em0):
+                self._committed.pop(int(lane), None)
+            self._em0 = em.copy()
+
+    def after_substep(self, core) -> None:
+        """Check the substep just simulated."""
+        g, rep = self.graph, self.report
+        rep.substeps += 1
+        t = core.time
+        vi, vf = core.vi, core.vf
+        alive1 = vi[K.I_ALIVE] == 1
+        lane1 = vi[K.I_LANE]
+        cls = vi[K.I_CLASS]
+        car = cls == K.CLASS_CAR
+        lane0, alive0, ms0, ms1 = self._lane0, self._alive0, self._ms0, core.mov_state
+        # ---- stop-line crossings
+        left = alive0 & alive1 & (g.kind[lane0] == KIND_APPROACH) & (lane1 != lane0) & (g.kind[lane1] != KIND_APPROACH)
+        for s in np.flatnonzero(left):
+            c = lane1[s]
+            if g.kind[c] != KIND_CONNECTOR:
+                rep.add("skipped_box", f"t={t:.1f} slot {s} went from lane {lane0[s]} to lane {c} without a connector")
+                continue
+            if not car[s]:
+                rep.ev_crossings += 1
+                continue
+            rep.crossings += 1
+            m = g.movement[c]
+            if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
+                if self._making_way(core, s):
+                    rep.make_way += 1
+                    continue
+                rep.add(
+                    "red_entries",
+                    f"t={t:.1f} slot {s} entered connector {c} (movement {m}) from lane {lane0[s]}: signal "
+                    f"{ms0[m]} before, {ms1[m]} after the substep (0 red, 1 yellow, 2 green)",
+                )
+        al = np.flatnonzero(alive1)
+        ln, x, length = lane1[al], vf[K.F_POS, al], vf[K.F_LEN, al]
+        # ---- who may be where
+        on_ev = al[car[al] & (g.kind[ln] == KIND_CONNECTOR) & (g.perm[np.maximum(ln, 0)] == PERM_EV)]
+        for s in on_ev:
+            if not (alive0[s] and lane0[s] == lane1[s]):
+                rep.add("ev_only_connector", f"t={t:.1f} slot {s} took ambulance-only connector {lane1[s]}")
+        entered_em = alive1 & car & core.em_lane[lane1] & ~(alive0 & (lane0 == lane1))
+        for s in np.flatnonzero(entered_em):
+            if alive0[s] and g.kind[lane0[s]] == KIND_CONNECTOR and s in self._committed.get(int(lane1[s]), ()):
+                continue
+            how = "at the entry" if not alive0[s] else f"from lane {lane0[s]}"
+            rep.add("emergency_lane_entries", f"t={t:.1f} slot {s} entered open emergency lane {lane1[s]} {how}")
+        # ---- overlaps
+        self._overlaps(core, t, al, ln, x, length)
+        # ---- conflicting paths occupied at once
+        on_conn = al[g.kind[ln] == KIND_CONNECTOR]
+        pairs: set[tuple[int, int]] = set()
+        if on_conn.size > 1:
+            cl = lane1[on_conn]
+            for i, j in np.argwhere(np.triu(g.conflict[np.ix_(cl, cl)])):
+                a, b = int(on_conn[i]), int(on_conn[j])
+                pairs.add((a, b))
+                if (a, b) not in self._pairs:
+                    rep.add(
+                        "box_conflicts",
+                        f"t={t:.1f} slots {a} (connector {cl[i]}, x={vf[K.F_POS, a]:.2f}) and {b} (connector "
+                        f"{cl[j]}, x={vf[K.F_POS, b]:.2f}) on conflicting paths",
+                    )
+        self._pairs = pairs
+        # ---- state sanity
+        v = vf[K.F_SPEED, al]
+        if not (np.isfinite(x).all() and np.isfinite(v).all() and (v >= 0).all()):
+            rep.add("bad_state", f"t={t:.1f} non-finite or negative position/speed")
+        if ((x < -TOL_M) | (x > g.length[ln] + TOL_M)).any():
+            rep.add("bad_state", f"t={t:.1f} a vehicle is off its lane")
+
+    def _making_way(self, core, s: int) -> bool:
+        # the ambulance was behind slot s on its approach, within the yield distance
+        ev = self._ev0
+        if ev < 0:
+            return False
+        g, a = self.graph, self.graph.approach[self._lane0[s]]
+        behind = self._x0[s] - self._x0[ev]
+        return bool(
+            g.approach[self._lane0[ev]] == a and 0.0 < behind < core.settings.ev_yield_distance_m
+        )
+
+    def after_second(self, core) -> None:
+        """Check conservation (once per simulated second)."""
+        si = core.si
+        entered, exited, moving = int(si[K.SI_ENTERED]), int(si[K.SI_EXITED]), core.n_vehicles
+        if entered != moving + exited:
+            self.report.add("conservation", f"t={core.time:.1f} entered {entered} != in {moving} + exited {exited}")
+        ev_in = int(si[K.SI_EV_STATE] in (K.EV_IN_NETWORK, K.EV_DONE))
+        taken = int(core.arr_ptr.sum())
+        if entered != taken + ev_in:
+            self.report.add(
+                "conservation", f"t={core.time:.1f} entered {entered} != from backlogs {taken} + ambulance {ev_in}"
+            )
+
+    def _overlaps(self, core, t: float, al: np.ndarray, ln: np.ndarray, x: np.ndarray, length: np.ndarray) -> None:
+        g, rep = self.graph, self.report
+        if al.size == 0:
+            return
+        # same lane: the rear of each vehicle stays behind the front of the one behind it
+        idx = np.lexsort((x, ln))
+        ls, xs, lens, ss = ln[idx], x[idx], length[idx], al[idx]
+        bad = (ls[1:] == ls[:-1]) & (xs[1:] - lens[1:] < xs[:-1] - TOL_M)
+        for k in np.flatnonzero(bad):
+            rep.add(
+                "overlaps",
+                f"t={t:.1f} lane {ls[k]}: slot {ss[k]} front {xs[k]:.2f} overlaps slot {ss[k + 1]} rear "
+                f"{xs[k + 1] - lens[k + 1]:.2f}",
+            )
+        # across a lane boundary: a vehicle whose rear still covers the previous lane
+        front = np.full(g.n_lanes, -np.inf)
+        np.maximum.at(front, ln, x)
+        for k in np.flatnonzero(x < length):
+            s, lane = al[k], ln[k]
+            prev = g.source[lane] if g.kind[lane] == KIND_CONNECTOR else core.vi[K.I_LASTCONN, s]
+            if prev < 0:
+                continue
+            rear_on_prev = g.length[prev] - (length[k] - x[k])
+            if front[prev] > rear_on_prev + TOL_M:
+                rep.add(
+                    "overlaps",
+                    f"t={t:.1f} slot {s} on lane {lane} (front {x[k]:.2f}) still covers lane {prev} back to "
+                    f"{rear_on_prev:.2f}, where a vehicle's front is at {front[prev]:.2f}",
+                )
+        # connectors leaving the same lane share their first metres
+        conn = g.kind[ln] == KIND_CONNECTOR
+        if conn.sum() > 1:
+            ci = np.flatnonzero(conn)
+            src = g.source[ln[ci]]
+            order = np.lexsort((x[ci], src))
+            ci, src = ci[order], src[order]
+            for a, b in zip(ci[:-1], ci[1:], strict=True):  # b ahead of a on the same source
+                if g.source[ln[a]] != g.source[ln[b]] or ln[a] == ln[b]:
+                    continue
+                rear_b = x[b] - length[b]
+                if rear_b < min(g.shared_m[ln[a]], g.shared_m[ln[b]]) and x[a] > rear_b + TOL_M:
+                    rep.add(
+                        "overlaps",
+                        f"t={t:.1f} slots {al[a]} (connector {ln[a]}, front {x[a]:.2f}) and {al[b]} (connector "
+                        f"{ln[b]}, rear {rear_b:.2f}) overlap where their paths share the road",
+                    )

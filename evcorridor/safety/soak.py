@@ -1,0 +1,109 @@
+"""Soak runs: many random-action episodes at maximum demand, every substep checked.
+
+Episode ``i`` of an env cycles through the lane counts and action modes the env allows,
+so a soak of ``n`` episodes covers every combination about equally. The ambulance
+enters early in every episode; any exception raised by ``step()`` is a finding too.
+"""
+
+from __future__ import annotations
+
+import itertools
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import gymnasium as gym
+
+from evcorridor.safety.checker import SafetyMonitor, SafetyReport
+
+# The largest demand each env's config allows [veh/h], and the lane counts and action modes it offers.
+MAX_DEMAND: dict[str, dict[str, Any]] = {
+    "EVCorridor/Intersection-v0": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
+    "EVCorridor/Corridor-v0": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
+    "EVCorridor/Grid-v0": {"demand_vph": (2000.0,)},
+}
+VARIANTS: dict[str, list[dict[str, Any]]] = {
+    "EVCorridor/Intersection-v0": [{"lanes": n} for n in (2, 3, 4)],
+    "EVCorridor/Corridor-v0": [{"lanes": n, "action_mode": m} for n, m in itertools.product((2, 3), ("operator", "raw"))],
+    "EVCorridor/Grid-v0": [{"lanes": n, "action_mode": m} for n, m in itertools.product((2, 3), ("operator", "raw"))],
+}
+
+
+@dataclass
+class SoakResult:
+    """What a soak of one env found."""
+
+    env_id: str
+    episodes: int = 0
+    steps: int = 0
+    report: SafetyReport = field(default_factory=SafetyReport)
+    exceptions: list[str] = field(default_factory=list)
+    ev_entered: int = 0  # episodes in which the ambulance entered the network
+
+    @property
+    def findings(self) -> int:
+        """Return safety findings plus exceptions raised by ``step()``."""
+        return self.report.findings + len(self.exceptions)
+
+
+def episode_config(env_id: str, index: int, horizon_s: float, warmup_s: float = 60.0) -> dict[str, Any]:
+    """Return the config of soak episode ``index`` of ``env_id``: maximum demand, its variant, the
+    ambulance entering within the first 30 s."""
+    variants = VARIANTS[env_id]
+    return {
+        **MAX_DEMAND[env_id],
+        **variants[index % len(variants)],
+        "horizon_s": horizon_s,
+        "warmup_s": warmup_s,
+        "ev_entry_time_s": (0.0, min(30.0, horizon_s / 2)),
+    }
+
+
+def soak_episode(env_id: str, index: int, seed: int, horizon_s: float, result: SoakResult) -> None:
+    """Run soak episode ``index`` (random actions from ``seed``) and add its findings to ``result``."""
+    from evcorridor.sim import kernel as K
+
+    env = gym.make(env_id, config=episode_config(env_id, index, horizon_s))
+    try:
+        env.reset(seed=seed)
+        env.action_space.seed(seed)
+        monitor = SafetyMonitor.for_env(env)
+        core = env.unwrapped.core
+        monitor.start(core)
+        done = False
+        while not done:
+            action = env.action_space.sample()
+            try:
+                *_, terminated, truncated, _ = env.step(action)
+            except Exception:  # every exception is a finding: an agent explores every action
+                result.exceptions.append(
+                    f"episode {index} seed {seed} step {result.steps}: action {action!r}\n{traceback.format_exc()}"
+                )
+                break
+            result.steps += 1
+            done = terminated or truncated
+        result.report.merge(monitor.finish(core))
+        result.ev_entered += int(core.si[K.SI_EV_STATE] in (K.EV_IN_NETWORK, K.EV_DONE))
+        result.episodes += 1
+    finally:
+        env.close()
+
+
+def soak(
+    env_id: str,
+    episodes: int,
+    *,
+    first_seed: int = 0,
+    horizon_s: float = 300.0,
+    on_episode: Callable[[SoakResult], None] | None = None,
+) -> SoakResult:
+    """Return the findings of ``episodes`` random-action episodes of ``env_id`` (seeds from ``first_seed``)."""
+    if env_id not in VARIANTS:
+        raise ValueError(f"no soak set-up for {env_id!r}; known: {', '.join(VARIANTS)}")
+    result = SoakResult(env_id)
+    for i in range(episodes):
+        soak_episode(env_id, i, first_seed + i, horizon_s, result)
+        if on_episode is not None:
+            on_episode(result)
+    return result
