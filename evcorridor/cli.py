@@ -155,6 +155,83 @@ def controllers() -> None:
 
 
 @app.command()
+def soak(
+    episodes: Annotated[int, typer.Option(min=1, help="Random-action episodes per env.")] = 30,
+    env_ids: Annotated[
+        list[str] | None, typer.Option("--env", help="Registered env id (repeatable; default: every one).")
+    ] = None,
+    horizon: Annotated[float, typer.Option(min=10.0, help="Episode length in simulated seconds.")] = 300.0,
+    first_seed: Annotated[int, typer.Option(min=0, help="Seed of the first episode.")] = 0,
+    frequency: Annotated[
+        int | None, typer.Option(min=2, max=50, help="Substeps per simulated second (default: the env's).")
+    ] = None,
+) -> None:
+    """Run random-action episodes at maximum demand with every substep checked; exit 1 on any finding.
+
+    Episodes cycle through 2-4 lanes, both action modes and the whole action space or signal
+    commands only; the independent checker and the kernel's counters must find nothing and no
+    step may raise.
+    """
+    from evcorridor.safety.checker import CHECKS, KERNEL_COUNTERS
+    from evcorridor.safety.soak import VARIANTS
+    from evcorridor.safety.soak import soak as run
+
+    ids = list(env_ids or evcorridor.ENV_IDS)
+    for env_id in ids:
+        if env_id not in VARIANTS:
+            raise _fail(f"no soak set-up for {env_id!r}; known: {', '.join(VARIANTS)}")
+    overrides = {} if frequency is None else {"simulation_frequency_hz": frequency}
+    results = []
+    with Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TimeElapsedColumn(),
+        console=console,
+        transient=True,
+    ) as progress:
+        for env_id in ids:
+            task = progress.add_task(f"{env_id} (compiling on first use)", total=episodes)
+            results.append(
+                run(
+                    env_id,
+                    episodes,
+                    first_seed=first_seed,
+                    horizon_s=horizon,
+                    overrides=overrides,
+                    on_episode=lambda _r, task=task, env_id=env_id: progress.update(
+                        task, advance=1, description=env_id
+                    ),
+                )
+            )
+    table = Table(title=f"Soak: {episodes} random-action episodes per env, {horizon:.0f} s each, maximum demand")
+    table.add_column("")
+    for r in results:
+        table.add_column(r.env_id.split("/")[-1], justify="right")
+    rows = {
+        "episodes": [r.episodes for r in results],
+        "steps": [r.steps for r in results],
+        "substeps checked": [r.report.substeps for r in results],
+        "junction box entries": [r.report.crossings + r.report.ev_crossings for r in results],
+        "made way on red (allowed)": [r.report.make_way for r in results],
+        **{f"finding: {c.replace('_', ' ')}": [r.report.counts[c] for r in results] for c in CHECKS},
+        **{f"kernel: {k.replace('_', ' ')}": [r.report.kernel[k] for r in results] for k in KERNEL_COUNTERS},
+        "exceptions in step()": [len(r.exceptions) for r in results],
+    }
+    for name, values in rows.items():
+        bad_row = (name.startswith(("finding", "kernel", "exceptions"))) and any(values)
+        table.add_row(f"[red]{name}[/red]" if bad_row else name, *(f"{v:,}" for v in values))
+    console.print(table)
+    bad = [r for r in results if r.findings]
+    for r in bad:
+        console.print(f"[red]{escape(r.env_id)}[/red]\n" + escape(r.report.summary()))
+        for e in r.exceptions[:3]:
+            console.print(escape(e))
+    if bad:
+        raise typer.Exit(1)
+
+
+@app.command()
 def bench(
     seconds: Annotated[float, typer.Option(min=0.2, help="Measured wall time per figure, in seconds.")] = 2.0,
     skip_highway_env: Annotated[bool, typer.Option(help="Skip stock highway-env's intersection-v0.")] = False,

@@ -126,7 +126,7 @@ class SignalsParallelEnv(ParallelEnv):
         self._raw_nvec = base._raw_nvec.copy()
         sites = np.asarray(base._em_site_ids, dtype=np.int64)
         self._em_slots = [nj + np.flatnonzero(sites // 4 == j) for j in range(nj)]
-        self._routable = bool(base._routable)
+        self._routable = base.routable
         # global observation block offsets
         offset, off = 0, {}
         for name, size in base._obs_sizes.items():

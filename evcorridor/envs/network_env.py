@@ -193,6 +193,11 @@ class NetworkEnv(TrafficEnv):
 
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
 
+    @property
+    def routable(self) -> bool:
+        """Whether the ambulance's path can be chosen (the raw action ends with its next turn and a reroute flag)."""
+        return self._routable
+
     # ------------------------------------------------------------ episode
     def _new_episode(self) -> tuple[np.ndarray, dict]:
         """Return the first observation and info of a new episode (warm-up done)."""
@@ -379,7 +384,11 @@ class NetworkEnv(TrafficEnv):
             return
         g = self.network.graph
         core = self.core
-        here, idx = self._ev_route_index(), self._ev_decision_index()
+        here = self._ev_route_index()
+        locked = core.ev_turn_locked()  # in its last metres before a junction its turn there is fixed
+        if turn >= 0 and locked:
+            return  # an explicit turn is for the junction it heads for: too late for that one
+        idx = here + int(locked)  # the best alternative: at the first junction still open to choice
         if idx >= len(self._plan):
             return
         approach, current = self._plan[idx]
@@ -402,15 +411,16 @@ class NetworkEnv(TrafficEnv):
         core.set_ev_route(np.array([t for _, t in self._plan[here:]], dtype=np.int64))
         self._ev_free_flow_s = self._plan_free_flow()
 
-    def _ev_decision_index(self) -> int:
-        # in its last metres before a junction its turn there is fixed: the next open choice is after it
-        return self._ev_route_index() + int(self.core.ev_turn_locked())
-
     def ev_planned_turn(self) -> int:
-        """Return the ambulance's planned turn (0 L, 1 T, 2 R) at the next junction where its turn
-        can still be chosen (1 when none is left)."""
-        idx = self._ev_decision_index()
+        """Return the ambulance's planned turn (0 L, 1 T, 2 R) at the junction it heads for (1 when none
+        is left)."""
+        idx = self._ev_route_index()
         return self._plan[idx][1] if idx < len(self._plan) else 1
+
+    @property
+    def ev_plan(self) -> tuple[tuple[int, int], ...]:
+        """The ambulance's planned path: (approach id, turn) per junction, from its entry on."""
+        return tuple(self._plan)
 
     def _ev_route_index(self) -> int:
         """Return the plan index of the junction the ambulance heads for: its navigation

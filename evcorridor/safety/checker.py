@@ -229,9 +229,7 @@ class SafetyMonitor:
             return False
         g, a = self.graph, self.graph.approach[self._lane0[s]]
         behind = self._x0[s] - self._x0[ev]
-        return bool(
-            g.approach[self._lane0[ev]] == a and 0.0 < behind < core.settings.ev_yield_distance_m
-        )
+        return bool(g.approach[self._lane0[ev]] == a and 0.0 < behind < core.settings.ev_yield_distance_m)
 
     def after_second(self, core) -> None:
         """Check conservation (once per simulated second)."""

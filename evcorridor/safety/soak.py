@@ -23,11 +23,19 @@ MAX_DEMAND: dict[str, dict[str, Any]] = {
     "EVCorridor/Corridor-v0": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
     "EVCorridor/Grid-v0": {"demand_vph": (2000.0,)},
 }
+LANES = (2, 3, 4)
+ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
 VARIANTS: dict[str, list[dict[str, Any]]] = {
-    "EVCorridor/Intersection-v0": [{"lanes": n} for n in (2, 3, 4)],
-    "EVCorridor/Corridor-v0": [{"lanes": n, "action_mode": m} for n, m in itertools.product((2, 3), ("operator", "raw"))],
-    "EVCorridor/Grid-v0": [{"lanes": n, "action_mode": m} for n, m in itertools.product((2, 3), ("operator", "raw"))],
+    "EVCorridor/Intersection-v0": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)],
+    **{
+        env_id: [
+            {"lanes": n, "action_mode": m, "actions": a}
+            for n, m, a in itertools.product(LANES, ("operator", "raw"), ACTIONS)
+        ]
+        for env_id in ("EVCorridor/Corridor-v0", "EVCorridor/Grid-v0")
+    },
 }
+SIGNAL_OPERATOR_ACTIONS = 4  # operator actions 0-3 (none, hold, preempt, green wave) only touch signals
 
 
 @dataclass
@@ -47,24 +55,52 @@ class SoakResult:
         return self.report.findings + len(self.exceptions)
 
 
-def episode_config(env_id: str, index: int, horizon_s: float, warmup_s: float = 60.0) -> dict[str, Any]:
-    """Return the config of soak episode ``index`` of ``env_id``: maximum demand, its variant, the
-    ambulance entering within the first 30 s."""
+def variant(env_id: str, index: int) -> dict[str, Any]:
+    """Return the variant (lanes, action mode, which actions) of soak episode ``index`` of ``env_id``."""
     variants = VARIANTS[env_id]
+    return variants[index % len(variants)]
+
+
+def episode_config(env_id: str, index: int, horizon_s: float, warmup_s: float = 60.0) -> dict[str, Any]:
+    """Return the env config of soak episode ``index`` of ``env_id``: maximum demand, its variant's
+    lanes and action mode, the ambulance entering within the first 30 s."""
+    v = {k: x for k, x in variant(env_id, index).items() if k != "actions"}
     return {
         **MAX_DEMAND[env_id],
-        **variants[index % len(variants)],
+        **v,
         "horizon_s": horizon_s,
         "warmup_s": warmup_s,
         "ev_entry_time_s": (0.0, min(30.0, horizon_s / 2)),
     }
 
 
-def soak_episode(env_id: str, index: int, seed: int, horizon_s: float, result: SoakResult) -> None:
-    """Run soak episode ``index`` (random actions from ``seed``) and add its findings to ``result``."""
+def random_action(env: gym.Env, signals_only: bool) -> Any:
+    """Return a uniform random action of ``env`` (seeded by its action space), or one that only
+    commands signals: phases without emergency lanes or rerouting."""
+    a = env.action_space.sample()
+    if not signals_only:
+        return a
+    u = env.unwrapped
+    if isinstance(env.action_space, gym.spaces.MultiDiscrete):
+        a = a.copy()
+        a[u.n_junctions :] = 0
+        if u.routable:
+            a[-2] = u.ev_planned_turn()  # keep the plan
+        return a
+    if hasattr(u, "ev_plan"):
+        return int(a) % SIGNAL_OPERATOR_ACTIONS
+    return int(a) % u.n_phases
+
+
+def soak_episode(
+    env_id: str, index: int, seed: int, horizon_s: float, result: SoakResult, overrides: dict[str, Any] | None = None
+) -> None:
+    """Run soak episode ``index`` (random actions from ``seed``; ``overrides`` on top of its config) and
+    add its findings to ``result``."""
     from evcorridor.sim import kernel as K
 
-    env = gym.make(env_id, config=episode_config(env_id, index, horizon_s))
+    env = gym.make(env_id, config={**episode_config(env_id, index, horizon_s), **(overrides or {})})
+    signals_only = variant(env_id, index)["actions"] == "signals"
     try:
         env.reset(seed=seed)
         env.action_space.seed(seed)
@@ -73,7 +109,7 @@ def soak_episode(env_id: str, index: int, seed: int, horizon_s: float, result: S
         monitor.start(core)
         done = False
         while not done:
-            action = env.action_space.sample()
+            action = random_action(env, signals_only)
             try:
                 *_, terminated, truncated, _ = env.step(action)
             except Exception:  # every exception is a finding: an agent explores every action
@@ -96,14 +132,16 @@ def soak(
     *,
     first_seed: int = 0,
     horizon_s: float = 300.0,
+    overrides: dict[str, Any] | None = None,
     on_episode: Callable[[SoakResult], None] | None = None,
 ) -> SoakResult:
-    """Return the findings of ``episodes`` random-action episodes of ``env_id`` (seeds from ``first_seed``)."""
+    """Return the findings of ``episodes`` random-action episodes of ``env_id`` (seeds from ``first_seed``;
+    ``overrides`` on top of each episode's config)."""
     if env_id not in VARIANTS:
         raise ValueError(f"no soak set-up for {env_id!r}; known: {', '.join(VARIANTS)}")
     result = SoakResult(env_id)
     for i in range(episodes):
-        soak_episode(env_id, i, first_seed + i, horizon_s, result)
+        soak_episode(env_id, i, first_seed + i, horizon_s, result, overrides)
         if on_episode is not None:
             on_episode(result)
     return result

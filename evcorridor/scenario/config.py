@@ -460,7 +460,7 @@ class IntersectionConfig(TrafficConfig):
 class NetworkConfig(TrafficConfig):
     """Fields of the multi-junction envs (corridor, grid): sensing, control, what-if options."""
 
-    lanes: int = Field(3, ge=2, le=3, description="lanes per road and direction; lane 0 is the median lane")
+    lanes: int = Field(3, ge=2, le=4, description="lanes per road and direction; lane 0 is the median lane")
     spacing_m: tuple[Spacing, ...] = Field(
         (250.0,), min_length=1, description="junction spacing: one value for all links, or one per link [m]"
     )

@@ -94,6 +94,7 @@ EV_CLEAR_BONUS_M = 50.0  # ambulance lane choice: a lane with nobody standing ah
 EV_PREFER_M = 5.0  # ... its preferred lanes (open emergency lane, else serving its turn) this much [m]
 EV_LANE_HYST_M = 10.0  # ... another lane must be this much better to change [m]
 EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
+SIGNAL_LOOK_M = 10.0  # a follower heeds its signal within its braking reach plus this much [m]
 COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
 
 
@@ -269,6 +270,24 @@ def _ev_lane_score(lane, x, preferred, order, lane_start, lane_n, vf, vi, g_leng
                 score = vf[F_POS, o] - vf[F_LEN, o] - x
                 break
     return score + (EV_PREFER_M if preferred else 0.0)
+
+
+@njit(cache=True, error_model="numpy")
+def _signal_stop(s, ms, dist, v, t_left, dt, vi, p):
+    """Must ordinary vehicle s stop at its line for signal state ``ms``? On yellow it goes only if it
+    cannot stop comfortably and will clear the line a substep before the yellow ends at its present
+    speed, which it then keeps (I_COMMIT = COMMIT_YELLOW, holding until the signal changes again)."""
+    stop = False
+    if ms == SIG_RED:
+        stop = True
+    elif ms == SIG_YELLOW and vi[I_COMMIT, s] != COMMIT_YELLOW:
+        if v * v / (2.0 * p[P_B]) < dist or dist > v * (t_left - dt):
+            stop = True
+        else:
+            vi[I_COMMIT, s] = COMMIT_YELLOW
+    if ms != SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW:
+        vi[I_COMMIT, s] = COMMIT_NONE
+    return stop
 
 
 @njit(cache=True, error_model="numpy")
@@ -469,6 +488,8 @@ def advance(
             turn = vi[I_TURN, s]
             x = vf[F_POS, s]
             v = vf[F_SPEED, s]
+            if vi[I_LASTCONN, s] >= 0 and x < vf[F_LEN, s]:
+                continue  # its rear is still in the junction box: no lane change before it is out
             # what this vehicle wants
             target_dir = 0  # -1 towards median (left), +1 towards curb (right)
             mandatory = False
@@ -740,19 +761,8 @@ def advance(
                             stop = True
                         elif make_way:
                             pass
-                        elif ms == SIG_RED:
-                            stop = True
-                        elif ms == SIG_YELLOW:
-                            if vi[I_COMMIT, s] != COMMIT_YELLOW:
-                                # go only if it cannot stop comfortably and will clear the
-                                # line before the yellow ends; otherwise brake
-                                t_left = sf[SF_YELLOW] - sig_f[j, 0]
-                                if can_stop or dist > v * t_left:
-                                    stop = True
-                                else:
-                                    vi[I_COMMIT, s] = COMMIT_YELLOW
-                        if ms != SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW:
-                            vi[I_COMMIT, s] = COMMIT_NONE
+                        else:
+                            stop = _signal_stop(s, ms, dist, v, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p)
                         if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
                             stop = True  # hold for the ambulance waiting at a red
                     if not stop and yielding and not committed:
@@ -840,14 +850,30 @@ def advance(
                         q = g_next[q] if g_kind[q] != KIND_APPROACH else -1
             # paths leaving one lane share their first metres: keep behind a vehicle on a sibling path there
             if g_kind[ln] == KIND_CONNECTOR and x < g_shared[ln]:
-                gs, vs = _sibling_gap(ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p)
+                gs, vs = _sibling_gap(
+                    ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
+                )
                 if gs < gap:
                     gap, v_lead, has_lead = gs, vs, True
-            elif g_kind[ln] == KIND_APPROACH and not stop:
-                gs, vs = _sibling_gap(-1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p)
+            elif g_kind[ln] == KIND_APPROACH and (k + 1 >= n or vi[I_LANE, order[k + 1]] != ln):
+                # (held or not: the rear of a vehicle stuck across the line is in the way either way)
+                gs, vs = _sibling_gap(
+                    -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
+                )
                 if gs < gap:
                     gap, v_lead, has_lead = gs, vs, True
             acc = idm(v, v0, gap, v_lead, has_lead, p)
+            if vi[I_COMMIT, s] == COMMIT_YELLOW and g_kind[ln] == KIND_APPROACH and not has_lead and acc < 0.0:
+                acc = 0.0  # committed on yellow: it keeps its speed to the line (it planned to clear in time)
+            if cls == CLASS_CAR and g_kind[ln] == KIND_APPROACH and (k + 1 < n and vi[I_LANE, order[k + 1]] == ln):
+                # a follower sees the signal too: it does not trail a vehicle that may still cross
+                # into a red it could have stopped for (it decides on yellow as the front vehicle does)
+                dl = g_length[ln] - x
+                if dl < v * v / p[P_B] + SIGNAL_LOOK_M:
+                    cf = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                    jf_ = g_junction[ln]
+                    if _signal_stop(s, mov_state[g_movement[cf]], dl, v, sf[SF_YELLOW] - sig_f[jf_, 0], dt, vi, p):
+                        acc = min(acc, idm(v, v0, _line_gap(dl, p), 0.0, True, p))
             if v > v_line:
                 # brake along the constant deceleration that reaches v_line at the line,
                 # once that needs more than half the comfortable deceleration

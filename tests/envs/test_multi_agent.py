@@ -141,17 +141,16 @@ def test_grid_agents_leave_the_ambulance_route_alone() -> None:
     env = _grid()
     env.reset(seed=3)
     base = env.network_env
-    turns = [t for _, t in base._plan]
+    plan = base.ev_plan
     rng = np.random.default_rng(3)
     done = False
     while not done:
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
         raw = env._raw_action(actions)
-        idx = base._ev_route_index()  # the junction the ambulance really heads for
-        assert raw[-2] == (base._plan[idx][1] if idx < len(base._plan) else 1) and raw[-1] == 0
+        assert raw[-2] == base.ev_planned_turn() and raw[-1] == 0  # the plan's own turn, no rerouting
         _, _, _, trunc, _ = env.step(actions)
         done = all(trunc.values())
-    assert [t for _, t in base._plan] == turns
+    assert base.ev_plan == plan
 
 
 @pytest.mark.parametrize("kind", MAKERS)

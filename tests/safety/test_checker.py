@@ -1,0 +1,114 @@
+"""The safety checker sees what it is meant to see, and watching changes nothing.
+
+Each planted fault takes a real mid-episode state, lets the monitor record the start of
+a substep, then corrupts the state the way a kernel bug would before the monitor checks
+the end of it.
+"""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import evcorridor
+from evcorridor.network.lane_graph import KIND_APPROACH, SIG_RED
+from evcorridor.safety import SafetyMonitor
+from evcorridor.sim import kernel as K
+
+BUSY = {"EVCorridor/Intersection-v0": {"demand_vph": (1500.0,) * 4}}
+
+
+def _busy_env(env_id: str = "EVCorridor/Intersection-v0"):
+    env = gym.make(env_id, config={**BUSY.get(env_id, {}), "warmup_s": 120.0})
+    env.reset(seed=0)
+    return env, env.unwrapped.core, env.unwrapped.network.graph
+
+
+def _check(core, graph, corrupt) -> dict[str, int]:
+    monitor = SafetyMonitor(graph)
+    monitor.before_substep(core)
+    corrupt()
+    monitor.after_substep(core)
+    monitor.after_second(core)
+    return {k: v for k, v in monitor.report.counts.items() if v}
+
+
+def _approach_cars(core, graph) -> np.ndarray:
+    al = core.alive()
+    return al[(graph.kind[core.vi[K.I_LANE, al]] == KIND_APPROACH) & (core.vi[K.I_CLASS, al] == K.CLASS_CAR)]
+
+
+def test_overlap_in_a_lane_is_found() -> None:
+    env, core, g = _busy_env()
+    cars = _approach_cars(core, g)
+    lanes, counts = np.unique(core.vi[K.I_LANE, cars], return_counts=True)
+    lane = lanes[np.argmax(counts)]
+    a, b = cars[core.vi[K.I_LANE, cars] == lane][:2]
+
+    def corrupt() -> None:
+        core.vf[K.F_POS, a] = core.vf[K.F_POS, b] - 1.0
+
+    assert "overlaps" in _check(core, g, corrupt)
+
+
+def test_red_entry_and_box_conflict_are_found() -> None:
+    env, core, g = _busy_env()
+    cars = _approach_cars(core, g)
+    red = [s for s in cars if core.mov_state[g.movement[g.conn[core.vi[K.I_LANE, s], core.vi[K.I_TURN, s]]]] == SIG_RED]
+    s = red[0]
+    c = g.conn[core.vi[K.I_LANE, s], core.vi[K.I_TURN, s]]
+    other = int(np.flatnonzero(g.conflict[c])[0])
+    t = [x for x in cars if x != s][0]
+
+    def corrupt() -> None:
+        core.vi[K.I_LANE, s], core.vf[K.F_POS, s] = c, 6.0
+        core.vi[K.I_LANE, t], core.vf[K.F_POS, t] = other, 6.0
+
+    found = _check(core, g, corrupt)
+    assert "red_entries" in found and "box_conflicts" in found
+
+
+def test_entering_an_open_emergency_lane_is_found() -> None:
+    env, core, g = _busy_env()
+    approach = 0
+    core.set_emergency_lane(approach)
+    em = int(g.approach_lanes[approach, 0])
+    cars = [s for s in _approach_cars(core, g) if core.vi[K.I_LANE, s] == g.approach_lanes[approach, 1]]
+    s = cars[0]
+
+    def corrupt() -> None:
+        core.vi[K.I_LANE, s] = em
+        core.vf[K.F_POS, s] = 1.0  # at the start of the lane: no overlap with anybody in it
+
+    assert "emergency_lane_entries" in _check(core, g, corrupt)
+
+
+def test_lost_vehicle_and_bad_state_are_found() -> None:
+    env, core, g = _busy_env()
+    s = _approach_cars(core, g)[0]
+
+    def corrupt() -> None:
+        core.vi[K.I_ALIVE, s] = 0  # vanishes without exiting
+        core.vf[K.F_SPEED, _approach_cars(core, g)[0]] = np.nan
+
+    found = _check(core, g, corrupt)
+    assert "conservation" in found and "bad_state" in found
+
+
+@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+def test_a_watched_env_steps_exactly_as_an_unwatched_one(env_id: str) -> None:
+    # The monitor drives the core one substep per kernel call; nothing may differ.
+    plain, watched = gym.make(env_id), gym.make(env_id)
+    obs_a, _ = plain.reset(seed=5)
+    obs_b, _ = watched.reset(seed=5)
+    SafetyMonitor.for_env(watched)
+    plain.action_space.seed(5)
+    for _ in range(80):
+        action = plain.action_space.sample()
+        obs_a, r_a, _, _, info_a = plain.step(action)
+        obs_b, r_b, _, _, info_b = watched.step(action)
+        np.testing.assert_array_equal(obs_a, obs_b)
+        assert r_a == r_b and info_a["rewards"] == info_b["rewards"]
+    assert plain.unwrapped.metrics() == watched.unwrapped.metrics()
+    assert watched.unwrapped.core.si[K.SI_EXITED] > 10  # traffic went through the boxes meanwhile
