@@ -354,7 +354,7 @@ def default_entry_window(horizon_s: float) -> tuple[float, float]:
 
 
 class TrafficConfig(ConfigBase):
-    """Fields every env shares: signals, vehicles, the ambulance, the episode, the reward."""
+    """Fields every env shares: signals, vehicles, the ambulance, the episode, sensing, the reward."""
 
     speed_limit_mps: float = Field(13.9, ge=3.0, le=35.0, description="speed limit (13.9 = 50 km/h) [m/s]")
     turn_lateral_accel_mps2: float = Field(
@@ -393,11 +393,40 @@ class TrafficConfig(ConfigBase):
     halt_speed_mps: float = Field(
         0.1, ge=0.0, le=2.0, description="'queued' below this speed (SUMO / sumo-rl convention) [m/s]"
     )
+    # what controllers observe (every env): a preset, and overrides of its main numbers
+    sensing: SensingPreset = Field(
+        "default",
+        description="sensing preset (evcorridor.sensing.presets): 'default' noisy detectors, 'perfect' ground truth",
+    )
+    detector_noise_std_veh: float = Field(
+        -1.0, ge=-1.0, le=50.0, description="std of the lane count and queue noise; -1: the preset's [veh]"
+    )
+    ev_detection_precision: float = Field(
+        -1.0, ge=-1.0, le=1.0, description="share of ambulance reports that are real; -1: the preset's, else 0.1 .. 1"
+    )
+    ev_detection_recall: float = Field(
+        -1.0, ge=-1.0, le=1.0, description="share of ambulance approaches detected; -1: the preset's, else 0 .. 1"
+    )
+    ev_detection_range_m: float = Field(
+        -1.0, ge=-1.0, le=1e6, description="ambulance detection range upstream of the line; -1: the preset's [m]"
+    )
+    ev_detection_latency_s: float = Field(
+        -1.0, ge=-1.0, le=60.0, description="from entering range to the first report; -1: the preset's [s]"
+    )
     reward_weights: RewardWeights = Field(RewardWeights(), description="weights of the reward components")
 
     RANGE_NOTES: ClassVar[dict[str, str]] = {
         "simulation_frequency_hz": "at 1 Hz the ambulance moves about 18 m per substep, too coarse for safe junction "
         "entry and stopping at the line",
+    }
+
+    # -1 keeps the preset's value; otherwise the detector model's own lower bound applies
+    SENSING_OVERRIDE_MIN: ClassVar[dict[str, float]] = {
+        "detector_noise_std_veh": 0.0,
+        "ev_detection_precision": 0.1,
+        "ev_detection_recall": 0.0,
+        "ev_detection_range_m": 1.0,
+        "ev_detection_latency_s": 0.0,
     }
 
     @field_validator("simulation_frequency_hz", mode="before")
@@ -430,6 +459,14 @@ class TrafficConfig(ConfigBase):
             )
         return self
 
+    @model_validator(mode="after")
+    def _sensing_overrides(self) -> TrafficConfig:
+        for name, lo in self.SENSING_OVERRIDE_MIN.items():
+            value = getattr(self, name)
+            if value != -1.0 and value < lo:
+                _fail(f"config field '{name}' = {value}; allowed: -1 (the preset's value) or >= {lo}")
+        return self
+
     @property
     def dt(self) -> float:
         """Return the core time step [s]."""
@@ -458,7 +495,7 @@ class IntersectionConfig(TrafficConfig):
 
 
 class NetworkConfig(TrafficConfig):
-    """Fields of the multi-junction envs (corridor, grid): sensing, control, what-if options."""
+    """Fields of the multi-junction envs (corridor, grid): network, actuated control, what-if options."""
 
     lanes: int = Field(3, ge=2, le=3, description="lanes per road and direction; lane 0 is the median lane")
     spacing_m: tuple[Spacing, ...] = Field(
@@ -475,14 +512,6 @@ class NetworkConfig(TrafficConfig):
     detection_zone_m: float = Field(
         40.0, ge=5.0, le=200.0, description="actuated timing: demand = vehicles this close to the line [m]"
     )
-    sensing: SensingPreset = Field("default", description="sensing preset (evcorridor.sensing.presets)")
-    detector_noise_std_veh: float = Field(
-        -1.0, ge=-1.0, le=50.0, description="lane count and queue noise; -1: the preset's [veh]"
-    )
-    ev_detection_precision: float = Field(-1.0, ge=-1.0, le=1.0, description="-1: the preset's; else 0.1 .. 1")
-    ev_detection_recall: float = Field(-1.0, ge=-1.0, le=1.0, description="-1: the preset's; else 0 .. 1")
-    ev_detection_range_m: float = Field(-1.0, ge=-1.0, le=1e6, description="-1: the preset's [m]")
-    ev_detection_latency_s: float = Field(-1.0, ge=-1.0, le=60.0, description="-1: the preset's [s]")
     reserved_lane: bool = Field(False, description="lane 0 of the arterial reserved for buses and emergency vehicles")
     parking_zone_m: float = Field(
         0.0, ge=0.0, le=150.0, description="parked cars in the arterial curb lane this far upstream; 0 or >= 40 [m]"
@@ -496,15 +525,6 @@ class NetworkConfig(TrafficConfig):
     weather: WeatherName = Field("clear", description="'clear', 'rain' or 'snow' (lower speeds, longer headways)")
     emissions: bool = Field(True, description="fuel and CO2 of ordinary traffic (SUMO's HBEFA3 PC_G_EU4)")
 
-    # -1 keeps the preset's value; otherwise the detector model's own lower bound applies
-    _OVERRIDE_MIN: ClassVar[dict[str, float]] = {
-        "detector_noise_std_veh": 0.0,
-        "ev_detection_precision": 0.1,
-        "ev_detection_recall": 0.0,
-        "ev_detection_range_m": 1.0,
-        "ev_detection_latency_s": 0.0,
-    }
-
     @model_validator(mode="after")
     def _network_rules(self) -> NetworkConfig:
         if self.max_green_s < self.min_green_s:
@@ -512,10 +532,6 @@ class NetworkConfig(TrafficConfig):
                 f"config fields 'max_green_s' = {self.max_green_s} and 'min_green_s' = {self.min_green_s}: "
                 "max_green_s must be >= min_green_s; raise max_green_s or lower min_green_s"
             )
-        for name, lo in self._OVERRIDE_MIN.items():
-            value = getattr(self, name)
-            if value != -1.0 and value < lo:
-                _fail(f"config field '{name}' = {value}; allowed: -1 (the preset's value) or >= {lo}")
         if 0.0 < self.parking_zone_m < 40.0:
             _fail(
                 f"config field 'parking_zone_m' = {self.parking_zone_m}: parking starts 25 m before the line; "

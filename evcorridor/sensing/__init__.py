@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from evcorridor.sensing.detectors import DetectorConfig, DetectorReading, LaneDetectors
 from evcorridor.sensing.ev_detection import EVDetectionConfig, EVDetectionCounts, EVDetections, EVDetector
-from evcorridor.sensing.presets import SENSING_PRESETS, sensing_preset
+from evcorridor.sensing.presets import SENSING_PRESETS, sensing_configs, sensing_preset
 
 __all__ = [
     "SENSING_PRESETS",
@@ -22,5 +22,6 @@ __all__ = [
     "EVDetections",
     "EVDetector",
     "LaneDetectors",
+    "sensing_configs",
     "sensing_preset",
 ]

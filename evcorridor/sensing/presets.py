@@ -2,11 +2,14 @@
 
 The numbers of the non-ideal presets are illustrative, chosen to be plausible orders
 of magnitude for each technology; they are not calibrated against a field study.
+:func:`sensing_configs` applies an env config's ``sensing`` preset and its overrides
+(``detector_noise_std_veh``, ``ev_detection_*``); every env builds its sensors from it.
 """
 
 from __future__ import annotations
 
 from evcorridor.errors import ConfigError
+from evcorridor.scenario.config import TrafficConfig
 from evcorridor.sensing.detectors import DetectorConfig
 from evcorridor.sensing.ev_detection import EVDetectionConfig
 
@@ -46,3 +49,29 @@ def sensing_preset(name: str) -> tuple[DetectorConfig, EVDetectionConfig]:
         return SENSING_PRESETS[name]
     except KeyError:
         raise ConfigError(f"unknown sensing preset {name!r}; valid presets: {', '.join(SENSING_PRESETS)}") from None
+
+
+# env config field -> ambulance detector field it overrides
+_EV_OVERRIDES: dict[str, str] = {
+    "ev_detection_precision": "precision",
+    "ev_detection_recall": "recall",
+    "ev_detection_range_m": "range_m",
+    "ev_detection_latency_s": "latency_s",
+}
+
+
+def sensing_configs(cfg: TrafficConfig) -> tuple[DetectorConfig, EVDetectionConfig]:
+    """Return the (lane detector, ambulance detector) configs of an env config: its preset, overrides applied.
+
+    An override of -1 keeps the preset's value; ``detector_noise_std_veh`` sets both the
+    count and the queue noise.
+    """
+    det_cfg, ev_cfg = sensing_preset(cfg.sensing)
+    if cfg.detector_noise_std_veh >= 0:
+        det_cfg = det_cfg.replace(
+            count_noise_std_veh=cfg.detector_noise_std_veh, queue_noise_std_veh=cfg.detector_noise_std_veh
+        )
+    ev_over = {field: getattr(cfg, name) for name, field in _EV_OVERRIDES.items() if getattr(cfg, name) >= 0}
+    if ev_over:
+        ev_cfg = ev_cfg.replace(**ev_over)
+    return det_cfg, ev_cfg
