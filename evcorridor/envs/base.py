@@ -1,8 +1,9 @@
 """``TrafficEnv``: what every evcorridor env shares on top of highway-env's ``AbstractEnv``.
 
 highway-env's config style (``default_config()`` as data, ``configure()``), but typed and
-strict; the agent is the infrastructure, so there is no ego vehicle; rendering through
-:mod:`evcorridor.envs.viewer`.
+strict; the agent is the infrastructure, so there is no ego vehicle; sensing through
+:mod:`evcorridor.sensing` (the observation holds sensor readings, ``info["truth"]`` the
+ground truth); rendering through :mod:`evcorridor.envs.viewer`.
 """
 
 from __future__ import annotations
@@ -14,7 +15,9 @@ import gymnasium as gym
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 
+from evcorridor.envs.network_observation import lane_truth
 from evcorridor.scenario.config import ConfigError, TrafficConfig
+from evcorridor.sensing import DetectorReading, EVDetections, EVDetector, LaneDetectors, sensing_configs
 
 
 class TrafficEnv(AbstractEnv):
@@ -135,6 +138,83 @@ class TrafficEnv(AbstractEnv):
         self._build()
         if scenario == self._own:
             self._own_spaces = (self.observation_space, self.action_space)
+
+    # ------------------------------------------------------------ sensing
+    # A lane detector per approach lane (rows approach-major, lane 0 first; then any extra
+    # lanes) and ambulance detectors at every approach (site = approach id j * 4 + arm). The
+    # truth they measure stays in _truth / _ev_truth: observations hold readings only.
+    def _build_sensing(self, extra_lanes: np.ndarray | None = None, zone_m: float = 0.0) -> None:
+        """Set the sensor models, truth buffers and observation scales (``zone_m``: actuated detection zone [m])."""
+        g = self.network.graph
+        lanes = g.approach_lanes.reshape(-1)
+        if extra_lanes is not None:
+            lanes = np.concatenate([lanes, np.asarray(extra_lanes, dtype=np.int64).reshape(-1)])
+        self._n_rows = int(lanes.shape[0])
+        self._lane_row = np.full(g.n_lanes, -1, dtype=np.int64)
+        self._lane_row[lanes] = np.arange(self._n_rows)
+        self._row_len = g.length[lanes]
+        self._row_cap = np.maximum(self._row_len / self.params.jam_spacing_m(self.scenario.vehicle_length_m), 1.0)
+        self._zone_m = zone_m
+        self._truth = [np.zeros(self._n_rows) for _ in range(4)]  # count, halted, occupied length [m], in zone
+        self._ev_truth = np.zeros(2)  # ambulance site (-1: not on an approach), distance to its stop line [m]
+        self._det_cfg, self._ev_cfg = sensing_configs(self.scenario)
+        # no true distance exceeds the longest approach: a finer scale, exact under perfect sensing
+        self._ev_scale_m = min(self._ev_cfg.range_m, float(g.length[g.approach_lanes].max()))
+
+    def _reset_sensors(self) -> None:
+        """Start the episode's detectors on the env's seeded generator."""
+        rng = self.np_random
+        self._detectors = LaneDetectors(self._n_rows, self._det_cfg, rng)
+        self._ev_detector = EVDetector(self.network.graph.approach_lanes.shape[0], self._ev_cfg, rng)
+
+    def _truth_pass(self) -> None:
+        """Refresh ``_truth`` and ``_ev_truth`` from the core (compiled, one pass over the vehicles)."""
+        c, g = self.core, self.network.graph
+        count, queue, occ, zone = self._truth
+        lane_truth(
+            c.vf,
+            c.vi,
+            c.order,
+            c.sf,
+            c.si,
+            g.kind,
+            g.length,
+            g.approach,
+            self._lane_row,
+            self.network.n,
+            self._zone_m,
+            count,
+            queue,
+            occ,
+            zone,
+            self._ev_truth,
+        )
+
+    def _sense(self) -> tuple[DetectorReading, EVDetections]:
+        """Return this step's lane reading and ambulance detections (truth refreshed first)."""
+        self._truth_pass()
+        count, queue, occ, _zone = self._truth
+        reading = self._detectors.measure(count, queue, np.minimum(occ / self._row_len, 1.0))
+        det = self._ev_detector.step(int(self._ev_truth[0]), float(self._ev_truth[1]))
+        self._last_reading, self._last_det = reading, det
+        return reading, det
+
+    def _truth_info(self) -> dict[str, Any]:
+        """Return ``info["truth"]``: the ambulance's approach (-1: not on one) and distance to its stop line [m]."""
+        return {"ev_approach": int(self._ev_truth[0]), "ev_distance_m": float(self._ev_truth[1])}
+
+    def _detection_metrics(self) -> dict[str, float]:
+        """Return this episode's measured ambulance detection precision and recall (NaN when undefined)."""
+        counts = self._ev_detector.counts
+        return {"ev_detection_precision": counts.precision, "ev_detection_recall": counts.recall}
+
+    def approach_queues(self) -> np.ndarray:
+        """Return [4J] true halted vehicles per approach, entry backlogs included (the reward's queue)."""
+        g = self.network.graph
+        n_app = g.approach_lanes.shape[0]
+        per_approach = self._truth[1][: n_app * self.network.n].reshape(n_app, -1).sum(axis=1)  # approach rows
+        per_approach[g.entry_approach] += self.core.backlog()
+        return per_approach
 
     def render(self) -> np.ndarray | None:
         """Return an RGB frame (``rgb_array``) or draw to a window (``human``)."""

@@ -38,9 +38,11 @@ class CorridorEnv(NetworkEnv):
     ``Box(0, 1)``: per approach lane (approach ``j * 4 + arm``, lane 0 first) the
     detector count, queue and occupancy (sensor noise from ``sensing``); per junction
     phase one-hot, signal state one-hot, time in state / 60 s; emergency lane state
-    per approach; ambulance detections per approach (flag, distance / range, from the
-    ambulance detectors with their precision, recall, range and latency); dispatched
-    flag; approaches left on its planned path. Ground truth is in ``info["truth"]``.
+    per approach; ambulance detections per approach (flag, distance / distance scale,
+    from the ambulance detectors with their precision, recall, range and latency);
+    dispatched flag; approaches left on its planned path. The layout and scaling are in
+    :mod:`evcorridor.envs.network_observation`; ``env.unwrapped.decode(obs)`` returns
+    named fields in physical units. Ground truth is in ``info["truth"]``.
 
     ## Rewards
     As Intersection-v0: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``,

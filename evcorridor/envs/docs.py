@@ -11,6 +11,7 @@ import inspect
 from typing import Any
 
 from evcorridor.envs.metrics import __doc__ as METRICS_DOC
+from evcorridor.envs.network_observation import __doc__ as NETWORK_OBSERVATION_DOC
 from evcorridor.envs.observation import __doc__ as OBSERVATION_DOC
 from evcorridor.envs.registration import ENV_IDS, env_class
 from evcorridor.scenario.config import __doc__ as CONFIG_DOC
@@ -81,6 +82,7 @@ def render() -> str:
         out += _config_table(cls)
         out.append("")
     out += ["## Observation layout (intersection)", "", inspect.cleandoc(OBSERVATION_DOC or ""), ""]
+    out += ["## Observation layout (corridor, grid)", "", inspect.cleandoc(NETWORK_OBSERVATION_DOC or ""), ""]
     out += ["## Metrics", "", inspect.cleandoc(METRICS_DOC or ""), ""]
     return "\n".join(out)
 

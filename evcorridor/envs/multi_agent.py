@@ -34,7 +34,7 @@ _AGENT_BLOCKS: tuple[str, ...] = (
     "time_in_state",  # 1: seconds in the signal state / 60
     "emergency_lane",  # 4: emergency lane open, per approach
     "ev_detected",  # 4: ambulance detected, per approach
-    "ev_distance",  # 4: its distance to the stop line / detector range, per approach
+    "ev_distance",  # 4: its reported distance to the stop line / distance scale, per approach
     "ev_dispatched",  # 1: the ambulance is dispatched (waiting to enter or in the network)
     "ev_route",  # 4: approach still on its planned path
 )

@@ -14,11 +14,9 @@ import numpy as np
 from evcorridor.envs.actions import check_discrete_action, check_multidiscrete_action
 from evcorridor.envs.base import TrafficEnv
 from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward
-from evcorridor.envs.network_observation import assemble, lane_truth
+from evcorridor.envs.network_observation import NetworkObservation, NetworkObservationLayout, assemble, decode_network
 from evcorridor.network.grid import GridSpec, Network, build_grid, hop_time, permitted_lanes
 from evcorridor.scenario.config import NetworkConfig
-from evcorridor.sensing import EVDetector, LaneDetectors
-from evcorridor.sensing.presets import SENSING_PRESETS
 from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import actuated_requests, serving_rows
 from evcorridor.sim.core import CoreSettings, TrafficCore
@@ -110,14 +108,7 @@ class NetworkEnv(TrafficEnv):
         emis = HBEFA3_PC_G_EU4 if cfg.emissions else None
         self.core = TrafficCore(g, self.params, settings, route_len=route_len, emissions=emis)
         n, n_app = self.network.n, g.approach_lanes.shape[0]
-        self._n_rows = n_app * n
-        self._lane_row = np.full(g.n_lanes, -1, dtype=np.int64)
-        self._lane_row[g.approach_lanes.reshape(-1)] = np.arange(self._n_rows)
-        jam = cfg.vehicle_length_m + self.params.s0
-        self._row_cap = np.maximum(g.length[g.approach_lanes.reshape(-1)] / jam, 1.0)
-        self._row_len = g.length[g.approach_lanes.reshape(-1)]
-        self._truth = [np.zeros(self._n_rows) for _ in range(4)]
-        self._ev_truth = np.zeros(2)
+        self._build_sensing(zone_m=cfg.detection_zone_m)
         # phase p of junction j serves rows whose lanes carry one of its movements
         serve = np.zeros((self.n_junctions, self.n_phases, self._n_rows), dtype=bool)
         for a in range(n_app):
@@ -134,24 +125,6 @@ class NetworkEnv(TrafficEnv):
         self._reserved = np.zeros(n_app, dtype=bool)
         if cfg.reserved_lane:
             self._reserved[self._arterial_approaches()] = True
-        det_cfg, ev_cfg = SENSING_PRESETS[cfg.sensing]
-        if cfg.detector_noise_std_veh >= 0:
-            det_cfg = det_cfg.replace(
-                count_noise_std_veh=cfg.detector_noise_std_veh, queue_noise_std_veh=cfg.detector_noise_std_veh
-            )
-        ev_over = {
-            k: v
-            for k, v in (
-                ("precision", cfg.ev_detection_precision),
-                ("recall", cfg.ev_detection_recall),
-                ("range_m", cfg.ev_detection_range_m),
-                ("latency_s", cfg.ev_detection_latency_s),
-            )
-            if v >= 0
-        }
-        if ev_over:
-            ev_cfg = type(ev_cfg).from_dict({**ev_cfg.to_dict(), **ev_over})
-        self._det_cfg, self._ev_cfg = det_cfg, ev_cfg
         self._weights = cfg.reward_weights
         self._horizon_steps = int(round(cfg.horizon_s))
         demand, ratios = self._demand()
@@ -174,22 +147,15 @@ class NetworkEnv(TrafficEnv):
             self.action_space = gym.spaces.MultiDiscrete(self._raw_nvec)
         else:
             self.action_space = gym.spaces.Discrete(len(OPERATOR_ACTIONS))
-        n_app = 4 * self.n_junctions
-        self._obs_sizes = {
-            "lane_count": self._n_rows,
-            "lane_queue": self._n_rows,
-            "lane_occupancy": self._n_rows,
-            "phase": self.n_junctions * self.n_phases,
-            "signal_state": self.n_junctions * 3,
-            "time_in_state": self.n_junctions,
-            "emergency_lane": n_app,
-            "ev_detected": n_app,
-            "ev_distance": n_app,
-            "ev_dispatched": 1,
-            "ev_route": n_app,
-        }
-        size = sum(self._obs_sizes.values())
-        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(size,), dtype=np.float32)
+        self.layout = NetworkObservationLayout(
+            n=self.network.n,
+            n_junctions=self.n_junctions,
+            n_phases=self.n_phases,
+            lane_capacity=self._row_cap.reshape(-1, self.network.n),
+            ev_distance_scale_m=self._ev_scale_m,
+        )
+        self._obs_sizes = self.layout.sizes
+        self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
 
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
 
@@ -236,8 +202,7 @@ class NetworkEnv(TrafficEnv):
                 core.park(lane, np.arange(end, start, -(cfg.vehicle_length_m + 1.0)))
         self._em_open = np.zeros(4 * self.n_junctions, dtype=bool)
         core.set_emergency_lanes(self._em_open | self._reserved)
-        self._detectors = LaneDetectors(self._n_rows, self._det_cfg, rng)
-        self._ev_detector = EVDetector(4 * self.n_junctions, self._ev_cfg, rng)
+        self._reset_sensors()
         self._known = 0  # index in the plan of the ambulance's last known approach
         self._plan_version, self._on_route_version = 0, -1
         self._on_route = np.zeros(4 * self.n_junctions)
@@ -257,7 +222,7 @@ class NetworkEnv(TrafficEnv):
             self.render()
         info = {
             "rewards": {"ev_delay": 0.0, "others_delay": 0.0, "queue": 0.0, "switch": 0.0},
-            "truth": {"ev_approach": int(self._ev_truth[0]), "ev_distance_m": float(self._ev_truth[1])},
+            "truth": self._truth_info(),
         }
         return obs, info
 
@@ -275,28 +240,6 @@ class NetworkEnv(TrafficEnv):
         return total + float(g.length[ex] / g.speed_ev[ex])
 
     # ------------------------------------------------------------ per step
-    def _truth_pass(self) -> None:
-        c, g = self.core, self.network.graph
-        count, queue, occ, zone = self._truth
-        lane_truth(
-            c.vf,
-            c.vi,
-            c.order,
-            c.sf,
-            c.si,
-            g.kind,
-            g.length,
-            g.approach,
-            self._lane_row,
-            self.network.n,
-            self.scenario.detection_zone_m,
-            count,
-            queue,
-            occ,
-            zone,
-            self._ev_truth,
-        )
-
     def _actuated(self, mask: np.ndarray) -> None:
         """Actuated default timing (:mod:`evcorridor.sim.actuated`) for the junctions in ``mask``."""
         actuated_requests(
@@ -466,10 +409,7 @@ class NetworkEnv(TrafficEnv):
         self.steps += 1
         self.time = float(self.steps)
         truncated = self.steps >= self._horizon_steps
-        info: dict[str, Any] = {
-            "rewards": rewards,
-            "truth": {"ev_approach": int(self._ev_truth[0]), "ev_distance_m": float(self._ev_truth[1])},
-        }
+        info: dict[str, Any] = {"rewards": rewards, "truth": self._truth_info()}
         if truncated:
             self.done = True
             info["metrics"] = self.metrics()
@@ -477,19 +417,8 @@ class NetworkEnv(TrafficEnv):
             self.render()
         return obs, reward, False, truncated, info
 
-    def approach_queues(self) -> np.ndarray:
-        """Return [4J] halted vehicles per approach, entry backlogs included (as
-        Intersection-v0 counts queues)."""
-        per_approach = self._truth[1].reshape(-1, self.network.n).sum(axis=1)
-        per_approach[self.network.graph.entry_approach] += self.core.backlog()
-        return per_approach
-
     def _observe(self) -> np.ndarray:
-        self._truth_pass()
-        count, queue, occ, _zone = self._truth
-        reading = self._detectors.measure(count, queue, np.minimum(occ / self._row_len, 1.0))
-        det = self._ev_detector.step(int(self._ev_truth[0]), float(self._ev_truth[1]))
-        self._last_reading, self._last_det = reading, det
+        reading, det = self._sense()
         self._update_known_position(det)
         core = self.core
         if self._plan_version != self._on_route_version:
@@ -509,22 +438,16 @@ class NetworkEnv(TrafficEnv):
             self._em_open,
             det.detected,
             det.distance_m,
-            min(max(self._ev_cfg.range_m, 1.0), 1000.0),
+            self._ev_scale_m,
             dispatched,
             self._on_route,
         )
         return self._obs_buf.copy()
 
-    def decode(self, obs: np.ndarray) -> dict[str, np.ndarray]:
-        """Return the observation split into named blocks (scaled as documented)."""
-        out, i = {}, 0
-        for name, w in self._obs_sizes.items():
-            out[name] = np.asarray(obs[i : i + w])
-            i += w
-        n = self.network.n
-        out["lane_count"] = np.rint(out["lane_count"] * self._row_cap).reshape(-1, n)
-        out["lane_queue"] = np.rint(out["lane_queue"] * self._row_cap).reshape(-1, n)
-        return out
+    def decode(self, obs: np.ndarray) -> NetworkObservation:
+        """Return the named view of an observation of this env in physical units (fields and saturation in
+        :class:`~evcorridor.envs.network_observation.NetworkObservation`)."""
+        return decode_network(obs, self.layout)
 
     # ------------------------------------------------------------ results
     def metrics(self) -> dict[str, Any]:
@@ -545,8 +468,7 @@ class NetworkEnv(TrafficEnv):
                 "ev_path": [int(j) for j in core.ev_path[: core.si[K.SI_EV_PATH_N]]],
                 "fuel_l": float(core.sf[K.SF_FUEL]) / 1e3 / PETROL_DENSITY_G_PER_L,  # mg -> g -> litres
                 "co2_kg": float(core.sf[K.SF_CO2]) / 1e6,
-                "ev_detection_precision": self._ev_detector.counts.precision,
-                "ev_detection_recall": self._ev_detector.counts.recall,
+                **self._detection_metrics(),
             }
         )
         return m

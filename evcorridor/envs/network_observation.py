@@ -1,24 +1,164 @@
-"""Ground truth of a multi-junction network, read from the core for the sensors.
+"""The Corridor-v0 / Grid-v0 observation, its decoder, and the ground truth every env's sensors measure.
 
-``lane_truth`` is compiled: one pass over the vehicles fills per-approach-lane counts,
-halted counts, occupied length and vehicles in the actuated detection zone, and finds
-the ambulance. The sensors (:mod:`evcorridor.sensing`) then turn this truth into what
-a controller observes; the truth itself only goes to ``info``.
+The observation is one flat ``Box`` in [0, 1] of sensor readings (``J`` junctions, ``n``
+lanes per approach, ``P`` phases; approach ``a = 4 j + arm`` with arms N, E, S, W; lane
+row ``a * n + lane``, lane 0 the median lane), in order:
+
+==============  =======  =====================================================================
+feature         size     value in obs (physical / scale, clipped to [0, 1])
+==============  =======  =====================================================================
+lane_count      4 J n    detector count [veh] / lane capacity
+lane_queue      4 J n    detector count of halted vehicles [veh] / lane capacity
+lane_occupancy  4 J n    detector occupancy [fraction of time]
+phase           J P      one-hot per junction: phase shown (or being cleared)
+signal_state    3 J      one-hot per junction: green, yellow, all-red
+time_in_state   J        seconds in the current signal state / ``TIME_SCALE_S``
+emergency_lane  4 J      1 where the approach's emergency lane is open
+ev_detected     4 J      1 where the ambulance detectors report an ambulance
+ev_distance     4 J      reported distance to the stop line [m] / distance scale; 0 if none
+ev_dispatched   1        1 while the ambulance is dispatched (waiting to enter or in the network)
+ev_route        4 J      1 on approaches still on its planned path, from its last detected position
+==============  =======  =====================================================================
+
+Lane capacity is lane length / jam spacing (vehicle length plus jam gap), at least 1;
+the distance scale is the detection range, or the longest approach if shorter. So
+counts saturate at the capacity, time in state at ``TIME_SCALE_S`` = 60 s and distances
+at the distance scale. ``env.unwrapped.decode(obs)`` returns a
+:class:`NetworkObservation`: every field in physical units (vehicles, metres, seconds;
+phases as ints, signal states as names, flags as bools); under ``sensing="perfect"`` it
+equals the ground truth below saturation, up to float32 rounding.
+
+The ground truth comes from ``lane_truth`` (compiled, used by every env): one pass over
+the vehicles fills per-lane counts, halted counts, occupied length and vehicles in the
+actuated detection zone, and finds the ambulance. :mod:`evcorridor.sensing` turns it
+into the readings above; the truth itself only goes to ``info["truth"]``.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
+import numpy as np
 from numba import njit
 
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.sim import kernel as K
+
+TIME_SCALE_S = 60.0  # time in signal state: observed value 1 from this many seconds on [s]
+SIGNAL_STATES: tuple[str, ...] = ("green", "yellow", "all-red")
+"""Names of the signal states, in the order of the ``signal_state`` one-hots."""
+
+
+class BlockLayout:
+    """A flat observation made of named blocks; subclasses define ``sizes`` in vector order."""
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        """Return block name -> width, in vector order."""
+        raise NotImplementedError
+
+    @property
+    def slices(self) -> dict[str, slice]:
+        """Return block name -> slice of the flat vector."""
+        out, i = {}, 0
+        for name, w in self.sizes.items():
+            out[name] = slice(i, i + w)
+            i += w
+        return out
+
+    @property
+    def size(self) -> int:
+        """Return the length of the flat observation."""
+        return sum(self.sizes.values())
+
+    def blocks(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """Return ``obs`` (one flat observation) as float64 blocks by name; raises ValueError on a wrong size."""
+        obs = np.asarray(obs, dtype=np.float64).reshape(-1)
+        if obs.shape[0] != self.size:
+            raise ValueError(f"observation has {obs.shape[0]} values, the layout expects {self.size}")
+        return {name: obs[sl] for name, sl in self.slices.items()}
+
+
+@dataclass(frozen=True)
+class NetworkObservationLayout(BlockLayout):
+    """Blocks of the Corridor-v0 / Grid-v0 observation, and the scales to undo."""
+
+    n: int  # lanes per approach
+    n_junctions: int
+    n_phases: int
+    lane_capacity: np.ndarray  # [4J, n] approach lane capacity [veh]
+    ev_distance_scale_m: float  # [m]
+
+    @property
+    def sizes(self) -> dict[str, int]:
+        """Return block name -> width, in vector order."""
+        n_j, n_app = self.n_junctions, 4 * self.n_junctions
+        n_rows = n_app * self.n
+        return {
+            "lane_count": n_rows,
+            "lane_queue": n_rows,
+            "lane_occupancy": n_rows,
+            "phase": n_j * self.n_phases,
+            "signal_state": n_j * 3,
+            "time_in_state": n_j,
+            "emergency_lane": n_app,
+            "ev_detected": n_app,
+            "ev_distance": n_app,
+            "ev_dispatched": 1,
+            "ev_route": n_app,
+        }
+
+
+@dataclass(frozen=True)
+class NetworkObservation:
+    """A decoded Corridor-v0 / Grid-v0 observation in physical units; approach ``a = 4 j + arm`` (N, E, S, W)."""
+
+    lane_count: np.ndarray  # float [4J, n]: vehicles the detectors report per approach lane [veh]; max: capacity
+    lane_queue: np.ndarray  # float [4J, n]: halted vehicles reported per approach lane [veh]; max: capacity
+    lane_occupancy: np.ndarray  # float [4J, n]: fraction of time each detector is covered, 0 .. 1
+    phase: np.ndarray  # int [J]: phase shown by each junction, or being cleared during yellow / all-red
+    signal_state: tuple[str, ...]  # [J]: "green", "yellow" or "all-red"
+    time_in_state_s: np.ndarray  # float [J]: seconds in the current signal state [s]; saturates at TIME_SCALE_S
+    emergency_lane: np.ndarray  # bool [4J]: the approach's emergency lane is open
+    ev_detected: np.ndarray  # bool [4J]: the ambulance detectors report an ambulance on the approach
+    ev_distance_m: np.ndarray  # float [4J]: its reported distance to the stop line [m], 0 if none; max: the scale
+    ev_dispatched: bool  # the ambulance is waiting to enter or in the network
+    ev_route: np.ndarray  # bool [4J]: the approach is still on its planned path
+
+    def __getitem__(self, name: str) -> np.ndarray | tuple[str, ...] | bool:
+        """Return field ``name`` (``decode`` used to return a dict; ``d["ev_detected"]`` still reads the field)."""
+        if name not in self.__dataclass_fields__:
+            raise KeyError(
+                f"{name!r} is not a field of NetworkObservation; fields: {', '.join(self.__dataclass_fields__)}"
+            )
+        return getattr(self, name)
+
+
+def decode_network(obs: np.ndarray, layout: NetworkObservationLayout) -> NetworkObservation:
+    """Return the named, physical-unit view of one flat Corridor-v0 / Grid-v0 observation."""
+    b = layout.blocks(obs)
+    n_j, n = layout.n_junctions, layout.n
+    states = np.argmax(b["signal_state"].reshape(n_j, 3), axis=1)
+    return NetworkObservation(
+        lane_count=b["lane_count"].reshape(-1, n) * layout.lane_capacity,
+        lane_queue=b["lane_queue"].reshape(-1, n) * layout.lane_capacity,
+        lane_occupancy=b["lane_occupancy"].reshape(-1, n),
+        phase=np.argmax(b["phase"].reshape(n_j, layout.n_phases), axis=1),
+        signal_state=tuple(SIGNAL_STATES[s] for s in states),
+        time_in_state_s=b["time_in_state"] * TIME_SCALE_S,
+        emergency_lane=b["emergency_lane"] > 0.5,
+        ev_detected=b["ev_detected"] > 0.5,
+        ev_distance_m=b["ev_distance"] * layout.ev_distance_scale_m,
+        ev_dispatched=bool(b["ev_dispatched"][0] > 0.5),
+        ev_route=b["ev_route"] > 0.5,
+    )
 
 
 @njit(cache=True, error_model="numpy")
 def lane_truth(
     vf, vi, order, sf, si, g_kind, g_length, g_approach, lane_row, n, zone_m, count, queue, occ_m, zone, out
 ):
-    """Fill per approach-lane row (approach * n + lane): count, queue, occupied length [m], zone count; and
+    """Fill per detector row (``lane_row[lane]``, -1: none): count, queue, occupied length [m], zone count; and
     ``out`` = [ev site (approach id, -1 if not on an approach), ev distance to its line [m]]."""
     count[:] = 0.0
     queue[:] = 0.0
@@ -61,11 +201,11 @@ def assemble(
     em_open,
     detected,
     distance_m,
-    range_m,
+    distance_scale_m,
     dispatched,
     on_route,
 ):
-    """Write the flat observation (layout in ``NetworkEnv._obs_sizes``) into ``out``."""
+    """Write the flat observation (layout in the module docstring) into ``out``."""
     n_rows = count.shape[0]
     n_j = sig_i.shape[0]
     n_app = em_open.shape[0]
@@ -83,12 +223,12 @@ def assemble(
         out[i + j * 3 + sig_i[j, K.G_STATE]] = 1.0
     i += n_j * 3
     for j in range(n_j):
-        out[i + j] = min(sig_f[j, 0] / 60.0, 1.0)
+        out[i + j] = min(sig_f[j, 0] / TIME_SCALE_S, 1.0)
     i += n_j
     for a in range(n_app):
         out[i + a] = 1.0 if em_open[a] else 0.0
         out[i + n_app + a] = 1.0 if detected[a] else 0.0
-        out[i + 2 * n_app + a] = min(distance_m[a] / range_m, 1.0)
+        out[i + 2 * n_app + a] = min(distance_m[a] / distance_scale_m, 1.0)
     i += 3 * n_app
     out[i] = 1.0 if dispatched else 0.0
     i += 1

@@ -35,6 +35,13 @@ class DriverParams:
     lc_delay: float  # time between discretionary lane-change decisions [s]
     anticipate_turns: bool  # slow down before a slower turn (highway-env's IDMVehicle does not)
 
+    def jam_spacing_m(self, vehicle_length_m: float) -> float:
+        """Return the front-to-front spacing of standing vehicles of ``vehicle_length_m`` [m]."""
+        if self.length_in_gap:
+            return vehicle_length_m + self.s0
+        # front to front (highway-env): s0 includes the length; at least 0.5 m between bumpers
+        return vehicle_length_m + max(self.s0 - vehicle_length_m, 0.5)
+
     def as_array(self) -> np.ndarray:
         """Return the parameters in the order the core kernel reads them (``P_*``)."""
         return np.array(

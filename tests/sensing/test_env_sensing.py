@@ -103,7 +103,8 @@ def test_observation_shows_sensor_readings_not_ground_truth(sensing):
     )
     u = env.unwrapped
     obs, info = env.reset(seed=3)
-    ev_range = min(max(u._ev_cfg.range_m, 1.0), 1000.0)  # the observation's distance scale
+    ev_range = u._ev_scale_m  # the observation's distance scale
+    assert ev_range == (800.0 if sensing == "perfect" else u._ev_cfg.range_m)  # the longest approach, or the range
     lane_diff, far_steps, seen, errors = [], 0, False, []
     for _ in range(120):
         obs, _, _, truncated, info = env.step(GREEN_WAVE)
@@ -130,7 +131,7 @@ def test_observation_shows_sensor_readings_not_ground_truth(sensing):
     if sensing == "perfect":
         assert far_steps == 0  # its range covers everything
         assert max(lane_diff) == 0.0, "perfect sensing should show the true counts"
-        np.testing.assert_allclose(errors, 0.0, atol=1e-3 * ev_range)
+        np.testing.assert_allclose(errors, 0.0, atol=1e-3)
     else:
         assert far_steps >= 10, "the ambulance should spend a while beyond detection range"
         # noise on every lane (count + N(0, 0.5), clipped at 0): most rows differ on every step
@@ -147,7 +148,7 @@ def test_lane_count_noise_has_the_configured_size():
     err = []
     for _ in range(60):
         obs, *_ = env.step(0)
-        reported = u.decode(obs)["lane_count"].reshape(-1)  # rounded to whole vehicles
+        reported = u.decode(obs).lane_count.reshape(-1)  # the detectors' float readings [veh]
         true = u._truth[0]
         ok = (true >= 3) & (true < 0.9 * u._row_cap)  # no clipping at 0 or at the row capacity
         err.append(reported[ok] - true[ok])
@@ -155,7 +156,6 @@ def test_lane_count_noise_has_the_configured_size():
     sd = SENSING_PRESETS["default"][0].count_noise_std_veh
     assert err.size > 200
     assert abs(err.mean()) < 0.15
-    # N(0, 0.5) rounded to whole vehicles: |error| >= 1 with probability P(|N| > 0.5) ~ 0.32
-    frac = np.mean(np.abs(err) >= 1)
-    assert 0.15 < frac < 0.5, f"{frac:.0%} of readings off by a vehicle or more with sd {sd}"
+    # N(0, sd), plus a few repeated readings (1% dropout)
+    assert 0.8 * sd < err.std() < 1.3 * sd, f"count error sd {err.std():.3f} for a noise sd {sd}"
     assert u.core.si[K.SI_COLLISIONS] == 0
