@@ -20,7 +20,7 @@ from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.params import PRESETS
 from evcorridor.sim.signal_timing import FixedTimePlan, webster_plan
 
-EM_CHOICES = 5  # emergency lane: closed, open on N, E, S, W
+EM_CHOICES = O.EM_CHOICES  # emergency lane: closed, open on N, E, S, W
 
 
 class IntersectionEnv(TrafficEnv):
@@ -42,9 +42,13 @@ class IntersectionEnv(TrafficEnv):
     0 NS through+right, 1 NS left, 2 EW through+right, 3 EW left.
 
     ## Observation Space
-    ``Box(0, 1, (D,), float32)``; the layout and scaling are in
+    ``Box(0, 1, (D,), float32)`` of sensor readings, as in Corridor-v0 and Grid-v0:
+    noisy lane detectors on every approach and exit lane, ambulance detections per
+    approach (with ``sensing``'s range, latency, precision and recall), the signal, the
+    emergency lane, and the ambulance's dispatch data (dispatched, approach, turn).
+    ``sensing="perfect"`` gives the ground truth. The layout and scaling are in
     :mod:`evcorridor.envs.observation`; ``env.unwrapped.decode(obs)`` returns named
-    fields in physical units.
+    fields in physical units. Ground truth is in ``info["truth"]``.
 
     ## Rewards
     ``reward = -sum(w_k * r_k)`` over the components in ``info["rewards"]``:
@@ -60,7 +64,8 @@ class IntersectionEnv(TrafficEnv):
     ## Episode End
     Truncated after ``horizon_s`` decisions (one per simulated second). The episode
     runs on after the ambulance leaves so the disruption to others is measured.
-    ``info["metrics"]`` is set on the last step (see :mod:`evcorridor.envs.metrics`).
+    ``info["metrics"]`` is set on the last step (see :mod:`evcorridor.envs.metrics`), with
+    this episode's measured ``ev_detection_precision`` and ``ev_detection_recall``.
 
     ## Arguments
     ``gym.make("EVCorridor/Intersection-v0", config={...}, render_mode="rgb_array")``;
@@ -88,16 +93,18 @@ class IntersectionEnv(TrafficEnv):
         self.core = TrafficCore(self.network.graph, params, settings)
         self.n_phases = len(self.network.phases)
         self.plan: FixedTimePlan = webster_plan(cfg, self.network.phases)
-        jam = cfg.vehicle_length_m + (params.s0 if params.length_in_gap else max(params.s0 - cfg.vehicle_length_m, 0.5))
-        self.layout = O.ObservationLayout.for_graph(
-            self.network.graph, self.n_phases, jam, cfg.speed_limit_mps * cfg.ev_speed_factor
+        g = self.network.graph
+        self._build_sensing(extra_lanes=g.exit_lanes)  # detector rows: approach lanes, then exit lanes
+        n4 = 4 * self.network.n
+        self.layout = O.ObservationLayout(
+            n=self.network.n,
+            n_phases=self.n_phases,
+            lane_capacity=self._row_cap[:n4].reshape(4, -1),
+            exit_capacity=self._row_cap[n4:].reshape(4, -1),
+            ev_distance_scale_m=self._ev_scale_m,
         )
-        self._lane_slot = self.layout.lane_slot(self.network.graph)
-        self._lane_cap = self.layout.lane_capacity.reshape(-1).astype(np.float64)
-        self._exit_cap = self.layout.exit_capacity.reshape(-1).astype(np.float64)
         self.define_spaces()
         self._obs = np.zeros(self.layout.size, dtype=np.float64)
-        self._stats = np.zeros(3)
         self._n_sub = int(round(1.0 / cfg.dt))
         self._weights = cfg.reward_weights
         self._horizon_steps = int(round(cfg.horizon_s))
@@ -121,6 +128,7 @@ class IntersectionEnv(TrafficEnv):
         core.reset(arrivals, ev_time=ev_time, ev_approach=ev_approach, ev_turn=ev_turn)
         self._ev_free_flow_s = ev_free_flow_time(self.network.graph, ev_approach, [ev_turn])
         self._em = 0
+        self._reset_sensors()
         # Warm-up under the fixed-time plan: queues form before the first decision.
         for sec in range(int(round(cfg.warmup_s))):
             core.request_phase(0, self.plan.phase_at(float(sec)))
@@ -132,32 +140,27 @@ class IntersectionEnv(TrafficEnv):
         self._observe()
         if self.render_mode == "human":
             self.render()
-        return self._obs.astype(np.float32), {"rewards": self._zero_rewards()}
+        return self._obs.astype(np.float32), {"rewards": self._zero_rewards(), "truth": self._truth_info()}
 
     def _observe(self) -> None:
+        reading, det = self._sense()
         c = self.core
-        a = c.arrivals
-        O.observe(
+        O.assemble(
             self._obs,
-            self._stats,
-            c.vf,
-            c.vi,
-            c.order,
-            c.sf,
-            c.si,
+            reading.count,
+            reading.queue,
+            reading.occupancy,
+            self._row_cap,
             c.sig_i,
             c.sig_f,
-            self.network.graph.kind,
-            self.network.graph.length,
-            self._lane_slot,
-            self._lane_cap,
-            self._exit_cap,
-            a.time,
-            a.count,
-            c.arr_ptr,
-            self._em,
             self.n_phases,
-            self.layout.ev_speed_mps,
+            self._em,
+            c.si[K.SI_EV_STATE],
+            c.si[K.SI_EV_APPROACH],
+            c.si[K.SI_EV_TURN],
+            det.detected,
+            det.distance_m,
+            self._ev_scale_m,
         )
 
     def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
@@ -172,14 +175,15 @@ class IntersectionEnv(TrafficEnv):
         switches = core.si[K.SI_SWITCHES]
         core.advance_second()
         self._observe()
-        stats = self._stats
-        rewards = step_rewards(core, switches, stats[0])
+        queues = self.approach_queues()
+        total_q, max_q = float(queues.sum()), float(queues.max())
+        rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)
-        self._acc.add_step(rewards["others_delay"], stats[0], stats[1])
+        self._acc.add_step(rewards["others_delay"], total_q, max_q)
         self.steps += 1
         self.time = float(self.steps)
         truncated = self.steps >= self._horizon_steps
-        info: dict[str, Any] = {"rewards": rewards}
+        info: dict[str, Any] = {"rewards": rewards, "truth": self._truth_info()}
         if truncated:
             self.done = True
             info["metrics"] = self.metrics()
@@ -192,8 +196,9 @@ class IntersectionEnv(TrafficEnv):
 
     # ----------------------------------------------------------------- results
     def metrics(self) -> dict[str, Any]:
-        """Return the episode metrics so far (keys documented in :mod:`evcorridor.envs.metrics`)."""
-        return episode_metrics(self.core, self._acc, self._ev_free_flow_s)
+        """Return the episode metrics so far (keys documented in :mod:`evcorridor.envs.metrics`) and the
+        measured ambulance detection precision and recall."""
+        return {**episode_metrics(self.core, self._acc, self._ev_free_flow_s), **self._detection_metrics()}
 
     def decode(self, obs: np.ndarray) -> O.IntersectionObservation:
         """Return the named, physical-unit view of an observation of this env."""

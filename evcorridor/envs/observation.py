@@ -3,31 +3,50 @@
 A DQN reads the flat vector; hand-written controllers call :func:`decode` and read
 named fields in physical units, so both see exactly the same information.
 
+The junction is observed through :mod:`evcorridor.sensing`, as Corridor-v0 and Grid-v0
+are: lane detectors on every approach and exit lane (count, queue and occupancy noise,
+dropout) and ambulance detectors on the four approaches (range, latency, precision,
+recall, distance noise), set by ``sensing`` (default ``"default"``, noisy; ``"perfect"``
+is the ground truth) and the ``detector_noise_std_veh`` / ``ev_detection_*`` overrides.
+Only dispatch data is exact: whether the ambulance is dispatched and its route (approach
+and turn), as the operator of Corridor-v0 / Grid-v0 knows its planned path. The ground
+truth the sensors measure goes to ``info["truth"]`` (``ev_approach``, ``ev_distance_m``).
+
 Layout (``n`` lanes per road, ``P`` phases), in order:
 
-=================  ==========  ==============================================
-feature            size        scaling (value in obs = physical / scale)
-=================  ==========  ==============================================
-lane_count         4 * n       vehicles on each approach lane / lane capacity
-lane_queue         4 * n       halted vehicles (< halt speed) / lane capacity
-exit_count         4 * n       vehicles on each exit lane / exit capacity
-backlog            4           vehicles waiting to enter / BACKLOG_SCALE (clipped)
+=================  ==========  ====================================================================
+feature            size        value in obs (physical / scale, clipped to [0, 1])
+=================  ==========  ====================================================================
+lane_count         4 * n       detector count on each approach lane [veh] / lane capacity
+lane_queue         4 * n       detector count of halted vehicles (< halt speed) [veh] / lane capacity
+lane_occupancy     4 * n       detector occupancy of each approach lane [fraction of time]
+exit_count         4 * n       detector count on each exit lane [veh] / exit lane capacity
 phase              P           one-hot: phase shown (or being cleared)
 signal_state       3           one-hot: green, yellow, all-red
-time_in_state      1           seconds in the current signal state / TIME_SCALE (clipped)
+time_in_state      1           seconds in the current signal state / TIME_SCALE_S
 emergency_lane     5           one-hot: closed, open on N, E, S, W
-ev_present         1           ambulance waiting to enter or in the network
-ev_waiting         1           ambulance waiting at the network entry
-ev_approach        4           one-hot: its approach
-ev_turn            3           one-hot: its turn (left, through, right)
-ev_on_approach     1           before its stop line
-ev_in_box          1           inside the junction box
-ev_distance        1           distance to its stop line / approach length
-ev_speed           1           speed / ambulance desired speed
-=================  ==========  ==============================================
+ev_dispatched      1           dispatch: the ambulance is waiting to enter or in the network
+ev_approach        4           dispatch: one-hot of the approach it comes by (0 when not dispatched)
+ev_turn            3           dispatch: one-hot of its turn, left, through, right (0 when not dispatched)
+ev_detected        4           per approach: the ambulance detectors report an ambulance
+ev_distance        4           per approach: reported distance to the stop line [m] / distance scale; 0 if none
+=================  ==========  ====================================================================
 
-Lane order is approach-major (N, E, S, W), lane 0 (median) first. Lane capacity is
-lane length / (vehicle length + jam gap).
+Lane order is approach-major (N, E, S, W), lane 0 (median) first; exits likewise by
+the arm they leave by. Lane capacity is lane length / jam spacing (vehicle length plus
+jam gap), at least 1; the distance scale is the detection range, or the approach length
+if shorter. So counts saturate at the capacity, time in state at ``TIME_SCALE_S`` = 60 s
+and distances at the distance scale. Under ``sensing="perfect"`` the observation is the
+ground truth: exact counts, the ambulance detected on its approach at every step with
+its exact distance, never elsewhere.
+
+What became of the ground truth this env observed before it had sensors: lane counts,
+queues and exit counts are detector readings and ``lane_occupancy`` is new; the entry ``backlog``
+(vehicles held before the network, seen by no detector) is gone, as in Corridor-v0 and
+Grid-v0 (it still counts in the reward and metrics); ``ev_present`` is ``ev_dispatched``;
+the ambulance's position (``ev_waiting``, ``ev_on_approach``, ``ev_in_box``, one
+``ev_distance`` / approach length, ``ev_speed``) is replaced by the detections per
+approach (``ev_detected``, ``ev_distance``), as in Corridor-v0 and Grid-v0.
 """
 
 from __future__ import annotations
@@ -37,45 +56,21 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from evcorridor.network.lane_graph import KIND_APPROACH, KIND_CONNECTOR, LaneGraph
+from evcorridor.envs.network_observation import SIGNAL_STATES, TIME_SCALE_S, BlockLayout
 from evcorridor.sim import kernel as K
 
-BACKLOG_SCALE = 50.0  # [veh]
-TIME_SCALE = 60.0  # [s]
+EM_CHOICES = 5  # emergency lane one-hot: closed, open on N, E, S, W
 
 
 @dataclass(frozen=True)
-class ObservationLayout:
+class ObservationLayout(BlockLayout):
     """Slices of each feature in the flat vector, and the scales to undo."""
 
-    n: int
+    n: int  # lanes per road
     n_phases: int
     lane_capacity: np.ndarray  # [4, n] approach lane capacity [veh]
-    exit_capacity: np.ndarray  # [4, n]
-    approach_length_m: float
-    ev_speed_mps: float
-
-    @classmethod
-    def for_graph(cls, graph: LaneGraph, n_phases: int, jam_spacing_m: float, ev_speed_mps: float) -> ObservationLayout:
-        """Return the layout of an intersection built as ``graph``."""
-        cap = np.maximum(graph.length[graph.entry_lanes] / jam_spacing_m, 1.0)
-        exit_cap = np.maximum(graph.length[graph.exit_lanes] / jam_spacing_m, 1.0)
-        return cls(
-            graph.entry_lanes.shape[1],
-            n_phases,
-            cap,
-            exit_cap,
-            float(graph.length[graph.entry_lanes[0, 0]]),
-            ev_speed_mps,
-        )
-
-    def lane_slot(self, graph: LaneGraph) -> np.ndarray:
-        """Return per lane id its index in the lane_count (approach) / exit_count block, -1 otherwise."""
-        slot = np.full(graph.n_lanes, -1, dtype=np.int64)
-        n4 = 4 * self.n
-        slot[graph.entry_lanes.reshape(-1)] = np.arange(n4)
-        slot[graph.exit_lanes.reshape(-1)] = 2 * n4 + np.arange(n4)
-        return slot
+    exit_capacity: np.ndarray  # [4, n] exit lane capacity [veh]
+    ev_distance_scale_m: float  # [m]
 
     @property
     def sizes(self) -> dict[str, int]:
@@ -84,182 +79,106 @@ class ObservationLayout:
         return {
             "lane_count": n4,
             "lane_queue": n4,
+            "lane_occupancy": n4,
             "exit_count": n4,
-            "backlog": 4,
             "phase": self.n_phases,
             "signal_state": 3,
             "time_in_state": 1,
-            "emergency_lane": 5,
-            "ev_present": 1,
-            "ev_waiting": 1,
+            "emergency_lane": EM_CHOICES,
+            "ev_dispatched": 1,
             "ev_approach": 4,
             "ev_turn": 3,
-            "ev_on_approach": 1,
-            "ev_in_box": 1,
-            "ev_distance": 1,
-            "ev_speed": 1,
+            "ev_detected": 4,
+            "ev_distance": 4,
         }
-
-    @property
-    def slices(self) -> dict[str, slice]:
-        """Return feature name -> slice of the flat vector."""
-        out, i = {}, 0
-        for name, w in self.sizes.items():
-            out[name] = slice(i, i + w)
-            i += w
-        return out
-
-    @property
-    def size(self) -> int:
-        """Length of the flat observation."""
-        return sum(self.sizes.values())
 
 
 @dataclass(frozen=True)
 class IntersectionObservation:
-    """A decoded observation, physical units (counts in vehicles, metres, seconds)."""
+    """A decoded observation in physical units (vehicles, metres, seconds); approaches N, E, S, W = 0 .. 3."""
 
-    lane_count: np.ndarray  # [4, n] vehicles on each approach lane
-    lane_queue: np.ndarray  # [4, n] halted vehicles on each approach lane
-    exit_count: np.ndarray  # [4, n] vehicles on each exit lane
-    backlog: np.ndarray  # [4] vehicles waiting to enter (saturates at BACKLOG_SCALE)
+    lane_count: np.ndarray  # float [4, n]: vehicles the detectors report per approach lane [veh]; max: capacity
+    lane_queue: np.ndarray  # float [4, n]: halted vehicles reported per approach lane [veh]; max: capacity
+    lane_occupancy: np.ndarray  # float [4, n]: fraction of time each approach detector is covered, 0 .. 1
+    exit_count: np.ndarray  # float [4, n]: vehicles reported per exit lane [veh]; max: capacity
     phase: int  # phase shown, or being cleared during yellow / all-red
     signal_state: str  # "green", "yellow" or "all-red"
-    time_in_state_s: float  # saturates at TIME_SCALE
+    time_in_state_s: float  # seconds in the current signal state [s]; saturates at TIME_SCALE_S
     emergency_lane: int  # approach whose emergency lane is open, -1 if none
-    ev_present: bool
-    ev_waiting: bool
-    ev_approach: int  # -1 if no ambulance
-    ev_turn: int  # 0 left, 1 through, 2 right; -1 if no ambulance
-    ev_on_approach: bool
-    ev_in_box: bool
-    ev_distance_m: float  # to its stop line (0 once past it)
-    ev_speed_mps: float
+    ev_dispatched: bool  # the ambulance is waiting to enter or in the network (dispatch data)
+    ev_approach: int  # approach it comes by (dispatch data); -1 when not dispatched
+    ev_turn: int  # 0 left, 1 through, 2 right (dispatch data); -1 when not dispatched
+    ev_detected: np.ndarray  # bool [4]: the ambulance detectors report an ambulance on the approach
+    ev_distance_m: np.ndarray  # float [4]: its reported distance to the stop line [m], 0 if none; max: the scale
 
 
 def decode(obs: np.ndarray, layout: ObservationLayout) -> IntersectionObservation:
     """Return the named, physical-unit view of a flat observation."""
-    obs = np.asarray(obs, dtype=np.float64).reshape(-1)
-    if obs.shape[0] != layout.size:
-        raise ValueError(f"observation has {obs.shape[0]} values, the layout expects {layout.size}")
-    sl = layout.slices
+    b = layout.blocks(obs)
     n = layout.n
 
     def one_hot(name: str) -> int:
-        part = obs[sl[name]]
+        part = b[name]
         return int(np.argmax(part)) if part.max() > 0.5 else -1
 
-    present = bool(obs[sl["ev_present"]][0] > 0.5)
     return IntersectionObservation(
-        lane_count=np.rint(obs[sl["lane_count"]].reshape(4, n) * layout.lane_capacity),
-        lane_queue=np.rint(obs[sl["lane_queue"]].reshape(4, n) * layout.lane_capacity),
-        exit_count=np.rint(obs[sl["exit_count"]].reshape(4, n) * layout.exit_capacity),
-        backlog=np.rint(obs[sl["backlog"]] * BACKLOG_SCALE),
+        lane_count=b["lane_count"].reshape(4, n) * layout.lane_capacity,
+        lane_queue=b["lane_queue"].reshape(4, n) * layout.lane_capacity,
+        lane_occupancy=b["lane_occupancy"].reshape(4, n),
+        exit_count=b["exit_count"].reshape(4, n) * layout.exit_capacity,
         phase=one_hot("phase"),
-        signal_state=("green", "yellow", "all-red")[one_hot("signal_state")],
-        time_in_state_s=float(obs[sl["time_in_state"]][0] * TIME_SCALE),
+        signal_state=SIGNAL_STATES[one_hot("signal_state")],
+        time_in_state_s=float(b["time_in_state"][0] * TIME_SCALE_S),
         emergency_lane=one_hot("emergency_lane") - 1,
-        ev_present=present,
-        ev_waiting=bool(obs[sl["ev_waiting"]][0] > 0.5),
-        ev_approach=one_hot("ev_approach") if present else -1,
-        ev_turn=one_hot("ev_turn") if present else -1,
-        ev_on_approach=bool(obs[sl["ev_on_approach"]][0] > 0.5),
-        ev_in_box=bool(obs[sl["ev_in_box"]][0] > 0.5),
-        ev_distance_m=float(obs[sl["ev_distance"]][0] * layout.approach_length_m),
-        ev_speed_mps=float(obs[sl["ev_speed"]][0] * layout.ev_speed_mps),
+        ev_dispatched=bool(b["ev_dispatched"][0] > 0.5),
+        ev_approach=one_hot("ev_approach"),
+        ev_turn=one_hot("ev_turn"),
+        ev_detected=b["ev_detected"] > 0.5,
+        ev_distance_m=b["ev_distance"] * layout.ev_distance_scale_m,
     )
 
 
 @njit(cache=True)
-def observe(
+def assemble(
     out,
-    stats,
-    vf,
-    vi,
-    order,
-    sf,
-    si,
+    count,
+    queue,
+    occupancy,
+    row_cap,
     sig_i,
     sig_f,
-    g_kind,
-    g_length,
-    lane_slot,
-    lane_cap,
-    exit_cap,
-    arr_t,
-    arr_n,
-    arr_ptr,
-    em_state,
     n_phases,
-    ev_speed_scale,
+    em_state,
+    ev_state,
+    ev_approach,
+    ev_turn,
+    detected,
+    distance_m,
+    distance_scale_m,
 ):
-    """Fill ``out`` (the flat observation) and ``stats`` = [total queue incl. backlogs,
-    largest approach queue incl. its backlog, vehicles in the network]."""
+    """Write the flat observation (layout in the module docstring) into ``out`` from the detector
+    readings (rows: the 4 n approach lanes, then the 4 n exit lanes) and the ambulance detections."""
     out[:] = 0.0
-    n4 = lane_cap.shape[0]
-    n = n4 // 4
-    o_queue, o_exit, o_backlog = n4, 2 * n4, 3 * n4
-    o_phase = o_backlog + 4
-    o_state = o_phase + n_phases
-    o_time = o_state + 3
-    o_em = o_time + 1
-    o_ev = o_em + 5
-    app_queue = np.zeros(4)
-    n_alive = 0
-    n_veh = si[K.SI_N]
-    t = sf[K.SF_TIME] + 1e-9
-    backlog = np.zeros(4)
-    for a in range(4):
-        q = arr_ptr[a]
-        while q < arr_n[a] and arr_t[a, q] <= t:
-            q += 1
-        backlog[a] = q - arr_ptr[a]
-    for k in range(n_veh):
-        s = order[k]
-        if vi[K.I_ALIVE, s] == 0:
-            continue
-        n_alive += 1
-        ln = vi[K.I_LANE, s]
-        x = lane_slot[ln]  # approach lanes: a * n + i; exit lanes: o_exit + b * n + i
-        if x < 0:
-            continue
-        out[x] += 1.0
-        if g_kind[ln] == KIND_APPROACH and vf[K.F_SPEED, s] < sf[K.SF_HALT]:
-            out[o_queue + x] += 1.0
-            app_queue[x // n] += 1.0
+    n4 = row_cap.shape[0] // 2
     for x in range(n4):
-        out[x] = min(out[x] / lane_cap[x], 1.0)
-        out[o_queue + x] = min(out[o_queue + x] / lane_cap[x], 1.0)
-        out[o_exit + x] = min(out[o_exit + x] / exit_cap[x], 1.0)
-    total_q = 0.0
-    max_q = 0.0
-    for a in range(4):
-        out[o_backlog + a] = min(backlog[a] / 50.0, 1.0)
-        q = app_queue[a] + backlog[a]
-        total_q += q
-        max_q = max(max_q, q)
-    out[o_phase + sig_i[0, K.G_PHASE]] = 1.0
-    out[o_state + sig_i[0, K.G_STATE]] = 1.0
-    out[o_time] = min(sig_f[0, 0] / 60.0, 1.0)
-    out[o_em + em_state] = 1.0
-    ev_state = si[K.SI_EV_STATE]
+        out[x] = min(count[x] / row_cap[x], 1.0)
+        out[n4 + x] = min(queue[x] / row_cap[x], 1.0)
+        out[2 * n4 + x] = occupancy[x]
+        out[3 * n4 + x] = min(count[n4 + x] / row_cap[n4 + x], 1.0)
+    o = 4 * n4
+    out[o + sig_i[0, K.G_PHASE]] = 1.0
+    o += n_phases
+    out[o + sig_i[0, K.G_STATE]] = 1.0
+    o += 3
+    out[o] = min(sig_f[0, 0] / TIME_SCALE_S, 1.0)
+    o += 1
+    out[o + em_state] = 1.0
+    o += EM_CHOICES
     if ev_state == K.EV_WAITING or ev_state == K.EV_IN_NETWORK:
-        out[o_ev] = 1.0
-        out[o_ev + 2 + si[K.SI_EV_APPROACH]] = 1.0
-        out[o_ev + 6 + si[K.SI_EV_TURN]] = 1.0
-        if ev_state == K.EV_WAITING:
-            out[o_ev + 1] = 1.0
-            out[o_ev + 9] = 1.0
-            out[o_ev + 11] = 1.0
-        else:
-            s = si[K.SI_EV_SLOT]
-            ln = vi[K.I_LANE, s]
-            if g_kind[ln] == KIND_APPROACH:
-                out[o_ev + 9] = 1.0
-                out[o_ev + 11] = min(max((g_length[ln] - vf[K.F_POS, s]) / g_length[ln], 0.0), 1.0)
-            elif g_kind[ln] == KIND_CONNECTOR:
-                out[o_ev + 10] = 1.0
-            out[o_ev + 12] = min(vf[K.F_SPEED, s] / ev_speed_scale, 1.0)
-    stats[0] = total_q
-    stats[1] = max_q
-    stats[2] = n_alive
+        out[o] = 1.0
+        out[o + 1 + ev_approach] = 1.0
+        out[o + 5 + ev_turn] = 1.0
+    o += 8
+    for a in range(4):
+        out[o + a] = 1.0 if detected[a] else 0.0
+        out[o + 4 + a] = min(distance_m[a] / distance_scale_m, 1.0)

@@ -15,6 +15,7 @@ import pytest
 
 import evcorridor  # noqa: F401  (registers the env ids)
 from evcorridor.envs.network_observation import SIGNAL_STATES, TIME_SCALE_S, NetworkObservation
+from evcorridor.envs.observation import IntersectionObservation
 from evcorridor.sim import kernel as K
 
 EPISODE = {"sensing": "perfect", "horizon_s": 120.0, "warmup_s": 60.0, "ev_entry_time_s": (0.0, 10.0)}
@@ -74,8 +75,52 @@ def test_network_decode_is_the_ground_truth_under_perfect_sensing(env_id: str) -
     assert 300.0 < u._ev_scale_m == 600.0  # the longest approach: exact beyond the default range
 
 
+def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None:
+    env = gym.make("EVCorridor/Intersection-v0", config={**EPISODE, "approach_length_m": 400.0})
+    u = env.unwrapped
+    core, n, p = u.core, u.network.n, u.n_phases
+    obs, info = env.reset(seed=1)
+    n4 = 4 * n
+    cap, length = u._row_cap, u._row_len
+    on_approach = 0
+    for k in range(120):
+        d = u.decode(obs)
+        assert isinstance(d, IntersectionObservation)
+        count, queue, occ_m, _zone = u._truth
+        # the flat observation is exactly what ground truth gives, block by block
+        b = u.layout.blocks(obs)
+        np.testing.assert_array_equal(b["lane_count"], np.float32(np.minimum(count[:n4] / cap[:n4], 1.0)))
+        np.testing.assert_array_equal(b["lane_queue"], np.float32(np.minimum(queue[:n4] / cap[:n4], 1.0)))
+        np.testing.assert_array_equal(b["lane_occupancy"], np.float32(np.minimum(occ_m[:n4] / length[:n4], 1.0)))
+        np.testing.assert_array_equal(b["exit_count"], np.float32(np.minimum(count[n4:] / cap[n4:], 1.0)))
+        # and decodes to it in physical units
+        _close(d.lane_count, count[:n4].reshape(4, n), cap[:n4].reshape(4, n))
+        _close(d.lane_queue, queue[:n4].reshape(4, n), cap[:n4].reshape(4, n))
+        _close(d.exit_count, count[n4:].reshape(4, n), cap[n4:].reshape(4, n))
+        assert d.phase == core.sig_i[0, K.G_PHASE]
+        assert d.signal_state == SIGNAL_STATES[core.sig_i[0, K.G_STATE]]
+        _close(np.array([d.time_in_state_s]), core.sig_f[0, :1], TIME_SCALE_S)
+        assert d.emergency_lane == u._em - 1
+        state = core.si[K.SI_EV_STATE]
+        dispatched = state in (K.EV_WAITING, K.EV_IN_NETWORK)
+        assert d.ev_dispatched == dispatched
+        assert (d.ev_approach, d.ev_turn) == (
+            (core.si[K.SI_EV_APPROACH], core.si[K.SI_EV_TURN]) if dispatched else (-1, -1)
+        )
+        on_approach += _check_ambulance(d.ev_detected, d.ev_distance_m, info["truth"])
+        serve = 2 if d.ev_approach in (1, 3) else 0
+        open_lane = (k // 10) % 2  # its emergency lane open 10 s, closed 10 s
+        obs, _, _, truncated, info = env.step(serve + p * (1 + max(d.ev_approach, 0)) * open_lane)
+        if truncated:
+            break
+    assert on_approach >= 15, "the ambulance was on an approach too briefly to check the detections"
+    assert u._ev_scale_m == 400.0
+    m = info["metrics"]
+    assert m["ev_completed"] and (m["ev_detection_precision"], m["ev_detection_recall"]) == (1.0, 1.0)
+
+
 def test_decode_refuses_an_observation_of_the_wrong_size() -> None:
-    for env_id in NETWORKS:
+    for env_id in evcorridor.ENV_IDS:
         u = gym.make(env_id).unwrapped
         with pytest.raises(ValueError, match=f"the layout expects {u.observation_space.shape[0]}"):
             u.decode(np.zeros(u.observation_space.shape[0] + 1, dtype=np.float32))
