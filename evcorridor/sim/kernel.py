@@ -133,7 +133,14 @@ def _line_gap(dist_to_line: float, p: np.ndarray) -> float:
 @njit(cache=True, error_model="numpy")
 def _past_stop_point(v: float, dist: float, dt: float, p: np.ndarray) -> bool:
     # After this substep it could no longer stop comfortably (at b) before the line.
-    return v * v / (2.0 * p[P_B]) + v * dt + COMMIT_MARGIN > dist
+    return _stop_distance(v, dt, p) + COMMIT_MARGIN > dist
+
+
+@njit(cache=True, error_model="numpy")
+def _stop_distance(v: float, dt: float, p: np.ndarray) -> float:
+    # Distance to stop braking at b, as the integration moves it: positions advance on the old speed,
+    # so the discrete stop takes about one substep's travel more than v^2 / 2b.
+    return v * v / (2.0 * p[P_B]) + v * dt
 
 
 @njit(cache=True, error_model="numpy")
@@ -281,7 +288,7 @@ def _signal_stop(s, ms, dist, v, t_left, dt, vi, p):
     if ms == SIG_RED:
         stop = True
     elif ms == SIG_YELLOW and vi[I_COMMIT, s] != COMMIT_YELLOW:
-        if v * v / (2.0 * p[P_B]) < dist or dist > v * (t_left - dt):
+        if _stop_distance(v, dt, p) < dist or dist > v * (t_left - dt):
             stop = True
         else:
             vi[I_COMMIT, s] = COMMIT_YELLOW
@@ -755,7 +762,7 @@ def advance(
                     crawl = yielding and (cls == CLASS_CAR or ms != SIG_GREEN)
                     if crawl:
                         v_line = min(v_line, sf[SF_CRAWL])
-                    can_stop = v * v / (2.0 * p[P_B]) < dist
+                    can_stop = _stop_distance(v, dt, p) < dist
                     if cls == CLASS_CAR:
                         if not allowed:
                             stop = True
