@@ -23,7 +23,13 @@ called around every substep and records, as readable strings:
   (the onset of each such pair is recorded once);
 - ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
   taken from the backlogs + the ambulance;
-- ``bad_state``: a non-finite or negative speed, a position off its lane.
+- ``bad_state``: a non-finite or negative speed, a position off its lane;
+- ``ev_stranded``: the ambulance has stood still on an approach lane for ``EV_STRANDED_S``
+  while it could go on: the lane beside it is free (nobody within ``FREE_BEHIND_M`` behind
+  it to a car length ahead, nobody standing ahead of it there, no vehicle in the box on a
+  path crossing that lane's path for its turn), or it is first at the
+  line, the junction box is empty, nobody moves within ``FREE_BEHIND_M`` of the junction's
+  other stop lines and its exit lane has room.
 """
 
 from __future__ import annotations
@@ -46,7 +52,10 @@ CHECKS: tuple[str, ...] = (
     "box_conflicts",
     "conservation",
     "bad_state",
+    "ev_stranded",
 )
+EV_STRANDED_S = 5  # the ambulance standing this long with a way on is stranded [s]
+FREE_BEHIND_M = 30.0  # a lane is free this far behind a position (and nobody moves this close to a line) [m]
 KERNEL_COUNTERS: dict[str, int] = {
     "collisions": K.SI_COLLISIONS,
     "red_violations": K.SI_RED_VIOLATIONS,
@@ -111,6 +120,7 @@ class SafetyMonitor:
         self._ev0 = -1
         self._counters0 = dict.fromkeys(KERNEL_COUNTERS, 0)
         self._em0 = np.zeros(graph.n_lanes, dtype=bool)
+        self._ev_standing_s = 0  # seconds the ambulance has stood still on an approach lane
         self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
 
     @classmethod
@@ -222,6 +232,47 @@ class SafetyMonitor:
         if ((x < -TOL_M) | (x > g.length[ln] + TOL_M)).any():
             rep.add("bad_state", f"t={t:.1f} a vehicle is off its lane")
 
+    def _check_stranded(self, core) -> None:
+        g, vi, vf = self.graph, core.vi, core.vf
+        ev = int(core.si[K.SI_EV_SLOT])
+        if ev < 0 or g.kind[vi[K.I_LANE, ev]] != KIND_APPROACH or vf[K.F_SPEED, ev] >= core.settings.halt_speed_mps:
+            self._ev_standing_s = 0
+            return
+        self._ev_standing_s += 1
+        if self._ev_standing_s != EV_STRANDED_S:
+            return  # reported once per stop
+        lane, x, length = int(vi[K.I_LANE, ev]), float(vf[K.F_POS, ev]), float(vf[K.F_LEN, ev])
+        al = core.alive()
+        al = al[al != ev]
+        ln, pos, v = vi[K.I_LANE, al], vf[K.F_POS, al], vf[K.F_SPEED, al]
+        standing = v < core.settings.halt_speed_mps
+        why = ""
+        for adj in (g.left[lane], g.right[lane]):
+            if adj < 0:
+                continue
+            on = ln == adj
+            beside = on & (pos > x - FREE_BEHIND_M) & (pos - vf[K.F_LEN, al] < x + length)
+            path = g.conn[adj, vi[K.I_TURN, ev]]
+            blocked = g.conflict[path, ln[g.kind[ln] == KIND_CONNECTOR]].any()
+            if not beside.any() and not (on & standing & (pos > x)).any() and not blocked:
+                why = f"lane {adj} beside it is free, and its path through the junction too"
+        j = g.junction[lane]
+        first = not ((ln == lane) & (pos > x)).any()
+        if not why and first:
+            box = (g.kind[ln] == KIND_CONNECTOR) & (g.junction[np.maximum(ln, 0)] == j)
+            near = (g.kind[ln] == KIND_APPROACH) & (g.junction[np.maximum(ln, 0)] == j) & (ln != lane)
+            moving_near = near & ~standing & (g.length[np.maximum(ln, 0)] - pos < FREE_BEHIND_M)
+            exit_lane = g.next[g.conn[lane, vi[K.I_TURN, ev]]]
+            tail = pos[ln == exit_lane] - vf[K.F_LEN, al][ln == exit_lane]
+            room = tail.size == 0 or tail.min() > 2 * length
+            if not box.any() and not moving_near.any() and room:
+                why = "its way through the empty junction is clear"
+        if why:
+            self.report.add(
+                "ev_stranded",
+                f"t={core.time:.0f} the ambulance stood {EV_STRANDED_S} s on lane {lane} at x={x:.1f}: {why}",
+            )
+
     def _making_way(self, core, s: int) -> bool:
         # the ambulance was behind slot s on its approach, within the yield distance
         ev = self._ev0
@@ -232,7 +283,8 @@ class SafetyMonitor:
         return bool(g.approach[self._lane0[ev]] == a and 0.0 < behind < core.settings.ev_yield_distance_m)
 
     def after_second(self, core) -> None:
-        """Check conservation (once per simulated second)."""
+        """Check conservation and that the ambulance is not stranded (once per simulated second)."""
+        self._check_stranded(core)
         si = core.si
         entered, exited, moving = int(si[K.SI_ENTERED]), int(si[K.SI_EXITED]), core.n_vehicles
         if entered != moving + exited:

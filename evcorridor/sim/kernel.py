@@ -93,6 +93,8 @@ PARKED_LOOKAHEAD = 80.0  # a parked car this close ahead makes a driver leave th
 EV_CLEAR_BONUS_M = 50.0  # ambulance lane choice: a lane with nobody standing ahead counts this much extra [m]
 EV_PREFER_M = 5.0  # ... its preferred lanes (open emergency lane, else serving its turn) this much [m]
 EV_LANE_HYST_M = 10.0  # ... another lane must be this much better to change [m]
+EV_PATH_LOOK_M = 15.0  # ... this close to the line it also looks at whether each lane's path is clear [m]
+EV_BLOCKED_PATH_M = 100.0  # ... a lane whose path is blocked counts this much less [m]
 EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
 SIGNAL_LOOK_M = 10.0  # a follower heeds its signal within its braking reach plus this much [m]
 COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
@@ -280,15 +282,25 @@ def _ev_lane_score(lane, x, preferred, order, lane_start, lane_n, vf, vi, g_leng
 
 
 @njit(cache=True, error_model="numpy")
-def _signal_stop(s, ms, dist, v, t_left, dt, vi, p):
+def _path_blocked(c, occ, conf_ptr, conf_idx):
+    """Is a path crossing or merging with connector c occupied (or reserved)?"""
+    for ci in range(conf_ptr[c], conf_ptr[c + 1]):
+        if occ[conf_idx[ci]] > 0:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _signal_stop(s, ms, dist, v, v_end, t_left, dt, vi, p):
     """Must ordinary vehicle s stop at its line for signal state ``ms``? On yellow it goes only if it
-    cannot stop comfortably and will clear the line a substep before the yellow ends at its present
-    speed, which it then keeps (I_COMMIT = COMMIT_YELLOW, holding until the signal changes again)."""
+    cannot stop comfortably and will clear the line a substep before the yellow ends, slowing from v
+    to ``v_end`` at most on the way (a slower turn ahead); it then keeps its speed but for that
+    (I_COMMIT = COMMIT_YELLOW, holding until the signal changes again)."""
     stop = False
     if ms == SIG_RED:
         stop = True
     elif ms == SIG_YELLOW and vi[I_COMMIT, s] != COMMIT_YELLOW:
-        if _stop_distance(v, dt, p) < dist or dist > v * (t_left - dt):
+        if _stop_distance(v, dt, p) < dist or dist > 0.5 * (v + min(v, v_end)) * (t_left - dt):
             stop = True
         else:
             vi[I_COMMIT, s] = COMMIT_YELLOW
@@ -511,10 +523,14 @@ def advance(
                 # the ambulance takes the lane with the longest free run ahead (it may take any path from
                 # any lane, yielding where it is not the usual one), never kept behind a standing vehicle
                 # while another lane is free
+                # near the line, a lane whose path into the box is blocked now counts as blocked
+                near = g_length[ln] - x < EV_PATH_LOOK_M
                 pref = g_perm[g_conn[ln, turn]] == PERM_NORMAL
                 best = EV_LANE_HYST_M + _ev_lane_score(
                     ln, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
                 )
+                if near and _path_blocked(g_conn[ln, turn], occ, conf_ptr, conf_idx):
+                    best -= EV_BLOCKED_PATH_M
                 for dirn in (-1, 1):
                     q = lft if dirn < 0 else rgt
                     steps = 0
@@ -524,6 +540,8 @@ def advance(
                             q, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
                         )
                         sc -= steps * EV_LANE_STEP_M
+                        if near and _path_blocked(g_conn[q, turn], occ, conf_ptr, conf_idx):
+                            sc -= EV_BLOCKED_PATH_M
                         if sc > best:
                             best, target_dir, mandatory = sc, dirn, True
                         q = g_left[q] if dirn < 0 else g_right[q]
@@ -749,6 +767,21 @@ def advance(
                             or (ev_lane == ln and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST])
                         )
                     )
+                    if make_way and not committed:
+                        # the quickest way out of the ambulance's path: a movement from this lane
+                        # that has green now, if there is one (through first), else its own turn
+                        for t2 in (1, 2, 0):
+                            c2 = _conn_for(ln, t2, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                            if c2 >= 0 and g_perm[c2] == PERM_NORMAL and mov_state[g_movement[c2]] == SIG_GREEN:
+                                turn, c, nl = t2, c2, c2
+                                vi[I_TURN, s] = t2
+                                if vi[I_RIDX, s] < vr.shape[0]:
+                                    vr[vi[I_RIDX, s], s] = t2
+                                vi[I_RESERVED, s] = -1
+                                ms = SIG_GREEN
+                                allowed = _may_proceed(c, cls, dist, g_perm, g_approach, em_approach_open)
+                                make_way = False
+                                break
                     # off the standard paths (a shared turn, the ambulance against the signal
                     # or on an ambulance-only path) a vehicle yields: it comes to the line
                     # slowly and enters only when no crossing path is occupied and nobody
@@ -769,7 +802,7 @@ def advance(
                         elif make_way:
                             pass
                         else:
-                            stop = _signal_stop(s, ms, dist, v, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p)
+                            stop = _signal_stop(s, ms, dist, v, v_line, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p)
                         if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
                             stop = True  # hold for the ambulance waiting at a red
                     if not stop and yielding and not committed:
@@ -879,7 +912,8 @@ def advance(
                 if dl < v * v / p[P_B] + SIGNAL_LOOK_M:
                     cf = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
                     jf_ = g_junction[ln]
-                    if _signal_stop(s, mov_state[g_movement[cf]], dl, v, sf[SF_YELLOW] - sig_f[jf_, 0], dt, vi, p):
+                    t_left = sf[SF_YELLOW] - sig_f[jf_, 0]
+                    if _signal_stop(s, mov_state[g_movement[cf]], dl, v, v_line, t_left, dt, vi, p):
                         acc = min(acc, idm(v, v0, _line_gap(dl, p), 0.0, True, p))
             if v > v_line:
                 # brake along the constant deceleration that reaches v_line at the line,
