@@ -5,13 +5,12 @@ scalar for a tuple, wrong lengths, strings for bools, cross-field conflicts) mus
 a ConfigError naming the field. Valid values (boundaries, ints for floats, numpy scalars
 and arrays) must be accepted, be stored as plain Python data equal to the Python value,
 and build the env. The default run builds envs from valid values packed several fields
-to a config; ``EVCORRIDOR_FULL_FUZZ=1`` adds the slow run, one env per valid value.
+to a config; the slow run (``-m slow``, in CI) builds one env per valid value.
 """
 
 from __future__ import annotations
 
 import math
-import os
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any
@@ -334,11 +333,7 @@ def test_bad_values_are_refused_by_make() -> None:
         assert all(name in str(err.value) for name in case.names or (case.path,)), case.id
 
 
-FULL = os.environ.get("EVCORRIDOR_FULL_FUZZ") == "1"
-
-
 @pytest.mark.slow
-@pytest.mark.skipif(not FULL, reason="set EVCORRIDOR_FULL_FUZZ=1 to build one env per valid value (minutes)")
 @pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
 def test_each_valid_value_builds_the_env(env_id: str) -> None:
     failures = []
@@ -351,7 +346,6 @@ def test_each_valid_value_builds_the_env(env_id: str) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.skipif(not FULL, reason="set EVCORRIDOR_FULL_FUZZ=1 to pass every bad value through gym.make")
 def test_each_bad_value_is_refused_by_make() -> None:
     for case in BAD:
         with pytest.raises(ConfigError) as err:
