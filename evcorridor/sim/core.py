@@ -3,6 +3,12 @@
 The env layer talks to the core only through this class: set the requested phase,
 the emergency lanes, advance a number of seconds, and read counters and per-lane
 state as arrays.
+
+Scheduled times (arrivals, the ambulance's entry) are put on the substep clock at reset,
+rounded up to a multiple of ``dt``: a vehicle scheduled at such a time enters at that
+moment when its entry has room (the kernel places it there at the end of the substep).
+With ``trip_records`` the kernel writes one record per vehicle leaving the network and the
+core collects them after every kernel call (:meth:`TrafficCore.trip_table`).
 """
 
 from __future__ import annotations
@@ -69,7 +75,11 @@ class TrafficCore:
         capacity: int | None = None,
         route_len: int = 1,
         emissions: np.ndarray | None = None,
+        reference_speeds: tuple[np.ndarray, np.ndarray] | None = None,
+        trip_records: bool = False,
     ):
+        """``reference_speeds`` (ordinary, ambulance) per lane are what time loss is measured against
+        (default: the graph's own speeds; the envs pass the clear-weather ones)."""
         self.graph = graph
         self.params = params.as_array()
         self.settings = settings
@@ -88,6 +98,21 @@ class TrafficCore:
         # fuel and CO2 rates as polynomials of speed and acceleration [mg/s]; zero: off
         self.emis = np.zeros((2, 6)) if emissions is None else np.asarray(emissions, dtype=np.float64)
         n_lanes = graph.n_lanes
+        ref = (graph.speed, graph.speed_ev) if reference_speeds is None else reference_speeds
+        self.speed_ref = np.ascontiguousarray(ref[0], dtype=np.float64)
+        self.speed_ev_ref = np.ascontiguousarray(ref[1], dtype=np.float64)
+        if self.speed_ref.shape != (n_lanes,) or self.speed_ev_ref.shape != (n_lanes,):
+            raise ValueError(f"reference_speeds must be two arrays of {n_lanes} lane speeds")
+        # trip records: a buffer for one kernel call (the core runs at most one second per call
+        # while recording; no more vehicles than slots plus one per entry lane and substep leave in it)
+        self.trip_records = trip_records
+        hist = 4 * route_len + 4 if trip_records else 0
+        n_buf = capacity + graph.entry_lanes.size * 64 if trip_records else 0
+        self.trip_f = np.zeros((K.NTR, n_buf))
+        self.trip_r = np.full((hist, n_buf), -1, dtype=np.int64)
+        self.vh = np.full((hist, capacity), -1, dtype=np.int64)
+        self._trips: list[tuple[np.ndarray, np.ndarray]] = []
+        self.trip_sum = np.zeros((graph.entry_lanes.shape[0], 2))
         self.vf = np.zeros((K.NF, capacity))
         self.vi = np.zeros((K.NI, capacity), dtype=np.int64)
         self.order = np.zeros(capacity, dtype=np.int64)
@@ -156,7 +181,7 @@ class TrafficCore:
         self.sf[K.SF_YIELD_DIST] = s.ev_yield_distance_m
         self.sf[K.SF_HALT] = s.halt_speed_mps
         self.sf[K.SF_VLEN] = s.vehicle_length_m
-        self.sf[K.SF_EV_SPAWN] = ev_time
+        self.sf[K.SF_EV_SPAWN] = self._on_clock(ev_time)
         self.sf[K.SF_EV_EXIT] = np.nan
         self.si[K.SI_EV_SLOT] = -1
         self.si[K.SI_EV_STATE] = K.EV_PENDING
@@ -180,9 +205,21 @@ class TrafficCore:
         self.em_approach_open[:] = False
         self.last_entrant[:] = -1
         self._ev_route_offset = 0
-        self.arrivals = arrivals
+        self.trip_sum[:] = 0.0
+        self._trips = []
+        self.si[K.SI_TRIPS_N] = 0
+        self.arrivals = ArrivalSchedule(
+            self._on_clock(arrivals.time), arrivals.route, arrivals.v0_factor, arrivals.count
+        )
         self.arr_ptr = np.zeros(len(arrivals.count), dtype=np.int64)
         self._bind()
+
+    def _on_clock(self, t: float | np.ndarray) -> float | np.ndarray:
+        """Return scheduled time(s) ``t`` rounded up to the substep clock (infinite stays infinite)."""
+        dt = self.settings.dt
+        k = np.ceil(np.asarray(t, dtype=np.float64) / dt - 1e-6)
+        out = np.where(np.isfinite(k), np.maximum(k, 0.0) * dt, t)
+        return float(out) if out.ndim == 0 else out
 
     # ----------------------------------------------------------------- control
     def request_phase(self, junction: int, phase: int) -> None:
@@ -313,6 +350,12 @@ class TrafficCore:
             self.jf,
             self.ev_path,
             self.emis,
+            self.speed_ref,
+            self.speed_ev_ref,
+            self.trip_sum,
+            self.trip_f,
+            self.trip_r,
+            self.vh,
         )
         self.substeps_per_s = int(round(1.0 / self.settings.dt))
 
@@ -332,9 +375,17 @@ class TrafficCore:
         self._monitor = monitor
 
     def _run(self, n_sub: int) -> None:
+        if self.trip_records and n_sub > self.substeps_per_s:
+            # the record buffer holds one second of departures: run longer spans a second at a time
+            while n_sub > 0:
+                k = min(n_sub, self.substeps_per_s)
+                self._run(k)
+                n_sub -= k
+            return
         m = self._monitor
         if m is None:
             K.advance(n_sub, *self._args)
+            self._drain_trips()
             return
         # the per-call step counters are summed over the single-substep calls
         exited = loss = ev_loss = 0.0
@@ -348,7 +399,34 @@ class TrafficCore:
         self.si[K.SI_EXITED_STEP] = int(exited)
         self.sf[K.SF_LOSS_STEP] = loss
         self.sf[K.SF_EV_LOSS_STEP] = ev_loss
+        self._drain_trips()
         m.after_second(self)
+
+    def _drain_trips(self) -> None:
+        n = int(self.si[K.SI_TRIPS_N])
+        if n == 0:
+            return
+        if n > self.trip_f.shape[1]:
+            raise RuntimeError(f"trip record buffer overflow: {n} records for {self.trip_f.shape[1]} places")
+        self._trips.append((self.trip_f[:, :n].copy(), self.trip_r[:, :n].copy()))
+        self.si[K.SI_TRIPS_N] = 0
+
+    def trip_table(self) -> tuple[np.ndarray, np.ndarray]:
+        """Return the trip records of vehicles that left since reset: ``(f, route)`` with ``f[K.TR_*, k]``
+        and ``route[:, k]`` the approaches whose stop lines trip k crossed (-1 padded). Needs
+        ``trip_records=True``."""
+        if not self.trip_records:
+            raise RuntimeError("trip records are off: build the core with trip_records=True")
+        if not self._trips:
+            return np.zeros((K.NTR, 0)), np.zeros((self.trip_r.shape[0], 0), dtype=np.int64)
+        if len(self._trips) > 1:
+            self._trips = [
+                (
+                    np.concatenate([f for f, _ in self._trips], axis=1),
+                    np.concatenate([r for _, r in self._trips], axis=1),
+                )
+            ]
+        return self._trips[0]
 
     # ----------------------------------------------------------------- reading
     @property

@@ -14,8 +14,16 @@ One call of :func:`advance` runs ``n_sub`` substeps for all vehicles in compiled
    lane, the stop line when the vehicle may not enter the junction, or the last
    vehicle on the lane it will enter next; then Euler integration as highway-env
    does it (position with the old speed, then speed);
-5. insert arrivals from the entry backlogs where the entry has room;
-6. accumulate time loss (delay) for vehicles in the network and in backlogs.
+5. count the substep as lost for every vehicle waiting in an entry backlog, then insert the
+   arrivals due by the end of the substep where the entry has room (at the entry then).
+
+Time loss (delay) is accounted during the integration, as SUMO's ``timeLoss``: in a substep a
+vehicle loses the time it drove minus the free-flow time of the way it drove, ``dt - sum(d_i /
+v_ref_i)`` over the lanes it was on (d_i metres at its clear-weather desired speed v_ref_i),
+so over a trip the losses add up exactly to travel time minus the free-flow time of the lanes
+driven. The moment a vehicle reaches its exit (or the incident site) is interpolated within
+the substep (its front moves at the substep's speed). With trip records on, every vehicle
+leaving writes a record (``TR_*``) to a buffer that the core drains after each call.
 
 Layouts of the state arrays are given by the ``F_*``/``I_*``/``S*_*`` constants.
 """
@@ -51,10 +59,12 @@ from evcorridor.sim.params import (
 
 # Vehicle float fields vf[F_*, slot]
 F_POS, F_SPEED, F_ACC, F_LEN, F_V0F, F_LOSS, F_ARRIVE, F_LC_TIMER = range(8)
-NF = 8
+F_DEPART, F_WAIT = 8, 9  # insertion time [s]; time below the halt speed (trip records) [s]
+NF = 10
 # Vehicle int fields vi[I_*, slot]
 I_ALIVE, I_LANE, I_CLASS, I_TURN, I_COMMIT, I_ORIGIN, I_LASTCONN, I_RIDX, I_WIDE, I_HOLD, I_RESERVED = range(11)
-NI = 11
+I_TRIP, I_STOPS, I_NJ = 11, 12, 13  # index in its entry's schedule (-1 ambulance); stops; stop lines crossed
+NI = 14
 CLASS_CAR, CLASS_EV, CLASS_PARKED = 0, 1, 2
 COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 
@@ -67,13 +77,19 @@ NSF = 18
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
 SI_EV_DEST_APPROACH, SI_EV_PATH_N, SI_MAKE_WAY = range(13, 16)
-NSI = 16
+SI_TRIPS_N = 16  # trip records written since the core last drained the buffer
+NSI = 17
 EV_PENDING, EV_WAITING, EV_IN_NETWORK, EV_DONE = 0, 1, 2, 3
 # Signal int state sig_i[j, G_*] and float state sig_f[j, G_T]
 G_STATE, G_PHASE, G_NEXT, G_REQ = range(4)
 # Per-junction statistics jf[j, JF_*]
 JF_LOSS, JF_EV_LOSS, JF_EV_STOPS, JF_SPILL_S, JF_SPILL_EVENTS, JF_SPILL_NOW, JF_SPILL_PREV, JF_CROSS = range(8)
 NJF = 8
+# Completed trips of ordinary vehicles per entry, cumulative: trip_sum[entry, TS_*]
+TS_N, TS_DELAY = 0, 1
+# Trip record rows trip_f[TR_*, k]; trip_r[:, k]: the approaches whose stop lines it crossed, -1 padded
+TR_ORIGIN, TR_INDEX, TR_CLASS, TR_ARRIVE, TR_DEPART, TR_EXIT, TR_LOSS, TR_STOPS, TR_WAIT, TR_LANE, TR_NJ = range(11)
+NTR = 11
 # Emission model rows emis[E_*, :]: rate = c0 + c1 v a + c2 v a^2 + c3 v + c4 v^2 + c5 v^3
 E_FUEL, E_CO2 = 0, 1
 GS_GREEN, GS_YELLOW, GS_ALL_RED = 0, 1, 2
@@ -357,9 +373,16 @@ def advance(
     jf,
     ev_path,
     emis,
+    g_speed_ref,
+    g_speed_ev_ref,
+    trip_sum,
+    trip_f,
+    trip_r,
+    vh,
 ):
     """Run ``n_sub`` substeps of the traffic simulation in place (see module docstring)."""
     dt = sf[SF_DT]
+    rec_on = trip_f.shape[1] > 0
     n_junc = sig_i.shape[0]
     n_app = g_entry.shape[0]
     claim = np.full(n_junc, -1, dtype=np.int64)
@@ -912,11 +935,27 @@ def advance(
                     )
                     if rate > 0.0:
                         sf[SF_FUEL + e] += rate * dt
+            if rec_on:
+                if v >= sf[SF_HALT] and v_new < sf[SF_HALT]:
+                    vi[I_STOPS, s] += 1
+                if v_new < sf[SF_HALT]:
+                    vf[F_WAIT, s] += dt
             vf[F_SPEED, s] = v_new
-            # lane transitions
+            # lane transitions; ff: free-flow time of the way driven in this substep, lane by lane
+            x_from = vf[F_POS, s]
+            ff = 0.0
+            driven = 0.0
+            last = ln
             while x_new >= g_length[ln]:
+                ff += (g_length[ln] - x_from) / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+                driven += g_length[ln] - x_from
+                x_from = 0.0
                 x_new -= g_length[ln]
+                last = ln
                 if g_kind[ln] == KIND_APPROACH:
+                    if vi[I_NJ, s] < vh.shape[0]:
+                        vh[vi[I_NJ, s], s] = g_approach[ln]
+                    vi[I_NJ, s] += 1
                     c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
                     if cls == CLASS_CAR and mov_state[g_movement[c]] == SIG_RED:
                         if vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
@@ -951,34 +990,59 @@ def advance(
                 and g_approach[ln] == si[SI_EV_DEST_APPROACH]
                 and x_new >= sf[SF_EV_DEST_POS]
             ):
-                ln = -1  # reached the incident: done, leaves the traffic
-            if ln < 0:
-                # leaves the network
+                # reached the incident: done, leaves the traffic
+                d = max(sf[SF_EV_DEST_POS] - x_from, 0.0)
+                ff += d / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+                driven += d
+                last = ln
+                ln = -1
+            if ln >= 0:
+                vi[I_LANE, s] = ln
+                vf[F_POS, s] = x_new
+                ff += (x_new - x_from) / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+                dl = dt - ff  # time loss (see the module docstring)
+                vf[F_LOSS, s] += dl
+                j = g_junction[ln]
+            else:
+                # leaves the network: its front reaches the end point (driving at v) within the substep
+                t_used = driven / v if v > 0.0 else 0.0
+                dl = t_used - ff
+                vf[F_LOSS, s] += dl
+                j = g_junction[last]
                 vi[I_ALIVE, s] = 0
                 si[SI_EXITED] += 1
                 si[SI_EXITED_STEP] += 1
                 if cls == CLASS_EV:
                     si[SI_EV_STATE] = EV_DONE
                     si[SI_EV_SLOT] = -1
-                    sf[SF_EV_EXIT] = t + dt
-                continue
-            vi[I_LANE, s] = ln
-            vf[F_POS, s] = x_new
-            # time loss against the free-flow speed of the lane it is on
-            dl = dt * max(0.0, 1.0 - v_new / _v0(s, ln, vi, vf, g_speed, g_speed_ev))
-            j = g_junction[ln]
+                    sf[SF_EV_EXIT] = t + t_used
+                else:
+                    a = vi[I_ORIGIN, s]
+                    trip_sum[a, TS_N] += 1.0
+                    trip_sum[a, TS_DELAY] += vf[F_DEPART, s] - vf[F_ARRIVE, s] + vf[F_LOSS, s]
+                if rec_on:
+                    _record_trip(s, last, t + t_used, vf, vi, si, trip_f, trip_r, vh)
             if cls == CLASS_EV:
                 sf[SF_EV_LOSS] += dl
                 sf[SF_EV_LOSS_STEP] += dl
                 if j >= 0:
                     jf[j, JF_EV_LOSS] += dl
             else:
-                vf[F_LOSS, s] += dl
                 loss += dl
                 if j >= 0:
                     jf[j, JF_LOSS] += dl
-        # ---- 5. arrivals from the backlogs (the ambulance first)
-        if si[SI_EV_STATE] == EV_PENDING and t + 1e-9 >= sf[SF_EV_SPAWN]:
+        # ---- 5. arrivals from the backlogs (the ambulance first), placed at the entry at the end of
+        # the substep (t + dt); whoever waited since its start lost all of it, getting in now or not
+        for a in range(n_app):
+            q = arr_ptr[a]
+            while q < arr_n[a] and arr_t[a, q] <= t + 1e-9:
+                loss += dt
+                q += 1
+        if si[SI_EV_STATE] == EV_WAITING:
+            sf[SF_EV_LOSS] += dt
+            sf[SF_EV_LOSS_STEP] += dt
+        t_in = t + dt
+        if si[SI_EV_STATE] == EV_PENDING and t_in + 1e-9 >= sf[SF_EV_SPAWN]:
             si[SI_EV_STATE] = EV_WAITING
         for a in range(n_app):
             ev_tried = False
@@ -989,7 +1053,7 @@ def advance(
                 if ev_here:
                     ev_tried = True
                     cls, route, v0f, t_arr = CLASS_EV, ev_route, 1.0, sf[SF_EV_SPAWN]
-                elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t + 1e-9:
+                elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t_in + 1e-9:
                     q = arr_ptr[a]
                     cls, route, v0f, t_arr = CLASS_CAR, arr_route[a, q], arr_v0f[a, q], arr_t[a, q]
                 else:
@@ -1021,6 +1085,9 @@ def advance(
                     lc_into,
                     vr,
                 )
+                if slot >= 0:
+                    vf[F_DEPART, slot] = t_in
+                    vi[I_TRIP, slot] = -1 if ev_here else arr_ptr[a]
                 if ev_here:
                     if slot >= 0:
                         si[SI_EV_STATE] = EV_IN_NETWORK
@@ -1029,18 +1096,32 @@ def advance(
                 if slot < 0:
                     break
                 arr_ptr[a] += 1
-        # ---- 6. time loss of vehicles waiting in the backlogs
-        for a in range(n_app):
-            # arrived but not yet in: they lose the whole substep
-            q = arr_ptr[a]
-            while q < arr_n[a] and arr_t[a, q] <= t + 1e-9:
-                loss += dt
-                q += 1
-        if si[SI_EV_STATE] == EV_WAITING:
-            sf[SF_EV_LOSS] += dt
-            sf[SF_EV_LOSS_STEP] += dt
         sf[SF_LOSS_STEP] += loss
-        sf[SF_TIME] = t + dt
+        sf[SF_TIME] = (np.floor(t / dt + 0.5) + 1.0) * dt  # on the substep clock, without drift
+
+
+@njit(cache=True, error_model="numpy")
+def _record_trip(s, last_lane, t_end, vf, vi, si, trip_f, trip_r, vh):
+    """Write the trip record of slot s, leaving from ``last_lane`` at ``t_end`` (counted even when the
+    buffer is full, so the core can tell)."""
+    r = si[SI_TRIPS_N]
+    si[SI_TRIPS_N] = r + 1
+    if r >= trip_f.shape[1]:
+        return
+    trip_f[TR_ORIGIN, r] = vi[I_ORIGIN, s]
+    trip_f[TR_INDEX, r] = vi[I_TRIP, s]
+    trip_f[TR_CLASS, r] = vi[I_CLASS, s]
+    trip_f[TR_ARRIVE, r] = vf[F_ARRIVE, s]
+    trip_f[TR_DEPART, r] = vf[F_DEPART, s]
+    trip_f[TR_EXIT, r] = t_end
+    trip_f[TR_LOSS, r] = vf[F_LOSS, s]
+    trip_f[TR_STOPS, r] = vi[I_STOPS, s]
+    trip_f[TR_WAIT, r] = vf[F_WAIT, s]
+    trip_f[TR_LANE, r] = last_lane
+    trip_f[TR_NJ, r] = vi[I_NJ, s]
+    nh = min(vi[I_NJ, s], vh.shape[0])
+    for h in range(trip_r.shape[0]):
+        trip_r[h, r] = vh[h, s] if h < nh else -1
 
 
 @njit(cache=True, error_model="numpy")
