@@ -52,7 +52,7 @@ def _print_summary(title: str, episodes: list[dict]) -> None:
         ci = f"[{s.low:.2f}, {s.high:.2f}]" if s.has_ci else f"n/a ({s.n} seed)"
         table.add_row(key, escape(definition), f"{s.mean:.2f}", escape(ci))
     completed = sum(bool(e["ev_completed"]) for e in episodes)
-    table.add_row("ev_completed", "ambulance left the network before the horizon", f"{completed}/{n}", "")
+    table.add_row("ev_completed", "ambulance reached its destination before the horizon", f"{completed}/{n}", "")
     seeds = _seed_label([int(e["seed"]) for e in episodes])
     table.add_row(
         f"los by seed {seeds}", "HCM level of service from mean_delay_s", " ".join(e["los"] for e in episodes), ""

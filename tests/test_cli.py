@@ -12,6 +12,7 @@ from rich.text import Text
 from typer.testing import CliRunner
 
 from evcorridor.cli import app
+from evcorridor.evaluation.statistics import NUMERIC_METRICS
 
 runner = CliRunner()
 WIDE = {"COLUMNS": "250"}  # no wrapping: help texts and error lines can be matched whole
@@ -49,7 +50,7 @@ def test_one_seed_shows_no_interval() -> None:
     result = runner.invoke(app, ["evaluate", "--seeds", "1", "--first-seed", "3"], env=WIDE)
     assert result.exit_code == 0, result.output
     assert "fixed-time on EVCorridor/Intersection-v0: 1 seed," in result.output  # the env's baseline by default
-    assert result.output.count("n/a (1 seed)") == 8 and "los by seed 3 " in result.output
+    assert result.output.count("n/a (1 seed)") == len(NUMERIC_METRICS) and "los by seed 3 " in result.output
 
 
 def test_default_controller_is_the_envs_baseline(tmp_path) -> None:

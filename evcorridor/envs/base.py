@@ -14,6 +14,7 @@ import gymnasium as gym
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 
+from evcorridor.envs.metrics import trip_records
 from evcorridor.scenario.config import ConfigError, TrafficConfig
 
 
@@ -135,6 +136,15 @@ class TrafficEnv(AbstractEnv):
         self._build()
         if scenario == self._own:
             self._own_spaces = (self.observation_space, self.action_space)
+
+    def trip_records(self) -> list[dict[str, Any]]:
+        """Return this episode's trip records so far: trips completed since the first decision, then
+        the unfinished ones (fields in :mod:`evcorridor.envs.metrics`); needs ``trip_records=True``."""
+        if self._needs_reset:
+            raise RuntimeError(f"call reset() before trip_records() ({type(self).__name__} has no episode running)")
+        if not self.scenario.trip_records:
+            raise RuntimeError("trip records are off: make the env with config={'trip_records': True}")
+        return trip_records(self.core, self._acc)
 
     def render(self) -> np.ndarray | None:
         """Return an RGB frame (``rgb_array``) or draw to a window (``human``)."""

@@ -53,7 +53,7 @@ class CorridorEnv(NetworkEnv):
     Truncated after ``horizon_s`` one-second decisions. ``info["metrics"]`` adds to the
     shared metrics per-junction delays and spillback, the ambulance's stops and time
     lost per junction, ``ev_path``, ``fuel_l`` and ``co2_kg`` (HBEFA3), and the
-    measured detection precision and recall.
+    measured detection precision and recall; ``info["trips"]`` with ``trip_records=True``.
 
     ## Arguments
     ``config`` keys: :class:`evcorridor.scenario.config.CorridorConfig`.

@@ -60,7 +60,8 @@ class IntersectionEnv(TrafficEnv):
     ## Episode End
     Truncated after ``horizon_s`` decisions (one per simulated second). The episode
     runs on after the ambulance leaves so the disruption to others is measured.
-    ``info["metrics"]`` is set on the last step (see :mod:`evcorridor.envs.metrics`).
+    ``info["metrics"]`` is set on the last step (see :mod:`evcorridor.envs.metrics`), and with
+    ``trip_records=True`` ``info["trips"]``, one record per trip (also ``env.unwrapped.trip_records()``).
 
     ## Arguments
     ``gym.make("EVCorridor/Intersection-v0", config={...}, render_mode="rgb_array")``;
@@ -85,7 +86,7 @@ class IntersectionEnv(TrafficEnv):
         params = PRESETS[cfg.idm_preset]
         self.params = params
         settings = CoreSettings.from_config(cfg)
-        self.core = TrafficCore(self.network.graph, params, settings)
+        self.core = TrafficCore(self.network.graph, params, settings, trip_records=cfg.trip_records)
         self.n_phases = len(self.network.phases)
         self.plan: FixedTimePlan = webster_plan(cfg, self.network.phases)
         jam = cfg.vehicle_length_m + (params.s0 if params.length_in_gap else max(params.s0 - cfg.vehicle_length_m, 0.5))
@@ -175,7 +176,7 @@ class IntersectionEnv(TrafficEnv):
         stats = self._stats
         rewards = step_rewards(core, switches, stats[0])
         reward = weighted_reward(rewards, self._weights)
-        self._acc.add_step(rewards["others_delay"], stats[0], stats[1])
+        self._acc.add_step(stats[0], stats[1])
         self.steps += 1
         self.time = float(self.steps)
         truncated = self.steps >= self._horizon_steps
@@ -183,6 +184,8 @@ class IntersectionEnv(TrafficEnv):
         if truncated:
             self.done = True
             info["metrics"] = self.metrics()
+            if self.scenario.trip_records:
+                info["trips"] = self.trip_records()
         if self.render_mode == "human":
             self.render()
         return self._obs.astype(np.float32), reward, False, truncated, info

@@ -86,7 +86,7 @@ class SignalsParallelEnv(ParallelEnv):
     Every step ``infos[agent]`` holds ``rewards`` (the agent's components above),
     ``global_rewards`` and ``truth`` (the wrapped env's ``info["rewards"]`` and
     ``info["truth"]``); on the last step also ``metrics`` (the episode metrics, the same
-    dict for every agent).
+    dict for every agent) and, with ``trip_records``, ``trips`` (the trip records).
 
     ## Reset options
     ``options={"config": {...}}`` changes the wrapped env's config for that episode only
@@ -231,8 +231,9 @@ class SignalsParallelEnv(ParallelEnv):
             }
             rewards[agent] = weighted_reward(own, w)
             agent_info = {"rewards": own, "global_rewards": comps, "truth": info["truth"]}
-            if "metrics" in info:
-                agent_info["metrics"] = info["metrics"]
+            for key in ("metrics", "trips"):
+                if key in info:
+                    agent_info[key] = info[key]
             infos[agent] = agent_info
         observations = self._split(obs)
         terminations = dict.fromkeys(self.agents, bool(terminated))

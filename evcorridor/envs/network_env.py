@@ -6,6 +6,7 @@ and where the ambulance goes; everything else is here.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -93,6 +94,11 @@ class NetworkEnv(TrafficEnv):
         weather = WEATHER_PRESETS[cfg.weather]
         self.network: Network = build_grid(self._grid_spec(cfg.speed_limit_mps * weather.speed_factor))
         g = self.network.graph
+        # delay is measured against the clear-weather desired speeds, so weather scenarios compare
+        self._ref_graph = g
+        if weather.speed_factor != 1.0:
+            clear = build_grid(self._grid_spec(cfg.speed_limit_mps)).graph
+            self._ref_graph = dataclasses.replace(g, speed=clear.speed, speed_ev=clear.speed_ev)
         self.n_junctions = self.network.n_junctions
         self.n_phases = len(self.network.phases)
         self.params = weather.apply(PRESETS[cfg.idm_preset])
@@ -108,7 +114,15 @@ class NetworkEnv(TrafficEnv):
         settings = CoreSettings.from_config(cfg, min_green_s=min_green, ped_block_s=ped_block)
         route_len = 2 * (self.network.rows + self.network.cols) + 4
         emis = HBEFA3_PC_G_EU4 if cfg.emissions else None
-        self.core = TrafficCore(g, self.params, settings, route_len=route_len, emissions=emis)
+        self.core = TrafficCore(
+            g,
+            self.params,
+            settings,
+            route_len=route_len,
+            emissions=emis,
+            reference_speeds=(self._ref_graph.speed, self._ref_graph.speed_ev),
+            trip_records=cfg.trip_records,
+        )
         n, n_app = self.network.n, g.approach_lanes.shape[0]
         self._n_rows = n_app * n
         self._lane_row = np.full(g.n_lanes, -1, dtype=np.int64)
@@ -262,8 +276,8 @@ class NetworkEnv(TrafficEnv):
         return obs, info
 
     def _plan_free_flow(self) -> float:
-        """Return the ambulance's free-flow time along its current plan to its destination."""
-        g = self.network.graph
+        """Return the ambulance's free-flow time (clear weather) along its current plan to its destination."""
+        g = self._ref_graph
         dest_approach, dest_pos = self._dest
         total = 0.0
         for a, t in self._plan:
@@ -462,7 +476,7 @@ class NetworkEnv(TrafficEnv):
         self._junction_queue_sum += queues.reshape(-1, 4).sum(axis=1)
         rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)
-        self._acc.add_step(rewards["others_delay"], total_q, max_q)
+        self._acc.add_step(total_q, max_q)
         self.steps += 1
         self.time = float(self.steps)
         truncated = self.steps >= self._horizon_steps
@@ -473,6 +487,8 @@ class NetworkEnv(TrafficEnv):
         if truncated:
             self.done = True
             info["metrics"] = self.metrics()
+            if self.scenario.trip_records:
+                info["trips"] = self.trip_records()
         if self.render_mode == "human":
             self.render()
         return obs, reward, False, truncated, info
@@ -531,7 +547,7 @@ class NetworkEnv(TrafficEnv):
         """Return the episode metrics: the shared ones plus per-junction and emission figures."""
         core = self.core
         m = episode_metrics(core, self._acc, self._ev_free_flow_s)
-        jf = core.jf
+        jf = self._acc.junction_stats(core)
         cross = np.maximum(jf[:, K.JF_CROSS], 1.0)
         m.update(
             {

@@ -52,13 +52,15 @@ def summarize(values: list[float] | np.ndarray, *, confidence: float = 0.95, see
 # What each summarized key of ``info["metrics"]`` measures, as the evaluate table shows it
 # (the full definitions are in evcorridor.envs.metrics).
 METRIC_DEFINITIONS: dict[str, str] = {
-    "ev_response_time_s": "ambulance: scheduled entry to exit (s)",
+    "ev_response_time_s": "ambulance: scheduled entry to arrival at its destination (s)",
     "ev_delay_s": "ambulance: response time minus free-flow time (s)",
     "ev_stops": "ambulance: times its speed fell below the halt speed",
-    "mean_delay_s": "control delay per ordinary vehicle (s/veh)",
+    "mean_delay_s": "delay per completed trip: arrival - scheduled entry - free-flow time (s/veh)",
+    "unfinished_delay_s": "delay so far of vehicles still in the network or a backlog (s/veh)",
     "mean_queue_veh": "total queue, all approaches and backlogs, mean over steps (veh)",
+    "mean_queue_per_approach_veh": "total queue / number of approaches, mean over steps (veh)",
     "max_queue_veh": "longest single-approach queue with its backlog, max over steps (veh)",
-    "throughput_vph": "ordinary vehicles leaving the network (veh/h)",
+    "throughput_vph": "ordinary vehicles completing their trips (veh/h)",
     "collisions": "overlaps between vehicles (0 by construction)",
 }
 NUMERIC_METRICS: tuple[str, ...] = tuple(METRIC_DEFINITIONS)

@@ -394,6 +394,11 @@ class TrafficConfig(ConfigBase):
         0.1, ge=0.0, le=2.0, description="'queued' below this speed (SUMO / sumo-rl convention) [m/s]"
     )
     reward_weights: RewardWeights = Field(RewardWeights(), description="weights of the reward components")
+    trip_records: bool = Field(
+        False,
+        description="keep a record of every trip (SUMO tripinfo style): env.unwrapped.trip_records() and "
+        "info['trips'] on the last step",
+    )
 
     RANGE_NOTES: ClassVar[dict[str, str]] = {
         "simulation_frequency_hz": "at 1 Hz the ambulance moves about 18 m per substep, too coarse for safe junction "

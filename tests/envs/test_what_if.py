@@ -87,11 +87,13 @@ def test_am_peak_profile_ramps_demand_up_and_down_within_the_episode() -> None:
 
 @pytest.mark.parametrize("weather", ["rain", "snow"])
 def test_weather_slows_everybody(weather: str) -> None:
-    # lower desired speeds: longer free-flow times; longer headways: at demand near
-    # capacity fewer vehicles get through (the saturation-flow drop itself is measured
-    # against the published shares in tests/sim/test_traffic_sanity.py)
+    # lower desired speeds: more delay against the clear-weather free-flow time, which
+    # stays the reference; longer headways: at demand near capacity fewer vehicles get
+    # through (the saturation-flow drop itself is measured against the published shares
+    # in tests/sim/test_traffic_sanity.py)
     busy = {"arterial_demand_vph": (1800.0, 1800.0), "side_demand_vph": (400.0,)}
     bad = _episodes({**busy, "weather": weather})
     clear = _episodes({**busy, "weather": "clear"})
-    assert _mean(bad, "ev_free_flow_s") > _mean(clear, "ev_free_flow_s")
+    assert _mean(bad, "ev_free_flow_s") == pytest.approx(_mean(clear, "ev_free_flow_s"), rel=0.02)
+    assert _mean(bad, "mean_delay_s") > _mean(clear, "mean_delay_s")
     assert _mean(bad, "throughput_vph") < _mean(clear, "throughput_vph")
