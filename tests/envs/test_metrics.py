@@ -117,9 +117,9 @@ def test_waiting_at_a_blocked_entry_is_delay():
 
 def test_red_of_known_length():
     # S has red from the start (the EW phase shows) until the controller asks for NS at 30 s; after
-    # the EW phase's yellow and all-red, S through turns green at ``green_at``. A car scheduled at
-    # 0.2 s would cross the line at 0.2 + 250 / 13.9 = 18.19 s in free flow; it cannot before
-    # green_at, so its delay is at least green_at - 18.19 s, plus braking and accelerating. The
+    # the EW phase's yellow (3 s) and all-red (2 s), S through turns green at 35 s. A car scheduled
+    # at 0.2 s would cross the line at 0.2 + 250 / 13.9 = 18.19 s in free flow; it cannot before
+    # 35 s, so its delay is at least 35 - 18.19 s, plus braking and accelerating. The
     # delay is its arrival minus its schedule minus the free-flow time, and it is the sum of
     # dt (1 - v / v0) over the substeps it drove (one speed per substep, and all its lanes have the
     # same desired speed), the last substep cut at the moment its front reaches the exit end.
@@ -152,7 +152,7 @@ def test_red_of_known_length():
     (trip,) = _trips(core)
     free_flow = (250.0 + 2 * net.box_half_size + 150.0) / V0
     delay = trip["depart"] - trip["entry"] + trip["loss"]
-    assert 34.0 < green_at < 36.0  # yellow 3 s and all-red 2 s after the request
+    assert green_at == pytest.approx(35.0, abs=1e-9)
     assert trip["stops"] == 1
     assert delay == pytest.approx(trip["arrival"] - trip["entry"] - free_flow, abs=1e-9)
     assert trip["loss"] == pytest.approx(loss_trace, abs=1e-9)
