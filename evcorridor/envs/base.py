@@ -15,6 +15,7 @@ import gymnasium as gym
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 
+from evcorridor.envs.metrics import trip_records
 from evcorridor.envs.network_observation import lane_truth
 from evcorridor.scenario.config import ConfigError, TrafficConfig
 from evcorridor.sensing import DetectorReading, EVDetections, EVDetector, LaneDetectors, sensing_configs
@@ -216,6 +217,15 @@ class TrafficEnv(AbstractEnv):
         per_approach = self._truth[1][: n_app * self.network.n].reshape(n_app, -1).sum(axis=1)  # approach rows
         per_approach[g.entry_approach] += self.core.backlog()
         return per_approach
+
+    def trip_records(self) -> list[dict[str, Any]]:
+        """Return this episode's trip records so far: trips completed since the first decision, then
+        the unfinished ones (fields in :mod:`evcorridor.envs.metrics`); needs ``trip_records=True``."""
+        if self._needs_reset:
+            raise RuntimeError(f"call reset() before trip_records() ({type(self).__name__} has no episode running)")
+        if not self.scenario.trip_records:
+            raise RuntimeError("trip records are off: make the env with config={'trip_records': True}")
+        return trip_records(self.core, self._acc)
 
     def render(self) -> np.ndarray | None:
         """Return an RGB frame (``rgb_array``) or draw to a window (``human``)."""

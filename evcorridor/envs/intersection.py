@@ -65,7 +65,8 @@ class IntersectionEnv(TrafficEnv):
     Truncated after ``horizon_s`` decisions (one per simulated second). The episode
     runs on after the ambulance leaves so the disruption to others is measured.
     ``info["metrics"]`` is set on the last step (see :mod:`evcorridor.envs.metrics`), with
-    this episode's measured ``ev_detection_precision`` and ``ev_detection_recall``.
+    this episode's measured ``ev_detection_precision`` and ``ev_detection_recall``, and with
+    ``trip_records=True`` ``info["trips"]``, one record per trip (also ``env.unwrapped.trip_records()``).
 
     ## Arguments
     ``gym.make("EVCorridor/Intersection-v0", config={...}, render_mode="rgb_array")``;
@@ -90,7 +91,7 @@ class IntersectionEnv(TrafficEnv):
         params = PRESETS[cfg.idm_preset]
         self.params = params
         settings = CoreSettings.from_config(cfg)
-        self.core = TrafficCore(self.network.graph, params, settings)
+        self.core = TrafficCore(self.network.graph, params, settings, trip_records=cfg.trip_records)
         self.n_phases = len(self.network.phases)
         self.plan: FixedTimePlan = webster_plan(cfg, self.network.phases)
         g = self.network.graph
@@ -179,7 +180,7 @@ class IntersectionEnv(TrafficEnv):
         total_q, max_q = float(queues.sum()), float(queues.max())
         rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)
-        self._acc.add_step(rewards["others_delay"], total_q, max_q)
+        self._acc.add_step(total_q, max_q)
         self.steps += 1
         self.time = float(self.steps)
         truncated = self.steps >= self._horizon_steps
@@ -187,6 +188,8 @@ class IntersectionEnv(TrafficEnv):
         if truncated:
             self.done = True
             info["metrics"] = self.metrics()
+            if self.scenario.trip_records:
+                info["trips"] = self.trip_records()
         if self.render_mode == "human":
             self.render()
         return self._obs.astype(np.float32), reward, False, truncated, info

@@ -414,6 +414,11 @@ class TrafficConfig(ConfigBase):
         -1.0, ge=-1.0, le=60.0, description="from entering range to the first report; -1: the preset's [s]"
     )
     reward_weights: RewardWeights = Field(RewardWeights(), description="weights of the reward components")
+    trip_records: bool = Field(
+        False,
+        description="keep a record of every trip (SUMO tripinfo style): env.unwrapped.trip_records() and "
+        "info['trips'] on the last step",
+    )
 
     RANGE_NOTES: ClassVar[dict[str, str]] = {
         "simulation_frequency_hz": "at 1 Hz the ambulance moves about 18 m per substep, too coarse for safe junction "

@@ -296,7 +296,8 @@ def test_vehicle_caught_in_an_opened_emergency_lane_does_not_strand_the_ambulanc
         lane0 = int(g.entry_lanes[S, 0])
         al = core.alive()
         assert ((core.vi[K.I_LANE, al] == lane0) & (core.vi[K.I_TURN, al] == LEFT)).sum() == 1
-        assert (core.vf[K.F_SPEED, al] < 0.1).all()  # everybody standing at the red
+        cars = al[core.vi[K.I_CLASS, al] == K.CLASS_CAR]
+        assert (core.vf[K.F_SPEED, cars] < 0.1).all()  # everybody standing at the red (the ambulance just arrives)
         if open_lane:
             core.set_emergency_lane(S)
         core.request_phase(0, next(i for i, p in enumerate(net.phases) if "SL" in p))

@@ -43,7 +43,9 @@ def run(seed: int, policy: str, open_lane: bool) -> tuple[dict, dict[str, int]]:
             action = 2 + p * (2 if open_lane else 0)
         elif seen and policy == "preempt" and d.ev_approach >= 0:
             name = "NESW"[d.ev_approach] + "LTR"[d.ev_turn]
-            action = next(i for i, ph in enumerate(phases) if name in ph) + p * ((d.ev_approach + 1) if open_lane else 0)
+            action = next(i for i, ph in enumerate(phases) if name in ph) + p * (
+                (d.ev_approach + 1) if open_lane else 0
+            )
         obs, _, _, _, info = env.step(action)
     report = monitor.finish(u.core)
     env.close()
@@ -82,7 +84,9 @@ def test_opening_the_lane_over_50_seeds(policy: str) -> None:
     opened = np.array([m["ev_response_time_s"] for m, _ in runs[True]])
     closed = np.array([m["ev_response_time_s"] for m, _ in runs[False]])
     diff = opened - closed
-    print(f"\n{policy}: open {opened.mean():.1f} s, closed {closed.mean():.1f} s, paired difference {diff.mean():+.2f} s")
+    print(
+        f"\n{policy}: open {opened.mean():.1f} s, closed {closed.mean():.1f} s, paired difference {diff.mean():+.2f} s"
+    )
     print(f"slower with the lane open on {int((diff > 1e-9).sum())} of 50 seeds, worst {diff.max():+.1f} s")
     # Measured (2026-12-14): with the lane open the ambulance is slower on 5 (hold-ew) and 10
     # (preempt) of 50 seeds, by at most 6.4 s, never stranded: opening the median lane moves its

@@ -82,7 +82,7 @@ def run_raw(seed: int, divert: bool) -> dict:
             phases[j] = u._serving_phase[arm * 3 + turn]
         phases[1] = NS_THROUGH
         _, _, _, truncated, info = env.step(np.concatenate([phases, em, [turn, 0]]))
-        assert info["rewards"]["ev_delay"] >= 0.0
+        assert info["rewards"]["ev_delay"] >= -1e-9  # time lost this step (rounding aside)
         if truncated:
             return info["metrics"]
 
