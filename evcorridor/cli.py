@@ -81,11 +81,11 @@ def evaluate(
         str | None,
         typer.Option(
             help="Controller name from 'evcorridor controllers', or module:factory. "
-            "Default: the env's baseline, fixed-time on Intersection-v0, actuated on Corridor-v0 and Grid-v0.",
+            "Default: the env's baseline, fixed-time on Intersection-v1, actuated on Corridor-v1 and Grid-v1.",
             show_default=False,
         ),
     ] = None,
-    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v0",
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
     seeds: Annotated[int, typer.Option(min=1, help="Number of seeds (first_seed .. first_seed + N - 1).")] = 5,
     first_seed: Annotated[int, typer.Option(min=0, help="First seed.")] = 0,
     suite: Annotated[

@@ -26,7 +26,7 @@ class OperatorRuleController:
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
-            raise ValueError("this controller drives the operator action space of Corridor-v0 / Grid-v0")
+            raise ValueError("this controller drives the operator action space of Corridor-v1 / Grid-v1")
         if intervention not in OPERATOR_ACTIONS:
             raise ValueError(f"unknown intervention {intervention!r}; valid: {', '.join(OPERATOR_ACTIONS)}")
         return cls(base.observation_space.shape[0], OPERATOR_ACTIONS.index(intervention))

@@ -30,7 +30,7 @@ class FixedTimeController:
         """Return the Webster controller for ``env`` (a gymnasium env or wrapper of IntersectionEnv)."""
         base = env.unwrapped
         if not isinstance(base, IntersectionEnv):
-            raise ValueError("the fixed-time controller drives the single intersection of Intersection-v0")
+            raise ValueError("the fixed-time controller drives the single intersection of Intersection-v1")
         plan = webster_plan(base.scenario, base.network.phases)
         # continue the warm-up's cycle so the first decision does not force a switch
         return cls(plan, base.layout.size, base.n_phases, offset_s=base.scenario.warmup_s)

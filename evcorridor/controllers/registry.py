@@ -183,13 +183,13 @@ def baseline_name(env: gym.Env | str) -> str:
     return "fixed-time" if issubclass(cls, IntersectionEnv) else "actuated"
 
 
-_NETWORK_ENVS = ("EVCorridor/Corridor-v0", "EVCorridor/Grid-v0")
+_NETWORK_ENVS = ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1")
 register(
     ControllerEntry(
         "fixed-time",
         "evcorridor.controllers.fixed_time:FixedTimeController.for_env",
         "Webster fixed-time plan from the configured demand; never opens the emergency lane",
-        envs=("EVCorridor/Intersection-v0",),
+        envs=("EVCorridor/Intersection-v1",),
     )
 )
 register(

@@ -1,4 +1,4 @@
-"""``EVCorridor/Intersection-v0``: one signalized junction, an ambulance, ordinary traffic."""
+"""``EVCorridor/Intersection-v1``: one signalized junction, an ambulance, ordinary traffic."""
 
 from __future__ import annotations
 
@@ -42,7 +42,7 @@ class IntersectionEnv(TrafficEnv):
     0 NS through+right, 1 NS left, 2 EW through+right, 3 EW left.
 
     ## Observation Space
-    ``Box(0, 1, (D,), float32)`` of sensor readings, as in Corridor-v0 and Grid-v0:
+    ``Box(0, 1, (D,), float32)`` of sensor readings, as in Corridor-v1 and Grid-v1:
     noisy lane detectors on every approach and exit lane, ambulance detections per
     approach (with ``sensing``'s range, latency, precision and recall), the signal, the
     emergency lane, and the ambulance's dispatch data (dispatched, approach, turn).
@@ -69,15 +69,17 @@ class IntersectionEnv(TrafficEnv):
     ``trip_records=True`` ``info["trips"]``, one record per trip (also ``env.unwrapped.trip_records()``).
 
     ## Arguments
-    ``gym.make("EVCorridor/Intersection-v0", config={...}, render_mode="rgb_array")``;
+    ``gym.make("EVCorridor/Intersection-v1", config={...}, render_mode="rgb_array")``;
     config keys are the fields of :class:`evcorridor.scenario.config.IntersectionConfig`;
     unknown keys and out-of-range values raise ``ConfigError``.
 
     ## Version History
     - v0: initial release.
+    - v1: safe junctions on every network, an emergency lane that never strands the ambulance,
+      exact delay metrics, strict configs, sensing on every env (CHANGELOG 0.2.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Intersection-v0", config={"horizon_s": 60})
+    >>> env = gym.make("EVCorridor/Intersection-v1", config={"horizon_s": 60})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(0)
     """

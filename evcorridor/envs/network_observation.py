@@ -1,4 +1,4 @@
-"""The Corridor-v0 / Grid-v0 observation, its decoder, and the ground truth every env's sensors measure.
+"""The Corridor-v1 / Grid-v1 observation, its decoder, and the ground truth every env's sensors measure.
 
 The observation is one flat ``Box`` in [0, 1] of sensor readings (``J`` junctions, ``n``
 lanes per approach, ``P`` phases; approach ``a = 4 j + arm`` with arms N, E, S, W; lane
@@ -81,7 +81,7 @@ class BlockLayout:
 
 @dataclass(frozen=True)
 class NetworkObservationLayout(BlockLayout):
-    """Blocks of the Corridor-v0 / Grid-v0 observation, and the scales to undo."""
+    """Blocks of the Corridor-v1 / Grid-v1 observation, and the scales to undo."""
 
     n: int  # lanes per approach
     n_junctions: int
@@ -111,7 +111,7 @@ class NetworkObservationLayout(BlockLayout):
 
 @dataclass(frozen=True)
 class NetworkObservation:
-    """A decoded Corridor-v0 / Grid-v0 observation in physical units; approach ``a = 4 j + arm`` (N, E, S, W)."""
+    """A decoded Corridor-v1 / Grid-v1 observation in physical units; approach ``a = 4 j + arm`` (N, E, S, W)."""
 
     lane_count: np.ndarray  # float [4J, n]: vehicles the detectors report per approach lane [veh]; max: capacity
     lane_queue: np.ndarray  # float [4J, n]: halted vehicles reported per approach lane [veh]; max: capacity
@@ -135,7 +135,7 @@ class NetworkObservation:
 
 
 def decode_network(obs: np.ndarray, layout: NetworkObservationLayout) -> NetworkObservation:
-    """Return the named, physical-unit view of one flat Corridor-v0 / Grid-v0 observation."""
+    """Return the named, physical-unit view of one flat Corridor-v1 / Grid-v1 observation."""
     b = layout.blocks(obs)
     n_j, n = layout.n_junctions, layout.n
     states = np.argmax(b["signal_state"].reshape(n_j, 3), axis=1)

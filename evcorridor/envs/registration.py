@@ -10,9 +10,9 @@ import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator
 
 _ENTRY_POINTS = {
-    "EVCorridor/Intersection-v0": "evcorridor.envs.intersection:IntersectionEnv",
-    "EVCorridor/Corridor-v0": "evcorridor.envs.corridor:CorridorEnv",
-    "EVCorridor/Grid-v0": "evcorridor.envs.grid:GridEnv",
+    "EVCorridor/Intersection-v1": "evcorridor.envs.intersection:IntersectionEnv",
+    "EVCorridor/Corridor-v1": "evcorridor.envs.corridor:CorridorEnv",
+    "EVCorridor/Grid-v1": "evcorridor.envs.grid:GridEnv",
 }
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
 

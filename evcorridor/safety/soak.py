@@ -19,20 +19,20 @@ from evcorridor.safety.checker import SafetyMonitor, SafetyReport
 
 # The largest demand each env's config allows [veh/h], and the lane counts and action modes it offers.
 MAX_DEMAND: dict[str, dict[str, Any]] = {
-    "EVCorridor/Intersection-v0": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
-    "EVCorridor/Corridor-v0": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
-    "EVCorridor/Grid-v0": {"demand_vph": (2000.0,)},
+    "EVCorridor/Intersection-v1": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
+    "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
+    "EVCorridor/Grid-v1": {"demand_vph": (2000.0,)},
 }
 LANES = (2, 3, 4)
 ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
 VARIANTS: dict[str, list[dict[str, Any]]] = {
-    "EVCorridor/Intersection-v0": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)],
+    "EVCorridor/Intersection-v1": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)],
     **{
         env_id: [
             {"lanes": n, "action_mode": m, "actions": a}
             for n, m, a in itertools.product(LANES, ("operator", "raw"), ACTIONS)
         ]
-        for env_id in ("EVCorridor/Corridor-v0", "EVCorridor/Grid-v0")
+        for env_id in ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1")
     },
 }
 SIGNAL_OPERATOR_ACTIONS = 4  # operator actions 0-3 (none, hold, preempt, green wave) only touch signals

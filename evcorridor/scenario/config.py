@@ -479,7 +479,7 @@ class TrafficConfig(ConfigBase):
 
 
 class IntersectionConfig(TrafficConfig):
-    """Configuration of ``EVCorridor/Intersection-v0``."""
+    """Configuration of ``EVCorridor/Intersection-v1``."""
 
     lanes: int = Field(3, ge=2, le=4, description="lanes per approach and per exit; lane 0 is the median (left) lane")
     approach_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="stop line to network entry [m]")
@@ -546,7 +546,7 @@ class NetworkConfig(TrafficConfig):
 
 
 class CorridorConfig(NetworkConfig):
-    """Configuration of ``EVCorridor/Corridor-v0``: an arterial W-E through ``junctions`` signals."""
+    """Configuration of ``EVCorridor/Corridor-v1``: an arterial W-E through ``junctions`` signals."""
 
     junctions: int = Field(4, ge=2, le=8, description="signalized junctions along the arterial")
     arterial_entry_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="arterial boundary approaches [m]")
@@ -579,7 +579,7 @@ class CorridorConfig(NetworkConfig):
 
 
 class GridConfig(NetworkConfig):
-    """Configuration of ``EVCorridor/Grid-v0``: ``rows`` x ``cols`` signalized junctions."""
+    """Configuration of ``EVCorridor/Grid-v1``: ``rows`` x ``cols`` signalized junctions."""
 
     rows: int = Field(3, ge=1, le=5, description="junction rows")
     cols: int = Field(3, ge=2, le=5, description="junction columns")

@@ -12,7 +12,7 @@ from evcorridor.network.intersection import default_phases
 from evcorridor.scenario.config import IntersectionConfig
 from evcorridor.sim.signal_timing import SATURATION_FLOW_VPH, webster_plan
 
-ENV = "EVCorridor/Intersection-v0"
+ENV = "EVCorridor/Intersection-v1"
 SHORT = {"horizon_s": 60, "warmup_s": 30, "ev_entry_time_s": (0.0, 20.0)}
 
 

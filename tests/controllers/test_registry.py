@@ -66,7 +66,7 @@ def test_check_names_controller_env_and_what_is_supported() -> None:
         registry.get("actuated").check(INTERSECTION, None)
     msg = str(exc.value)
     assert "\n" not in msg and "'actuated'" in msg and INTERSECTION in msg and CORRIDOR in msg and "operator" in msg
-    with pytest.raises(registry.ControllerSupportError, match="Grid-v0 with action_mode 'raw'"):
+    with pytest.raises(registry.ControllerSupportError, match="Grid-v1 with action_mode 'raw'"):
         registry.get("green-wave").check(GRID, "raw")
 
 
@@ -81,7 +81,7 @@ def test_every_env_has_a_baseline_that_supports_it() -> None:
 def test_make_builds_with_parameters_and_refuses_in_one_line() -> None:
     wave = registry.get("green-wave").make(gym.make(CORRIDOR))
     assert wave.action == 3  # OPERATOR_ACTIONS.index("green_wave")
-    with pytest.raises(registry.ControllerSupportError, match="cannot drive EVCorridor/Grid-v0"):
+    with pytest.raises(registry.ControllerSupportError, match="cannot drive EVCorridor/Grid-v1"):
         registry.get("actuated").make(gym.make(GRID, config={"action_mode": "raw"}))
 
 

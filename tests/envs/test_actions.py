@@ -8,7 +8,7 @@ import pytest
 
 import evcorridor
 
-ENV = "EVCorridor/Intersection-v0"
+ENV = "EVCorridor/Intersection-v1"
 
 
 @pytest.fixture()

@@ -22,7 +22,7 @@ import pytest
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.safety import SafetyMonitor
 
-ENV_ID = "EVCorridor/Intersection-v0"
+ENV_ID = "EVCorridor/Intersection-v1"
 
 
 def run(seed: int, policy: str, open_lane: bool) -> tuple[dict, dict[str, int]]:

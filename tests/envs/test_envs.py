@@ -117,3 +117,11 @@ def test_render_rgb_array(env_id: str) -> None:
     frame = env.render()
     assert frame.ndim == 3 and frame.shape[2] == 3 and frame.dtype == np.uint8
     assert frame.std() > 5  # not a blank frame
+
+
+@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+def test_the_v0_ids_point_to_v1(env_id: str) -> None:
+    # v1 changed dynamics, observations and metrics; v0 is gone and gymnasium says so by name
+    old = env_id.replace("-v1", "-v0")
+    with pytest.warns(DeprecationWarning), pytest.raises(gym.error.DeprecatedEnv, match=env_id):
+        gym.make(old)

@@ -9,7 +9,7 @@ import pytest
 import evcorridor  # noqa: F401
 from evcorridor.sim import kernel as K
 
-ENV = "EVCorridor/Corridor-v0"
+ENV = "EVCorridor/Corridor-v1"
 BASE = {"junctions": 3, "horizon_s": 180, "warmup_s": 60, "ev_entry_time_s": (10.0, 20.0)}
 SEEDS = range(4)
 

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[2]
 
 def write(tmp_path, seeds: str, scenario: str = "") -> Path:
     path = tmp_path / "s.toml"
-    path.write_text(f'env_id = "EVCorridor/Intersection-v0"\nseeds = {seeds}\n[scenarios.a]\n{scenario}')
+    path.write_text(f'env_id = "EVCorridor/Intersection-v1"\nseeds = {seeds}\n[scenarios.a]\n{scenario}')
     return path
 
 
@@ -43,4 +43,4 @@ def test_malformed_suites_are_refused(tmp_path, seeds: str, scenario: str, match
 
 def test_runner_refuses_repeated_seeds() -> None:
     with pytest.raises(ValueError, match=r"seeds repeat \[1\]"):
-        evaluate("EVCorridor/Intersection-v0", lambda env: None, [1, 2, 1])
+        evaluate("EVCorridor/Intersection-v1", lambda env: None, [1, 2, 1])

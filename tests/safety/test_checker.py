@@ -16,10 +16,10 @@ from evcorridor.network.lane_graph import KIND_APPROACH, SIG_RED
 from evcorridor.safety import SafetyMonitor
 from evcorridor.sim import kernel as K
 
-BUSY = {"EVCorridor/Intersection-v0": {"demand_vph": (1500.0,) * 4}}
+BUSY = {"EVCorridor/Intersection-v1": {"demand_vph": (1500.0,) * 4}}
 
 
-def _busy_env(env_id: str = "EVCorridor/Intersection-v0"):
+def _busy_env(env_id: str = "EVCorridor/Intersection-v1"):
     env = gym.make(env_id, config={**BUSY.get(env_id, {}), "warmup_s": 120.0})
     env.reset(seed=0)
     return env, env.unwrapped.core, env.unwrapped.network.graph

@@ -25,7 +25,7 @@ from evcorridor.sensing.presets import SENSING_PRESETS
 from evcorridor.sim.params import PRESETS
 from evcorridor.sim.weather import WEATHER_PRESETS
 
-ENV = "EVCorridor/Intersection-v0"
+ENV = "EVCorridor/Intersection-v1"
 
 
 def test_unknown_key_lists_valid_keys_and_suggests() -> None:
