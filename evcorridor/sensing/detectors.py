@@ -16,9 +16,12 @@ Model, per lane and per measurement (vectorized over lanes):
   together: they come from the same device). The first reading after a reset is always
   delivered, since there is nothing to repeat.
 
-Every random number comes from the ``numpy.random.Generator`` given to the detectors,
-and each call draws the same amount whatever the configuration, so a seed gives the
-same noise realisation for different noise levels (common random numbers).
+Every random number comes from the ``numpy.random.Generator`` given to the detectors:
+three standard normals (count, queue, occupancy) and one uniform (dropout) per lane and
+measurement, drawn ``BLOCK_STEPS`` measurements at a time (one generator call per block
+instead of per step; fewer for very many lanes), so a seed gives the same noise
+realisation for different noise levels (common random numbers). Noiseless detectors (no
+noise, no dropout: ``sensing="perfect"``) draw nothing.
 """
 
 from __future__ import annotations
@@ -55,8 +58,17 @@ class DetectorReading:
     dropped: np.ndarray  # [n_lanes] bool: this lane repeated its previous reading
 
 
+BLOCK_STEPS = 256  # measurements of random numbers drawn per generator call
+BLOCK_MAX_VALUES = 1 << 18  # a block holds at most this many numbers (very wide detector banks draw fewer steps)
+
+
 class LaneDetectors:
-    """One detector per lane; ``measure`` turns ground truth into a noisy reading."""
+    """One detector per lane; ``measure`` turns ground truth into a noisy reading.
+
+    ``kept`` [3, n_lanes] (count, queue, occupancy) and ``dropped`` [n_lanes] hold the latest
+    reading, updated in place by every measurement (``last`` views them as a ``DetectorReading``):
+    the env reads them without copies; ``measure`` returns copies.
+    """
 
     def __init__(self, n_lanes: int, config: DetectorConfig, rng: np.random.Generator) -> None:
         if isinstance(n_lanes, bool) or not isinstance(n_lanes, (int, np.integer)) or n_lanes < 1:
@@ -65,18 +77,51 @@ class LaneDetectors:
             raise TypeError(f"config must be a DetectorConfig, got {type(config).__name__}")
         if not isinstance(rng, np.random.Generator):
             raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-        self.n_lanes = int(n_lanes)
+        n = int(n_lanes)
+        self.n_lanes = n
         self.config = config
         self.rng = rng
-        self._last: DetectorReading | None = None
+        # std of the count, queue and occupancy noise, then the dropout probability (compiled code reads these)
+        self.params = np.array(
+            [config.count_noise_std_veh, config.queue_noise_std_veh, config.occupancy_noise_std, config.dropout_prob]
+        )
+        self.noiseless = not self.params.any()
+        self._block_steps = 1 if self.noiseless else max(1, min(BLOCK_STEPS, BLOCK_MAX_VALUES // (4 * n)))
+        self.kept = np.zeros((3, n))
+        self.dropped = np.zeros(n, dtype=bool)
+        self.last = DetectorReading(
+            count=self.kept[0], queue=self.kept[1], occupancy=self.kept[2], dropped=self.dropped
+        )
+        self.reset()
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
-        """Forget the previous reading (new episode), optionally switching generator; returns None."""
+        """Forget the previous reading and any random numbers drawn ahead (new episode), optionally switching
+        generator; returns None."""
         if rng is not None:
             if not isinstance(rng, np.random.Generator):
                 raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
             self.rng = rng
-        self._last = None
+        self._first = True
+        # [steps, 4, n_lanes]: per measurement, normals for count, queue, occupancy, then the dropout uniforms;
+        # all zeros (never redrawn) for noiseless detectors
+        self._block = np.zeros((self._block_steps, 4, self.n_lanes))
+        self._row = 0 if self.noiseless else self._block_steps  # next row; a used-up block is redrawn
+
+    def _next_draws(self) -> tuple[np.ndarray, int, bool]:
+        """Return (block, row, first): this measurement's random numbers are ``block[row]``; ``first``: the first
+        measurement since the reset (nothing to repeat on dropout). Draws the next block when one is used up."""
+        first = self._first
+        self._first = False
+        if self.noiseless:
+            return self._block, 0, first
+        if self._row == self._block_steps:
+            steps, n = self._block_steps, self.n_lanes
+            self._block[:, :3] = self.rng.standard_normal((steps, 3, n))
+            self._block[:, 3] = self.rng.random((steps, n))
+            self._row = 0
+        row = self._row
+        self._row += 1
+        return self._block, row, first
 
     def _lane_array(self, value: np.ndarray, name: str) -> np.ndarray:
         arr = np.asarray(value, dtype=np.float64)
@@ -85,52 +130,35 @@ class LaneDetectors:
         return arr
 
     def measure(self, true_count: np.ndarray, true_queue: np.ndarray, true_occupancy: np.ndarray) -> DetectorReading:
-        """Return the noisy reading of this step for the true per-lane values (shape [n_lanes])."""
+        """Return the noisy reading of this step for the true per-lane values (shape [n_lanes]), as fresh arrays."""
         count_true = self._lane_array(true_count, "true_count")
         queue_true = self._lane_array(true_queue, "true_queue")
         occ_true = self._lane_array(true_occupancy, "true_occupancy")
-        cfg = self.config
-        # Draw everything up front so the stream does not depend on the config.
-        noise = self.rng.standard_normal((3, self.n_lanes))
-        dropped = self.rng.random(self.n_lanes) < cfg.dropout_prob
-        first = self._last is None
-        if first:
-            dropped[:] = False
-            self._last = DetectorReading(
-                count=np.zeros(self.n_lanes),
-                queue=np.zeros(self.n_lanes),
-                occupancy=np.zeros(self.n_lanes),
-                dropped=dropped,
-            )
-        last = self._last
-        _noisy_reading(
-            count_true,
-            queue_true,
-            occ_true,
-            noise,
-            dropped,
-            cfg.count_noise_std_veh,
-            cfg.queue_noise_std_veh,
-            cfg.occupancy_noise_std,
-            last.count,
-            last.queue,
-            last.occupancy,
-        )
+        block, row, first = self._next_draws()
+        _noisy_reading(count_true, queue_true, occ_true, block, row, first, self.params, self.kept, self.dropped)
         # The kept reading is private: the caller gets copies it may modify.
-        reading = DetectorReading(
-            count=last.count.copy(), queue=last.queue.copy(), occupancy=last.occupancy.copy(), dropped=dropped
+        kept = self.kept
+        return DetectorReading(
+            count=kept[0].copy(), queue=kept[1].copy(), occupancy=kept[2].copy(), dropped=self.dropped.copy()
         )
-        return reading
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def noisy_lane(i, count_true, queue_true, occ_true, block, row, first, params, kept, dropped):
+    """Measure lane ``i`` (true count, queue and occupancy given) with the random numbers ``block[row, :, i]``:
+    write its reading into ``kept[:, i]`` unless it drops out (``dropped[i]``: it keeps last step's values).
+    Returns None."""
+    drop = not first and block[row, 3, i] < params[3]
+    dropped[i] = drop
+    if drop:
+        return
+    c = max(count_true + params[0] * block[row, 0, i], 0.0)
+    kept[0, i] = c
+    kept[1, i] = min(max(queue_true + params[1] * block[row, 1, i], 0.0), c)
+    kept[2, i] = min(max(occ_true + params[2] * block[row, 2, i], 0.0), 1.0)
 
 
 @njit(cache=True, error_model="numpy")
-def _noisy_reading(count_true, queue_true, occ_true, noise, dropped, sd_count, sd_queue, sd_occ, count, queue, occ):
-    # In place: lanes that dropped out keep last step's values.
+def _noisy_reading(count_true, queue_true, occ_true, block, row, first, params, kept, dropped):
     for i in range(count_true.shape[0]):
-        if dropped[i]:
-            continue
-        c = max(count_true[i] + sd_count * noise[0, i], 0.0)
-        q = min(max(queue_true[i] + sd_queue * noise[1, i], 0.0), c)
-        count[i] = c
-        queue[i] = q
-        occ[i] = min(max(occ_true[i] + sd_occ * noise[2, i], 0.0), 1.0)
+        noisy_lane(i, count_true[i], queue_true[i], occ_true[i], block, row, first, params, kept, dropped)

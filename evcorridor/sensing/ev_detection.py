@@ -34,6 +34,12 @@ Semantics:
   precision = detected_true / (detected_true + false), recall = detected_true / true.
   False events still pending at reset are dropped and not counted.
 
+* Random numbers (from the generator given, in this order within a step): one uniform when
+  an event enters range (recall), one normal per true report, on the first report of an
+  event one uniform plus two integers per false event scheduled, per false event starting
+  a site choice and two uniforms, one normal per false report. A step with no ambulance in
+  range and no false event pending or active draws nothing (and allocates nothing).
+
 With precision = recall = 1, latency 0, no noise and a range covering the approaches,
 the detections equal the ground truth exactly.
 """
@@ -146,6 +152,12 @@ class EVDetector:
         # Expected false events per detected true event, so that D / (D + m D) = precision.
         self._fa_per_detection = (1.0 - config.precision) / config.precision
         self._fa_max_start_m = min(config.range_m, FALSE_ALARM_MAX_START_M)
+        # this step's reports, rewritten in place every step: ``last`` views them (the env reads them without
+        # copies), ``step`` returns copies
+        self._detected = np.zeros(self.n_sites, dtype=bool)
+        self._reported_m = np.zeros(self.n_sites, dtype=np.float64)
+        self._false_mask = np.zeros(self.n_sites, dtype=bool)
+        self.last = EVDetections(detected=self._detected, distance_m=self._reported_m)
         self.reset()
 
     def reset(self, rng: np.random.Generator | None = None) -> None:
@@ -164,7 +176,10 @@ class EVDetector:
         self._true_events = 0
         self._detected_true_events = 0
         self._false_events = 0
-        self._false_mask = np.zeros(self.n_sites, dtype=bool)
+        self._detected[:] = False
+        self._reported_m[:] = 0.0
+        self._false_mask[:] = False
+        self._reporting = False  # some site reported at the last step (the buffers are not all zero)
 
     @property
     def counts(self) -> EVDetectionCounts:
@@ -181,14 +196,29 @@ class EVDetector:
         site = int(true_site)
         if not -1 <= site < self.n_sites:
             raise ValueError(f"true_site must be in [-1, {self.n_sites - 1}], got {true_site!r}")
+        if site >= 0 and math.isnan(true_distance_m):
+            raise ValueError(f"true_distance_m must be a number when true_site >= 0, got {true_distance_m!r}")
+        self._advance(site, float(true_distance_m))
+        return EVDetections(detected=self._detected.copy(), distance_m=self._reported_m.copy())
+
+    def _advance(self, site: int, true_distance_m: float) -> None:
+        """Step with a valid true site (-1: none) and distance [m]; this step's detections are in ``last``
+        (rewritten in place: copy to keep). Returns None."""
         cfg = self.config
+        distance_m = max(true_distance_m, 0.0) if site >= 0 else math.inf
+        in_range = distance_m <= cfg.range_m  # inf when there is no site
+        if not in_range and not self._pending and not self._active:
+            # the usual step: nothing to report and nothing to draw
+            self._event_site = -1
+            if self._reporting:
+                self._detected[:] = False
+                self._reported_m[:] = 0.0
+                self._false_mask[:] = False
+                self._reporting = False
+            self._step += 1
+            return
         rng = self.rng
         t = self._step
-        distance_m = max(float(true_distance_m), 0.0) if site >= 0 else math.inf
-        if site >= 0 and math.isnan(distance_m):
-            raise ValueError(f"true_distance_m must be a number when true_site >= 0, got {true_distance_m!r}")
-        in_range = site >= 0 and distance_m <= cfg.range_m
-
         if not in_range:
             self._event_site = -1
         elif site != self._event_site:
@@ -199,8 +229,10 @@ class EVDetector:
             self._event_reported = False
             self._true_events += 1
 
-        detected = np.zeros(self.n_sites, dtype=bool)
-        reported_m = np.zeros(self.n_sites, dtype=np.float64)
+        detected, reported_m, false_mask = self._detected, self._reported_m, self._false_mask
+        detected[:] = False
+        reported_m[:] = 0.0
+        false_mask[:] = False
         if self._event_site >= 0 and self._event_detected and t - self._event_start >= self.latency_steps:
             noisy = distance_m + cfg.distance_noise_std_m * rng.standard_normal()
             detected[site] = True
@@ -211,7 +243,6 @@ class EVDetector:
                 self._schedule_false_alarms(t, site)
 
         self._start_false_alarms(t)
-        false_mask = np.zeros(self.n_sites, dtype=bool)
         still_active: list[_FalseAlarm] = []
         for fa in self._active:  # a handful at most
             age = t - fa.start_step
@@ -224,9 +255,8 @@ class EVDetector:
             if age + 1 < fa.duration_steps:
                 still_active.append(fa)
         self._active = still_active
-        self._false_mask = false_mask
+        self._reporting = True
         self._step += 1
-        return EVDetections(detected=detected, distance_m=reported_m)
 
     def _schedule_false_alarms(self, t: int, trigger_site: int) -> None:
         m = self._fa_per_detection
