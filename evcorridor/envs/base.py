@@ -15,9 +15,11 @@ import gymnasium as gym
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 
-from evcorridor.envs.network_observation import lane_truth
+from evcorridor.envs.network_observation import lane_truth, sense_lanes, sense_lanes_bound
+from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import ConfigError, TrafficConfig
 from evcorridor.sensing import DetectorReading, EVDetections, EVDetector, LaneDetectors, sensing_configs
+from evcorridor.sim.binding import address_table
 
 
 class TrafficEnv(AbstractEnv):
@@ -153,11 +155,15 @@ class TrafficEnv(AbstractEnv):
         self._n_rows = int(lanes.shape[0])
         self._lane_row = np.full(g.n_lanes, -1, dtype=np.int64)
         self._lane_row[lanes] = np.arange(self._n_rows)
+        self._lane_site = np.where(g.kind == KIND_APPROACH, g.approach, -1).astype(np.int64)  # ambulance site
         self._row_len = g.length[lanes]
         self._row_cap = np.maximum(self._row_len / self.params.jam_spacing_m(self.scenario.vehicle_length_m), 1.0)
         self._zone_m = zone_m
-        self._truth = [np.zeros(self._n_rows) for _ in range(4)]  # count, halted, occupied length [m], in zone
+        self._truth = np.zeros((4, self._n_rows))  # per row: count, halted, occupied length [m], in zone
         self._ev_truth = np.zeros(2)  # ambulance site (-1: not on an approach), distance to its stop line [m]
+        # true halted vehicles per approach, entry backlogs included, and their sum and maximum: last sensed
+        self._queues = np.zeros(g.approach_lanes.shape[0])
+        self._queue_total = self._queue_max = 0.0
         self._det_cfg, self._ev_cfg = sensing_configs(self.scenario)
         # no true distance exceeds the longest approach: a finer scale, exact under perfect sensing
         self._ev_scale_m = min(self._ev_cfg.range_m, float(g.length[g.approach_lanes].max()))
@@ -167,38 +173,69 @@ class TrafficEnv(AbstractEnv):
         rng = self.np_random
         self._detectors = LaneDetectors(self._n_rows, self._det_cfg, rng)
         self._ev_detector = EVDetector(self.network.graph.approach_lanes.shape[0], self._ev_cfg, rng)
+        # the detectors' own buffers, rewritten in place at every step
+        self._last_reading, self._last_det = self._detectors.last, self._ev_detector.last
+        self._bind_sensing()
+
+    def _bind_sensing(self) -> None:
+        """Bind the arrays of the per-step sensing call (``sense_lanes``'s order) into an address table, for
+        this episode's detectors and the core's current arrays; ``_sense`` rebinds when the core rebinds."""
+        c, det, g = self.core, self._detectors, self.network.graph
+        self._sense_args = (
+            c.vf,
+            c.vi,
+            c.order,
+            c.sf,
+            c.si,
+            self._lane_row,
+            self._lane_site,
+            g.length,
+            self._truth,
+            self._ev_truth,
+            self._row_len,
+            det.block,
+            det.params,
+            det.kept,
+            det.dropped,
+            c.arrivals.time,
+            c.arrivals.count,
+            c.arr_ptr,
+            g.entry_approach,
+            self._queues,
+        )
+        self._sense_table = address_table(self._sense_args)
+        self._sensed_core_args = c._args  # the core rebinds (new tuple) on reset and unpickling
 
     def _truth_pass(self) -> None:
         """Refresh ``_truth`` and ``_ev_truth`` from the core (compiled, one pass over the vehicles)."""
-        c, g = self.core, self.network.graph
-        count, queue, occ, zone = self._truth
+        c = self.core
         lane_truth(
             c.vf,
             c.vi,
             c.order,
             c.sf,
             c.si,
-            g.kind,
-            g.length,
-            g.approach,
             self._lane_row,
-            self.network.n,
+            self._lane_site,
+            self.network.graph.length,
             self._zone_m,
-            count,
-            queue,
-            occ,
-            zone,
+            self._truth,
             self._ev_truth,
         )
 
     def _sense(self) -> tuple[DetectorReading, EVDetections]:
-        """Return this step's lane reading and ambulance detections (truth refreshed first)."""
-        self._truth_pass()
-        count, queue, occ, _zone = self._truth
-        reading = self._detectors.measure(count, queue, np.minimum(occ / self._row_len, 1.0))
-        det = self._ev_detector.step(int(self._ev_truth[0]), float(self._ev_truth[1]))
-        self._last_reading, self._last_det = reading, det
-        return reading, det
+        """Return this step's lane reading and ambulance detections, the detectors' buffers (rewritten at every
+        step): truth, readings and approach queues in one compiled call, then the ambulance detectors."""
+        if self._sensed_core_args is not self.core._args:
+            self._bind_sensing()
+        row, first = self._detectors._next_draws()
+        if self._sense_table is not None:
+            out = sense_lanes_bound(self._sense_table, row, first, self._zone_m, self.network.n)
+        else:
+            out = sense_lanes(*self._sense_args, row, first, self._zone_m, self.network.n)
+        site, distance_m, self._queue_total, self._queue_max = out
+        self._ev_detector._advance(int(site), distance_m)
+        return self._last_reading, self._last_det
 
     def _truth_info(self) -> dict[str, Any]:
         """Return ``info["truth"]``: the ambulance's approach (-1: not on one) and distance to its stop line [m]."""
@@ -210,12 +247,9 @@ class TrafficEnv(AbstractEnv):
         return {"ev_detection_precision": counts.precision, "ev_detection_recall": counts.recall}
 
     def approach_queues(self) -> np.ndarray:
-        """Return [4J] true halted vehicles per approach, entry backlogs included (the reward's queue)."""
-        g = self.network.graph
-        n_app = g.approach_lanes.shape[0]
-        per_approach = self._truth[1][: n_app * self.network.n].reshape(n_app, -1).sum(axis=1)  # approach rows
-        per_approach[g.entry_approach] += self.core.backlog()
-        return per_approach
+        """Return [4J] true halted vehicles per approach, entry backlogs included (the reward's queue), as of the
+        last observation (a copy)."""
+        return self._queues.copy()
 
     def render(self) -> np.ndarray | None:
         """Return an RGB frame (``rgb_array``) or draw to a window (``human``)."""
@@ -237,4 +271,6 @@ class TrafficEnv(AbstractEnv):
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["viewer"] = None  # pygame surfaces do not pickle; a new one is made on render
+        if "_sense_table" in state:  # addresses in this process: rebound at the next step
+            state.update(_sense_args=None, _sense_table=None, _sensed_core_args=None)
         return state

@@ -104,7 +104,7 @@ class IntersectionEnv(TrafficEnv):
             ev_distance_scale_m=self._ev_scale_m,
         )
         self.define_spaces()
-        self._obs = np.zeros(self.layout.size, dtype=np.float64)
+        self._obs = np.zeros(self.layout.size, dtype=np.float32)  # assembled in place; steps return copies
         self._n_sub = int(round(1.0 / cfg.dt))
         self._weights = cfg.reward_weights
         self._horizon_steps = int(round(cfg.horizon_s))
@@ -137,31 +137,29 @@ class IntersectionEnv(TrafficEnv):
         self.time = 0.0
         self.steps = 0
         self.done = False
-        self._observe()
+        obs = self._observe()
         if self.render_mode == "human":
             self.render()
-        return self._obs.astype(np.float32), {"rewards": self._zero_rewards(), "truth": self._truth_info()}
+        return obs, {"rewards": self._zero_rewards(), "truth": self._truth_info()}
 
-    def _observe(self) -> None:
-        reading, det = self._sense()
+    def _observe(self) -> np.ndarray:
+        """Return this step's observation (a fresh array), sensed and assembled in ``_obs``."""
+        _reading, det = self._sense()
         c = self.core
         O.assemble(
             self._obs,
-            reading.count,
-            reading.queue,
-            reading.occupancy,
+            self._detectors.kept,
             self._row_cap,
             c.sig_i,
             c.sig_f,
+            c.si,
             self.n_phases,
             self._em,
-            c.si[K.SI_EV_STATE],
-            c.si[K.SI_EV_APPROACH],
-            c.si[K.SI_EV_TURN],
             det.detected,
             det.distance_m,
             self._ev_scale_m,
         )
+        return self._obs.copy()
 
     def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
@@ -174,9 +172,8 @@ class IntersectionEnv(TrafficEnv):
             self._em = em
         switches = core.si[K.SI_SWITCHES]
         core.advance_second()
-        self._observe()
-        queues = self.approach_queues()
-        total_q, max_q = float(queues.sum()), float(queues.max())
+        obs = self._observe()
+        total_q, max_q = self._queue_total, self._queue_max
         rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)
         self._acc.add_step(rewards["others_delay"], total_q, max_q)
@@ -189,7 +186,7 @@ class IntersectionEnv(TrafficEnv):
             info["metrics"] = self.metrics()
         if self.render_mode == "human":
             self.render()
-        return self._obs.astype(np.float32), reward, False, truncated, info
+        return obs, reward, False, truncated, info
 
     def _zero_rewards(self) -> dict[str, float]:
         return {"ev_delay": 0.0, "others_delay": 0.0, "queue": 0.0, "switch": 0.0}

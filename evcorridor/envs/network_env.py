@@ -218,7 +218,7 @@ class NetworkEnv(TrafficEnv):
             self._actuated(np.ones(self.n_junctions, dtype=bool))
             core.advance_second()
         self._acc = EpisodeAccumulator.start(core)
-        self._junction_queue_sum = np.zeros(self.n_junctions)
+        self._approach_queue_sum = np.zeros(4 * self.n_junctions)  # per junction at the end (integers: exact)
         self.time = 0.0
         self.steps = 0
         self.done = False
@@ -261,10 +261,11 @@ class NetworkEnv(TrafficEnv):
 
     def _update_known_position(self, det) -> None:
         # the operator knows the plan; detections on it tell how far the ambulance got
-        for idx in range(self._known, len(self._plan)):
-            if det.detected[self._plan[idx][0]] and idx != self._known:
-                self._known = idx
-                self._plan_version += 1
+        if self._ev_detector.reporting:  # no report anywhere: nothing learnt
+            for idx in range(self._known, len(self._plan)):
+                if det.detected[self._plan[idx][0]] and idx != self._known:
+                    self._known = idx
+                    self._plan_version += 1
         # past the stop line of the known approach the detector loses it; the plan moves on
         ev_state = self.core.si[K.SI_EV_STATE]
         if ev_state == K.EV_DONE:
@@ -317,7 +318,7 @@ class NetworkEnv(TrafficEnv):
 
     def _set_em(self, mask: np.ndarray) -> None:
         if not np.array_equal(mask, self._em_open):
-            self._em_open = mask
+            self._em_open[:] = mask  # in place: a buffer the observation reads
             self.core.set_emergency_lanes(mask | self._reserved)
 
     def _reroute_ev(self, turn: int) -> None:
@@ -410,9 +411,8 @@ class NetworkEnv(TrafficEnv):
         switches = int(core.si[K.SI_SWITCHES])
         core.advance_second()
         obs = self._observe()
-        queues = self.approach_queues()
-        total_q, max_q = float(queues.sum()), float(queues.max())
-        self._junction_queue_sum += queues.reshape(-1, 4).sum(axis=1)
+        total_q, max_q = self._queue_total, self._queue_max
+        self._approach_queue_sum += self._queues
         rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)
         self._acc.add_step(rewards["others_delay"], total_q, max_q)
@@ -428,28 +428,26 @@ class NetworkEnv(TrafficEnv):
         return obs, reward, False, truncated, info
 
     def _observe(self) -> np.ndarray:
-        reading, det = self._sense()
+        """Return this step's observation (a fresh array), sensed and assembled in ``_obs_buf``."""
+        _reading, det = self._sense()
         self._update_known_position(det)
         core = self.core
         if self._plan_version != self._on_route_version:
             self._on_route[:] = 0.0
             self._on_route[[a for a, _ in self._plan[self._known :]]] = 1.0
             self._on_route_version = self._plan_version
-        dispatched = core.si[K.SI_EV_STATE] in (K.EV_WAITING, K.EV_IN_NETWORK)
         assemble(
             self._obs_buf,
-            reading.count,
-            reading.queue,
-            reading.occupancy,
+            self._detectors.kept,
             self._row_cap,
             core.sig_i,
             core.sig_f,
+            core.si,
             self.n_phases,
             self._em_open,
             det.detected,
             det.distance_m,
             self._ev_scale_m,
-            dispatched,
             self._on_route,
         )
         return self._obs_buf.copy()
@@ -464,12 +462,13 @@ class NetworkEnv(TrafficEnv):
         """Return the episode metrics: the shared ones plus per-junction and emission figures."""
         core = self.core
         m = episode_metrics(core, self._acc, self._ev_free_flow_s)
+        junction_queue_sum = self._approach_queue_sum.reshape(-1, 4).sum(axis=1)
         jf = core.jf
         cross = np.maximum(jf[:, K.JF_CROSS], 1.0)
         m.update(
             {
                 "junction_delay_s": (jf[:, K.JF_LOSS] / cross).round(3).tolist(),
-                "junction_mean_queue_veh": (self._junction_queue_sum / max(self._acc.steps, 1)).round(3).tolist(),
+                "junction_mean_queue_veh": (junction_queue_sum / max(self._acc.steps, 1)).round(3).tolist(),
                 "junction_spillback_events": jf[:, K.JF_SPILL_EVENTS].astype(int).tolist(),
                 "junction_spillback_s": jf[:, K.JF_SPILL_S].round(3).tolist(),
                 "spillback_events": int(jf[:, K.JF_SPILL_EVENTS].sum()),

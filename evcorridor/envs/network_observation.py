@@ -41,8 +41,11 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from evcorridor.network.lane_graph import KIND_APPROACH
+from evcorridor.sensing import detectors
+from evcorridor.sensing.detectors import noisy_lane
+from evcorridor.sim import binding, core
 from evcorridor.sim import kernel as K
+from evcorridor.sim.core import entry_backlog
 
 TIME_SCALE_S = 60.0  # time in signal state: observed value 1 from this many seconds on [s]
 SIGNAL_STATES: tuple[str, ...] = ("green", "yellow", "all-red")
@@ -155,15 +158,11 @@ def decode_network(obs: np.ndarray, layout: NetworkObservationLayout) -> Network
 
 
 @njit(cache=True, error_model="numpy")
-def lane_truth(
-    vf, vi, order, sf, si, g_kind, g_length, g_approach, lane_row, n, zone_m, count, queue, occ_m, zone, out
-):
-    """Fill per detector row (``lane_row[lane]``, -1: none): count, queue, occupied length [m], zone count; and
-    ``out`` = [ev site (approach id, -1 if not on an approach), ev distance to its line [m]]."""
-    count[:] = 0.0
-    queue[:] = 0.0
-    occ_m[:] = 0.0
-    zone[:] = 0.0
+def lane_truth(vf, vi, order, sf, si, lane_row, lane_site, g_length, zone_m, truth, ev_truth):
+    """Fill ``truth`` [4, rows] per detector row (``lane_row[lane]``, -1: none): count, queue, occupied length [m],
+    vehicles within ``zone_m`` of the stop line; and ``ev_truth`` = [ambulance site (``lane_site`` of its lane:
+    approach id, -1 if not on an approach), its distance to the stop line [m]]. Returns None."""
+    truth[:] = 0.0
     for k in range(si[K.SI_N]):
         s = order[k]
         if vi[K.I_ALIVE, s] == 0 or vi[K.I_CLASS, s] == K.CLASS_PARKED:
@@ -172,48 +171,128 @@ def lane_truth(
         r = lane_row[ln]
         if r < 0:
             continue
-        count[r] += 1.0
-        occ_m[r] += vf[K.F_LEN, s]
+        truth[0, r] += 1.0
+        truth[2, r] += vf[K.F_LEN, s]
         if vf[K.F_SPEED, s] < sf[K.SF_HALT]:
-            queue[r] += 1.0
+            truth[1, r] += 1.0
         if g_length[ln] - vf[K.F_POS, s] < zone_m:
-            zone[r] += 1.0
-    out[0] = -1.0
-    out[1] = 0.0
+            truth[3, r] += 1.0
+    ev_truth[0] = -1.0
+    ev_truth[1] = 0.0
     ev = si[K.SI_EV_SLOT]
     if ev >= 0:
         ln = vi[K.I_LANE, ev]
-        if g_kind[ln] == KIND_APPROACH:
-            out[0] = g_approach[ln]
-            out[1] = g_length[ln] - vf[K.F_POS, ev]
+        if lane_site[ln] >= 0:
+            ev_truth[0] = lane_site[ln]
+            ev_truth[1] = g_length[ln] - vf[K.F_POS, ev]
+
+
+def _compile_sense_lanes():
+    """Return the compiled ``sense_lanes`` and ``sense_lanes_bound`` (made in a factory: their cache key
+    follows the modules they call into, see :mod:`evcorridor.sim.binding`)."""
+    sources = binding.source_digest(K, detectors, core)
+
+    @njit(cache=True, error_model="numpy")
+    def sense_lanes(
+        vf,
+        vi,
+        order,
+        sf,
+        si,
+        lane_row,
+        lane_site,
+        g_length,
+        truth,
+        ev_truth,
+        row_len,
+        block,
+        params,
+        kept,
+        dropped,
+        arr_t,
+        arr_n,
+        arr_ptr,
+        entry_approach,
+        queues,
+        row,
+        first,
+        zone_m,
+        n,
+    ):
+        """One step's sensing: ``lane_truth``; every detector row measured (``noisy_lane`` with ``block[row]``,
+        occupancy = occupied length / ``row_len``, at most 1); ``queues`` [4J] = true halted vehicles per
+        approach (rows ``a * n`` ..), plus the backlog of the entry into it. Returns (ambulance site, its
+        distance [m], total queue, largest approach queue)."""
+        sources  # noqa: B018  (referenced: a closure value)
+        lane_truth(vf, vi, order, sf, si, lane_row, lane_site, g_length, zone_m, truth, ev_truth)
+        for r in range(truth.shape[1]):
+            occ = min(truth[2, r] / row_len[r], 1.0)
+            noisy_lane(r, truth[0, r], truth[1, r], occ, block, row, first, params, kept, dropped)
+        for a in range(queues.shape[0]):
+            q = 0.0
+            for i in range(n):
+                q += truth[1, a * n + i]
+            queues[a] = q
+        t = sf[K.SF_TIME] + 1e-9
+        for e in range(entry_approach.shape[0]):
+            queues[entry_approach[e]] += entry_backlog(arr_t, arr_n, arr_ptr, e, t)
+        total, worst = 0.0, queues[0]
+        for a in range(queues.shape[0]):
+            total += queues[a]
+            worst = max(worst, queues[a])
+        return ev_truth[0], ev_truth[1], total, worst
+
+    @njit(cache=True, error_model="numpy")
+    def sense_lanes_bound(t, row, first, zone_m, n):
+        """Return ``sense_lanes`` of the arrays bound in table ``t`` (in its argument order) and the scalars."""
+        return sense_lanes(
+            binding.f8_2(t, 0),
+            binding.i8_2(t, 1),
+            binding.i8_1(t, 2),
+            binding.f8_1(t, 3),
+            binding.i8_1(t, 4),
+            binding.i8_1(t, 5),
+            binding.i8_1(t, 6),
+            binding.f8_1(t, 7),
+            binding.f8_2(t, 8),
+            binding.f8_1(t, 9),
+            binding.f8_1(t, 10),
+            binding.f8_3(t, 11),
+            binding.f8_1(t, 12),
+            binding.f8_2(t, 13),
+            binding.b1_1(t, 14),
+            binding.f8_2(t, 15),
+            binding.i8_1(t, 16),
+            binding.i8_1(t, 17),
+            binding.i8_1(t, 18),
+            binding.f8_1(t, 19),
+            row,
+            first,
+            zone_m,
+            n,
+        )
+
+    return sense_lanes, sense_lanes_bound
+
+
+sense_lanes, sense_lanes_bound = _compile_sense_lanes()
 
 
 @njit(cache=True, error_model="numpy")
 def assemble(
-    out,
-    count,
-    queue,
-    occupancy,
-    row_cap,
-    sig_i,
-    sig_f,
-    n_phases,
-    em_open,
-    detected,
-    distance_m,
-    distance_scale_m,
-    dispatched,
-    on_route,
+    out, reading, row_cap, sig_i, sig_f, si, n_phases, em_open, detected, distance_m, distance_scale_m, on_route
 ):
-    """Write the flat observation (layout in the module docstring) into ``out``."""
-    n_rows = count.shape[0]
+    """Write the flat observation (layout in the module docstring) into ``out`` from the detector ``reading``
+    [3, rows] (count, queue, occupancy), the ambulance detections and the core's signal and ambulance state.
+    Returns None."""
+    n_rows = reading.shape[1]
     n_j = sig_i.shape[0]
     n_app = em_open.shape[0]
     i = 0
     for r in range(n_rows):
-        out[i + r] = min(count[r] / row_cap[r], 1.0)
-        out[i + n_rows + r] = min(queue[r] / row_cap[r], 1.0)
-        out[i + 2 * n_rows + r] = occupancy[r]
+        out[i + r] = min(reading[0, r] / row_cap[r], 1.0)
+        out[i + n_rows + r] = min(reading[1, r] / row_cap[r], 1.0)
+        out[i + 2 * n_rows + r] = reading[2, r]
     i += 3 * n_rows
     out[i : i + n_j * (n_phases + 4)] = 0.0
     for j in range(n_j):
@@ -230,7 +309,8 @@ def assemble(
         out[i + n_app + a] = 1.0 if detected[a] else 0.0
         out[i + 2 * n_app + a] = min(distance_m[a] / distance_scale_m, 1.0)
     i += 3 * n_app
-    out[i] = 1.0 if dispatched else 0.0
+    ev_state = si[K.SI_EV_STATE]
+    out[i] = 1.0 if ev_state == K.EV_WAITING or ev_state == K.EV_IN_NETWORK else 0.0
     i += 1
     for a in range(n_app):
         out[i + a] = on_route[a]

@@ -139,32 +139,17 @@ def decode(obs: np.ndarray, layout: ObservationLayout) -> IntersectionObservatio
 
 
 @njit(cache=True)
-def assemble(
-    out,
-    count,
-    queue,
-    occupancy,
-    row_cap,
-    sig_i,
-    sig_f,
-    n_phases,
-    em_state,
-    ev_state,
-    ev_approach,
-    ev_turn,
-    detected,
-    distance_m,
-    distance_scale_m,
-):
-    """Write the flat observation (layout in the module docstring) into ``out`` from the detector
-    readings (rows: the 4 n approach lanes, then the 4 n exit lanes) and the ambulance detections."""
+def assemble(out, reading, row_cap, sig_i, sig_f, si, n_phases, em_state, detected, distance_m, distance_scale_m):
+    """Write the flat observation (layout in the module docstring) into ``out`` from the detector ``reading``
+    [3, rows] (count, queue, occupancy; rows: the 4 n approach lanes, then the 4 n exit lanes), the ambulance
+    detections and the core's signal and ambulance state. Returns None."""
     out[:] = 0.0
     n4 = row_cap.shape[0] // 2
     for x in range(n4):
-        out[x] = min(count[x] / row_cap[x], 1.0)
-        out[n4 + x] = min(queue[x] / row_cap[x], 1.0)
-        out[2 * n4 + x] = occupancy[x]
-        out[3 * n4 + x] = min(count[n4 + x] / row_cap[n4 + x], 1.0)
+        out[x] = min(reading[0, x] / row_cap[x], 1.0)
+        out[n4 + x] = min(reading[1, x] / row_cap[x], 1.0)
+        out[2 * n4 + x] = reading[2, x]
+        out[3 * n4 + x] = min(reading[0, n4 + x] / row_cap[n4 + x], 1.0)
     o = 4 * n4
     out[o + sig_i[0, K.G_PHASE]] = 1.0
     o += n_phases
@@ -174,10 +159,11 @@ def assemble(
     o += 1
     out[o + em_state] = 1.0
     o += EM_CHOICES
+    ev_state = si[K.SI_EV_STATE]
     if ev_state == K.EV_WAITING or ev_state == K.EV_IN_NETWORK:
         out[o] = 1.0
-        out[o + 1 + ev_approach] = 1.0
-        out[o + 5 + ev_turn] = 1.0
+        out[o + 1 + si[K.SI_EV_APPROACH]] = 1.0
+        out[o + 5 + si[K.SI_EV_TURN]] = 1.0
     o += 8
     for a in range(4):
         out[o + a] = 1.0 if detected[a] else 0.0

@@ -67,7 +67,8 @@ class LaneDetectors:
 
     ``kept`` [3, n_lanes] (count, queue, occupancy) and ``dropped`` [n_lanes] hold the latest
     reading, updated in place by every measurement (``last`` views them as a ``DetectorReading``):
-    the env reads them without copies; ``measure`` returns copies.
+    the env reads them without copies; ``measure`` returns copies. ``block`` holds the random
+    numbers drawn ahead and ``params`` the noise model, for the env's compiled sensing call.
     """
 
     def __init__(self, n_lanes: int, config: DetectorConfig, rng: np.random.Generator) -> None:
@@ -86,7 +87,10 @@ class LaneDetectors:
             [config.count_noise_std_veh, config.queue_noise_std_veh, config.occupancy_noise_std, config.dropout_prob]
         )
         self.noiseless = not self.params.any()
-        self._block_steps = 1 if self.noiseless else max(1, min(BLOCK_STEPS, BLOCK_MAX_VALUES // (4 * n)))
+        steps = 1 if self.noiseless else max(1, min(BLOCK_STEPS, BLOCK_MAX_VALUES // (4 * n)))
+        # [steps, 4, n_lanes]: per measurement, normals for count, queue, occupancy, then the dropout uniforms;
+        # all zeros (never drawn) for noiseless detectors. Refilled in place: ``block`` is the same array throughout.
+        self.block = np.zeros((steps, 4, n))
         self.kept = np.zeros((3, n))
         self.dropped = np.zeros(n, dtype=bool)
         self.last = DetectorReading(
@@ -102,26 +106,24 @@ class LaneDetectors:
                 raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
             self.rng = rng
         self._first = True
-        # [steps, 4, n_lanes]: per measurement, normals for count, queue, occupancy, then the dropout uniforms;
-        # all zeros (never redrawn) for noiseless detectors
-        self._block = np.zeros((self._block_steps, 4, self.n_lanes))
-        self._row = 0 if self.noiseless else self._block_steps  # next row; a used-up block is redrawn
+        self._row = 0 if self.noiseless else self.block.shape[0]  # next row of ``block``; a used-up block is redrawn
 
-    def _next_draws(self) -> tuple[np.ndarray, int, bool]:
-        """Return (block, row, first): this measurement's random numbers are ``block[row]``; ``first``: the first
+    def _next_draws(self) -> tuple[int, bool]:
+        """Return (row, first): this measurement's random numbers are ``block[row]``; ``first``: the first
         measurement since the reset (nothing to repeat on dropout). Draws the next block when one is used up."""
         first = self._first
         self._first = False
         if self.noiseless:
-            return self._block, 0, first
-        if self._row == self._block_steps:
-            steps, n = self._block_steps, self.n_lanes
-            self._block[:, :3] = self.rng.standard_normal((steps, 3, n))
-            self._block[:, 3] = self.rng.random((steps, n))
+            return 0, first
+        block = self.block
+        if self._row == block.shape[0]:
+            steps, n = block.shape[0], self.n_lanes
+            block[:, :3] = self.rng.standard_normal((steps, 3, n))
+            block[:, 3] = self.rng.random((steps, n))
             self._row = 0
         row = self._row
         self._row += 1
-        return self._block, row, first
+        return row, first
 
     def _lane_array(self, value: np.ndarray, name: str) -> np.ndarray:
         arr = np.asarray(value, dtype=np.float64)
@@ -134,8 +136,8 @@ class LaneDetectors:
         count_true = self._lane_array(true_count, "true_count")
         queue_true = self._lane_array(true_queue, "true_queue")
         occ_true = self._lane_array(true_occupancy, "true_occupancy")
-        block, row, first = self._next_draws()
-        _noisy_reading(count_true, queue_true, occ_true, block, row, first, self.params, self.kept, self.dropped)
+        row, first = self._next_draws()
+        _noisy_reading(count_true, queue_true, occ_true, self.block, row, first, self.params, self.kept, self.dropped)
         # The kept reading is private: the caller gets copies it may modify.
         kept = self.kept
         return DetectorReading(

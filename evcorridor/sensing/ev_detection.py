@@ -128,7 +128,11 @@ class _FalseAlarm:
 
 
 class EVDetector:
-    """Ambulance detectors at ``n_sites`` (junction, approach) sites; see the module docstring."""
+    """Ambulance detectors at ``n_sites`` (junction, approach) sites; see the module docstring.
+
+    ``last`` holds the latest detections, rewritten in place at every step (``step`` returns copies), and
+    ``reporting`` whether any site reported then.
+    """
 
     def __init__(self, n_sites: int, config: EVDetectionConfig, rng: np.random.Generator, step_s: float = 1.0) -> None:
         if isinstance(n_sites, bool) or not isinstance(n_sites, (int, np.integer)) or n_sites < 1:
@@ -179,7 +183,7 @@ class EVDetector:
         self._detected[:] = False
         self._reported_m[:] = 0.0
         self._false_mask[:] = False
-        self._reporting = False  # some site reported at the last step (the buffers are not all zero)
+        self.reporting = False  # some site reported at the last step (else ``last`` is all zero)
 
     @property
     def counts(self) -> EVDetectionCounts:
@@ -210,11 +214,11 @@ class EVDetector:
         if not in_range and not self._pending and not self._active:
             # the usual step: nothing to report and nothing to draw
             self._event_site = -1
-            if self._reporting:
+            if self.reporting:
                 self._detected[:] = False
                 self._reported_m[:] = 0.0
                 self._false_mask[:] = False
-                self._reporting = False
+                self.reporting = False
             self._step += 1
             return
         rng = self.rng
@@ -233,8 +237,10 @@ class EVDetector:
         detected[:] = False
         reported_m[:] = 0.0
         false_mask[:] = False
+        reporting = False
         if self._event_site >= 0 and self._event_detected and t - self._event_start >= self.latency_steps:
             noisy = distance_m + cfg.distance_noise_std_m * rng.standard_normal()
+            reporting = True
             detected[site] = True
             reported_m[site] = min(max(noisy, 0.0), cfg.range_m)
             if not self._event_reported:
@@ -249,13 +255,14 @@ class EVDetector:
             if not detected[fa.site]:
                 apparent = max(fa.start_distance_m - fa.speed_mps * age * self.step_s, 0.0)
                 noisy = apparent + cfg.distance_noise_std_m * rng.standard_normal()
+                reporting = True
                 detected[fa.site] = True
                 false_mask[fa.site] = True
                 reported_m[fa.site] = min(max(noisy, 0.0), cfg.range_m)
             if age + 1 < fa.duration_steps:
                 still_active.append(fa)
         self._active = still_active
-        self._reporting = True
+        self.reporting = reporting
         self._step += 1
 
     def _schedule_false_alarms(self, t: int, trigger_site: int) -> None:

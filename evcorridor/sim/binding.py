@@ -96,6 +96,13 @@ def f8_2(t, k):
 
 
 @njit
+def f8_3(t, k):
+    """Return the float64 3-d array bound in row ``k`` of ``t``."""
+    _check(t, k, F8, 3)
+    return carray(_as_pointer(t[k, ADDRESS], np.float64), (t[k, SHAPE], t[k, SHAPE + 1], t[k, SHAPE + 2]))
+
+
+@njit
 def i8_1(t, k):
     """Return the int64 1-d array bound in row ``k`` of ``t``."""
     _check(t, k, I8, 1)

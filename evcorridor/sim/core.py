@@ -54,6 +54,22 @@ class CoreSettings:
         return cls(**values)
 
 
+@njit(cache=True, error_model="numpy")
+def entry_backlog(arr_t, arr_n, arr_ptr, entry, t):
+    """Return how many vehicles have arrived at ``entry`` by time ``t`` [s] but not entered yet (arrival
+    times are sorted and every vehicle entered has arrived: the scan starts at the next one to enter)."""
+    k = arr_ptr[entry]
+    while k < arr_n[entry] and arr_t[entry, k] <= t:
+        k += 1
+    return k - arr_ptr[entry]
+
+
+@njit(cache=True, error_model="numpy")
+def _entry_backlogs(arr_t, arr_n, arr_ptr, t, out):
+    for e in range(out.shape[0]):
+        out[e] = entry_backlog(arr_t, arr_n, arr_ptr, e, t)
+
+
 def _bound_advance():
     """Return the compiled ``K.advance(n_sub, *arrays)`` taking the arrays as one address table
     (:mod:`evcorridor.sim.binding`; rows in the order of ``TrafficCore._bind``). Returns None when called."""
@@ -446,9 +462,9 @@ class TrafficCore:
     def backlog(self) -> np.ndarray:
         """Return per entry the number of arrived vehicles still waiting to enter."""
         a = self.arrivals
-        t = self.time + 1e-9
-        arrived = (a.time <= t).sum(axis=1)
-        return arrived - self.arr_ptr
+        out = np.zeros(a.count.shape[0], dtype=np.int64)
+        _entry_backlogs(a.time, a.count, self.arr_ptr, self.time + 1e-9, out)
+        return out
 
     def alive(self) -> np.ndarray:
         """Return the slots of vehicles in the network."""

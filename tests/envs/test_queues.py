@@ -1,0 +1,39 @@
+"""The reward's queues: halted vehicles per approach plus the entry backlogs, as the arrival schedule says."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import evcorridor
+
+HEAVY = {
+    "EVCorridor/Intersection-v0": {"demand_vph": (1400.0,) * 4},
+    "EVCorridor/Corridor-v0": {"arterial_demand_vph": (1800.0, 1800.0), "side_demand_vph": (700.0,)},
+    "EVCorridor/Grid-v0": {},
+}
+
+
+@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+def test_approach_queues_are_the_halted_vehicles_plus_the_backlogs(env_id: str) -> None:
+    env = gym.make(env_id, config={**HEAVY[env_id], "warmup_s": 60.0, "horizon_s": 200.0})
+    u = env.unwrapped
+    env.reset(seed=1)
+    g, n = u.network.graph, u.network.n
+    n_app = g.approach_lanes.shape[0]
+    backlogged = 0
+    for t in range(150):
+        _, _, _, _, info = env.step(t // 20 % 2 * 2)  # intersection: NS / EW through; network: none / preempt
+        core, a = u.core, u.core.arrivals
+        backlog = (a.time <= core.time + 1e-9).sum(axis=1) - core.arr_ptr  # every arrival not yet entered
+        np.testing.assert_array_equal(core.backlog(), backlog)
+        expected = u._truth[1][: n_app * n].reshape(n_app, n).sum(axis=1)
+        expected[g.entry_approach] += backlog
+        queues = u.approach_queues()
+        np.testing.assert_array_equal(queues, expected)
+        assert info["rewards"]["queue"] == float(expected.sum())
+        queues[:] = -1.0  # a copy: the env's own buffer is untouched
+        assert (u.approach_queues() >= 0).all()
+        backlogged += int(backlog.sum() > 0)
+    assert backlogged > 10, "the demand should fill an entry now and then"
