@@ -27,6 +27,9 @@ def _kind(action: Any) -> str:
 
 def check_discrete_action(action: Any, n: int) -> int:
     """Return ``action`` as an int in [0, n); raise ValueError naming it and the space otherwise."""
+    if type(action) is int or type(action) is np.int64:  # the usual actions, checked first (every step)
+        if 0 <= action < n:
+            return int(action)
     space = f"Discrete({n})"
     if _is_int(action):
         a = int(action)
@@ -50,20 +53,23 @@ def check_discrete_action(action: Any, n: int) -> int:
 
 def check_multidiscrete_action(action: Any, nvec: np.ndarray, names: list[str]) -> np.ndarray:
     """Return ``action`` as an int64 vector within ``nvec``; raise ValueError naming the problem and the space."""
-    space = f"MultiDiscrete({nvec.tolist()})"
-    expected = f"expected {nvec.shape[0]} integers ({space})"
     try:
         a = np.asarray(action)
     except (ValueError, TypeError):  # ragged nesting
-        raise ValueError(f"invalid action {action!r}: {expected}, got a ragged {type(action).__name__}") from None
-    if a.shape != nvec.shape:
-        raise ValueError(f"invalid action {action!r}: {expected}, got shape {a.shape}")
-    if not np.issubdtype(a.dtype, np.integer):  # bool is not a numpy integer type
+        a = None
+    if a is None or a.shape != nvec.shape or a.dtype.kind not in "iu":  # bool is not an integer kind
+        space = f"MultiDiscrete({nvec.tolist()})"
+        expected = f"expected {nvec.shape[0]} integers ({space})"
+        if a is None:
+            raise ValueError(f"invalid action {action!r}: {expected}, got a ragged {type(action).__name__}")
+        if a.shape != nvec.shape:
+            raise ValueError(f"invalid action {action!r}: {expected}, got shape {a.shape}")
         raise ValueError(f"invalid action {action!r}: {expected}, got dtype {a.dtype}")
     bad = np.flatnonzero((a < 0) | (a >= nvec))
     if bad.size:
         i = int(bad[0])
         raise ValueError(
-            f"invalid action: entry {i} ({names[i]}) = {int(a[i])}, allowed 0..{int(nvec[i]) - 1} ({space})"
+            f"invalid action: entry {i} ({names[i]}) = {int(a[i])}, allowed 0..{int(nvec[i]) - 1} "
+            f"(MultiDiscrete({nvec.tolist()}))"
         )
     return a.astype(np.int64)

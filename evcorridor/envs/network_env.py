@@ -213,9 +213,10 @@ class NetworkEnv(TrafficEnv):
         self._on_route = np.zeros(4 * self.n_junctions)
         self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)
         self._commanded = np.zeros(self.n_junctions, dtype=bool)
+        self._timed = np.ones(self.n_junctions, dtype=bool)  # junctions on actuated timing this step
         for _ in range(int(round(cfg.warmup_s))):
             self._truth_pass()
-            self._actuated(np.ones(self.n_junctions, dtype=bool))
+            self._actuated(self._timed)
             core.advance_second()
         self._acc = EpisodeAccumulator.start(core)
         self._approach_queue_sum = np.zeros(4 * self.n_junctions)  # per junction at the end (integers: exact)
@@ -407,7 +408,8 @@ class NetworkEnv(TrafficEnv):
             self._apply_raw(check_multidiscrete_action(action, self._raw_nvec, self._raw_names))
         else:
             self._apply_operator(check_discrete_action(action, len(OPERATOR_ACTIONS)))
-        self._actuated(~self._commanded)
+        np.logical_not(self._commanded, out=self._timed)
+        self._actuated(self._timed)
         switches = int(core.si[K.SI_SWITCHES])
         core.advance_second()
         obs = self._observe()
