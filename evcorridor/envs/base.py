@@ -15,11 +15,11 @@ import gymnasium as gym
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 
-from evcorridor.envs.network_observation import lane_truth, sense_lanes, sense_lanes_bound
+from evcorridor.envs.network_observation import SENSE_LANES_SCALARS, lane_truth, sense_lanes
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import ConfigError, TrafficConfig
 from evcorridor.sensing import DetectorReading, EVDetections, EVDetector, LaneDetectors, sensing_configs
-from evcorridor.sim.binding import address_table
+from evcorridor.sim.binding import bind
 
 
 class TrafficEnv(AbstractEnv):
@@ -161,9 +161,9 @@ class TrafficEnv(AbstractEnv):
         self._zone_m = zone_m
         self._truth = np.zeros((4, self._n_rows))  # per row: count, halted, occupied length [m], in zone
         self._ev_truth = np.zeros(2)  # ambulance site (-1: not on an approach), distance to its stop line [m]
-        # true halted vehicles per approach, entry backlogs included, and their sum and maximum: last sensed
+        # true halted vehicles per approach, entry backlogs included, and [their sum, maximum]: last sensed
         self._queues = np.zeros(g.approach_lanes.shape[0])
-        self._queue_total = self._queue_max = 0.0
+        self._queue_stats = np.zeros(2)
         self._det_cfg, self._ev_cfg = sensing_configs(self.scenario)
         # no true distance exceeds the longest approach: a finer scale, exact under perfect sensing
         self._ev_scale_m = min(self._ev_cfg.range_m, float(g.length[g.approach_lanes].max()))
@@ -178,10 +178,10 @@ class TrafficEnv(AbstractEnv):
         self._bind_sensing()
 
     def _bind_sensing(self) -> None:
-        """Bind the arrays of the per-step sensing call (``sense_lanes``'s order) into an address table, for
-        this episode's detectors and the core's current arrays; ``_sense`` rebinds when the core rebinds."""
+        """Bind the arrays of the per-step sensing call (``sense_lanes``), for this episode's detectors and the
+        core's current arrays; ``_sense`` binds again when the core has."""
         c, det, g = self.core, self._detectors, self.network.graph
-        self._sense_args = (
+        arrays = (
             c.vf,
             c.vi,
             c.order,
@@ -202,9 +202,10 @@ class TrafficEnv(AbstractEnv):
             c.arr_ptr,
             g.entry_approach,
             self._queues,
+            self._queue_stats,
         )
-        self._sense_table = address_table(self._sense_args)
-        self._sensed_core_args = c._args  # the core rebinds (new tuple) on reset and unpickling
+        self._sense_call = bind(sense_lanes, SENSE_LANES_SCALARS, arrays)
+        self._sensed_core_args = c._args  # the core binds a new tuple on reset and unpickling
 
     def _truth_pass(self) -> None:
         """Refresh ``_truth`` and ``_ev_truth`` from the core (compiled, one pass over the vehicles)."""
@@ -229,12 +230,9 @@ class TrafficEnv(AbstractEnv):
         if self._sensed_core_args is not self.core._args:
             self._bind_sensing()
         row, first = self._detectors._next_draws()
-        if self._sense_table is not None:
-            out = sense_lanes_bound(self._sense_table, row, first, self._zone_m, self.network.n)
-        else:
-            out = sense_lanes(*self._sense_args, row, first, self._zone_m, self.network.n)
-        site, distance_m, self._queue_total, self._queue_max = out
-        self._ev_detector._advance(int(site), distance_m)
+        self._sense_call.call(row, first, self._zone_m, self.network.n)
+        ev = self._ev_truth
+        self._ev_detector._advance(int(ev[0]), float(ev[1]))
         return self._last_reading, self._last_det
 
     def _truth_info(self) -> dict[str, Any]:
@@ -271,6 +269,6 @@ class TrafficEnv(AbstractEnv):
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["viewer"] = None  # pygame surfaces do not pickle; a new one is made on render
-        if "_sense_table" in state:  # addresses in this process: rebound at the next step
-            state.update(_sense_args=None, _sense_table=None, _sensed_core_args=None)
+        if "_sense_call" in state:  # addresses in this process: bound again at the next step
+            state.update(_sense_call=None, _sensed_core_args=None)
         return state

@@ -413,7 +413,7 @@ class NetworkEnv(TrafficEnv):
         switches = int(core.si[K.SI_SWITCHES])
         core.advance_second()
         obs = self._observe()
-        total_q, max_q = self._queue_total, self._queue_max
+        total_q, max_q = float(self._queue_stats[0]), float(self._queue_stats[1])
         self._approach_queue_sum += self._queues
         rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)

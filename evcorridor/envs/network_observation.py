@@ -39,7 +39,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from evcorridor.sensing import detectors
 from evcorridor.sensing.detectors import noisy_lane
@@ -188,12 +188,16 @@ def lane_truth(vf, vi, order, sf, si, lane_row, lane_site, g_length, zone_m, tru
 
 
 def _compile_sense_lanes():
-    """Return the compiled ``sense_lanes`` and ``sense_lanes_bound`` (made in a factory: their cache key
-    follows the modules they call into, see :mod:`evcorridor.sim.binding`)."""
+    """Return the compiled ``sense_lanes``, made in a factory whose closure holds a digest of the modules it
+    compiles in: its cache key follows those files (see :mod:`evcorridor.sim.binding`)."""
     sources = binding.source_digest(K, detectors, core)
 
     @njit(cache=True, error_model="numpy")
     def sense_lanes(
+        row,
+        first,
+        zone_m,
+        n,
         vf,
         vi,
         order,
@@ -214,15 +218,12 @@ def _compile_sense_lanes():
         arr_ptr,
         entry_approach,
         queues,
-        row,
-        first,
-        zone_m,
-        n,
+        queue_stats,
     ):
         """One step's sensing: ``lane_truth``; every detector row measured (``noisy_lane`` with ``block[row]``,
         occupancy = occupied length / ``row_len``, at most 1); ``queues`` [4J] = true halted vehicles per
-        approach (rows ``a * n`` ..), plus the backlog of the entry into it. Returns (ambulance site, its
-        distance [m], total queue, largest approach queue)."""
+        approach (rows ``a * n`` ..), plus the backlog of the entry into it; ``queue_stats`` = [their sum,
+        their maximum]. Returns None."""
         sources  # noqa: B018  (referenced: a closure value)
         lane_truth(vf, vi, order, sf, si, lane_row, lane_site, g_length, zone_m, truth, ev_truth)
         for r in range(truth.shape[1]):
@@ -240,42 +241,14 @@ def _compile_sense_lanes():
         for a in range(queues.shape[0]):
             total += queues[a]
             worst = max(worst, queues[a])
-        return ev_truth[0], ev_truth[1], total, worst
+        queue_stats[0] = total
+        queue_stats[1] = worst
 
-    @njit(cache=True, error_model="numpy")
-    def sense_lanes_bound(t, row, first, zone_m, n):
-        """Return ``sense_lanes`` of the arrays bound in table ``t`` (in its argument order) and the scalars."""
-        return sense_lanes(
-            binding.f8_2(t, 0),
-            binding.i8_2(t, 1),
-            binding.i8_1(t, 2),
-            binding.f8_1(t, 3),
-            binding.i8_1(t, 4),
-            binding.i8_1(t, 5),
-            binding.i8_1(t, 6),
-            binding.f8_1(t, 7),
-            binding.f8_2(t, 8),
-            binding.f8_1(t, 9),
-            binding.f8_1(t, 10),
-            binding.f8_3(t, 11),
-            binding.f8_1(t, 12),
-            binding.f8_2(t, 13),
-            binding.b1_1(t, 14),
-            binding.f8_2(t, 15),
-            binding.i8_1(t, 16),
-            binding.i8_1(t, 17),
-            binding.i8_1(t, 18),
-            binding.f8_1(t, 19),
-            row,
-            first,
-            zone_m,
-            n,
-        )
-
-    return sense_lanes, sense_lanes_bound
+    return sense_lanes
 
 
-sense_lanes, sense_lanes_bound = _compile_sense_lanes()
+sense_lanes = _compile_sense_lanes()
+SENSE_LANES_SCALARS = (types.int64, types.boolean, types.float64, types.int64)  # row, first, zone_m, n
 
 
 @njit(cache=True, error_model="numpy")

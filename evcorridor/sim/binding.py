@@ -1,19 +1,22 @@
 """Cheap calls of compiled functions that take many arrays: the arrays are bound once into an address table.
 
 numba unboxes every array argument at every call (about 0.3 us each); the kernel takes 49 of
-them, which costs more than a substep of a small network. A bound call passes one int64 table
-instead, a row per array (address, dtype code, ndim, shape), and the compiled callee views the
-arrays again with ``carray``: the same memory, no copy, no unboxing per call.
+them, which costs more than a substep of a small network. :func:`bind` binds the arrays once: an
+int64 table holds a row per array (address, dtype code, ndim, shape), and a tiny compiled caller
+rebuilds the arrays from it in machine code (the same memory, no copy) and calls the function's
+own compiled code by address, as numba calls its functions (its exceptions propagate). Nothing
+is compiled twice, and an edit of the function is always what runs.
 
-The table does not keep its arrays alive: whoever uses it keeps them referenced
-(``TrafficCore`` keeps its argument tuple next to its table). Only C-contiguous float64, int64
-and bool arrays of 1 to 3 dimensions bind; the view helpers check each row's dtype and ndim, so a
-table that does not fit the function raises instead of reading the wrong memory.
+A bound call is only valid while its arrays are: :class:`Bound` keeps them referenced, and its
+owner binds again when it replaces one (``TrafficCore`` on reset). Only C-contiguous, writeable
+float64, int64 and bool arrays of 1 to 3 dimensions bind; otherwise, and when nothing is
+compiled (``NUMBA_DISABLE_JIT``), :func:`bind` returns a plain call.
 
-numba's on-disk cache does not notice edits to the *other* files a cached function calls into
-(it would keep running their old code). A compiled function that calls across files is therefore
-made in a factory whose closure holds :func:`source_digest` of those files: closure values are
-part of numba's cache key, so an edit there recompiles it.
+numba's on-disk cache does not notice edits to the *other* files a cached function compiles in
+(it would keep running their old code). A compiled function that does so is made in a factory
+whose closure holds :func:`source_digest` of those files: closure values are part of numba's
+cache key, so an edit there recompiles it. The closure must hold nothing else (a dispatcher there
+would change the key at every run).
 """
 
 from __future__ import annotations
@@ -21,22 +24,29 @@ from __future__ import annotations
 import hashlib
 import inspect
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from functools import partial
 from types import ModuleType
 
 import numpy as np
-from numba import carray, config, njit, types
+from llvmlite import ir
+from numba import config, njit, types
+from numba.core import cgutils
+from numba.core.dispatcher import Dispatcher
+from numba.core.errors import TypingError
 from numba.core.extending import intrinsic
 
-F8, I8, B1 = 0, 1, 2  # dtype codes in the table
-_CODES = {np.dtype(np.float64): F8, np.dtype(np.int64): I8, np.dtype(np.bool_): B1}
-ADDRESS, DTYPE, NDIM, SHAPE = 0, 1, 2, 3  # table columns; SHAPE.. holds up to 3 extents
+ADDRESS, SHAPE = 0, 3  # table columns: address, dtype code, ndim, then up to MAX_NDIM extents
 MAX_NDIM = 3
+N_COLUMNS = SHAPE + MAX_NDIM
+_CODES = {np.dtype(np.float64): "f8", np.dtype(np.int64): "i8", np.dtype(np.bool_): "b1"}
+_DTYPES = {"f8": types.float64, "i8": types.int64, "b1": types.boolean}
 
 
 def source_digest(*modules: ModuleType) -> str:
-    """Return a digest of the source files of ``modules`` and of this module (whose helpers every bound
-    function compiles in), for a compiled function's closure: see the module docstring."""
+    """Return a digest of the source files of ``modules`` and of this module, for a compiled function's
+    closure (see the module docstring)."""
     h = hashlib.sha256()
     for module in (*modules, sys.modules[__name__]):
         with open(inspect.getsourcefile(module), "rb") as f:
@@ -44,101 +54,123 @@ def source_digest(*modules: ModuleType) -> str:
     return h.hexdigest()
 
 
-def address_table(arrays: Sequence[np.ndarray]) -> np.ndarray | None:
-    """Return the [len(arrays), 6] int64 table binding ``arrays``, or None if one of them cannot be bound
-    (not a C-contiguous float64, int64 or bool array of 1 to 3 dimensions) or nothing is compiled
-    (``NUMBA_DISABLE_JIT``): the caller then passes the arrays themselves."""
-    if config.DISABLE_JIT:
-        return None
-    table = np.zeros((len(arrays), SHAPE + MAX_NDIM), dtype=np.int64)
+@dataclass(frozen=True)
+class Bound:
+    """A function with its arrays bound: ``call(*leading)`` runs ``function(*leading, *arrays)``."""
+
+    call: Callable[..., None]
+    arrays: tuple[np.ndarray, ...]  # kept referenced: the table holds their addresses only
+    fast: bool  # through the address table (False: a plain call)
+
+
+def bind(function: Dispatcher, leading: tuple[types.Type, ...], arrays: Sequence[np.ndarray]) -> Bound:
+    """Return ``function`` (compiled, returning None) bound to ``arrays``, its last arguments, after
+    scalars of the numba types ``leading``; a plain call when the arrays cannot be bound."""
+    arrays = tuple(arrays)
+    tokens = [_token(a) for a in arrays]
+    if config.DISABLE_JIT or None in tokens:
+        return Bound(lambda *lead: function(*lead, *arrays), arrays, False)
+    table = np.zeros((len(arrays), N_COLUMNS), dtype=np.int64)
     for k, a in enumerate(arrays):
-        code = _CODES.get(a.dtype) if isinstance(a, np.ndarray) else None
-        if code is None or not 1 <= a.ndim <= MAX_NDIM or not a.flags.c_contiguous:
-            return None
         table[k, ADDRESS] = a.ctypes.data
-        table[k, DTYPE] = code
-        table[k, NDIM] = a.ndim
         table[k, SHAPE : SHAPE + a.ndim] = a.shape
-    return table
+    spec = " ".join(str(t) for t in leading) + "|" + " ".join(tokens)
+    argtypes = (*leading, *_array_types(spec))
+    caller = _caller(spec)
+    address = _native_address(function, argtypes)
+    return Bound(partial(caller, address, table), arrays, True)
 
 
-@intrinsic
-def _as_pointer(typingctx, address, dtype):
-    """Return the int64 ``address`` as a pointer to ``dtype`` values (compiled code only)."""
-    pointer = types.CPointer(dtype.dtype)
+def _token(a: np.ndarray) -> str | None:
+    """Return the spec token ("f8:2": dtype, ndim) of an array that binds, else None."""
+    code = _CODES.get(a.dtype) if isinstance(a, np.ndarray) else None
+    if code is None or not 1 <= a.ndim <= MAX_NDIM or not (a.flags.c_contiguous and a.flags.writeable):
+        return None
+    return f"{code}:{a.ndim}"
+
+
+def _array_types(spec: str) -> tuple[types.Array, ...]:
+    """Return the numba types of the arrays a spec ("leading types|f8:2 i8:1 ...") names."""
+    return tuple(types.Array(_DTYPES[tok[:2]], int(tok[3:]), "C") for tok in spec.split("|")[1].split())
+
+
+_native_addresses: dict[tuple, int] = {}
+
+
+def _native_address(function: Dispatcher, argtypes: tuple[types.Type, ...]) -> int:
+    """Return the address of ``function``'s compiled code for ``argtypes`` (compiled, or loaded from its
+    cache, on first use)."""
+    key = (function, argtypes)
+    if key not in _native_addresses:
+        function.compile(argtypes)
+        compiled = function.overloads[argtypes]
+        _native_addresses[key] = compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)
+    return _native_addresses[key]
+
+
+@intrinsic(prefer_literal=True)
+def _call_bound(typingctx, address, leading, table, spec):
+    """Call the compiled function at ``address`` with the values of the tuple ``leading``, then the arrays
+    bound in ``table`` as the literal ``spec`` describes them (compiled code only). Returns None."""
+    if not isinstance(spec, types.StringLiteral):
+        return None  # typed again with the literal
+    if " ".join(str(t) for t in leading.types) != spec.literal_value.split("|")[0]:
+        raise TypingError(f"bound call: arguments {leading.types} do not match {spec.literal_value!r}")
+    array_types = _array_types(spec.literal_value)
+    argtypes = (*leading.types, *array_types)
 
     def codegen(context, builder, signature, args):
-        return builder.inttoptr(args[0], context.get_value_type(pointer))
+        addr, lead, tab, _spec = args
+        data = context.make_array(signature.args[2])(context, builder, tab).data
+        intp = context.get_value_type(types.intp)
 
-    return pointer(address, dtype), codegen
+        def cell(row: int, col: int) -> ir.Value:
+            return builder.load(builder.gep(data, [ir.Constant(intp, row * N_COLUMNS + col)]))
 
+        values = [builder.extract_value(lead, i) for i in range(len(leading.types))]
+        for row, array_type in enumerate(array_types):
+            view = context.make_array(array_type)(context, builder)
+            itemsize = context.get_abi_sizeof(context.get_data_type(array_type.dtype))
+            shape = [cell(row, SHAPE + d) for d in range(array_type.ndim)]
+            strides, step = [], ir.Constant(intp, itemsize)
+            for extent in reversed(shape):  # C order
+                strides.insert(0, step)
+                step = builder.mul(step, extent)
+            context.populate_array(
+                view,
+                data=builder.inttoptr(cell(row, ADDRESS), view.data.type),
+                shape=cgutils.pack_array(builder, shape),
+                strides=cgutils.pack_array(builder, strides),
+                itemsize=ir.Constant(intp, itemsize),
+                meminfo=None,
+            )
+            values.append(view._getvalue())
+        callee_type = context.call_conv.get_function_type(types.none, argtypes)
+        callee = builder.inttoptr(addr, callee_type.as_pointer())
+        status, _ = context.call_conv.call_function(builder, callee, types.none, argtypes, values)
+        with cgutils.if_unlikely(builder, status.is_error):
+            context.call_conv.return_status_propagate(builder, status)
+        return context.get_dummy_value()
 
-@njit
-def _check(t, k, code, ndim):
-    """Raise unless row ``k`` of table ``t`` binds an array of dtype ``code`` and ``ndim`` dimensions."""
-    if t[k, DTYPE] != code or t[k, NDIM] != ndim:
-        raise TypeError("a bound array has another dtype or number of dimensions than the function expects")
-
-
-# Views of row k of a table, one per dtype and number of dimensions (compiled code only).
-@njit
-def f8_1(t, k):
-    """Return the float64 1-d array bound in row ``k`` of ``t``."""
-    _check(t, k, F8, 1)
-    return carray(_as_pointer(t[k, ADDRESS], np.float64), (t[k, SHAPE],))
-
-
-@njit
-def f8_2(t, k):
-    """Return the float64 2-d array bound in row ``k`` of ``t``."""
-    _check(t, k, F8, 2)
-    return carray(_as_pointer(t[k, ADDRESS], np.float64), (t[k, SHAPE], t[k, SHAPE + 1]))
-
-
-@njit
-def f8_3(t, k):
-    """Return the float64 3-d array bound in row ``k`` of ``t``."""
-    _check(t, k, F8, 3)
-    return carray(_as_pointer(t[k, ADDRESS], np.float64), (t[k, SHAPE], t[k, SHAPE + 1], t[k, SHAPE + 2]))
-
-
-@njit
-def i8_1(t, k):
-    """Return the int64 1-d array bound in row ``k`` of ``t``."""
-    _check(t, k, I8, 1)
-    return carray(_as_pointer(t[k, ADDRESS], np.int64), (t[k, SHAPE],))
+    return types.none(address, leading, table, spec), codegen
 
 
-@njit
-def i8_2(t, k):
-    """Return the int64 2-d array bound in row ``k`` of ``t``."""
-    _check(t, k, I8, 2)
-    return carray(_as_pointer(t[k, ADDRESS], np.int64), (t[k, SHAPE], t[k, SHAPE + 1]))
+_callers: dict[str, Dispatcher] = {}
 
 
-@njit
-def i8_3(t, k):
-    """Return the int64 3-d array bound in row ``k`` of ``t``."""
-    _check(t, k, I8, 3)
-    return carray(_as_pointer(t[k, ADDRESS], np.int64), (t[k, SHAPE], t[k, SHAPE + 1], t[k, SHAPE + 2]))
+def _caller(spec: str) -> Dispatcher:
+    """Return the compiled ``caller(address, table, *leading)`` for ``spec`` (one per spec, cached on disk)."""
+    if spec not in _callers:
+        _callers[spec] = _make_caller(spec, source_digest())
+    return _callers[spec]
 
 
-@njit
-def b1_1(t, k):
-    """Return the bool 1-d array bound in row ``k`` of ``t``."""
-    _check(t, k, B1, 1)
-    return carray(_as_pointer(t[k, ADDRESS], np.bool_), (t[k, SHAPE],))
+def _make_caller(spec: str, sources: str) -> Dispatcher:
+    """Return a new compiled caller; ``spec`` and ``sources`` are its closure (its cache key)."""
 
+    @njit(cache=True)
+    def caller(address, table, *leading):
+        sources  # noqa: B018  (referenced: a closure value)
+        _call_bound(address, leading, table, spec)
 
-@njit
-def b1_2(t, k):
-    """Return the bool 2-d array bound in row ``k`` of ``t``."""
-    _check(t, k, B1, 2)
-    return carray(_as_pointer(t[k, ADDRESS], np.bool_), (t[k, SHAPE], t[k, SHAPE + 1]))
-
-
-@njit
-def b1_3(t, k):
-    """Return the bool 3-d array bound in row ``k`` of ``t``."""
-    _check(t, k, B1, 3)
-    return carray(_as_pointer(t[k, ADDRESS], np.bool_), (t[k, SHAPE], t[k, SHAPE + 1], t[k, SHAPE + 2]))
+    return caller

@@ -11,14 +11,12 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
-from evcorridor.network import lane_graph
 from evcorridor.network.lane_graph import KIND_APPROACH, LaneGraph
 from evcorridor.scenario.config import TrafficConfig
 from evcorridor.sim import binding as B
 from evcorridor.sim import kernel as K
-from evcorridor.sim import params as params_module
 from evcorridor.sim.demand import ArrivalSchedule
 from evcorridor.sim.params import DriverParams
 
@@ -68,75 +66,6 @@ def entry_backlog(arr_t, arr_n, arr_ptr, entry, t):
 def _entry_backlogs(arr_t, arr_n, arr_ptr, t, out):
     for e in range(out.shape[0]):
         out[e] = entry_backlog(arr_t, arr_n, arr_ptr, e, t)
-
-
-def _bound_advance():
-    """Return the compiled ``K.advance(n_sub, *arrays)`` taking the arrays as one address table
-    (:mod:`evcorridor.sim.binding`; rows in the order of ``TrafficCore._bind``). Returns None when called."""
-    # A closure value is part of numba's cache key: an edit of the kernel (or of the modules whose
-    # constants it compiles in) recompiles this wrapper instead of running the old kernel from the cache.
-    kernel_source = B.source_digest(K, lane_graph, params_module)
-
-    @njit(cache=True, error_model="numpy")
-    def advance_bound(n_sub, t):
-        kernel_source  # noqa: B018  (referenced: a closure value)
-        K.advance(
-            n_sub,
-            B.f8_2(t, 0),
-            B.i8_2(t, 1),
-            B.i8_1(t, 2),
-            B.i8_1(t, 3),
-            B.f8_1(t, 4),
-            B.i8_1(t, 5),
-            B.f8_1(t, 6),
-            B.f8_1(t, 7),
-            B.f8_1(t, 8),
-            B.f8_1(t, 9),
-            B.i8_1(t, 10),
-            B.i8_1(t, 11),
-            B.i8_1(t, 12),
-            B.i8_1(t, 13),
-            B.i8_1(t, 14),
-            B.i8_1(t, 15),
-            B.i8_2(t, 16),
-            B.i8_2(t, 17),
-            B.i8_1(t, 18),
-            B.i8_1(t, 19),
-            B.i8_1(t, 20),
-            B.b1_2(t, 21),
-            B.f8_1(t, 22),
-            B.i8_1(t, 23),
-            B.i8_1(t, 24),
-            B.i8_2(t, 25),
-            B.b1_3(t, 26),
-            B.i8_2(t, 27),
-            B.f8_2(t, 28),
-            B.i8_1(t, 29),
-            B.b1_1(t, 30),
-            B.b1_1(t, 31),
-            B.f8_2(t, 32),
-            B.i8_3(t, 33),
-            B.f8_2(t, 34),
-            B.i8_1(t, 35),
-            B.i8_1(t, 36),
-            B.i8_1(t, 37),
-            B.i8_1(t, 38),
-            B.i8_1(t, 39),
-            B.i8_1(t, 40),
-            B.i8_1(t, 41),
-            B.i8_1(t, 42),
-            B.b1_1(t, 43),
-            B.i8_2(t, 44),
-            B.i8_1(t, 45),
-            B.f8_2(t, 46),
-            B.i8_1(t, 47),
-            B.f8_2(t, 48),
-        )
-
-    return advance_bound
-
-
-_advance_bound = _bound_advance()
 
 
 class SubstepMonitor(Protocol):
@@ -349,9 +278,9 @@ class TrafficCore:
             self.si[K.SI_N] += 1
 
     def _bind(self) -> None:
-        # The kernel's arguments, bound once per reset: per-step attribute lookups and the
-        # unboxing of 49 arrays per call would cost more than the simulation itself at small
-        # sizes. The address table (None: not bindable) is only valid while _args holds them.
+        # The kernel's arguments, bound once per reset (evcorridor.sim.binding): per-step
+        # attribute lookups and the unboxing of 49 arrays per call would cost more than the
+        # simulation itself at small sizes.
         g, a = self.graph, self.arrivals
         self._args = (
             self.vf,
@@ -404,7 +333,7 @@ class TrafficCore:
             self.ev_path,
             self.emis,
         )
-        self._table = B.address_table(self._args)
+        self._kernel_call = B.bind(K.advance, (types.int64,), self._args)
         self.substeps_per_s = int(round(1.0 / self.settings.dt))
 
     def advance(self, seconds: float) -> None:
@@ -422,23 +351,16 @@ class TrafficCore:
         """
         self._monitor = monitor
 
-    def _kernel(self, n_sub: int) -> None:
-        """Run ``n_sub`` substeps in one kernel call (through the address table when bound); returns None."""
-        if self._table is not None:
-            _advance_bound(n_sub, self._table)
-        else:
-            K.advance(n_sub, *self._args)
-
     def _run(self, n_sub: int) -> None:
         m = self._monitor
         if m is None:
-            self._kernel(n_sub)
+            self._kernel_call.call(n_sub)
             return
         # the per-call step counters are summed over the single-substep calls
         exited = loss = ev_loss = 0.0
         for _ in range(n_sub):
             m.before_substep(self)
-            self._kernel(1)
+            self._kernel_call.call(1)
             exited += self.si[K.SI_EXITED_STEP]
             loss += self.sf[K.SF_LOSS_STEP]
             ev_loss += self.sf[K.SF_EV_LOSS_STEP]
@@ -473,7 +395,7 @@ class TrafficCore:
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state.pop("_args")  # rebuilt from the arrays, keeping them shared
-        state.pop("_table")  # addresses of this process's arrays
+        state.pop("_kernel_call")  # addresses in this process
         return state
 
     def __setstate__(self, state: dict) -> None:

@@ -1,55 +1,80 @@
-"""The kernel called through an address table: the same simulation as the plain call, on every env."""
+"""Bound calls (evcorridor.sim.binding): the kernel and the sensing pass through address tables give the same
+results as plain calls, on every env; what cannot be bound is called plainly."""
 
 from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from numba import njit
+from numba import njit, types
 
 import evcorridor
+from evcorridor.envs.network_observation import sense_lanes
 from evcorridor.sim import binding as B
+from evcorridor.sim import kernel as K
+
+
+def _plain(function, arrays) -> B.Bound:
+    return B.Bound(lambda *lead: function(*lead, *arrays), tuple(arrays), False)
 
 
 @pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
-def test_bound_kernel_call_equals_the_plain_call(env_id: str) -> None:
+def test_bound_calls_equal_plain_calls(env_id: str) -> None:
     bound, plain = (gym.make(env_id, config={"warmup_s": 30.0}).unwrapped for _ in range(2))
-    bound.reset(seed=2)
-    plain.reset(seed=2)
-    assert bound.core._table is not None, "every env's kernel arguments bind (the fast call is used)"
-    plain.core._table = None  # the plain numba call of the same kernel
+    obs_b, _ = bound.reset(seed=2)
+    obs_p, _ = plain.reset(seed=2)
+    assert bound.core._kernel_call.fast and bound._sense_call.fast, "every env binds (the fast calls are used)"
+    plain.core._kernel_call = _plain(K.advance, plain.core._args)
+    plain._sense_call = _plain(sense_lanes, plain._sense_call.arrays)
     for t in range(120):
-        bound.step(t // 15 % bound.action_space.n)
-        plain.step(t // 15 % plain.action_space.n)
+        obs_b, r_b, *_ = bound.step(t // 15 % bound.action_space.n)
+        obs_p, r_p, *_ = plain.step(t // 15 % plain.action_space.n)
+        np.testing.assert_array_equal(obs_b, obs_p)
+        assert r_b == r_p
     for a, b in zip(bound.core._args, plain.core._args, strict=True):
         np.testing.assert_array_equal(a, b)
-    assert bound.core.si[0] > 10, "traffic in the network"
+    assert bound.core.si[K.SI_N] > 10, "traffic in the network"
 
 
-def test_address_table_refuses_what_it_cannot_bind() -> None:
-    assert B.address_table([np.zeros((3, 4)), np.zeros(2, dtype=np.int64)]) is not None
-    assert B.address_table([np.zeros((3, 4))[:, ::2]]) is None  # not C-contiguous
-    assert B.address_table([np.zeros(3, dtype=np.float32)]) is None  # another dtype
-    assert B.address_table([np.zeros(())]) is None  # 0-d
+@njit(cache=True)
+def _scale(k, x, a, m, flags):
+    if k < 0:
+        raise ValueError("k must not be negative")
+    a[:] *= x
+    m[-1, -1] = k
+    flags[0] = True
 
 
-@njit
-def _sum_f8_1(t):
-    return B.f8_1(t, 0).sum()
+LEADING = (types.int64, types.float64)
 
 
-@njit
-def _fill_i8_2(t, value):
-    B.i8_2(t, 0)[:] = value
+def test_bound_call_writes_into_the_arrays_and_raises_what_the_function_raises() -> None:
+    a, m, flags = np.ones(3), np.zeros((2, 3), dtype=np.int64), np.zeros(4, dtype=bool)
+    bound = B.bind(_scale, LEADING, (a, m, flags))
+    assert bound.fast
+    bound.call(7, 2.5)
+    np.testing.assert_array_equal(a, 2.5)
+    assert m[1, 2] == 7 and flags[0]
+    with pytest.raises(ValueError, match="must not be negative"):
+        bound.call(-1, 1.0)
+    with pytest.raises(Exception, match="do not match"):
+        bound.call(1.5, 1.0)  # a float where the compiled code takes an int64
 
 
-def test_views_share_memory_and_check_the_dtype() -> None:
-    x = np.arange(5.0)
-    assert _sum_f8_1(B.address_table([x])) == 10.0
-    m = np.zeros((2, 3), dtype=np.int64)
-    _fill_i8_2(B.address_table([m]), 7)
-    assert (m == 7).all(), "a view writes into the bound array"
-    with pytest.raises(TypeError, match="another dtype"):
-        _sum_f8_1(B.address_table([np.arange(5)]))  # int64 where float64 is expected
-    with pytest.raises(TypeError, match="another dtype"):
-        _fill_i8_2(B.address_table([np.zeros(3, dtype=np.int64)]), 1)  # 1-d where 2-d is expected
+@pytest.mark.parametrize(
+    "odd",
+    [np.ones(6)[::2], np.ones(3, dtype=np.float32), np.ones(()), np.ones((1, 1, 1, 1)), "not an array"],
+    ids=["strided", "float32", "0-d", "4-d", "str"],
+)
+def test_what_cannot_be_bound_is_called_plainly(odd) -> None:
+    calls = []
+    bound = B.bind(lambda *args: calls.append(args), LEADING, (odd,))
+    assert not bound.fast
+    bound.call(1, 2.0)
+    assert calls == [(1, 2.0, odd)]
+
+
+def test_read_only_arrays_are_not_bound() -> None:
+    a = np.ones(3)
+    a.flags.writeable = False
+    assert not B.bind(_scale, LEADING, (a, np.zeros((1, 1), dtype=np.int64), np.zeros(1, dtype=bool))).fast
