@@ -19,15 +19,15 @@ from evcorridor.envs.network_observation import SENSE_LANES_SCALARS, lane_truth,
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import ConfigError, TrafficConfig
 from evcorridor.sensing import DetectorReading, EVDetections, EVDetector, LaneDetectors, sensing_configs
-from evcorridor.sim.binding import bind
+from evcorridor.sim.binding import Bound, bind
 
 
 class TrafficEnv(AbstractEnv):
     """Base of the evcorridor envs.
 
     Subclasses set ``config_class`` and implement ``_build`` (network, core and spaces from
-    ``self.scenario``; sensing with ``_build_sensing``), ``_new_episode`` (``_reset_sensors``)
-    and ``_step`` (``_sense`` for the readings); ``reset`` and ``step`` here add the reset
+    ``self.scenario``; sensing with ``_build_sensing``), ``_new_episode`` (``_reset_sensors``, once
+    the observation buffers exist), ``_bind_observation`` and ``_step`` (``_sense`` for the readings); ``reset`` and ``step`` here add the reset
     options and the API-order checks once for every env. ``self.config`` is the env's own
     configuration (data); ``self.scenario`` is the typed config of the running episode.
     """
@@ -205,7 +205,12 @@ class TrafficEnv(AbstractEnv):
             self._queue_stats,
         )
         self._sense_call = bind(sense_lanes, SENSE_LANES_SCALARS, arrays)
+        self._observe_call = self._bind_observation()
         self._sensed_core_args = c._args  # the core binds a new tuple on reset and unpickling
+
+    def _bind_observation(self) -> Bound:
+        """Return the env's compiled observation assembly bound to its arrays (this episode's buffers)."""
+        raise NotImplementedError
 
     def _truth_pass(self) -> None:
         """Refresh ``_truth`` and ``_ev_truth`` from the core (compiled, one pass over the vehicles)."""
@@ -270,5 +275,5 @@ class TrafficEnv(AbstractEnv):
         state = self.__dict__.copy()
         state["viewer"] = None  # pygame surfaces do not pickle; a new one is made on render
         if "_sense_call" in state:  # addresses in this process: bound again at the next step
-            state.update(_sense_call=None, _sensed_core_args=None)
+            state.update(_sense_call=None, _observe_call=None, _sensed_core_args=None)
         return state

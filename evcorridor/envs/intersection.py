@@ -15,6 +15,7 @@ from evcorridor.network.grid import ev_free_flow_time
 from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import APPROACHES, TURNS, IntersectionConfig
 from evcorridor.sim import kernel as K
+from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.params import PRESETS
@@ -142,23 +143,16 @@ class IntersectionEnv(TrafficEnv):
             self.render()
         return obs, {"rewards": self._zero_rewards(), "truth": self._truth_info()}
 
+    def _bind_observation(self) -> Bound:
+        """Return ``observation.assemble`` bound to this episode's buffers (scalars: phases, emergency lane, scale)."""
+        c, det = self.core, self._ev_detector.last
+        arrays = (self._obs, self._detectors.kept, self._row_cap, c.sig_i, c.sig_f, c.si, det.detected, det.distance_m)
+        return bind(O.assemble, O.ASSEMBLE_SCALARS, arrays)
+
     def _observe(self) -> np.ndarray:
         """Return this step's observation (a fresh array), sensed and assembled in ``_obs``."""
-        _reading, det = self._sense()
-        c = self.core
-        O.assemble(
-            self._obs,
-            self._detectors.kept,
-            self._row_cap,
-            c.sig_i,
-            c.sig_f,
-            c.si,
-            self.n_phases,
-            self._em,
-            det.detected,
-            det.distance_m,
-            self._ev_scale_m,
-        )
+        self._sense()
+        self._observe_call.call(self.n_phases, self._em, self._ev_scale_m)
         return self._obs.copy()
 
     def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:

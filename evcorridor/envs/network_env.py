@@ -14,11 +14,18 @@ import numpy as np
 from evcorridor.envs.actions import check_discrete_action, check_multidiscrete_action
 from evcorridor.envs.base import TrafficEnv
 from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward
-from evcorridor.envs.network_observation import NetworkObservation, NetworkObservationLayout, assemble, decode_network
+from evcorridor.envs.network_observation import (
+    ASSEMBLE_SCALARS,
+    NetworkObservation,
+    NetworkObservationLayout,
+    assemble,
+    decode_network,
+)
 from evcorridor.network.grid import GridSpec, Network, build_grid, hop_time, permitted_lanes
 from evcorridor.scenario.config import NetworkConfig
 from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import actuated_requests, serving_rows
+from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
@@ -207,11 +214,11 @@ class NetworkEnv(TrafficEnv):
                 core.park(lane, np.arange(end, start, -(cfg.vehicle_length_m + 1.0)))
         self._em_open = np.zeros(4 * self.n_junctions, dtype=bool)
         core.set_emergency_lanes(self._em_open | self._reserved)
+        self._on_route = np.zeros(4 * self.n_junctions)
+        self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)  # steps return copies
         self._reset_sensors()
         self._known = 0  # index in the plan of the ambulance's last known approach
         self._plan_version, self._on_route_version = 0, -1
-        self._on_route = np.zeros(4 * self.n_junctions)
-        self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)
         self._commanded = np.zeros(self.n_junctions, dtype=bool)
         self._timed = np.ones(self.n_junctions, dtype=bool)  # junctions on actuated timing this step
         for _ in range(int(round(cfg.warmup_s))):
@@ -429,29 +436,32 @@ class NetworkEnv(TrafficEnv):
             self.render()
         return obs, reward, False, truncated, info
 
+    def _bind_observation(self) -> Bound:
+        """Return ``network_observation.assemble`` bound to this episode's buffers (scalars: phases, scale)."""
+        c, det = self.core, self._ev_detector.last
+        arrays = (
+            self._obs_buf,
+            self._detectors.kept,
+            self._row_cap,
+            c.sig_i,
+            c.sig_f,
+            c.si,
+            self._em_open,
+            det.detected,
+            det.distance_m,
+            self._on_route,
+        )
+        return bind(assemble, ASSEMBLE_SCALARS, arrays)
+
     def _observe(self) -> np.ndarray:
         """Return this step's observation (a fresh array), sensed and assembled in ``_obs_buf``."""
         _reading, det = self._sense()
         self._update_known_position(det)
-        core = self.core
         if self._plan_version != self._on_route_version:
             self._on_route[:] = 0.0
             self._on_route[[a for a, _ in self._plan[self._known :]]] = 1.0
             self._on_route_version = self._plan_version
-        assemble(
-            self._obs_buf,
-            self._detectors.kept,
-            self._row_cap,
-            core.sig_i,
-            core.sig_f,
-            core.si,
-            self.n_phases,
-            self._em_open,
-            det.detected,
-            det.distance_m,
-            self._ev_scale_m,
-            self._on_route,
-        )
+        self._observe_call.call(self.n_phases, self._ev_scale_m)
         return self._obs_buf.copy()
 
     def decode(self, obs: np.ndarray) -> NetworkObservation:

@@ -249,11 +249,12 @@ def _compile_sense_lanes():
 
 sense_lanes = _compile_sense_lanes()
 SENSE_LANES_SCALARS = (types.int64, types.boolean, types.float64, types.int64)  # row, first, zone_m, n
+ASSEMBLE_SCALARS = (types.int64, types.float64)  # assemble's n_phases, distance_scale_m
 
 
 @njit(cache=True, error_model="numpy")
 def assemble(
-    out, reading, row_cap, sig_i, sig_f, si, n_phases, em_open, detected, distance_m, distance_scale_m, on_route
+    n_phases, distance_scale_m, out, reading, row_cap, sig_i, sig_f, si, em_open, detected, distance_m, on_route
 ):
     """Write the flat observation (layout in the module docstring) into ``out`` from the detector ``reading``
     [3, rows] (count, queue, occupancy), the ambulance detections and the core's signal and ambulance state.

@@ -54,12 +54,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from evcorridor.envs.network_observation import SIGNAL_STATES, TIME_SCALE_S, BlockLayout
 from evcorridor.sim import kernel as K
 
 EM_CHOICES = 5  # emergency lane one-hot: closed, open on N, E, S, W
+ASSEMBLE_SCALARS = (types.int64, types.int64, types.float64)  # assemble's n_phases, em_state, distance_scale_m
 
 
 @dataclass(frozen=True)
@@ -139,7 +140,7 @@ def decode(obs: np.ndarray, layout: ObservationLayout) -> IntersectionObservatio
 
 
 @njit(cache=True)
-def assemble(out, reading, row_cap, sig_i, sig_f, si, n_phases, em_state, detected, distance_m, distance_scale_m):
+def assemble(n_phases, em_state, distance_scale_m, out, reading, row_cap, sig_i, sig_f, si, detected, distance_m):
     """Write the flat observation (layout in the module docstring) into ``out`` from the detector ``reading``
     [3, rows] (count, queue, occupancy; rows: the 4 n approach lanes, then the 4 n exit lanes), the ambulance
     detections and the core's signal and ambulance state. Returns None."""

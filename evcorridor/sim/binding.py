@@ -9,7 +9,7 @@ is compiled twice, and an edit of the function is always what runs.
 
 A bound call is only valid while its arrays are: :class:`Bound` keeps them referenced, and its
 owner binds again when it replaces one (``TrafficCore`` on reset). Only C-contiguous, writeable
-float64, int64 and bool arrays of 1 to 3 dimensions bind; otherwise, and when nothing is
+float64, float32, int64 and bool arrays of 1 to 3 dimensions bind; otherwise, and when nothing is
 compiled (``NUMBA_DISABLE_JIT``), :func:`bind` returns a plain call.
 
 numba's on-disk cache does not notice edits to the *other* files a cached function compiles in
@@ -40,8 +40,8 @@ from numba.core.extending import intrinsic
 ADDRESS, SHAPE = 0, 3  # table columns: address, dtype code, ndim, then up to MAX_NDIM extents
 MAX_NDIM = 3
 N_COLUMNS = SHAPE + MAX_NDIM
-_CODES = {np.dtype(np.float64): "f8", np.dtype(np.int64): "i8", np.dtype(np.bool_): "b1"}
-_DTYPES = {"f8": types.float64, "i8": types.int64, "b1": types.boolean}
+_CODES = {np.dtype(np.float64): "f8", np.dtype(np.float32): "f4", np.dtype(np.int64): "i8", np.dtype(np.bool_): "b1"}
+_DTYPES = {"f8": types.float64, "f4": types.float32, "i8": types.int64, "b1": types.boolean}
 
 
 def source_digest(*modules: ModuleType) -> str:

@@ -9,6 +9,8 @@ import pytest
 from numba import njit, types
 
 import evcorridor
+from evcorridor.envs import network_observation, observation
+from evcorridor.envs.intersection import IntersectionEnv
 from evcorridor.envs.network_observation import sense_lanes
 from evcorridor.sim import binding as B
 from evcorridor.sim import kernel as K
@@ -23,9 +25,12 @@ def test_bound_calls_equal_plain_calls(env_id: str) -> None:
     bound, plain = (gym.make(env_id, config={"warmup_s": 30.0}).unwrapped for _ in range(2))
     obs_b, _ = bound.reset(seed=2)
     obs_p, _ = plain.reset(seed=2)
-    assert bound.core._kernel_call.fast and bound._sense_call.fast, "every env binds (the fast calls are used)"
+    fast = (bound.core._kernel_call, bound._sense_call, bound._observe_call)
+    assert all(call.fast for call in fast), "every env binds (the fast calls are used)"
+    assemble = observation.assemble if isinstance(plain, IntersectionEnv) else network_observation.assemble
     plain.core._kernel_call = _plain(K.advance, plain.core._args)
     plain._sense_call = _plain(sense_lanes, plain._sense_call.arrays)
+    plain._observe_call = _plain(assemble, plain._observe_call.arrays)
     for t in range(120):
         obs_b, r_b, *_ = bound.step(t // 15 % bound.action_space.n)
         obs_p, r_p, *_ = plain.step(t // 15 % plain.action_space.n)
@@ -63,8 +68,8 @@ def test_bound_call_writes_into_the_arrays_and_raises_what_the_function_raises()
 
 @pytest.mark.parametrize(
     "odd",
-    [np.ones(6)[::2], np.ones(3, dtype=np.float32), np.ones(()), np.ones((1, 1, 1, 1)), "not an array"],
-    ids=["strided", "float32", "0-d", "4-d", "str"],
+    [np.ones(6)[::2], np.ones(3, dtype=np.int32), np.ones(()), np.ones((1, 1, 1, 1)), "not an array"],
+    ids=["strided", "int32", "0-d", "4-d", "str"],
 )
 def test_what_cannot_be_bound_is_called_plainly(odd) -> None:
     calls = []
