@@ -26,10 +26,11 @@ class TrafficEnv(AbstractEnv):
     """Base of the evcorridor envs.
 
     Subclasses set ``config_class`` and implement ``_build`` (network, core and spaces from
-    ``self.scenario``; sensing with ``_build_sensing``), ``_new_episode`` (``_reset_sensors``, once
-    the observation buffers exist), ``_bind_observation`` and ``_step`` (``_sense`` for the readings); ``reset`` and ``step`` here add the reset
-    options and the API-order checks once for every env. ``self.config`` is the env's own
-    configuration (data); ``self.scenario`` is the typed config of the running episode.
+    ``self.scenario``; sensing with ``_build_sensing``), ``_new_episode`` (``_reset_sensors`` once
+    the observation buffers exist), ``_bind_observation`` and ``_step`` (``_sense`` for the
+    readings); ``reset`` and ``step`` here add the reset options and the API-order checks once for
+    every env. ``self.config`` is the env's own configuration (data); ``self.scenario`` is the
+    typed config of the running episode.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}

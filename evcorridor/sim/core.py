@@ -64,6 +64,7 @@ def entry_backlog(arr_t, arr_n, arr_ptr, entry, t):
 
 @njit(cache=True, error_model="numpy")
 def _entry_backlogs(arr_t, arr_n, arr_ptr, t, out):
+    """Write every entry's ``entry_backlog`` at time ``t`` into ``out``. Returns None."""
     for e in range(out.shape[0]):
         out[e] = entry_backlog(arr_t, arr_n, arr_ptr, e, t)
 
