@@ -15,11 +15,18 @@ import numpy as np
 from evcorridor.envs.actions import check_discrete_action, check_multidiscrete_action
 from evcorridor.envs.base import TrafficEnv
 from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward
-from evcorridor.envs.network_observation import NetworkObservation, NetworkObservationLayout, assemble, decode_network
+from evcorridor.envs.network_observation import (
+    ASSEMBLE_SCALARS,
+    NetworkObservation,
+    NetworkObservationLayout,
+    assemble,
+    decode_network,
+)
 from evcorridor.network.grid import GridSpec, Network, build_grid, hop_time, permitted_lanes
 from evcorridor.scenario.config import NetworkConfig
 from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import actuated_requests, serving_rows
+from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
@@ -221,18 +228,19 @@ class NetworkEnv(TrafficEnv):
                 core.park(lane, np.arange(end, start, -(cfg.vehicle_length_m + 1.0)))
         self._em_open = np.zeros(4 * self.n_junctions, dtype=bool)
         core.set_emergency_lanes(self._em_open | self._reserved)
+        self._on_route = np.zeros(4 * self.n_junctions)
+        self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)  # steps return copies
         self._reset_sensors()
         self._known = 0  # index in the plan of the ambulance's last known approach
         self._plan_version, self._on_route_version = 0, -1
-        self._on_route = np.zeros(4 * self.n_junctions)
-        self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)
         self._commanded = np.zeros(self.n_junctions, dtype=bool)
+        self._timed = np.ones(self.n_junctions, dtype=bool)  # junctions on actuated timing this step
         for _ in range(int(round(cfg.warmup_s))):
             self._truth_pass()
-            self._actuated(np.ones(self.n_junctions, dtype=bool))
+            self._actuated(self._timed)
             core.advance_second()
         self._acc = EpisodeAccumulator.start(core)
-        self._junction_queue_sum = np.zeros(self.n_junctions)
+        self._approach_queue_sum = np.zeros(4 * self.n_junctions)  # per junction at the end (integers: exact)
         self.time = 0.0
         self.steps = 0
         self.done = False
@@ -275,10 +283,11 @@ class NetworkEnv(TrafficEnv):
 
     def _update_known_position(self, det) -> None:
         # the operator knows the plan; detections on it tell how far the ambulance got
-        for idx in range(self._known, len(self._plan)):
-            if det.detected[self._plan[idx][0]] and idx != self._known:
-                self._known = idx
-                self._plan_version += 1
+        if self._ev_detector.reporting:  # no report anywhere: nothing learnt
+            for idx in range(self._known, len(self._plan)):
+                if det.detected[self._plan[idx][0]] and idx != self._known:
+                    self._known = idx
+                    self._plan_version += 1
         # past the stop line of the known approach the detector loses it; the plan moves on
         ev_state = self.core.si[K.SI_EV_STATE]
         if ev_state == K.EV_DONE:
@@ -331,7 +340,7 @@ class NetworkEnv(TrafficEnv):
 
     def _set_em(self, mask: np.ndarray) -> None:
         if not np.array_equal(mask, self._em_open):
-            self._em_open = mask
+            self._em_open[:] = mask  # in place: a buffer the observation reads
             self.core.set_emergency_lanes(mask | self._reserved)
 
     def _reroute_ev(self, turn: int) -> None:
@@ -420,13 +429,13 @@ class NetworkEnv(TrafficEnv):
             self._apply_raw(check_multidiscrete_action(action, self._raw_nvec, self._raw_names))
         else:
             self._apply_operator(check_discrete_action(action, len(OPERATOR_ACTIONS)))
-        self._actuated(~self._commanded)
+        np.logical_not(self._commanded, out=self._timed)
+        self._actuated(self._timed)
         switches = int(core.si[K.SI_SWITCHES])
         core.advance_second()
         obs = self._observe()
-        queues = self.approach_queues()
-        total_q, max_q = float(queues.sum()), float(queues.max())
-        self._junction_queue_sum += queues.reshape(-1, 4).sum(axis=1)
+        total_q, max_q = float(self._queue_stats[0]), float(self._queue_stats[1])
+        self._approach_queue_sum += self._queues
         rewards = step_rewards(core, switches, total_q)
         reward = weighted_reward(rewards, self._weights)
         self._acc.add_step(total_q, max_q)
@@ -443,31 +452,32 @@ class NetworkEnv(TrafficEnv):
             self.render()
         return obs, reward, False, truncated, info
 
+    def _bind_observation(self) -> Bound:
+        """Return ``network_observation.assemble`` bound to this episode's buffers (scalars: phases, scale)."""
+        c, det = self.core, self._ev_detector.last
+        arrays = (
+            self._obs_buf,
+            self._detectors.kept,
+            self._row_cap,
+            c.sig_i,
+            c.sig_f,
+            c.si,
+            self._em_open,
+            det.detected,
+            det.distance_m,
+            self._on_route,
+        )
+        return bind(assemble, ASSEMBLE_SCALARS, arrays)
+
     def _observe(self) -> np.ndarray:
-        reading, det = self._sense()
+        """Return this step's observation (a fresh array), sensed and assembled in ``_obs_buf``."""
+        _reading, det = self._sense()
         self._update_known_position(det)
-        core = self.core
         if self._plan_version != self._on_route_version:
             self._on_route[:] = 0.0
             self._on_route[[a for a, _ in self._plan[self._known :]]] = 1.0
             self._on_route_version = self._plan_version
-        dispatched = core.si[K.SI_EV_STATE] in (K.EV_WAITING, K.EV_IN_NETWORK)
-        assemble(
-            self._obs_buf,
-            reading.count,
-            reading.queue,
-            reading.occupancy,
-            self._row_cap,
-            core.sig_i,
-            core.sig_f,
-            self.n_phases,
-            self._em_open,
-            det.detected,
-            det.distance_m,
-            self._ev_scale_m,
-            dispatched,
-            self._on_route,
-        )
+        self._observe_call.call(self.n_phases, self._ev_scale_m)
         return self._obs_buf.copy()
 
     def decode(self, obs: np.ndarray) -> NetworkObservation:
@@ -480,12 +490,13 @@ class NetworkEnv(TrafficEnv):
         """Return the episode metrics: the shared ones plus per-junction and emission figures."""
         core = self.core
         m = episode_metrics(core, self._acc, self._ev_free_flow_s)
+        junction_queue_sum = self._approach_queue_sum.reshape(-1, 4).sum(axis=1)
         jf = self._acc.junction_stats(core)
         cross = np.maximum(jf[:, K.JF_CROSS], 1.0)
         m.update(
             {
                 "junction_delay_s": (jf[:, K.JF_LOSS] / cross).round(3).tolist(),
-                "junction_mean_queue_veh": (self._junction_queue_sum / max(self._acc.steps, 1)).round(3).tolist(),
+                "junction_mean_queue_veh": (junction_queue_sum / max(self._acc.steps, 1)).round(3).tolist(),
                 "junction_spillback_events": jf[:, K.JF_SPILL_EVENTS].astype(int).tolist(),
                 "junction_spillback_s": jf[:, K.JF_SPILL_S].round(3).tolist(),
                 "spillback_events": int(jf[:, K.JF_SPILL_EVENTS].sum()),

@@ -54,12 +54,13 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from evcorridor.envs.network_observation import SIGNAL_STATES, TIME_SCALE_S, BlockLayout
 from evcorridor.sim import kernel as K
 
 EM_CHOICES = 5  # emergency lane one-hot: closed, open on N, E, S, W
+ASSEMBLE_SCALARS = (types.int64, types.int64, types.float64)  # assemble's n_phases, em_state, distance_scale_m
 
 
 @dataclass(frozen=True)
@@ -139,32 +140,17 @@ def decode(obs: np.ndarray, layout: ObservationLayout) -> IntersectionObservatio
 
 
 @njit(cache=True)
-def assemble(
-    out,
-    count,
-    queue,
-    occupancy,
-    row_cap,
-    sig_i,
-    sig_f,
-    n_phases,
-    em_state,
-    ev_state,
-    ev_approach,
-    ev_turn,
-    detected,
-    distance_m,
-    distance_scale_m,
-):
-    """Write the flat observation (layout in the module docstring) into ``out`` from the detector
-    readings (rows: the 4 n approach lanes, then the 4 n exit lanes) and the ambulance detections."""
+def assemble(n_phases, em_state, distance_scale_m, out, reading, row_cap, sig_i, sig_f, si, detected, distance_m):
+    """Write the flat observation (layout in the module docstring) into ``out`` from the detector ``reading``
+    [3, rows] (count, queue, occupancy; rows: the 4 n approach lanes, then the 4 n exit lanes), the ambulance
+    detections and the core's signal and ambulance state. Returns None."""
     out[:] = 0.0
     n4 = row_cap.shape[0] // 2
     for x in range(n4):
-        out[x] = min(count[x] / row_cap[x], 1.0)
-        out[n4 + x] = min(queue[x] / row_cap[x], 1.0)
-        out[2 * n4 + x] = occupancy[x]
-        out[3 * n4 + x] = min(count[n4 + x] / row_cap[n4 + x], 1.0)
+        out[x] = min(reading[0, x] / row_cap[x], 1.0)
+        out[n4 + x] = min(reading[1, x] / row_cap[x], 1.0)
+        out[2 * n4 + x] = reading[2, x]
+        out[3 * n4 + x] = min(reading[0, n4 + x] / row_cap[n4 + x], 1.0)
     o = 4 * n4
     out[o + sig_i[0, K.G_PHASE]] = 1.0
     o += n_phases
@@ -174,10 +160,11 @@ def assemble(
     o += 1
     out[o + em_state] = 1.0
     o += EM_CHOICES
+    ev_state = si[K.SI_EV_STATE]
     if ev_state == K.EV_WAITING or ev_state == K.EV_IN_NETWORK:
         out[o] = 1.0
-        out[o + 1 + ev_approach] = 1.0
-        out[o + 5 + ev_turn] = 1.0
+        out[o + 1 + si[K.SI_EV_APPROACH]] = 1.0
+        out[o + 5 + si[K.SI_EV_TURN]] = 1.0
     o += 8
     for a in range(4):
         out[o + a] = 1.0 if detected[a] else 0.0

@@ -17,9 +17,11 @@ from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+from numba import njit, types
 
 from evcorridor.network.lane_graph import KIND_APPROACH, LaneGraph
 from evcorridor.scenario.config import TrafficConfig
+from evcorridor.sim import binding as B
 from evcorridor.sim import kernel as K
 from evcorridor.sim.demand import ArrivalSchedule
 from evcorridor.sim.params import DriverParams
@@ -54,6 +56,23 @@ class CoreSettings:
         }
         values.update(overrides)
         return cls(**values)
+
+
+@njit(cache=True, error_model="numpy")
+def entry_backlog(arr_t, arr_n, arr_ptr, entry, t):
+    """Return how many vehicles have arrived at ``entry`` by time ``t`` [s] but not entered yet (arrival
+    times are sorted and every vehicle entered has arrived: the scan starts at the next one to enter)."""
+    k = arr_ptr[entry]
+    while k < arr_n[entry] and arr_t[entry, k] <= t:
+        k += 1
+    return k - arr_ptr[entry]
+
+
+@njit(cache=True, error_model="numpy")
+def _entry_backlogs(arr_t, arr_n, arr_ptr, t, out):
+    """Write every entry's ``entry_backlog`` at time ``t`` into ``out``. Returns None."""
+    for e in range(out.shape[0]):
+        out[e] = entry_backlog(arr_t, arr_n, arr_ptr, e, t)
 
 
 class SubstepMonitor(Protocol):
@@ -297,8 +316,9 @@ class TrafficCore:
             self.si[K.SI_N] += 1
 
     def _bind(self) -> None:
-        # The kernel's arguments, bound once per reset: per-step attribute lookups
-        # would cost more than the simulation itself at small sizes.
+        # The kernel's arguments, bound once per reset (evcorridor.sim.binding): per-step
+        # attribute lookups and the unboxing of 49 arrays per call would cost more than the
+        # simulation itself at small sizes.
         g, a = self.graph, self.arrivals
         self._args = (
             self.vf,
@@ -357,6 +377,7 @@ class TrafficCore:
             self.trip_r,
             self.vh,
         )
+        self._kernel_call = B.bind(K.advance, (types.int64,), self._args)
         self.substeps_per_s = int(round(1.0 / self.settings.dt))
 
     def advance(self, seconds: float) -> None:
@@ -384,14 +405,14 @@ class TrafficCore:
             return
         m = self._monitor
         if m is None:
-            K.advance(n_sub, *self._args)
+            self._kernel_call.call(n_sub)
             self._drain_trips()
             return
         # the per-call step counters are summed over the single-substep calls
         exited = loss = ev_loss = 0.0
         for _ in range(n_sub):
             m.before_substep(self)
-            K.advance(1, *self._args)
+            self._kernel_call.call(1)
             exited += self.si[K.SI_EXITED_STEP]
             loss += self.sf[K.SF_LOSS_STEP]
             ev_loss += self.sf[K.SF_EV_LOSS_STEP]
@@ -442,9 +463,9 @@ class TrafficCore:
     def backlog(self) -> np.ndarray:
         """Return per entry the number of arrived vehicles still waiting to enter."""
         a = self.arrivals
-        t = self.time + 1e-9
-        arrived = (a.time <= t).sum(axis=1)
-        return arrived - self.arr_ptr
+        out = np.zeros(a.count.shape[0], dtype=np.int64)
+        _entry_backlogs(a.time, a.count, self.arr_ptr, self.time + 1e-9, out)
+        return out
 
     def alive(self) -> np.ndarray:
         """Return the slots of vehicles in the network."""
@@ -453,6 +474,7 @@ class TrafficCore:
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state.pop("_args")  # rebuilt from the arrays, keeping them shared
+        state.pop("_kernel_call")  # addresses in this process
         return state
 
     def __setstate__(self, state: dict) -> None:
