@@ -45,3 +45,36 @@ def test_long_random_episodes_find_nothing(env_id: str, index: int) -> None:
     r = _episode(env_id, index, seed=1000 + index, horizon_s=900.0)
     assert not r.exceptions, r.exceptions[0]
     assert r.report.findings == 0, r.report.summary()
+
+
+SIZES = [
+    ("EVCorridor/Corridor-v1", {"junctions": 2}),
+    ("EVCorridor/Corridor-v1", {"junctions": 8}),
+    ("EVCorridor/Grid-v1", {"rows": 1, "cols": 2}),
+    ("EVCorridor/Grid-v1", {"rows": 2, "cols": 3}),
+    ("EVCorridor/Grid-v1", {"rows": 5, "cols": 5}),
+]
+
+
+@pytest.mark.parametrize("action_mode", ["operator", "raw"])
+@pytest.mark.parametrize(
+    ("env_id", "size"), SIZES, ids=[f"{e.split('/')[1]}-{'x'.join(map(str, s.values()))}" for e, s in SIZES]
+)
+def test_other_network_sizes_find_nothing(env_id: str, size: dict, action_mode: str) -> None:
+    # the episode's variant fixes lanes and which actions; size and action mode come from here
+    index = 0 if action_mode == "operator" else 2  # variants 0 and 2: 2 lanes, all actions
+    result = SoakResult(env_id)
+    soak_episode(env_id, index, seed=7, horizon_s=200.0, result=result, overrides={**size, "action_mode": action_mode})
+    assert not result.exceptions, result.exceptions[0]
+    assert result.report.findings == 0, result.report.summary()
+    assert result.report.crossings >= 30
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(("env_id", "index"), CASES, ids=[_id(c) for c in CASES])
+def test_the_coarsest_allowed_substep_finds_nothing(env_id: str, index: int) -> None:
+    # simulation_frequency_hz = 2 (0.5 s substeps), the smallest the config allows
+    result = SoakResult(env_id)
+    soak_episode(env_id, index, 3000 + index, 300.0, result, overrides={"simulation_frequency_hz": 2})
+    assert not result.exceptions, result.exceptions[0]
+    assert result.report.findings == 0, result.report.summary()
