@@ -12,8 +12,8 @@ called around every substep and records, as readable strings:
   share the road (the first metres, ``LaneGraph.shared_m``);
 - ``red_entries``: an ordinary vehicle moved from an approach lane onto a connector
   whose movement was red before or after that substep's signal update, unless it was
-  making way for the ambulance (the ambulance behind it on the same approach, within
-  its yield distance; counted as ``make_way`` instead);
+  making way for the ambulance (the ambulance came within its yield distance behind it
+  on that approach while it was there; counted as ``make_way`` instead);
 - ``skipped_box``: a vehicle left an approach lane other than onto a connector;
 - ``ev_only_connector``: an ordinary vehicle on a connector only the ambulance may use;
 - ``emergency_lane_entries``: an ordinary vehicle entered an open emergency lane, unless it
@@ -24,10 +24,11 @@ called around every substep and records, as readable strings:
 - ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
   taken from the backlogs + the ambulance;
 - ``bad_state``: a non-finite or negative speed, a position off its lane;
-- ``ev_stranded``: the ambulance has stood still on an approach lane for ``EV_STRANDED_S``
-  while it could go on: the lane beside it is free (nobody within ``FREE_BEHIND_M`` behind
-  it to a car length ahead, nobody standing ahead of it there, no vehicle in the box on a
-  path crossing that lane's path for its turn), or it is first at the
+- ``ev_stranded``: the ambulance has stood still on an approach lane for ``EV_STRANDED_S``,
+  for the last ``WAY_ON_S`` of them while it could go on: the lane beside it is free (nobody
+  within ``FREE_BEHIND_M`` behind it to a car length ahead, counting a vehicle whose rear is
+  still over that lane's stop line, nobody standing ahead of it there, no vehicle in the box
+  on a path crossing that lane's path for its turn, room after the box), or it is first at the
   line, the junction box is empty, nobody moves within ``FREE_BEHIND_M`` of the junction's
   other stop lines and its exit lane has room.
 """
@@ -54,7 +55,8 @@ CHECKS: tuple[str, ...] = (
     "bad_state",
     "ev_stranded",
 )
-EV_STRANDED_S = 5  # the ambulance standing this long with a way on is stranded [s]
+EV_STRANDED_S = 5  # the ambulance standing this long, the last WAY_ON_S with a way on, is stranded [s]
+WAY_ON_S = 2  # seconds a way on must have been open for the ambulance to have missed it [s]
 FREE_BEHIND_M = 30.0  # a lane is free this far behind a position (and nobody moves this close to a line) [m]
 KERNEL_COUNTERS: dict[str, int] = {
     "collisions": K.SI_COLLISIONS,
@@ -121,7 +123,10 @@ class SafetyMonitor:
         self._counters0 = dict.fromkeys(KERNEL_COUNTERS, 0)
         self._em0 = np.zeros(graph.n_lanes, dtype=bool)
         self._ev_standing_s = 0  # seconds the ambulance has stood still on an approach lane
+        self._way_on_s = 0  # of those, the last seconds in a row with a way on open to it
+        self._reported = False  # this stop has been reported
         self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
+        self._made_way: dict[int, int] = {}  # slot -> approach on which the ambulance came within yield distance
 
     @classmethod
     def for_env(cls, env) -> SafetyMonitor:
@@ -150,6 +155,7 @@ class SafetyMonitor:
         self._x0 = core.vf[K.F_POS].copy()
         self._ev0 = int(core.si[K.SI_EV_SLOT])
         self._ms0 = core.mov_state.copy()
+        self._note_making_way(core)
         em = core.em_lane
         if not np.array_equal(em, self._em0):
             g = self.graph
@@ -233,54 +239,85 @@ class SafetyMonitor:
             rep.add("bad_state", f"t={t:.1f} a vehicle is off its lane")
 
     def _check_stranded(self, core) -> None:
-        g, vi, vf = self.graph, core.vi, core.vf
         ev = int(core.si[K.SI_EV_SLOT])
-        if ev < 0 or g.kind[vi[K.I_LANE, ev]] != KIND_APPROACH or vf[K.F_SPEED, ev] >= core.settings.halt_speed_mps:
-            self._ev_standing_s = 0
+        if ev < 0 or self.graph.kind[core.vi[K.I_LANE, ev]] != KIND_APPROACH:
+            self._ev_standing_s = self._way_on_s = 0
+            self._reported = False
+            return
+        if core.vf[K.F_SPEED, ev] >= core.settings.halt_speed_mps:
+            self._ev_standing_s = self._way_on_s = 0
+            self._reported = False
             return
         self._ev_standing_s += 1
-        if self._ev_standing_s != EV_STRANDED_S:
-            return  # reported once per stop
+        why = self._way_on(core, ev)
+        self._way_on_s = self._way_on_s + 1 if why else 0
+        # stranded: standing EV_STRANDED_S, the last WAY_ON_S of them with a way on (a way that opens
+        # for an instant, as a gap in crossing traffic does, is not yet one it failed to take)
+        if self._ev_standing_s >= EV_STRANDED_S and self._way_on_s >= WAY_ON_S and not self._reported:
+            self._reported = True  # once per stop
+            self.report.add(
+                "ev_stranded",
+                f"t={core.time:.0f} the ambulance stood {self._ev_standing_s} s on lane {int(core.vi[K.I_LANE, ev])} "
+                f"at x={float(core.vf[K.F_POS, ev]):.1f}: {why} for {WAY_ON_S} s",
+            )
+
+    def _way_on(self, core, ev: int) -> str:
+        # how the standing ambulance could go on now ("" if it cannot)
+        g, vi, vf = self.graph, core.vi, core.vf
         lane, x, length = int(vi[K.I_LANE, ev]), float(vf[K.F_POS, ev]), float(vf[K.F_LEN, ev])
         al = core.alive()
         al = al[al != ev]
         ln, pos, v = vi[K.I_LANE, al], vf[K.F_POS, al], vf[K.F_SPEED, al]
         standing = v < core.settings.halt_speed_mps
-        why = ""
+        on_conn = g.kind[ln] == KIND_CONNECTOR
+        # a vehicle whose rear is still over its stop line occupies the end of the lane it left
+        src = np.where(on_conn, g.source[np.maximum(ln, 0)], -1)
+        over = on_conn & (pos < vf[K.F_LEN, al])
+
+        def room(exit_lane: int) -> bool:  # room for it at the start of the lane after the box
+            tail = pos[ln == exit_lane] - vf[K.F_LEN, al][ln == exit_lane]
+            return tail.size == 0 or bool(tail.min() > 2 * length)
+
         for adj in (g.left[lane], g.right[lane]):
             if adj < 0:
                 continue
             on = ln == adj
             beside = on & (pos > x - FREE_BEHIND_M) & (pos - vf[K.F_LEN, al] < x + length)
+            beside |= over & (src == adj) & (g.length[adj] + pos - vf[K.F_LEN, al] < x + length)
             path = g.conn[adj, vi[K.I_TURN, ev]]
-            blocked = g.conflict[path, ln[g.kind[ln] == KIND_CONNECTOR]].any()
+            blocked = g.conflict[path, ln[on_conn]].any() or not room(g.next[path])
             if not beside.any() and not (on & standing & (pos > x)).any() and not blocked:
-                why = f"lane {adj} beside it is free, and its path through the junction too"
+                return f"lane {adj} beside it is free, and its path through the junction too"
         j = g.junction[lane]
-        first = not ((ln == lane) & (pos > x)).any()
-        if not why and first:
-            box = (g.kind[ln] == KIND_CONNECTOR) & (g.junction[np.maximum(ln, 0)] == j)
-            near = (g.kind[ln] == KIND_APPROACH) & (g.junction[np.maximum(ln, 0)] == j) & (ln != lane)
-            moving_near = near & ~standing & (g.length[np.maximum(ln, 0)] - pos < FREE_BEHIND_M)
-            exit_lane = g.next[g.conn[lane, vi[K.I_TURN, ev]]]
-            tail = pos[ln == exit_lane] - vf[K.F_LEN, al][ln == exit_lane]
-            room = tail.size == 0 or tail.min() > 2 * length
-            if not box.any() and not moving_near.any() and room:
-                why = "its way through the empty junction is clear"
-        if why:
-            self.report.add(
-                "ev_stranded",
-                f"t={core.time:.0f} the ambulance stood {EV_STRANDED_S} s on lane {lane} at x={x:.1f}: {why}",
-            )
+        if ((ln == lane) & (pos > x)).any():
+            return ""
+        box = on_conn & (g.junction[np.maximum(ln, 0)] == j)
+        near = (g.kind[ln] == KIND_APPROACH) & (g.junction[np.maximum(ln, 0)] == j) & (ln != lane)
+        moving_near = near & ~standing & (g.length[np.maximum(ln, 0)] - pos < FREE_BEHIND_M)
+        if not box.any() and not moving_near.any() and room(g.next[g.conn[lane, vi[K.I_TURN, ev]]]):
+            return "its way through the empty junction is clear"
+        return ""
+
+    def _note_making_way(self, core) -> None:
+        # a car the ambulance came within yield distance of, behind it on its approach, may make
+        # way against the signal on that approach (a driver who starts to make way finishes,
+        # even once the ambulance has dropped back or changed lanes)
+        g, ev = self.graph, self._ev0
+        for s, a in list(self._made_way.items()):
+            if not self._alive0[s] or g.kind[self._lane0[s]] != KIND_APPROACH or g.approach[self._lane0[s]] != a:
+                del self._made_way[s]
+        if ev < 0 or g.kind[self._lane0[ev]] != KIND_APPROACH:
+            return
+        a = g.approach[self._lane0[ev]]
+        al = np.flatnonzero(self._alive0)
+        on = al[(g.kind[self._lane0[al]] == KIND_APPROACH) & (g.approach[self._lane0[al]] == a)]
+        behind = self._x0[on] - self._x0[ev]
+        for s in on[(behind > 0.0) & (behind < core.settings.ev_yield_distance_m)]:
+            self._made_way[int(s)] = int(a)
 
     def _making_way(self, core, s: int) -> bool:
-        # the ambulance was behind slot s on its approach, within the yield distance
-        ev = self._ev0
-        if ev < 0:
-            return False
-        g, a = self.graph, self.graph.approach[self._lane0[s]]
-        behind = self._x0[s] - self._x0[ev]
-        return bool(g.approach[self._lane0[ev]] == a and 0.0 < behind < core.settings.ev_yield_distance_m)
+        # the ambulance came within yield distance behind slot s on the approach it is leaving
+        return self._made_way.get(int(s)) == int(self.graph.approach[self._lane0[s]])
 
     def after_second(self, core) -> None:
         """Check conservation and that the ambulance is not stranded (once per simulated second)."""

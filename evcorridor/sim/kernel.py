@@ -911,21 +911,24 @@ def advance(
                             break
                         acc_dist += g_length[q]
                         q = g_next[q] if g_kind[q] != KIND_APPROACH else -1
-            # paths leaving one lane share their first metres: keep behind a vehicle on a sibling path there
+            # paths leaving one lane share their first metres: keep behind a vehicle on a sibling path
+            # there too (as a second leader: the nearer one need not be the one that binds, e.g. a car
+            # moving off ahead of a vehicle held at its line)
+            gs = BIG
+            vs = 0.0
             if g_kind[ln] == KIND_CONNECTOR and x < g_shared[ln]:
                 gs, vs = _sibling_gap(
                     ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
                 )
-                if gs < gap:
-                    gap, v_lead, has_lead = gs, vs, True
             elif g_kind[ln] == KIND_APPROACH and (k + 1 >= n or vi[I_LANE, order[k + 1]] != ln):
                 # (held or not: the rear of a vehicle stuck across the line is in the way either way)
                 gs, vs = _sibling_gap(
                     -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
                 )
-                if gs < gap:
-                    gap, v_lead, has_lead = gs, vs, True
             acc = idm(v, v0, gap, v_lead, has_lead, p)
+            if gs < BIG:
+                acc = min(acc, idm(v, v0, gs, vs, True, p))
+                has_lead = True
             if vi[I_COMMIT, s] == COMMIT_YELLOW and g_kind[ln] == KIND_APPROACH and not has_lead and acc < 0.0:
                 acc = 0.0  # committed on yellow: it keeps its speed to the line (it planned to clear in time)
             if cls == CLASS_CAR and g_kind[ln] == KIND_APPROACH and (k + 1 < n and vi[I_LANE, order[k + 1]] == ln):

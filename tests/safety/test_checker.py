@@ -96,6 +96,52 @@ def test_lost_vehicle_and_bad_state_are_found() -> None:
     assert "conservation" in found and "bad_state" in found
 
 
+def _standing_ambulance():
+    # a light-traffic intersection with the ambulance on its approach, stopped where it is
+    env = gym.make("EVCorridor/Intersection-v1", config={"demand_vph": (100.0,) * 4, "ev_entry_time_s": (1.0, 1.0)})
+    env.reset(seed=0)
+    core, g = env.unwrapped.core, env.unwrapped.network.graph
+    while core.si[K.SI_EV_SLOT] < 0 or core.vf[K.F_POS, core.si[K.SI_EV_SLOT]] < 50.0:
+        env.step(0)
+    ev = int(core.si[K.SI_EV_SLOT])
+    assert g.kind[core.vi[K.I_LANE, ev]] == KIND_APPROACH
+    core.vf[K.F_SPEED, ev] = 0.0
+    return core, g
+
+
+def test_an_ambulance_standing_with_a_way_on_is_found_stranded() -> None:
+    core, g = _standing_ambulance()
+    monitor = SafetyMonitor(g)
+    for _ in range(5):
+        monitor.after_second(core)  # five seconds standing with a free lane beside it
+    assert monitor.report.counts["ev_stranded"] == 1, monitor.report.summary()
+    for _ in range(5):
+        monitor.after_second(core)
+    assert monitor.report.counts["ev_stranded"] == 1  # reported once per stop
+
+
+def test_a_way_on_open_for_an_instant_is_not_yet_a_stranding() -> None:
+    core, g = _standing_ambulance()
+    monitor = SafetyMonitor(g)
+    ev = int(core.si[K.SI_EV_SLOT])
+    lane = core.vi[K.I_LANE, ev]
+    # a car standing ahead of it, and one beside it on each side, for five seconds
+    others = [s for s in core.alive() if s != ev][:3]
+    saved = core.vi[K.I_LANE, others].copy(), core.vf[K.F_POS, others].copy(), core.vf[K.F_SPEED, others].copy()
+    for s, ln in zip(others, [lane, g.left[lane], g.right[lane]], strict=True):
+        core.vi[K.I_LANE, s] = ln if ln >= 0 else lane
+        core.vf[K.F_POS, s] = core.vf[K.F_POS, ev] + (10.0 if ln == lane else 0.0)
+        core.vf[K.F_SPEED, s] = 0.0
+    for _ in range(5):
+        monitor.after_second(core)
+    assert monitor.report.counts["ev_stranded"] == 0, monitor.report.summary()
+    core.vi[K.I_LANE, others], core.vf[K.F_POS, others], core.vf[K.F_SPEED, others] = saved
+    monitor.after_second(core)  # the way opens: one second is not yet a missed chance
+    assert monitor.report.counts["ev_stranded"] == 0, monitor.report.summary()
+    monitor.after_second(core)
+    assert monitor.report.counts["ev_stranded"] == 1
+
+
 @pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
 def test_a_watched_env_steps_exactly_as_an_unwatched_one(env_id: str) -> None:
     # The monitor drives the core one substep per kernel call; nothing may differ.
