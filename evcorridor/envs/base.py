@@ -282,6 +282,55 @@ class TrafficEnv(AbstractEnv):
             self.viewer.close()
         self.viewer = None
 
+    # ------------------------------------------------- highway-env's vehicle API
+    # highway-env's AbstractEnv offers these on its Road of Vehicle objects; here vehicles live
+    # in the core's arrays, so each says so (and what to use) instead of failing deep inside
+    def _no_road(self, name: str, instead: str) -> NotImplementedError:
+        return NotImplementedError(
+            f"{type(self).__name__}.{name}() is highway-env's vehicle-object API; evcorridor simulates "
+            f"vehicles in its own kernel (no highway-env Road). {instead}"
+        )
+
+    def _simulate(self, action: Any = None) -> None:
+        raise self._no_road("_simulate", "Use step(action): it advances the kernel one simulated second.")
+
+    def simplify(self) -> AbstractEnv:
+        raise self._no_road("simplify", "Observations already cover the whole network.")
+
+    def change_vehicles(self, vehicle_class_path: str) -> AbstractEnv:
+        raise self._no_road("change_vehicles", "Choose the car-following model with config['idm_preset'].")
+
+    def set_preferred_lane(self, preferred_lane: int | None = None) -> AbstractEnv:
+        raise self._no_road("set_preferred_lane", "Lane choice belongs to the kernel's lane-change model.")
+
+    def set_route_at_intersection(self, _to: str) -> AbstractEnv:
+        raise self._no_road(
+            "set_route_at_intersection",
+            "Turns come from the scenario's demand (the turn_ratios field where the env has one).",
+        )
+
+    def set_vehicle_field(self, args: tuple[str, object]) -> AbstractEnv:
+        raise self._no_road("set_vehicle_field", "Vehicle state is the core's arrays, read through env.unwrapped.core.")
+
+    def call_vehicle_method(self, args: tuple[str, tuple[object]]) -> AbstractEnv:
+        raise self._no_road(
+            "call_vehicle_method", "Vehicle state is the core's arrays, read through env.unwrapped.core."
+        )
+
+    def randomize_behavior(self) -> AbstractEnv:
+        raise self._no_road("randomize_behavior", "Driver variation comes from the seed passed to reset().")
+
+    def to_finite_mdp(self) -> Any:
+        raise self._no_road("to_finite_mdp", "There is no finite-MDP view of a traffic network.")
+
+    def get_available_actions(self) -> list[int]:
+        """Return every action of a Discrete action space (all are valid; the env masks none)."""
+        if not isinstance(self.action_space, gym.spaces.Discrete):
+            raise NotImplementedError(
+                f"get_available_actions() lists Discrete actions; this action space is {self.action_space}"
+            )
+        return list(range(int(self.action_space.start), int(self.action_space.start + self.action_space.n)))
+
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["viewer"] = None  # pygame surfaces do not pickle; a new one is made on render

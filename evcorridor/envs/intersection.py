@@ -163,7 +163,7 @@ class IntersectionEnv(TrafficEnv):
         a = check_discrete_action(action, self.action_space.n)
         core = self.core
         phase, em = a % self.n_phases, a // self.n_phases
-        core.sig_i[0, K.G_REQ] = phase
+        core.request_phase(0, phase)
         if em != self._em:
             core.set_emergency_lane(em - 1)
             self._em = em

@@ -123,13 +123,13 @@ class SignalsParallelEnv(ParallelEnv):
         self.possible_agents = [f"junction_{j}" for j in range(nj)]
         self._agent_index = {agent: j for j, agent in enumerate(self.possible_agents)}
         # raw action layout: J phases, one flag per em site, then (grid) turn and reroute
-        self._raw_nvec = base._raw_nvec.copy()
-        sites = np.asarray(base._em_site_ids, dtype=np.int64)
+        self._raw_nvec = base.raw_action_nvec
+        sites = base.emergency_lane_sites
         self._em_slots = [nj + np.flatnonzero(sites // 4 == j) for j in range(nj)]
         self._routable = base.routable
         # global observation block offsets
         offset, off = 0, {}
-        for name, size in base._obs_sizes.items():
+        for name, size in base.layout.sizes.items():
             off[name] = offset
             offset += size
         if offset != base.observation_space.shape[0]:
@@ -210,14 +210,14 @@ class SignalsParallelEnv(ParallelEnv):
             raise RuntimeError("step() called after the episode ended; call reset()")
         raw = self._raw_action(actions)
         base = self.network_env
-        state_before = base.core.sig_i[:, K.G_STATE].copy()
+        state_before = base.core.signal_states()
         obs, _reward, terminated, truncated, info = self.env.step(raw)
-        state_after = base.core.sig_i[:, K.G_STATE]
+        state_after = base.core.signal_states()
         # yellow lasts >= 2 s, so a junction starts at most one change per second
         switched = (state_before == K.GS_GREEN) & (state_after != K.GS_GREEN)
         self._global_obs = obs
         comps = info["rewards"]
-        w = base._weights
+        w = base.scenario.reward_weights
         nj = self.n_junctions
         queues = base.approach_queues()
         rewards, infos = {}, {}

@@ -181,6 +181,17 @@ class NetworkEnv(TrafficEnv):
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
 
     @property
+    def raw_action_nvec(self) -> np.ndarray:
+        """Return the raw action layout (a copy): J phases, one flag per emergency-lane site, then
+        (grid) the ambulance's next turn and a reroute flag; the action space itself when ``action_mode="raw"``."""
+        return self._raw_nvec.copy()
+
+    @property
+    def emergency_lane_sites(self) -> np.ndarray:
+        """Return the approaches (``4 * junction + arm``) with an emergency lane to open, in raw-action order."""
+        return self._em_site_ids.copy()
+
+    @property
     def routable(self) -> bool:
         """Whether the ambulance's path can be chosen (the raw action ends with its next turn and a reroute flag)."""
         return self._routable
@@ -308,11 +319,8 @@ class NetworkEnv(TrafficEnv):
             for approach, turn in targets:
                 j, arm = divmod(approach, 4)
                 self._commanded[j] = True
-                if name == "hold":
-                    core.sig_i[j, K.G_REQ] = core.sig_i[j, K.G_PHASE]
-                else:
-                    p = self._serving_phase[arm * 3 + turn]
-                    core.sig_i[j, K.G_REQ] = p if p >= 0 else core.sig_i[j, K.G_PHASE]
+                p = self._serving_phase[arm * 3 + turn] if name != "hold" else -1
+                core.request_phase(j, p if p >= 0 else core.current_phase(j))
         elif name == "open_lane":
             sites = [ap for ap, _ in hops if ap in self._em_site_ids]
             self._set_em(self._em_open | np.isin(np.arange(self._em_open.size), sites))
@@ -326,7 +334,7 @@ class NetworkEnv(TrafficEnv):
     def _apply_raw(self, action: np.ndarray) -> None:
         core = self.core
         nj = self.n_junctions
-        core.sig_i[:, K.G_REQ] = action[:nj]
+        core.request_phases(action[:nj])
         self._commanded[:] = True
         em = np.zeros_like(self._em_open)
         em[self._em_site_ids] = action[nj : nj + len(self._em_site_ids)] == 1

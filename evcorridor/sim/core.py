@@ -245,6 +245,18 @@ class TrafficCore:
         """Ask junction ``junction`` to show ``phase`` next (clearance is inserted)."""
         self.sig_i[junction, K.G_REQ] = phase
 
+    def request_phases(self, phases: np.ndarray) -> None:
+        """Ask every junction ``j`` to show ``phases[j]`` next."""
+        self.sig_i[:, K.G_REQ] = phases
+
+    def current_phase(self, junction: int) -> int:
+        """Return the phase junction ``junction`` shows (or clears towards the next, during yellow and all-red)."""
+        return int(self.sig_i[junction, K.G_PHASE])
+
+    def signal_states(self) -> np.ndarray:
+        """Return each junction's signal state (a copy): ``K.GS_GREEN``, ``K.GS_YELLOW`` or ``K.GS_ALL_RED``."""
+        return self.sig_i[:, K.G_STATE].copy()
+
     def set_emergency_lane(self, approach: int) -> None:
         """Open the emergency lane of ``approach`` only (-1: close all)."""
         mask = np.zeros(self.em_approach_open.shape[0], dtype=bool)

@@ -125,3 +125,26 @@ def test_the_v0_ids_point_to_v1(env_id: str) -> None:
     old = env_id.replace("-v1", "-v0")
     with pytest.warns(DeprecationWarning), pytest.raises(gym.error.DeprecatedEnv, match=env_id):
         gym.make(old)
+
+
+HIGHWAY_VEHICLE_API = {
+    "_simulate": (),
+    "simplify": (),
+    "change_vehicles": ("highway_env.vehicle.behavior.IDMVehicle",),
+    "set_preferred_lane": (0,),
+    "set_route_at_intersection": ("o1",),
+    "set_vehicle_field": (("speed", 1.0),),
+    "call_vehicle_method": (("act", ()),),
+    "randomize_behavior": (),
+    "to_finite_mdp": (),
+}
+
+
+@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+def test_highway_env_vehicle_api_says_what_to_use_instead(env_id: str) -> None:
+    env = _make(env_id).unwrapped
+    env.reset(seed=0)
+    for name, args in HIGHWAY_VEHICLE_API.items():
+        with pytest.raises(NotImplementedError, match=rf"{name}\(\) is highway-env's vehicle-object API"):
+            getattr(env, name)(*args)
+    assert env.get_available_actions() == list(range(env.action_space.n))

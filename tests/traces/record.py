@@ -1,0 +1,17 @@
+"""Re-record every trace in ``data/`` (only with an env version bump; see ``tracing.py``)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).parent))
+
+from tracing import CASES, dump, path, record  # noqa: E402
+
+if __name__ == "__main__":
+    for name, env_id, config, seeds in CASES:
+        for seed in seeds:
+            t = record(env_id, config, seed)
+            dump(t, path(name, seed))
+            print(f"{path(name, seed).name}: {t['steps']} steps")
