@@ -34,9 +34,9 @@ class OperatorRuleController:
     def predict(
         self,
         observation: np.ndarray,
-        state: tuple[np.ndarray, ...] | None = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
+        state: tuple[np.ndarray, ...] | None = None,  # noqa: ARG002
+        episode_start: np.ndarray | None = None,  # noqa: ARG002
+        deterministic: bool = True,  # noqa: ARG002
     ) -> tuple[np.ndarray, None]:
         """Return the fixed intervention for every observation."""
         obs, single = as_batch(observation, self.obs_size)

@@ -40,7 +40,7 @@ class FixedTimeController:
         observation: np.ndarray,
         state: tuple[np.ndarray, ...] | None = None,
         episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
+        deterministic: bool = True,  # noqa: ARG002
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
         """Return (actions, (clock,)): the phase of the plan at each env's clock."""
         obs, single = as_batch(observation, self.obs_size)

@@ -291,16 +291,16 @@ class TrafficEnv(AbstractEnv):
             f"vehicles in its own kernel (no highway-env Road). {instead}"
         )
 
-    def _simulate(self, action: Any = None) -> None:
+    def _simulate(self, action: Any = None) -> None:  # noqa: ARG002
         raise self._no_road("_simulate", "Use step(action): it advances the kernel one simulated second.")
 
     def simplify(self) -> AbstractEnv:
         raise self._no_road("simplify", "Observations already cover the whole network.")
 
-    def change_vehicles(self, vehicle_class_path: str) -> AbstractEnv:
+    def change_vehicles(self, vehicle_class_path: str) -> AbstractEnv:  # noqa: ARG002
         raise self._no_road("change_vehicles", "Choose the car-following model with config['idm_preset'].")
 
-    def set_preferred_lane(self, preferred_lane: int | None = None) -> AbstractEnv:
+    def set_preferred_lane(self, preferred_lane: int | None = None) -> AbstractEnv:  # noqa: ARG002
         raise self._no_road("set_preferred_lane", "Lane choice belongs to the kernel's lane-change model.")
 
     def set_route_at_intersection(self, _to: str) -> AbstractEnv:
@@ -309,10 +309,10 @@ class TrafficEnv(AbstractEnv):
             "Turns come from the scenario's demand (the turn_ratios field where the env has one).",
         )
 
-    def set_vehicle_field(self, args: tuple[str, object]) -> AbstractEnv:
+    def set_vehicle_field(self, args: tuple[str, object]) -> AbstractEnv:  # noqa: ARG002
         raise self._no_road("set_vehicle_field", "Vehicle state is the core's arrays, read through env.unwrapped.core.")
 
-    def call_vehicle_method(self, args: tuple[str, tuple[object]]) -> AbstractEnv:
+    def call_vehicle_method(self, args: tuple[str, tuple[object]]) -> AbstractEnv:  # noqa: ARG002
         raise self._no_road(
             "call_vehicle_method", "Vehicle state is the core's arrays, read through env.unwrapped.core."
         )

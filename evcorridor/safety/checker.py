@@ -193,7 +193,7 @@ class SafetyMonitor:
             rep.crossings += 1
             m = g.movement[c]
             if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
-                if self._making_way(core, s):
+                if self._making_way(s):
                     rep.make_way += 1
                     continue
                 rep.add(
@@ -315,7 +315,7 @@ class SafetyMonitor:
         for s in on[(behind > 0.0) & (behind < core.settings.ev_yield_distance_m)]:
             self._made_way[int(s)] = int(a)
 
-    def _making_way(self, core, s: int) -> bool:
+    def _making_way(self, s: int) -> bool:
         # the ambulance came within yield distance behind slot s on the approach it is leaving
         return self._made_way.get(int(s)) == int(self.graph.approach[self._lane0[s]])
 

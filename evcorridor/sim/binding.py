@@ -109,7 +109,7 @@ def _native_address(function: Dispatcher, argtypes: tuple[types.Type, ...]) -> i
 
 
 @intrinsic(prefer_literal=True)
-def _call_bound(typingctx, address, leading, table, spec):
+def _call_bound(typingctx, address, leading, table, spec):  # noqa: ARG001
     """Call the compiled function at ``address`` with the values of the tuple ``leading``, then the arrays
     bound in ``table`` as the literal ``spec`` describes them (compiled code only). Returns None."""
     if not isinstance(spec, types.StringLiteral):

@@ -114,6 +114,16 @@ EV_BLOCKED_PATH_M = 100.0  # ... a lane whose path is blocked counts this much l
 EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
 SIGNAL_LOOK_M = 10.0  # a follower heeds its signal within its braking reach plus this much [m]
 COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
+SHARED_PROMISE_M = 30.0  # a car this close to the line keeps a shared turn even as its lane stops sharing [m]
+STUCK_SPEED = 1.0  # a car slower than this is stuck (gives up its turn, skips discretionary changes) [m/s]
+ANTICIPATE_MARGIN_M = 1.0  # a slower turn ahead is anticipated within braking reach v^2/b plus this [m]
+BRAKE_CURVE_SHARE = 0.5  # braking to a slower turn starts once it needs this share of b [-]
+BRAKE_CURVE_MIN_M = 0.5  # ... its distance to the line counted as at least this [m]
+YIELD_MOVING_SPEED = 0.5  # a yielding vehicle gives way to a crossing one faster than this ... [m/s]
+YIELD_MARGIN_M = 1.0  # ... that could not stop (v^2/2b plus this) before its line [m]
+INSERT_ROOM_M = 0.5  # an entrant needs s0 plus this behind the lane's last vehicle [m]
+TIME_EPS = 1e-9  # clock comparisons tolerate this rounding [s]
+LINE_EPS_M = 1e-3  # a vehicle held at its line stands this far before it [m]
 
 
 @njit(cache=True, error_model="numpy")
@@ -251,7 +261,7 @@ def _may_proceed(c, vclass, dist, perm, approach, em_approach_open):
         return True
     if pm == PERM_SHARED:
         # within the last metres a car keeps a shared turn it was promised
-        return em_approach_open[approach[c]] or dist < 30.0
+        return em_approach_open[approach[c]] or dist < SHARED_PROMISE_M
     return False
 
 
@@ -461,16 +471,16 @@ def advance(
             sig_f[j, 0] += dt
             st = sig_i[j, G_STATE]
             if st == GS_GREEN:
-                if sig_i[j, G_REQ] != sig_i[j, G_PHASE] and sig_f[j, 0] >= sf[SF_MIN_GREEN] - 1e-9:
+                if sig_i[j, G_REQ] != sig_i[j, G_PHASE] and sig_f[j, 0] >= sf[SF_MIN_GREEN] - TIME_EPS:
                     sig_i[j, G_NEXT] = sig_i[j, G_REQ]
                     sig_i[j, G_STATE] = GS_YELLOW
                     sig_f[j, 0] = 0.0
                     si[SI_SWITCHES] += 1
             elif st == GS_YELLOW:
-                if sig_f[j, 0] >= sf[SF_YELLOW] - 1e-9:
+                if sig_f[j, 0] >= sf[SF_YELLOW] - TIME_EPS:
                     sig_i[j, G_STATE] = GS_ALL_RED
                     sig_f[j, 0] = 0.0
-            if sig_i[j, G_STATE] == GS_ALL_RED and sig_f[j, 0] >= sf[SF_ALL_RED] - 1e-9:
+            if sig_i[j, G_STATE] == GS_ALL_RED and sig_f[j, 0] >= sf[SF_ALL_RED] - TIME_EPS:
                 sig_i[j, G_STATE] = GS_GREEN
                 sig_i[j, G_PHASE] = sig_i[j, G_NEXT]
                 sig_f[j, 0] = 0.0
@@ -576,7 +586,7 @@ def advance(
             elif cls == CLASS_CAR and em_lane[ln]:
                 target_dir, mandatory = 1, True
             elif not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                if cls == CLASS_CAR and v < 1.0 and g_length[ln] - x < MISSED_TURN_M:
+                if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
                     # stuck at the line in a lane that does not serve its turn (no gap
                     # came): the driver takes a turn this lane serves and drives on
                     for alt in (1, 0, 2):
@@ -619,7 +629,7 @@ def advance(
                 continue  # too late to stop in another lane should its path be held: keep the lane
             n_cand = 1 if mandatory else 2
             if not mandatory:
-                if vf[F_LC_TIMER, s] < p[P_LC_DELAY] or (v < 1.0 and cls != CLASS_EV):
+                if vf[F_LC_TIMER, s] < p[P_LC_DELAY] or (v < STUCK_SPEED and cls != CLASS_EV):
                     continue
                 vf[F_LC_TIMER, s] = 0.0
                 # MOBIL cannot pay off for a driver already accelerating almost as on a
@@ -740,7 +750,11 @@ def advance(
             # urban preset), or the crawl speed of a yielding vehicle (set below)
             v_line = BIG
             # (far from the line no braking curve can bind yet: v^2 / b bounds its reach)
-            if g_kind[ln] == KIND_APPROACH and p[P_ANTICIPATE] > 0.5 and g_length[ln] - x < v * v / p[P_B] + 1.0:
+            if (
+                g_kind[ln] == KIND_APPROACH
+                and p[P_ANTICIPATE] > 0.5
+                and g_length[ln] - x < v * v / p[P_B] + ANTICIPATE_MARGIN_M
+            ):
                 v_line = _v0(
                     s,
                     _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s]),
@@ -833,7 +847,6 @@ def advance(
                             c,
                             j,
                             order,
-                            n,
                             vi,
                             vf,
                             lane_start,
@@ -884,7 +897,7 @@ def advance(
                         # only ever taken by a vehicle that can still stop for it
                         vi[I_RESERVED, s] = c
                         occ[c] += 1
-                    if not stop and dist < v * dt + 1e-3:
+                    if not stop and dist < v * dt + LINE_EPS_M:
                         pend[g_next[c]] += 1
                     if stop:
                         gap = _line_gap(dist, p)
@@ -944,9 +957,9 @@ def advance(
             if v > v_line:
                 # brake along the constant deceleration that reaches v_line at the line,
                 # once that needs more than half the comfortable deceleration
-                d = max(g_length[ln] - x, 0.5)
+                d = max(g_length[ln] - x, BRAKE_CURVE_MIN_M)
                 a_need = (v_line * v_line - v * v) / (2.0 * d)
-                if a_need < -0.5 * p[P_B]:
+                if a_need < -BRAKE_CURVE_SHARE * p[P_B]:
                     acc = min(acc, a_need)
             if acc > p[P_ACC_MAX]:
                 acc = p[P_ACC_MAX]
@@ -989,7 +1002,7 @@ def advance(
                     d = max(g_length[ln] - vf[F_POS, s], 1e-6)
                     if v * v > 2.0 * p[P_ACC_MAX] * d:
                         si[SI_HARD_STOPS] += 1
-                    x_new = g_length[ln] - 1e-3
+                    x_new = g_length[ln] - LINE_EPS_M
                     v_new = 0.0
             if cls == CLASS_EV:
                 if v >= sf[SF_HALT] and v_new < sf[SF_HALT]:
@@ -1105,14 +1118,14 @@ def advance(
         # the substep (t + dt); whoever waited since its start lost all of it, getting in now or not
         for a in range(n_app):
             q = arr_ptr[a]
-            while q < arr_n[a] and arr_t[a, q] <= t + 1e-9:
+            while q < arr_n[a] and arr_t[a, q] <= t + TIME_EPS:
                 loss += dt
                 q += 1
         if si[SI_EV_STATE] == EV_WAITING:
             sf[SF_EV_LOSS] += dt
             sf[SF_EV_LOSS_STEP] += dt
         t_in = t + dt
-        if si[SI_EV_STATE] == EV_PENDING and t_in + 1e-9 >= sf[SF_EV_SPAWN]:
+        if si[SI_EV_STATE] == EV_PENDING and t_in + TIME_EPS >= sf[SF_EV_SPAWN]:
             si[SI_EV_STATE] = EV_WAITING
         for a in range(n_app):
             ev_tried = False
@@ -1123,7 +1136,7 @@ def advance(
                 if ev_here:
                     ev_tried = True
                     cls, route, v0f, t_arr = CLASS_EV, ev_route, 1.0, sf[SF_EV_SPAWN]
-                elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t_in + 1e-9:
+                elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t_in + TIME_EPS:
                     q = arr_ptr[a]
                     cls, route, v0f, t_arr = CLASS_CAR, arr_route[a, q], arr_v0f[a, q], arr_t[a, q]
                 else:
@@ -1142,7 +1155,6 @@ def advance(
                     si,
                     p,
                     g_entry,
-                    g_length,
                     g_speed,
                     g_speed_ev,
                     g_conn,
@@ -1208,7 +1220,6 @@ def _yield_clear(
     c,
     j,
     order,
-    n,
     vi,
     vf,
     lane_start,
@@ -1246,7 +1257,7 @@ def _yield_clear(
         v = vf[F_SPEED, f]
         dist = g_length[ln] - vf[F_POS, f]
         # a standing vehicle can always stay put; a moving one may be past stopping
-        if v > 0.5 and v * v / (2.0 * p[P_B]) + 1.0 > dist:
+        if v > YIELD_MOVING_SPEED and v * v / (2.0 * p[P_B]) + YIELD_MARGIN_M > dist:
             return False
     return True
 
@@ -1266,7 +1277,6 @@ def _insert(
     si,
     p,
     g_entry,
-    g_length,
     g_speed,
     g_speed_ev,
     g_conn,
@@ -1301,7 +1311,7 @@ def _insert(
         if room > best_room:
             best_room, best_lane = room, ln
             best_vlead = v_lead
-    if best_lane < 0 or best_room < p[P_S0] + 0.5 or free_slots[0] == 0:
+    if best_lane < 0 or best_room < p[P_S0] + INSERT_ROOM_M or free_slots[0] == 0:
         return -1
     s = free_slots[free_slots[0]]
     free_slots[0] -= 1

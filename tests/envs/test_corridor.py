@@ -41,7 +41,7 @@ def run_episode(env, seed: int, policy) -> dict:
 
 
 def constant(action: int):
-    return lambda u, obs, k: action
+    return lambda u, obs, k: action  # noqa: ARG005
 
 
 def response_times(config: dict, policy, seeds) -> list[float]:
@@ -169,7 +169,7 @@ def test_spillback_blocks_the_upstream_junction_and_clears():
 FIXED_SLOTS_S = (20.0, 11.0, 40.0, 13.0)  # green + 5 s clearance per phase: NS T+R, NS L, EW T+R, EW L
 
 
-def fixed_time(u, obs, k) -> np.ndarray:
+def fixed_time(u, obs, k) -> np.ndarray:  # noqa: ARG001
     """Raw-mode fixed-time plan, same cycle and zero offset everywhere, lanes closed."""
     t = (k + u.scenario.warmup_s) % sum(FIXED_SLOTS_S)
     phase = int(np.searchsorted(np.cumsum(FIXED_SLOTS_S), t, side="right"))
@@ -211,7 +211,7 @@ HIGH_DEMAND = {"arterial_demand_vph": (1600.0, 1600.0), "side_demand_vph": (400.
 LANE_SEEDS = range(8)
 
 
-def lane_then_green_wave(u, obs, k) -> int:
+def lane_then_green_wave(u, obs, k) -> int:  # noqa: ARG001
     """Open the emergency lane where the planned path still has it closed, else green wave."""
     d = u.decode(obs)
     closed_on_route = (d["ev_route"] > 0.5) & (d["emergency_lane"] < 0.5)

@@ -43,4 +43,4 @@ def test_malformed_suites_are_refused(tmp_path, seeds: str, scenario: str, match
 
 def test_runner_refuses_repeated_seeds() -> None:
     with pytest.raises(ValueError, match=r"seeds repeat \[1\]"):
-        evaluate("EVCorridor/Intersection-v1", lambda env: None, [1, 2, 1])
+        evaluate("EVCorridor/Intersection-v1", lambda env: None, [1, 2, 1])  # noqa: ARG005

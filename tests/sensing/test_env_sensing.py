@@ -53,7 +53,7 @@ SETUPS = {
         2,
         {"arterial_entry_length_m": 800.0},
         3,
-        lambda u, obs: GREEN_WAVE,
+        lambda u, obs: GREEN_WAVE,  # noqa: ARG005
     ),
     "intersection": Setup(
         "EVCorridor/Intersection-v1",
