@@ -10,7 +10,7 @@ import numpy as np
 from evcorridor.envs import observation as O
 from evcorridor.envs.actions import check_discrete_action
 from evcorridor.envs.base import TrafficEnv
-from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward
+from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward, zero_rewards
 from evcorridor.network.grid import ev_free_flow_time
 from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import APPROACHES, TURNS, IntersectionConfig
@@ -144,7 +144,7 @@ class IntersectionEnv(TrafficEnv):
         obs = self._observe()
         if self.render_mode == "human":
             self.render()
-        return obs, {"rewards": self._zero_rewards(), "truth": self._truth_info()}
+        return obs, {"rewards": zero_rewards(), "truth": self._truth_info()}
 
     def _bind_observation(self) -> Bound:
         """Return ``observation.assemble`` bound to this episode's buffers (scalars: phases, emergency lane, scale)."""
@@ -186,9 +186,6 @@ class IntersectionEnv(TrafficEnv):
         if self.render_mode == "human":
             self.render()
         return obs, reward, False, truncated, info
-
-    def _zero_rewards(self) -> dict[str, float]:
-        return {"ev_delay": 0.0, "others_delay": 0.0, "queue": 0.0, "switch": 0.0}
 
     # ----------------------------------------------------------------- results
     def metrics(self) -> dict[str, Any]:

@@ -154,6 +154,14 @@ class EpisodeAccumulator:
         return core.jf - self.jf0
 
 
+REWARD_COMPONENTS = ("ev_delay", "others_delay", "queue", "switch")  # the keys of info["rewards"]
+
+
+def zero_rewards() -> dict[str, float]:
+    """Return the reward components of a step in which nothing happened (a fresh dict; reset's info)."""
+    return dict.fromkeys(REWARD_COMPONENTS, 0.0)
+
+
 def step_rewards(core: TrafficCore, switches_before: int, total_queue: float) -> dict[str, float]:
     """Return this step's reward components (documented in the env docstrings)."""
     return {

@@ -20,7 +20,7 @@ from pettingzoo import ParallelEnv
 
 import evcorridor  # noqa: F401  (registers the gymnasium ids)
 from evcorridor.envs.actions import check_discrete_action
-from evcorridor.envs.metrics import weighted_reward
+from evcorridor.envs.metrics import weighted_reward, zero_rewards
 from evcorridor.envs.network_env import NetworkEnv
 from evcorridor.sim import kernel as K
 
@@ -127,45 +127,16 @@ class SignalsParallelEnv(ParallelEnv):
         sites = base.emergency_lane_sites
         self._em_slots = [nj + np.flatnonzero(sites // 4 == j) for j in range(nj)]
         self._routable = base.routable
-        # global observation block offsets
-        offset, off = 0, {}
-        for name, size in base.layout.sizes.items():
-            off[name] = offset
-            offset += size
-        if offset != base.observation_space.shape[0]:
+        # each agent sees its junction's entries of the global observation
+        layout = base.layout
+        if layout.size != base.observation_space.shape[0]:
             raise RuntimeError("observation layout of the wrapped env does not match its observation space")
         self.agent_obs_index: dict[str, np.ndarray] = {}
         for j, agent in enumerate(self.possible_agents):
-            rows = np.arange(4 * j * n, 4 * (j + 1) * n)
-            apps = np.arange(4 * j, 4 * j + 4)
-            parts = {
-                "lane_count": off["lane_count"] + rows,
-                "lane_queue": off["lane_queue"] + rows,
-                "lane_occupancy": off["lane_occupancy"] + rows,
-                "phase": off["phase"] + j * n_phases + np.arange(n_phases),
-                "signal_state": off["signal_state"] + j * 3 + np.arange(3),
-                "time_in_state": off["time_in_state"] + np.array([j]),
-                "emergency_lane": off["emergency_lane"] + apps,
-                "ev_detected": off["ev_detected"] + apps,
-                "ev_distance": off["ev_distance"] + apps,
-                "ev_dispatched": off["ev_dispatched"] + np.array([0]),
-                "ev_route": off["ev_route"] + apps,
-            }
-            self.agent_obs_index[agent] = np.concatenate([parts[b] for b in _AGENT_BLOCKS]).astype(np.intp)
-        sizes = {
-            "lane_count": 4 * n,
-            "lane_queue": 4 * n,
-            "lane_occupancy": 4 * n,
-            "phase": n_phases,
-            "signal_state": 3,
-            "time_in_state": 1,
-            "emergency_lane": 4,
-            "ev_detected": 4,
-            "ev_distance": 4,
-            "ev_dispatched": 1,
-            "ev_route": 4,
-        }
-        self.agent_obs_sizes: dict[str, int] = {b: sizes[b] for b in _AGENT_BLOCKS}
+            parts = layout.junction_index(j)
+            self.agent_obs_index[agent] = np.concatenate([parts[b] for b in _AGENT_BLOCKS])
+        parts = layout.junction_index(0)
+        self.agent_obs_sizes: dict[str, int] = {b: len(parts[b]) for b in _AGENT_BLOCKS}
         obs_dim = sum(self.agent_obs_sizes.values())
         self.observation_spaces = {
             agent: gym.spaces.Box(0.0, 1.0, shape=(obs_dim,), dtype=np.float32) for agent in self.possible_agents
@@ -200,8 +171,7 @@ class SignalsParallelEnv(ParallelEnv):
         obs, _info = self.env.reset(seed=seed, options=env_options)
         self.agents = list(self.possible_agents)
         self._global_obs = obs
-        zero = {"ev_delay": 0.0, "others_delay": 0.0, "queue": 0.0, "switch": 0.0}
-        infos = {agent: {"rewards": dict(zero)} for agent in self.agents}
+        infos = {agent: {"rewards": zero_rewards()} for agent in self.agents}
         return self._split(obs), infos
 
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:

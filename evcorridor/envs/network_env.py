@@ -14,7 +14,7 @@ import numpy as np
 
 from evcorridor.envs.actions import check_discrete_action, check_multidiscrete_action
 from evcorridor.envs.base import TrafficEnv
-from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward
+from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward, zero_rewards
 from evcorridor.envs.network_observation import (
     ASSEMBLE_SCALARS,
     NetworkObservation,
@@ -175,7 +175,6 @@ class NetworkEnv(TrafficEnv):
             lane_capacity=self._row_cap.reshape(-1, self.network.n),
             ev_distance_scale_m=self._ev_scale_m,
         )
-        self._obs_sizes = self.layout.sizes
         self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
 
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
@@ -259,7 +258,7 @@ class NetworkEnv(TrafficEnv):
         if self.render_mode == "human":
             self.render()
         info = {
-            "rewards": {"ev_delay": 0.0, "others_delay": 0.0, "queue": 0.0, "switch": 0.0},
+            "rewards": zero_rewards(),
             "truth": self._truth_info(),
         }
         return obs, info

@@ -111,6 +111,28 @@ class NetworkObservationLayout(BlockLayout):
             "ev_route": n_app,
         }
 
+    def junction_index(self, j: int) -> dict[str, np.ndarray]:
+        """Return block name -> the flat-vector indices of junction ``j``'s entries (its approach lanes,
+        phase, signal, its approaches; ``ev_dispatched`` is network-wide and belongs to every junction)."""
+        off = {name: sl.start for name, sl in self.slices.items()}
+        n, p = self.n, self.n_phases
+        rows = np.arange(4 * j * n, 4 * (j + 1) * n)
+        apps = np.arange(4 * j, 4 * j + 4)
+        own = {
+            "lane_count": rows,
+            "lane_queue": rows,
+            "lane_occupancy": rows,
+            "phase": j * p + np.arange(p),
+            "signal_state": j * 3 + np.arange(3),
+            "time_in_state": np.array([j]),
+            "emergency_lane": apps,
+            "ev_detected": apps,
+            "ev_distance": apps,
+            "ev_dispatched": np.array([0]),
+            "ev_route": apps,
+        }
+        return {name: (off[name] + own[name]).astype(np.intp) for name in self.sizes}
+
 
 @dataclass(frozen=True)
 class NetworkObservation:

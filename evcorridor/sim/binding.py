@@ -24,7 +24,7 @@ from __future__ import annotations
 import hashlib
 import inspect
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import partial
 from types import ModuleType
@@ -63,9 +63,17 @@ class Bound:
     fast: bool  # through the address table (False: a plain call)
 
 
-def bind(function: Dispatcher, leading: tuple[types.Type, ...], arrays: Sequence[np.ndarray]) -> Bound:
+def bind(
+    function: Dispatcher, leading: tuple[types.Type, ...], arrays: Sequence[np.ndarray] | Mapping[str, np.ndarray]
+) -> Bound:
     """Return ``function`` (compiled, returning None) bound to ``arrays``, its last arguments, after
-    scalars of the numba types ``leading``; a plain call when the arrays cannot be bound."""
+    scalars of the numba types ``leading``; a plain call when the arrays cannot be bound.
+
+    Given as a mapping, the arrays are matched to ``function``'s parameters by name (a sequence
+    must already be in parameter order): a missing or unknown name raises ``TypeError``, so two
+    arrays of one type can never be swapped silently."""
+    if isinstance(arrays, Mapping):
+        arrays = by_name(function, len(leading), arrays)
     arrays = tuple(arrays)
     tokens = [_token(a) for a in arrays]
     if config.DISABLE_JIT or None in tokens:
@@ -79,6 +87,20 @@ def bind(function: Dispatcher, leading: tuple[types.Type, ...], arrays: Sequence
     caller = _caller(spec)
     address = _native_address(function, argtypes)
     return Bound(partial(caller, address, table), arrays, True)
+
+
+def by_name(function: Dispatcher, n_leading: int, arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    """Return ``arrays`` in the order of ``function``'s parameters after its first ``n_leading``; raises
+    ``TypeError`` naming every parameter without an array and every array without a parameter."""
+    names = list(inspect.signature(getattr(function, "py_func", function)).parameters)[n_leading:]
+    missing = [n for n in names if n not in arrays]
+    unknown = [n for n in arrays if n not in names]
+    if missing or unknown:
+        raise TypeError(
+            f"{getattr(function, '__name__', function)}: arrays bound by name must match its parameters; "
+            f"missing {missing}, unknown {unknown}"
+        )
+    return tuple(arrays[n] for n in names)
 
 
 def _token(a: np.ndarray) -> str | None:

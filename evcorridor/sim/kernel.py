@@ -60,11 +60,11 @@ from evcorridor.sim.params import (
 # Vehicle float fields vf[F_*, slot]
 F_POS, F_SPEED, F_ACC, F_LEN, F_V0F, F_LOSS, F_ARRIVE, F_LC_TIMER = range(8)
 F_DEPART, F_WAIT = 8, 9  # insertion time [s]; time below the halt speed (trip records) [s]
-NF = 10
+NF = F_WAIT + 1  # (tests/sim/test_kernel_layout.py checks every record is 0..N-1, no gap)
 # Vehicle int fields vi[I_*, slot]
 I_ALIVE, I_LANE, I_CLASS, I_TURN, I_COMMIT, I_ORIGIN, I_LASTCONN, I_RIDX, I_WIDE, I_HOLD, I_RESERVED = range(11)
 I_TRIP, I_STOPS, I_NJ = 11, 12, 13  # index in its entry's schedule (-1 ambulance); stops; stop lines crossed
-NI = 14
+NI = I_NJ + 1
 CLASS_CAR, CLASS_EV, CLASS_PARKED = 0, 1, 2
 COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 
@@ -72,24 +72,24 @@ COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 SF_TIME, SF_EV_SPAWN, SF_EV_EXIT, SF_EV_LOSS, SF_DT, SF_MIN_GREEN, SF_YELLOW, SF_ALL_RED = range(8)
 SF_CRAWL, SF_YIELD_DIST, SF_HALT, SF_LOSS_STEP, SF_EV_LOSS_STEP, SF_VLEN = range(8, 14)
 SF_EV_DEST_POS, SF_PED_BLOCK, SF_FUEL, SF_CO2 = range(14, 18)
-NSF = 18
+NSF = SF_CO2 + 1
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
 SI_EV_DEST_APPROACH, SI_EV_PATH_N, SI_MAKE_WAY = range(13, 16)
 SI_TRIPS_N = 16  # trip records written since the core last drained the buffer
-NSI = 17
+NSI = SI_TRIPS_N + 1
 EV_PENDING, EV_WAITING, EV_IN_NETWORK, EV_DONE = 0, 1, 2, 3
 # Signal int state sig_i[j, G_*] and float state sig_f[j, G_T]
 G_STATE, G_PHASE, G_NEXT, G_REQ = range(4)
 # Per-junction statistics jf[j, JF_*]
 JF_LOSS, JF_EV_LOSS, JF_EV_STOPS, JF_SPILL_S, JF_SPILL_EVENTS, JF_SPILL_NOW, JF_SPILL_PREV, JF_CROSS = range(8)
-NJF = 8
+NJF = JF_CROSS + 1
 # Completed trips of ordinary vehicles per entry, cumulative: trip_sum[entry, TS_*]
 TS_N, TS_DELAY = 0, 1
 # Trip record rows trip_f[TR_*, k]; trip_r[:, k]: the approaches whose stop lines it crossed, -1 padded
 TR_ORIGIN, TR_INDEX, TR_CLASS, TR_ARRIVE, TR_DEPART, TR_EXIT, TR_LOSS, TR_STOPS, TR_WAIT, TR_LANE, TR_NJ = range(11)
-NTR = 11
+NTR = TR_NJ + 1
 # Emission model rows emis[E_*, :]: rate = c0 + c1 v a + c2 v a^2 + c3 v + c4 v^2 + c5 v^3
 E_FUEL, E_CO2 = 0, 1
 GS_GREEN, GS_YELLOW, GS_ALL_RED = 0, 1, 2

@@ -33,12 +33,6 @@ def make(**config):
     return gym.make(ENV_ID, config=config)
 
 
-def planned_turn(u) -> int:
-    """The plan's turn at the junction the ambulance really heads for (what "stay" sends)."""
-    idx = u._ev_route_index()
-    return u._plan[idx][1] if idx < len(u._plan) else 1
-
-
 def actuated_phases(u) -> np.ndarray:
     """What the default actuated timing would request now at every junction."""
     u._actuated(np.ones(u.n_junctions, dtype=bool))
@@ -73,12 +67,12 @@ def run_raw(seed: int, divert: bool) -> dict:
     em = np.zeros(len(u._em_site_ids), dtype=np.int64)
     while True:
         phases = actuated_phases(u)
-        turn = planned_turn(u)
+        turn = u.ev_planned_turn()  # what "stay" sends
         idx = u._ev_route_index()
-        if divert and idx < len(u._plan) and u._plan[idx][0] == ENTRY:
+        if divert and idx < len(u.ev_plan) and u.ev_plan[idx][0] == ENTRY:
             turn = RIGHT  # at junction 0: away from the blocked link
-        if idx < len(u._plan):
-            j, arm = divmod(u._plan[idx][0], 4)
+        if idx < len(u.ev_plan):
+            j, arm = divmod(u.ev_plan[idx][0], 4)
             phases[j] = u._serving_phase[arm * 3 + turn]
         phases[1] = NS_THROUGH
         _, _, _, truncated, info = env.step(np.concatenate([phases, em, [turn, 0]]))
@@ -126,17 +120,17 @@ def test_reroute_ev_replans_the_route_the_core_follows():
     env = make(**BLOCK_CONFIG)
     u = env.unwrapped
     env.reset(seed=0)
-    assert u._plan[0] == (ENTRY, 1)
+    assert u.ev_plan[0] == (ENTRY, 1)
     env.step(REROUTE_EV)  # before dispatch: re-plans from the entry
-    assert u._plan[0] == (ENTRY, RIGHT)
-    turns = [t for _, t in u._plan]
+    assert u.ev_plan[0] == (ENTRY, RIGHT)
+    turns = [t for _, t in u.ev_plan]
     assert u.core.ev_route[: len(turns)].tolist() == turns
     assert u.core.si[K.SI_EV_TURN] == RIGHT
     # the new plan is a path: each hop leads to the next approach, the last to the destination
     g = u.network.graph
-    for (a, t), (b, _) in zip(u._plan[:-1], u._plan[1:], strict=True):
+    for (a, t), (b, _) in zip(u.ev_plan[:-1], u.ev_plan[1:], strict=True):
         assert g.next_approach[a, t] == b
-    a, t = u._plan[-1]
+    a, t = u.ev_plan[-1]
     assert g.exit_index[a, t] == u._dest_exit
 
 

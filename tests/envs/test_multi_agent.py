@@ -68,7 +68,7 @@ def test_spaces_and_layout() -> None:
 
 def _global_blocks(env, obs: np.ndarray) -> dict[str, np.ndarray]:
     out, i = {}, 0
-    for name, size in env.network_env._obs_sizes.items():
+    for name, size in env.network_env.layout.sizes.items():
         out[name] = obs[i : i + size]
         i += size
     return out

@@ -28,7 +28,7 @@ def test_bound_calls_equal_plain_calls(env_id: str) -> None:
     fast = (bound.core._kernel_call, bound._sense_call, bound._observe_call)
     assert all(call.fast for call in fast), "every env binds (the fast calls are used)"
     assemble = observation.assemble if isinstance(plain, IntersectionEnv) else network_observation.assemble
-    plain.core._kernel_call = _plain(K.advance, plain.core._args)
+    plain.core._kernel_call = _plain(K.advance, plain.core._kernel_call.arrays)
     plain._sense_call = _plain(sense_lanes, plain._sense_call.arrays)
     plain._observe_call = _plain(assemble, plain._observe_call.arrays)
     for t in range(120):
@@ -36,7 +36,7 @@ def test_bound_calls_equal_plain_calls(env_id: str) -> None:
         obs_p, r_p, *_ = plain.step(t // 15 % plain.action_space.n)
         np.testing.assert_array_equal(obs_b, obs_p)
         assert r_b == r_p
-    for a, b in zip(bound.core._args, plain.core._args, strict=True):
+    for a, b in zip(bound.core._kernel_call.arrays, plain.core._kernel_call.arrays, strict=True):
         np.testing.assert_array_equal(a, b)
     assert bound.core.si[K.SI_N] > 10, "traffic in the network"
 
@@ -83,3 +83,14 @@ def test_read_only_arrays_are_not_bound() -> None:
     a = np.ones(3)
     a.flags.writeable = False
     assert not B.bind(_scale, LEADING, (a, np.zeros((1, 1), dtype=np.int64), np.zeros(1, dtype=bool))).fast
+
+
+def test_arrays_bound_by_name_follow_the_parameters_and_refuse_a_mismatch() -> None:
+    core = gym.make("EVCorridor/Intersection-v1").unwrapped.core
+    args = dict(core._args)
+    swapped = {**args, "g_left": args["g_right"], "g_right": args["g_left"]}
+    assert B.by_name(K.advance, 1, swapped)[list(args).index("g_left")] is args["g_right"]
+    del args["g_left"]
+    args["g_lefft"] = core.graph.left
+    with pytest.raises(TypeError, match=r"missing \['g_left'\], unknown \['g_lefft'\]"):
+        B.bind(K.advance, (types.int64,), args)
