@@ -441,745 +441,1138 @@ def advance(
     for _sub in range(n_sub):
         t = sf[SF_TIME]
         # ---- 1. sort, segments, occupancy, collisions
-        n = _sort(order, si[SI_N], vi, vf, free_slots)
-        si[SI_N] = n
-        _segments(order, n, vi, lane_start, lane_n, rank)
-        occ[:] = 0
-        pend[:] = 0
-        for k in range(n):
-            s = order[k]
-            ln = vi[I_LANE, s]
-            if g_kind[ln] == KIND_CONNECTOR:
-                occ[ln] += 1
-                pend[g_next[ln]] += 1
-            else:
-                if vi[I_RESERVED, s] >= 0:
-                    # a yielding vehicle past its last point to stop has its path reserved
-                    occ[vi[I_RESERVED, s]] += 1
-                if vi[I_LASTCONN, s] >= 0:
-                    # rear still inside the box
-                    if vf[F_POS, s] < vf[F_LEN, s]:
-                        occ[vi[I_LASTCONN, s]] += 1
-                    else:
-                        vi[I_LASTCONN, s] = -1
-            if k + 1 < n:
-                o = order[k + 1]
-                if vi[I_LANE, o] == ln and vf[F_POS, o] - vf[F_LEN, o] < vf[F_POS, s] - 1e-6:
-                    si[SI_COLLISIONS] += 1
+        n = _occupancy(
+            vf,
+            vi,
+            order,
+            free_slots,
+            si,
+            g_kind,
+            g_next,
+            lane_start,
+            lane_n,
+            rank,
+            occ,
+            pend,
+        )
         # ---- 2. signals
-        for j in range(n_junc):
-            sig_f[j, 0] += dt
-            st = sig_i[j, G_STATE]
-            if st == GS_GREEN:
-                if sig_i[j, G_REQ] != sig_i[j, G_PHASE] and sig_f[j, 0] >= sf[SF_MIN_GREEN] - TIME_EPS:
-                    sig_i[j, G_NEXT] = sig_i[j, G_REQ]
-                    sig_i[j, G_STATE] = GS_YELLOW
-                    sig_f[j, 0] = 0.0
-                    si[SI_SWITCHES] += 1
-            elif st == GS_YELLOW:
-                if sig_f[j, 0] >= sf[SF_YELLOW] - TIME_EPS:
-                    sig_i[j, G_STATE] = GS_ALL_RED
-                    sig_f[j, 0] = 0.0
-            if sig_i[j, G_STATE] == GS_ALL_RED and sig_f[j, 0] >= sf[SF_ALL_RED] - TIME_EPS:
-                sig_i[j, G_STATE] = GS_GREEN
-                sig_i[j, G_PHASE] = sig_i[j, G_NEXT]
-                sig_f[j, 0] = 0.0
-            st = sig_i[j, G_STATE]
-            cur, nxt = sig_i[j, G_PHASE], sig_i[j, G_NEXT]
-            walk = st == GS_GREEN and sig_f[j, 0] < sf[SF_PED_BLOCK]
-            for m in range(12):
-                a_cur = phase_mov[j, cur, m]
-                g = j * 12 + m
-                if st == GS_GREEN:
-                    mov_state[g] = SIG_GREEN if a_cur else SIG_RED
-                    if walk and a_cur and m % 3 != 1:
-                        # pedestrians walk across the arm this turn enters while that
-                        # arm's traffic has red; the turning traffic waits for them
-                        b = (m // 3 + 1 + m % 3) % 4
-                        if not phase_mov[j, cur, b * 3 + 1] and _has_through(phase_mov, j, cur):
-                            mov_state[g] = SIG_RED
-                else:
-                    both = a_cur and phase_mov[j, nxt, m]
-                    if both:
-                        mov_state[g] = SIG_GREEN
-                    elif a_cur and st == GS_YELLOW:
-                        mov_state[g] = SIG_YELLOW
-                    else:
-                        mov_state[g] = SIG_RED
+        _signals(
+            dt,
+            n_junc,
+            sf,
+            si,
+            phase_mov,
+            sig_i,
+            sig_f,
+            mov_state,
+        )
         # ---- ambulance claim on its junction
-        ev = si[SI_EV_SLOT]
-        for j in range(n_junc):
-            claim[j] = -1
-        ev_lane = -1
-        if ev >= 0:
-            ev_lane = vi[I_LANE, ev]
-            if g_kind[ev_lane] == KIND_APPROACH:
-                c = g_conn[ev_lane, vi[I_TURN, ev]]
-                if mov_state[g_movement[c]] != SIG_GREEN and g_length[ev_lane] - vf[F_POS, ev] < CLAIM_DISTANCE:
-                    claim[g_junction[ev_lane]] = c
+        ev, ev_lane = _ev_claim(
+            n_junc,
+            claim,
+            vf,
+            vi,
+            si,
+            g_length,
+            g_kind,
+            g_junction,
+            g_conn,
+            g_movement,
+            mov_state,
+        )
         # ---- 3. lane changes
-        lc_into[:] = False
-        any_change = False
-        tick = int(t / dt + 0.5)
-        for k in range(n):
-            s = order[k]
-            ln = vi[I_LANE, s]
-            if g_kind[ln] != KIND_APPROACH:
-                continue
-            lft, rgt = g_left[ln], g_right[ln]
-            if lft < 0 and rgt < 0:
-                continue
-            cls = vi[I_CLASS, s]
-            if cls == CLASS_PARKED:
-                continue
-            # drivers reconsider their lane every LC_STRIDE substeps (staggered by slot);
-            # the ambulance every substep
-            if cls == CLASS_CAR and (tick + s) % LC_STRIDE != 0:
-                continue
-            vf[F_LC_TIMER, s] += dt * (LC_STRIDE if cls == CLASS_CAR else 1)
-            turn = vi[I_TURN, s]
-            x = vf[F_POS, s]
-            v = vf[F_SPEED, s]
-            if vi[I_LASTCONN, s] >= 0 and x < vf[F_LEN, s]:
-                continue  # its rear is still in the junction box: no lane change before it is out
-            # what this vehicle wants
-            target_dir = 0  # -1 towards median (left), +1 towards curb (right)
-            mandatory = False
-            nxt_k = rank[s] + 1
-            parked_ahead = (
-                nxt_k < n
-                and vi[I_LANE, order[nxt_k]] == ln
-                and vi[I_CLASS, order[nxt_k]] == CLASS_PARKED
-                and vf[F_POS, order[nxt_k]] - x < PARKED_LOOKAHEAD
-            )
-            if cls == CLASS_EV:
-                # the ambulance takes the lane with the longest free run ahead (it may take any path from
-                # any lane, yielding where it is not the usual one), never kept behind a standing vehicle
-                # while another lane is free
-                # near the line, a lane whose path into the box is blocked now counts as blocked
-                near = g_length[ln] - x < EV_PATH_LOOK_M
-                pref = g_perm[g_conn[ln, turn]] == PERM_NORMAL
-                best = EV_LANE_HYST_M + _ev_lane_score(
-                    ln, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
-                )
-                if near and _path_blocked(g_conn[ln, turn], occ, conf_ptr, conf_idx):
-                    best -= EV_BLOCKED_PATH_M
-                for dirn in (-1, 1):
-                    q = lft if dirn < 0 else rgt
-                    steps = 0
-                    while q >= 0:
-                        pref = g_perm[g_conn[q, turn]] == PERM_NORMAL
-                        sc = _ev_lane_score(
-                            q, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
-                        )
-                        sc -= steps * EV_LANE_STEP_M
-                        if near and _path_blocked(g_conn[q, turn], occ, conf_ptr, conf_idx):
-                            sc -= EV_BLOCKED_PATH_M
-                        if sc > best:
-                            best, target_dir, mandatory = sc, dirn, True
-                        q = g_left[q] if dirn < 0 else g_right[q]
-                        steps += 1
-                if not mandatory:
-                    continue
-            elif parked_ahead:
-                target_dir, mandatory = (-1 if lft >= 0 else 1), True
-            elif cls == CLASS_CAR and em_lane[ln]:
-                target_dir, mandatory = 1, True
-            elif not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
-                    # stuck at the line in a lane that does not serve its turn (no gap
-                    # came): the driver takes a turn this lane serves and drives on
-                    for alt in (1, 0, 2):
-                        if _turn_allowed(ln, alt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                            vi[I_TURN, s] = alt
-                            vr[vi[I_RIDX, s], s] = alt
-                            break
-                    continue
-                # move towards the nearest lane that serves the turn
-                dl, dr = 99, 99
-                q, d = lft, 1
-                while q >= 0:
-                    if _turn_allowed(q, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                        dl = d
-                        break
-                    q, d = g_left[q], d + 1
-                q, d = rgt, 1
-                while q >= 0:
-                    if _turn_allowed(q, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                        dr = d
-                        break
-                    q, d = g_right[q], d + 1
-                if dl < 99 or dr < 99:
-                    target_dir, mandatory = (-1 if dl <= dr else 1), True
-            elif cls == CLASS_CAR:
-                if ev >= 0 and ev_lane == ln and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST]:
-                    # yield to the ambulance behind: prefer a side that still serves the turn
-                    ok_l = lft >= 0 and not em_lane[lft]
-                    ok_r = rgt >= 0 and not em_lane[rgt]
-                    if ok_r and _turn_allowed(rgt, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                        target_dir = 1
-                    elif ok_l and _turn_allowed(lft, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-                        target_dir = -1
-                    elif ok_r:
-                        target_dir = 1
-                    elif ok_l:
-                        target_dir = -1
-                    mandatory = target_dir != 0
-            if _past_stop_point(v, g_length[ln] - x, dt, p):
-                continue  # too late to stop in another lane should its path be held: keep the lane
-            n_cand = 1 if mandatory else 2
-            if not mandatory:
-                if vf[F_LC_TIMER, s] < p[P_LC_DELAY] or (v < STUCK_SPEED and cls != CLASS_EV):
-                    continue
-                vf[F_LC_TIMER, s] = 0.0
-                # MOBIL cannot pay off for a driver already accelerating almost as on a
-                # free road: no leader elsewhere can give more (politeness terms aside)
-                if vf[F_ACC, s] > idm(v, _v0(s, ln, vi, vf, g_speed, g_speed_ev), BIG, 0.0, False, p) - p[P_LC_GAIN]:
-                    continue
-            best_gain = -BIG
-            best_lane = -1
-            for ci in range(n_cand):
-                dirn = target_dir if mandatory else (2 * ci - 1)
-                tl = lft if dirn < 0 else rgt
-                if tl < 0 or lc_into[tl]:
-                    continue
-                if not mandatory and not _turn_allowed(
-                    tl, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open
-                ):
-                    continue  # discretionary changes only between lanes serving the turn
-                if cls == CLASS_CAR:
-                    if em_lane[tl]:
-                        continue
-                    # never cut in ahead of the ambulance
-                    if ev >= 0 and ev_lane == tl and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST]:
-                        continue
-                if pend[tl] > 0 and x < LC_ENTRY_GUARD:
-                    continue  # a vehicle in the junction box is about to enter that lane behind us
-                lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
-                length = vf[F_LEN, s]
-                v0t = _v0(s, tl, vi, vf, g_speed, g_speed_ev)
-                if lead >= 0:
-                    lead_x, lead_len, lead_v = vf[F_POS, lead], vf[F_LEN, lead], vf[F_SPEED, lead]
-                else:
-                    # nobody ahead in the lane: look along the path it would take from
-                    # there (its connector, then the lane after it) and at the vehicle
-                    # that last left the lane, which may be only metres past the line
-                    lead_x, lead_len, lead_v = BIG, 0.0, 0.0
-                    le = last_entrant[tl]
-                    if le >= 0 and vi[I_ALIVE, le] == 1 and g_kind[vi[I_LANE, le]] == KIND_CONNECTOR:
-                        lead_x, lead_len, lead_v = g_length[tl] + vf[F_POS, le], vf[F_LEN, le], vf[F_SPEED, le]
-                    ct = _conn_for(tl, turn, cls, g_conn, g_conn_wide, g_next, em_lane, -1)
-                    if lane_n[ct] > 0:
-                        o = order[lane_start[ct]]
-                        if g_length[tl] + vf[F_POS, o] < lead_x:
-                            lead_x, lead_len, lead_v = g_length[tl] + vf[F_POS, o], vf[F_LEN, o], vf[F_SPEED, o]
-                    elif lane_n[g_next[ct]] > 0:
-                        o = order[lane_start[g_next[ct]]]
-                        xo = g_length[tl] + g_length[ct] + vf[F_POS, o]
-                        if xo < lead_x:
-                            lead_x, lead_len, lead_v = xo, vf[F_LEN, o], vf[F_SPEED, o]
-                if lead_x - lead_len - x < MIN_LC_GAP:
-                    continue
-                if foll >= 0 and x - length - vf[F_POS, foll] < MIN_LC_GAP:
-                    continue
-                if lead_x < BIG:
-                    a_new = idm(v, v0t, _eff_gap(lead_x, lead_len, x, p), lead_v, True, p)
-                else:
-                    a_new = idm(v, v0t, BIG, 0.0, False, p)
-                # MOBIL's own advantage against the acceleration it has now; the polite
-                # terms can add at most politeness * a, so below that nothing can pay off
-                a_old = vf[F_ACC, s]
-                if not mandatory and a_new - a_old + p[P_POLITE] * p[P_A] <= p[P_LC_GAIN]:
-                    continue
-                a_foll_new = 0.0
-                a_foll_old = 0.0
-                if foll >= 0:
-                    v0f = _v0(foll, tl, vi, vf, g_speed, g_speed_ev)
-                    gap = _eff_gap(x, length, vf[F_POS, foll], p)
-                    a_foll_new = idm(vf[F_SPEED, foll], v0f, gap, v, True, p)
-                    a_foll_old = _acc_behind(foll, lead, vf, p, v0f)
-                limit = MANDATORY_BRAKE if mandatory else p[P_LC_BRAKE]
-                if a_foll_new < -limit or a_new < -limit:
-                    continue
-                if mandatory:
-                    best_lane = tl
-                    break
-                # MOBIL incentive
-                own_lead = order[rank[s] + 1] if rank[s] + 1 < n and vi[I_LANE, order[rank[s] + 1]] == ln else -1
-                own_foll = order[rank[s] - 1] if rank[s] >= 1 and vi[I_LANE, order[rank[s] - 1]] == ln else -1
-                gain = a_new - a_old + p[P_POLITE] * (a_foll_new - a_foll_old)
-                if own_foll >= 0:
-                    v0o = _v0(own_foll, ln, vi, vf, g_speed, g_speed_ev)
-                    a_of_old = _acc_behind(own_foll, s, vf, p, v0o)
-                    a_of_new = _acc_behind(own_foll, own_lead, vf, p, v0o)
-                    gain += p[P_POLITE] * (a_of_new - a_of_old)
-                if gain > p[P_LC_GAIN] and gain > best_gain:
-                    best_gain, best_lane = gain, tl
-            if best_lane >= 0:
-                vi[I_LANE, s] = best_lane
-                lc_into[best_lane] = True
-                lc_into[ln] = True  # the freed lane takes no entrant this substep either
-                vi[I_COMMIT, s] = COMMIT_NONE
-                vi[I_RESERVED, s] = -1
-                any_change = True
-        if any_change:
-            n = _sort(order, n, vi, vf, free_slots)
-            _segments(order, n, vi, lane_start, lane_n, rank)
+        n = _lane_changes(
+            t,
+            dt,
+            n,
+            ev,
+            ev_lane,
+            vf,
+            vi,
+            order,
+            free_slots,
+            sf,
+            p,
+            g_length,
+            g_speed,
+            g_speed_ev,
+            g_kind,
+            g_left,
+            g_right,
+            g_approach,
+            g_next,
+            g_conn,
+            g_conn_wide,
+            g_perm,
+            g_movement,
+            conf_ptr,
+            conf_idx,
+            mov_state,
+            em_lane,
+            em_approach_open,
+            lane_start,
+            lane_n,
+            rank,
+            occ,
+            pend,
+            last_entrant,
+            lc_into,
+            vr,
+        )
         # ---- 4. accelerations (positions are read before any is moved)
-        ev_lane = vi[I_LANE, ev] if ev >= 0 else -1
-        for j in range(n_junc):
-            jf[j, JF_SPILL_NOW] = 0.0
-        for k in range(n):
-            s = order[k]
-            ln = vi[I_LANE, s]
-            cls = vi[I_CLASS, s]
-            # may it cross its stop line in this substep? only the lane's front vehicle, and
-            # only if it was let go below (I_HOLD 0); the integration enforces this
-            vi[I_HOLD, s] = 1
-            if cls == CLASS_PARKED:
-                vf[F_ACC, s] = 0.0
-                continue
-            x = vf[F_POS, s]
-            v = vf[F_SPEED, s]
-            v0 = _v0(s, ln, vi, vf, g_speed, g_speed_ev)
-            if (vi[I_COMMIT, s] == COMMIT_RED_CRAWL or vi[I_COMMIT, s] == COMMIT_MAKE_WAY) and g_kind[
-                ln
-            ] == KIND_CONNECTOR:
-                v0 = min(v0, sf[SF_CRAWL])  # against the signal: through the box at crawl speed
-            # speed to reach by the stop line: a slower turn ahead (anticipated by the
-            # urban preset), or the crawl speed of a yielding vehicle (set below)
-            v_line = BIG
-            # (far from the line no braking curve can bind yet: v^2 / b bounds its reach)
-            if (
-                g_kind[ln] == KIND_APPROACH
-                and p[P_ANTICIPATE] > 0.5
-                and g_length[ln] - x < v * v / p[P_B] + ANTICIPATE_MARGIN_M
-            ):
-                v_line = _v0(
-                    s,
-                    _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s]),
-                    vi,
-                    vf,
-                    g_speed,
-                    g_speed_ev,
-                )
-            gap = BIG
-            v_lead = 0.0
-            has_lead = False
-            stop = True  # only the front vehicle of an approach lane may be let go at its line (below)
-            if k + 1 < n and vi[I_LANE, order[k + 1]] == ln:
-                o = order[k + 1]
-                gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x, p)
-                v_lead, has_lead = vf[F_SPEED, o], True
-                vi[I_RESERVED, s] = -1  # not at the line (any more): nothing to reserve
-            else:
-                dist = g_length[ln] - x  # distance from front bumper to lane end
-                stop = False
-                nl = -1
-                if g_kind[ln] == KIND_APPROACH:
-                    turn = vi[I_TURN, s]
-                    c = _conn_for(ln, turn, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
-                    if vi[I_WIDE, s] < 0 and dist < WIDE_LOCK_M:
-                        # the path is chosen for good before the last metres: emergency
-                        # lanes switching on and off must not swing it at the line
-                        vi[I_WIDE, s] = 1 if c == g_conn_wide[ln, turn] else 0
-                    nl = c
-                    j = g_junction[ln]
-                    if vi[I_RESERVED, s] != c:
-                        vi[I_RESERVED, s] = -1  # its path changed: a reservation holds for one path
-                    # committed: past its last point to stop with its path reserved; only the
-                    # signal rules (yellow) can still hold it, and it can still stop for those
-                    committed = vi[I_RESERVED, s] >= 0
-                    allowed = _may_proceed(c, cls, dist, g_perm, g_approach, em_approach_open)
-                    ms = mov_state[g_movement[c]]
-                    # making way: a car held at the line with the ambulance behind it in its lane
-                    # crosses against the signal, yielding as the ambulance does (a commitment
-                    # to it, once made, holds)
-                    make_way = (
-                        cls == CLASS_CAR
-                        and allowed
-                        and ms != SIG_GREEN
-                        and (
-                            (committed and vi[I_COMMIT, s] == COMMIT_MAKE_WAY)
-                            or (ev_lane == ln and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST])
-                        )
-                    )
-                    if make_way and not committed:
-                        # the quickest way out of the ambulance's path: a movement from this lane
-                        # that has green now, if there is one (through first), else its own turn
-                        for t2 in (1, 2, 0):
-                            c2 = _conn_for(ln, t2, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
-                            if c2 >= 0 and g_perm[c2] == PERM_NORMAL and mov_state[g_movement[c2]] == SIG_GREEN:
-                                turn, c, nl = t2, c2, c2
-                                vi[I_TURN, s] = t2
-                                if vi[I_RIDX, s] < vr.shape[0]:
-                                    vr[vi[I_RIDX, s], s] = t2
-                                vi[I_RESERVED, s] = -1
-                                ms = SIG_GREEN
-                                allowed = _may_proceed(c, cls, dist, g_perm, g_approach, em_approach_open)
-                                make_way = False
-                                break
-                    # off the standard paths (a shared turn, the ambulance against the signal
-                    # or on an ambulance-only path) a vehicle yields: it comes to the line
-                    # slowly and enters only when no crossing path is occupied and nobody
-                    # who cannot stop is about to enter one
-                    yielding = (
-                        g_perm[c] != PERM_NORMAL
-                        or c == g_conn_wide[ln, turn]
-                        or (cls == CLASS_EV and ms != SIG_GREEN)
-                        or make_way
-                    )
-                    crawl = yielding and (cls == CLASS_CAR or ms != SIG_GREEN)
-                    if crawl:
-                        v_line = min(v_line, sf[SF_CRAWL])
-                    can_stop = _stop_distance(v, dt, p) < dist
-                    if cls == CLASS_CAR:
-                        if not allowed:
-                            stop = True
-                        elif make_way:
-                            pass
-                        else:
-                            stop = _signal_stop(s, ms, dist, v, v_line, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p)
-                        if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
-                            stop = True  # hold for the ambulance waiting at a red
-                    if not stop and yielding and not committed:
-                        stop = not _yield_clear(
-                            c,
-                            j,
-                            order,
-                            vi,
-                            vf,
-                            lane_start,
-                            lane_n,
-                            g_conflict,
-                            g_conn,
-                            g_conn_wide,
-                            g_movement,
-                            g_junction,
-                            g_kind,
-                            occ,
-                            mov_state,
-                            p,
-                            ln,
-                            g_length,
-                        )
-                    if cls == CLASS_EV:
-                        vi[I_COMMIT, s] = COMMIT_RED_CRAWL if (crawl and not stop) else COMMIT_NONE
-                    elif make_way:
-                        vi[I_COMMIT, s] = COMMIT_MAKE_WAY if not stop else COMMIT_NONE
-                    elif vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
-                        vi[I_COMMIT, s] = COMMIT_NONE
-                    if not stop and not committed:
-                        # box conflicts: wait while a crossing path is occupied (or reserved)
-                        for ci in range(conf_ptr[c], conf_ptr[c + 1]):
-                            if occ[conf_idx[ci]] > 0:
-                                stop = True
-                                break
-                    if not stop and not committed:
-                        # do not block the box: the exit lane must have room
-                        el = g_next[c]
-                        room = g_length[el]
-                        if lane_n[el] > 0:
-                            tail = order[lane_start[el]]
-                            # a moving tail makes room as fast as we follow it; only a
-                            # standing one can leave us stuck in the box
-                            if vf[F_SPEED, tail] < JAM_SPEED:
-                                room = vf[F_POS, tail] - vf[F_LEN, tail]
-                        room -= pend[el] * (vf[F_LEN, s] + p[P_S0])
-                        if room < vf[F_LEN, s] + p[P_S0] and not (lane_n[el] == 0 and room >= 0):
-                            stop = True
-                            if mov_state[g_movement[c]] == SIG_GREEN:
-                                jf[j, JF_SPILL_NOW] = 1.0  # green, but the queue downstream reaches back
-                    if not stop and not committed and _past_stop_point(v, dist, dt, p):
-                        # the last substep in which it could still stop comfortably, and the way
-                        # is clear: it commits and reserves its path (seen by every vehicle decided
-                        # after it now, by all from the next substep on), so a crossing path is
-                        # only ever taken by a vehicle that can still stop for it
-                        vi[I_RESERVED, s] = c
-                        occ[c] += 1
-                    if not stop and dist < v * dt + LINE_EPS_M:
-                        pend[g_next[c]] += 1
-                    if stop:
-                        gap = _line_gap(dist, p)
-                        v_lead, has_lead = 0.0, True
-                        vi[I_RESERVED, s] = -1  # held at the line after all: it blocks no one's path
-                    else:
-                        vi[I_HOLD, s] = 0
-                        # follow the last vehicle entered from this lane (paths share their start)
-                        le = last_entrant[ln]
-                        if le >= 0 and vi[I_ALIVE, le] == 1 and g_kind[vi[I_LANE, le]] == KIND_CONNECTOR:
-                            gap = _eff_gap(dist + vf[F_POS, le], vf[F_LEN, le], 0.0, p)
-                            v_lead, has_lead = vf[F_SPEED, le], True
-                else:
-                    nl = g_next[ln]
-                if not stop and nl >= 0 and not has_lead:
-                    # the last vehicle on the next lanes ahead
-                    acc_dist = dist
-                    q = nl
-                    while q >= 0 and acc_dist < LOOKAHEAD:
-                        if lane_n[q] > 0:
-                            o = order[lane_start[q]]
-                            gap = _eff_gap(acc_dist + vf[F_POS, o], vf[F_LEN, o], 0.0, p)
-                            v_lead, has_lead = vf[F_SPEED, o], True
-                            break
-                        acc_dist += g_length[q]
-                        q = g_next[q] if g_kind[q] != KIND_APPROACH else -1
-            # paths leaving one lane share their first metres: keep behind a vehicle on a sibling path
-            # there too (as a second leader: the nearer one need not be the one that binds, e.g. a car
-            # moving off ahead of a vehicle held at its line)
-            gs = BIG
-            vs = 0.0
-            if g_kind[ln] == KIND_CONNECTOR and x < g_shared[ln]:
-                gs, vs = _sibling_gap(
-                    ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
-                )
-            elif g_kind[ln] == KIND_APPROACH and (k + 1 >= n or vi[I_LANE, order[k + 1]] != ln):
-                # (held or not: the rear of a vehicle stuck across the line is in the way either way)
-                gs, vs = _sibling_gap(
-                    -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
-                )
-            acc = idm(v, v0, gap, v_lead, has_lead, p)
-            if gs < BIG:
-                acc = min(acc, idm(v, v0, gs, vs, True, p))
-                has_lead = True
-            if vi[I_COMMIT, s] == COMMIT_YELLOW and g_kind[ln] == KIND_APPROACH and not has_lead and acc < 0.0:
-                acc = 0.0  # committed on yellow: it keeps its speed to the line (it planned to clear in time)
-            if cls == CLASS_CAR and g_kind[ln] == KIND_APPROACH and (k + 1 < n and vi[I_LANE, order[k + 1]] == ln):
-                # a follower sees the signal too: it does not trail a vehicle that may still cross
-                # into a red it could have stopped for (it decides on yellow as the front vehicle does)
-                dl = g_length[ln] - x
-                if dl < v * v / p[P_B] + SIGNAL_LOOK_M:
-                    cf = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
-                    jf_ = g_junction[ln]
-                    t_left = sf[SF_YELLOW] - sig_f[jf_, 0]
-                    if _signal_stop(s, mov_state[g_movement[cf]], dl, v, v_line, t_left, dt, vi, p):
-                        acc = min(acc, idm(v, v0, _line_gap(dl, p), 0.0, True, p))
-            if v > v_line:
-                # brake along the constant deceleration that reaches v_line at the line,
-                # once that needs more than half the comfortable deceleration
-                d = max(g_length[ln] - x, BRAKE_CURVE_MIN_M)
-                a_need = (v_line * v_line - v * v) / (2.0 * d)
-                if a_need < -BRAKE_CURVE_SHARE * p[P_B]:
-                    acc = min(acc, a_need)
-            if acc > p[P_ACC_MAX]:
-                acc = p[P_ACC_MAX]
-            elif acc < -p[P_ACC_MAX]:
-                acc = -p[P_ACC_MAX]
-            vf[F_ACC, s] = acc
-        for j in range(n_junc):
-            if jf[j, JF_SPILL_NOW] > 0.0:
-                jf[j, JF_SPILL_S] += dt
-                if jf[j, JF_SPILL_PREV] == 0.0:
-                    jf[j, JF_SPILL_EVENTS] += 1.0
-            jf[j, JF_SPILL_PREV] = jf[j, JF_SPILL_NOW]
+        _accelerations(
+            dt,
+            n,
+            n_junc,
+            ev,
+            claim,
+            vf,
+            vi,
+            order,
+            sf,
+            p,
+            g_length,
+            g_speed,
+            g_speed_ev,
+            g_kind,
+            g_approach,
+            g_junction,
+            g_next,
+            g_conn,
+            g_conn_wide,
+            g_perm,
+            g_movement,
+            g_source,
+            g_conflict,
+            g_shared,
+            conf_ptr,
+            conf_idx,
+            sig_f,
+            mov_state,
+            em_lane,
+            em_approach_open,
+            lane_start,
+            lane_n,
+            occ,
+            pend,
+            last_entrant,
+            vr,
+            jf,
+        )
         # ---- integration, lane transitions, time loss, emissions
-        loss = 0.0
-        for k in range(n):
-            s = order[k]
-            if vi[I_CLASS, s] == CLASS_PARKED:
-                continue
-            ln = vi[I_LANE, s]
-            v = vf[F_SPEED, s]
-            x_new = vf[F_POS, s] + v * dt
-            v_new = v + vf[F_ACC, s] * dt
-            if v_new < 0.0:
-                v_new = 0.0
-            cls = vi[I_CLASS, s]
-            if x_new >= g_length[ln] and g_kind[ln] == KIND_APPROACH:
-                c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
-                ms = mov_state[g_movement[c]]
-                legal = (
-                    ms == SIG_GREEN
-                    or (ms == SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW)
-                    or vi[I_COMMIT, s] == COMMIT_MAKE_WAY
-                )
-                if cls == CLASS_EV:
-                    legal = ms == SIG_GREEN or vi[I_COMMIT, s] == COMMIT_RED_CRAWL
-                if not legal or vi[I_HOLD, s] == 1:
-                    # a vehicle told to stop never rolls over the line on its old speed (the
-                    # box rules decided on it being stopped); the stop is counted as hard
-                    # when it needs more braking than acc_max, so tests can assert it is rare
-                    d = max(g_length[ln] - vf[F_POS, s], 1e-6)
-                    if v * v > 2.0 * p[P_ACC_MAX] * d:
-                        si[SI_HARD_STOPS] += 1
-                    x_new = g_length[ln] - LINE_EPS_M
-                    v_new = 0.0
-            if cls == CLASS_EV:
-                if v >= sf[SF_HALT] and v_new < sf[SF_HALT]:
-                    si[SI_EV_STOPS] += 1
-                    if g_junction[ln] >= 0:
-                        jf[g_junction[ln], JF_EV_STOPS] += 1.0
-            elif emis_on:
-                # instantaneous fuel and CO2 of ordinary traffic (model in emis)
-                acc = vf[F_ACC, s]
-                for e in range(2):
-                    rate = emis[e, 0] + v * (
-                        emis[e, 1] * acc + emis[e, 2] * acc * acc + emis[e, 3] + v * (emis[e, 4] + v * emis[e, 5])
-                    )
-                    if rate > 0.0:
-                        sf[SF_FUEL + e] += rate * dt
-            if rec_on:
-                if v >= sf[SF_HALT] and v_new < sf[SF_HALT]:
-                    vi[I_STOPS, s] += 1
-                if v_new < sf[SF_HALT]:
-                    vf[F_WAIT, s] += dt
-            vf[F_SPEED, s] = v_new
-            # lane transitions; ff: free-flow time of the way driven in this substep, lane by lane
-            x_from = vf[F_POS, s]
-            ff = 0.0
-            driven = 0.0
-            last = ln
-            while x_new >= g_length[ln]:
-                ff += (g_length[ln] - x_from) / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
-                driven += g_length[ln] - x_from
-                x_from = 0.0
-                x_new -= g_length[ln]
-                last = ln
-                if g_kind[ln] == KIND_APPROACH:
-                    if vi[I_NJ, s] < vh.shape[0]:
-                        vh[vi[I_NJ, s], s] = g_approach[ln]
-                    vi[I_NJ, s] += 1
-                    c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
-                    if cls == CLASS_CAR and mov_state[g_movement[c]] == SIG_RED:
-                        if vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
-                            si[SI_MAKE_WAY] += 1
-                        else:
-                            si[SI_RED_VIOLATIONS] += 1
-                    last_entrant[ln] = s
-                    if cls == CLASS_CAR:
-                        jf[g_junction[ln], JF_CROSS] += 1.0
-                    if cls == CLASS_EV and si[SI_EV_PATH_N] < ev_path.shape[0]:
-                        ev_path[si[SI_EV_PATH_N]] = g_junction[ln]
-                        si[SI_EV_PATH_N] += 1
-                    ln = c
-                    vi[I_WIDE, s] = -1
-                    vi[I_RESERVED, s] = -1  # it occupies the path itself now
-                    # the next turn on the route, for the junction after this one
-                    r = vi[I_RIDX, s] + 1
-                    vi[I_RIDX, s] = r
-                    vi[I_TURN, s] = vr[r, s] if r < vr.shape[0] else 1
-                elif g_kind[ln] == KIND_CONNECTOR:
-                    vi[I_LASTCONN, s] = ln
-                    vi[I_COMMIT, s] = COMMIT_NONE  # a yellow or red commitment holds for one junction
-                    ln = g_next[ln]
-                else:
-                    ln = g_next[ln]
-                    if ln < 0:
-                        break
-            if (
-                ln >= 0
-                and cls == CLASS_EV
-                and g_kind[ln] == KIND_APPROACH
-                and g_approach[ln] == si[SI_EV_DEST_APPROACH]
-                and x_new >= sf[SF_EV_DEST_POS]
-            ):
-                # reached the incident: done, leaves the traffic
-                d = max(sf[SF_EV_DEST_POS] - x_from, 0.0)
-                ff += d / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
-                driven += d
-                last = ln
-                ln = -1
-            if ln >= 0:
-                vi[I_LANE, s] = ln
-                vf[F_POS, s] = x_new
-                ff += (x_new - x_from) / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
-                dl = dt - ff  # time loss (see the module docstring)
-                vf[F_LOSS, s] += dl
-                j = g_junction[ln]
-            else:
-                # leaves the network: its front reaches the end point (driving at v) within the substep
-                t_used = driven / v if v > 0.0 else 0.0
-                dl = t_used - ff
-                vf[F_LOSS, s] += dl
-                j = g_junction[last]
-                vi[I_ALIVE, s] = 0
-                si[SI_EXITED] += 1
-                si[SI_EXITED_STEP] += 1
-                if cls == CLASS_EV:
-                    si[SI_EV_STATE] = EV_DONE
-                    si[SI_EV_SLOT] = -1
-                    sf[SF_EV_EXIT] = t + t_used
-                else:
-                    a = vi[I_ORIGIN, s]
-                    trip_sum[a, TS_N] += 1.0
-                    trip_sum[a, TS_DELAY] += vf[F_DEPART, s] - vf[F_ARRIVE, s] + vf[F_LOSS, s]
-                if rec_on:
-                    _record_trip(s, last, t + t_used, vf, vi, si, trip_f, trip_r, vh)
-            if cls == CLASS_EV:
-                sf[SF_EV_LOSS] += dl
-                sf[SF_EV_LOSS_STEP] += dl
-                if j >= 0:
-                    jf[j, JF_EV_LOSS] += dl
-            else:
-                loss += dl
-                if j >= 0:
-                    jf[j, JF_LOSS] += dl
+        loss = _integrate(
+            t,
+            dt,
+            n,
+            rec_on,
+            emis_on,
+            vf,
+            vi,
+            order,
+            sf,
+            si,
+            p,
+            g_length,
+            g_kind,
+            g_approach,
+            g_junction,
+            g_next,
+            g_conn,
+            g_conn_wide,
+            g_movement,
+            mov_state,
+            em_lane,
+            last_entrant,
+            vr,
+            jf,
+            ev_path,
+            emis,
+            g_speed_ref,
+            g_speed_ev_ref,
+            trip_sum,
+            trip_f,
+            trip_r,
+            vh,
+        )
         # ---- 5. arrivals from the backlogs (the ambulance first), placed at the entry at the end of
         # the substep (t + dt); whoever waited since its start lost all of it, getting in now or not
-        for a in range(n_app):
-            q = arr_ptr[a]
-            while q < arr_n[a] and arr_t[a, q] <= t + TIME_EPS:
-                loss += dt
-                q += 1
-        if si[SI_EV_STATE] == EV_WAITING:
-            sf[SF_EV_LOSS] += dt
-            sf[SF_EV_LOSS_STEP] += dt
-        t_in = t + dt
-        if si[SI_EV_STATE] == EV_PENDING and t_in + TIME_EPS >= sf[SF_EV_SPAWN]:
-            si[SI_EV_STATE] = EV_WAITING
-        for a in range(n_app):
-            ev_tried = False
-            while True:
-                # the waiting ambulance goes first; if it cannot enter, cars may still
-                # take the lanes it does not want
-                ev_here = not ev_tried and si[SI_EV_STATE] == EV_WAITING and si[SI_EV_APPROACH] == a
-                if ev_here:
-                    ev_tried = True
-                    cls, route, v0f, t_arr = CLASS_EV, ev_route, 1.0, sf[SF_EV_SPAWN]
-                elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t_in + TIME_EPS:
-                    q = arr_ptr[a]
-                    cls, route, v0f, t_arr = CLASS_CAR, arr_route[a, q], arr_v0f[a, q], arr_t[a, q]
-                else:
-                    break
-                slot = _insert(
-                    a,
-                    cls,
-                    route,
-                    v0f,
-                    t_arr,
-                    sf[SF_VLEN],
-                    vf,
-                    vi,
-                    order,
-                    free_slots,
-                    si,
-                    p,
-                    g_entry,
-                    g_speed,
-                    g_speed_ev,
-                    g_conn,
-                    g_perm,
-                    em_lane,
-                    g_approach,
-                    em_approach_open,
-                    lane_start,
-                    lane_n,
-                    lc_into,
-                    vr,
-                )
-                if slot >= 0:
-                    vf[F_DEPART, slot] = t_in
-                    vi[I_TRIP, slot] = -1 if ev_here else arr_ptr[a]
-                if ev_here:
-                    if slot >= 0:
-                        si[SI_EV_STATE] = EV_IN_NETWORK
-                        si[SI_EV_SLOT] = slot
-                    continue
-                if slot < 0:
-                    break
-                arr_ptr[a] += 1
+        loss = _arrivals(
+            t,
+            dt,
+            n_app,
+            loss,
+            vf,
+            vi,
+            order,
+            free_slots,
+            sf,
+            si,
+            p,
+            g_speed,
+            g_speed_ev,
+            g_approach,
+            g_conn,
+            g_perm,
+            g_entry,
+            em_lane,
+            em_approach_open,
+            arr_t,
+            arr_route,
+            arr_v0f,
+            arr_n,
+            arr_ptr,
+            lane_start,
+            lane_n,
+            lc_into,
+            vr,
+            ev_route,
+        )
         sf[SF_LOSS_STEP] += loss
         sf[SF_TIME] = (np.floor(t / dt + 0.5) + 1.0) * dt  # on the substep clock, without drift
+
+
+@njit(cache=True, error_model="numpy")
+def _occupancy(
+    vf,
+    vi,
+    order,
+    free_slots,
+    si,
+    g_kind,
+    g_next,
+    lane_start,
+    lane_n,
+    rank,
+    occ,
+    pend,
+):
+    """Sort the vehicles by (lane, position), find each lane's segment, count junction-box occupancy
+    (connectors, reservations, rears still in the box) and the vehicles bound for each lane, count
+    collisions (overlaps in a lane); return the number of vehicles."""
+    n = _sort(order, si[SI_N], vi, vf, free_slots)
+    si[SI_N] = n
+    _segments(order, n, vi, lane_start, lane_n, rank)
+    occ[:] = 0
+    pend[:] = 0
+    for k in range(n):
+        s = order[k]
+        ln = vi[I_LANE, s]
+        if g_kind[ln] == KIND_CONNECTOR:
+            occ[ln] += 1
+            pend[g_next[ln]] += 1
+        else:
+            if vi[I_RESERVED, s] >= 0:
+                # a yielding vehicle past its last point to stop has its path reserved
+                occ[vi[I_RESERVED, s]] += 1
+            if vi[I_LASTCONN, s] >= 0:
+                # rear still inside the box
+                if vf[F_POS, s] < vf[F_LEN, s]:
+                    occ[vi[I_LASTCONN, s]] += 1
+                else:
+                    vi[I_LASTCONN, s] = -1
+        if k + 1 < n:
+            o = order[k + 1]
+            if vi[I_LANE, o] == ln and vf[F_POS, o] - vf[F_LEN, o] < vf[F_POS, s] - 1e-6:
+                si[SI_COLLISIONS] += 1
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _signals(
+    dt,
+    n_junc,
+    sf,
+    si,
+    phase_mov,
+    sig_i,
+    sig_f,
+    mov_state,
+):
+    """Advance every junction's signal state machine by dt and set each movement's state."""
+    for j in range(n_junc):
+        sig_f[j, 0] += dt
+        st = sig_i[j, G_STATE]
+        if st == GS_GREEN:
+            if sig_i[j, G_REQ] != sig_i[j, G_PHASE] and sig_f[j, 0] >= sf[SF_MIN_GREEN] - TIME_EPS:
+                sig_i[j, G_NEXT] = sig_i[j, G_REQ]
+                sig_i[j, G_STATE] = GS_YELLOW
+                sig_f[j, 0] = 0.0
+                si[SI_SWITCHES] += 1
+        elif st == GS_YELLOW:
+            if sig_f[j, 0] >= sf[SF_YELLOW] - TIME_EPS:
+                sig_i[j, G_STATE] = GS_ALL_RED
+                sig_f[j, 0] = 0.0
+        if sig_i[j, G_STATE] == GS_ALL_RED and sig_f[j, 0] >= sf[SF_ALL_RED] - TIME_EPS:
+            sig_i[j, G_STATE] = GS_GREEN
+            sig_i[j, G_PHASE] = sig_i[j, G_NEXT]
+            sig_f[j, 0] = 0.0
+        st = sig_i[j, G_STATE]
+        cur, nxt = sig_i[j, G_PHASE], sig_i[j, G_NEXT]
+        walk = st == GS_GREEN and sig_f[j, 0] < sf[SF_PED_BLOCK]
+        for m in range(12):
+            a_cur = phase_mov[j, cur, m]
+            g = j * 12 + m
+            if st == GS_GREEN:
+                mov_state[g] = SIG_GREEN if a_cur else SIG_RED
+                if walk and a_cur and m % 3 != 1:
+                    # pedestrians walk across the arm this turn enters while that
+                    # arm's traffic has red; the turning traffic waits for them
+                    b = (m // 3 + 1 + m % 3) % 4
+                    if not phase_mov[j, cur, b * 3 + 1] and _has_through(phase_mov, j, cur):
+                        mov_state[g] = SIG_RED
+            else:
+                both = a_cur and phase_mov[j, nxt, m]
+                if both:
+                    mov_state[g] = SIG_GREEN
+                elif a_cur and st == GS_YELLOW:
+                    mov_state[g] = SIG_YELLOW
+                else:
+                    mov_state[g] = SIG_RED
+
+
+@njit(cache=True, error_model="numpy")
+def _ev_claim(
+    n_junc,
+    claim,
+    vf,
+    vi,
+    si,
+    g_length,
+    g_kind,
+    g_junction,
+    g_conn,
+    g_movement,
+    mov_state,
+):
+    """Let the ambulance, close to a stop line it may not pass, claim its path through that junction;
+    return its slot and lane (-1 when it is not in the network)."""
+    ev = si[SI_EV_SLOT]
+    for j in range(n_junc):
+        claim[j] = -1
+    ev_lane = -1
+    if ev >= 0:
+        ev_lane = vi[I_LANE, ev]
+        if g_kind[ev_lane] == KIND_APPROACH:
+            c = g_conn[ev_lane, vi[I_TURN, ev]]
+            if mov_state[g_movement[c]] != SIG_GREEN and g_length[ev_lane] - vf[F_POS, ev] < CLAIM_DISTANCE:
+                claim[g_junction[ev_lane]] = c
+    return ev, ev_lane
+
+
+@njit(cache=True, error_model="numpy")
+def _lane_changes(
+    t,
+    dt,
+    n,
+    ev,
+    ev_lane,
+    vf,
+    vi,
+    order,
+    free_slots,
+    sf,
+    p,
+    g_length,
+    g_speed,
+    g_speed_ev,
+    g_kind,
+    g_left,
+    g_right,
+    g_approach,
+    g_next,
+    g_conn,
+    g_conn_wide,
+    g_perm,
+    g_movement,
+    conf_ptr,
+    conf_idx,
+    mov_state,
+    em_lane,
+    em_approach_open,
+    lane_start,
+    lane_n,
+    rank,
+    occ,
+    pend,
+    last_entrant,
+    lc_into,
+    vr,
+):
+    """Change lanes (mandatory, yielding to the ambulance, MOBIL; at most one entrant per lane);
+    return the number of vehicles."""
+    lc_into[:] = False
+    any_change = False
+    tick = int(t / dt + 0.5)
+    for k in range(n):
+        s = order[k]
+        ln = vi[I_LANE, s]
+        if g_kind[ln] != KIND_APPROACH:
+            continue
+        lft, rgt = g_left[ln], g_right[ln]
+        if lft < 0 and rgt < 0:
+            continue
+        cls = vi[I_CLASS, s]
+        if cls == CLASS_PARKED:
+            continue
+        # drivers reconsider their lane every LC_STRIDE substeps (staggered by slot);
+        # the ambulance every substep
+        if cls == CLASS_CAR and (tick + s) % LC_STRIDE != 0:
+            continue
+        vf[F_LC_TIMER, s] += dt * (LC_STRIDE if cls == CLASS_CAR else 1)
+        turn = vi[I_TURN, s]
+        x = vf[F_POS, s]
+        v = vf[F_SPEED, s]
+        if vi[I_LASTCONN, s] >= 0 and x < vf[F_LEN, s]:
+            continue  # its rear is still in the junction box: no lane change before it is out
+        # what this vehicle wants
+        target_dir = 0  # -1 towards median (left), +1 towards curb (right)
+        mandatory = False
+        nxt_k = rank[s] + 1
+        parked_ahead = (
+            nxt_k < n
+            and vi[I_LANE, order[nxt_k]] == ln
+            and vi[I_CLASS, order[nxt_k]] == CLASS_PARKED
+            and vf[F_POS, order[nxt_k]] - x < PARKED_LOOKAHEAD
+        )
+        if cls == CLASS_EV:
+            # the ambulance takes the lane with the longest free run ahead (it may take any path from
+            # any lane, yielding where it is not the usual one), never kept behind a standing vehicle
+            # while another lane is free
+            # near the line, a lane whose path into the box is blocked now counts as blocked
+            near = g_length[ln] - x < EV_PATH_LOOK_M
+            pref = g_perm[g_conn[ln, turn]] == PERM_NORMAL
+            best = EV_LANE_HYST_M + _ev_lane_score(
+                ln, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
+            )
+            if near and _path_blocked(g_conn[ln, turn], occ, conf_ptr, conf_idx):
+                best -= EV_BLOCKED_PATH_M
+            for dirn in (-1, 1):
+                q = lft if dirn < 0 else rgt
+                steps = 0
+                while q >= 0:
+                    pref = g_perm[g_conn[q, turn]] == PERM_NORMAL
+                    sc = _ev_lane_score(
+                        q, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
+                    )
+                    sc -= steps * EV_LANE_STEP_M
+                    if near and _path_blocked(g_conn[q, turn], occ, conf_ptr, conf_idx):
+                        sc -= EV_BLOCKED_PATH_M
+                    if sc > best:
+                        best, target_dir, mandatory = sc, dirn, True
+                    q = g_left[q] if dirn < 0 else g_right[q]
+                    steps += 1
+            if not mandatory:
+                continue
+        elif parked_ahead:
+            target_dir, mandatory = (-1 if lft >= 0 else 1), True
+        elif cls == CLASS_CAR and em_lane[ln]:
+            target_dir, mandatory = 1, True
+        elif not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+            if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
+                # stuck at the line in a lane that does not serve its turn (no gap
+                # came): the driver takes a turn this lane serves and drives on
+                for alt in (1, 0, 2):
+                    if _turn_allowed(ln, alt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                        vi[I_TURN, s] = alt
+                        vr[vi[I_RIDX, s], s] = alt
+                        break
+                continue
+            # move towards the nearest lane that serves the turn
+            dl, dr = 99, 99
+            q, d = lft, 1
+            while q >= 0:
+                if _turn_allowed(q, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                    dl = d
+                    break
+                q, d = g_left[q], d + 1
+            q, d = rgt, 1
+            while q >= 0:
+                if _turn_allowed(q, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                    dr = d
+                    break
+                q, d = g_right[q], d + 1
+            if dl < 99 or dr < 99:
+                target_dir, mandatory = (-1 if dl <= dr else 1), True
+        elif cls == CLASS_CAR:
+            if ev >= 0 and ev_lane == ln and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST]:
+                # yield to the ambulance behind: prefer a side that still serves the turn
+                ok_l = lft >= 0 and not em_lane[lft]
+                ok_r = rgt >= 0 and not em_lane[rgt]
+                if ok_r and _turn_allowed(rgt, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                    target_dir = 1
+                elif ok_l and _turn_allowed(lft, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                    target_dir = -1
+                elif ok_r:
+                    target_dir = 1
+                elif ok_l:
+                    target_dir = -1
+                mandatory = target_dir != 0
+        if _past_stop_point(v, g_length[ln] - x, dt, p):
+            continue  # too late to stop in another lane should its path be held: keep the lane
+        n_cand = 1 if mandatory else 2
+        if not mandatory:
+            if vf[F_LC_TIMER, s] < p[P_LC_DELAY] or (v < STUCK_SPEED and cls != CLASS_EV):
+                continue
+            vf[F_LC_TIMER, s] = 0.0
+            # MOBIL cannot pay off for a driver already accelerating almost as on a
+            # free road: no leader elsewhere can give more (politeness terms aside)
+            if vf[F_ACC, s] > idm(v, _v0(s, ln, vi, vf, g_speed, g_speed_ev), BIG, 0.0, False, p) - p[P_LC_GAIN]:
+                continue
+        best_gain = -BIG
+        best_lane = -1
+        for ci in range(n_cand):
+            dirn = target_dir if mandatory else (2 * ci - 1)
+            tl = lft if dirn < 0 else rgt
+            if tl < 0 or lc_into[tl]:
+                continue
+            if not mandatory and not _turn_allowed(
+                tl, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open
+            ):
+                continue  # discretionary changes only between lanes serving the turn
+            if cls == CLASS_CAR:
+                if em_lane[tl]:
+                    continue
+                # never cut in ahead of the ambulance
+                if ev >= 0 and ev_lane == tl and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST]:
+                    continue
+            if pend[tl] > 0 and x < LC_ENTRY_GUARD:
+                continue  # a vehicle in the junction box is about to enter that lane behind us
+            lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
+            length = vf[F_LEN, s]
+            v0t = _v0(s, tl, vi, vf, g_speed, g_speed_ev)
+            if lead >= 0:
+                lead_x, lead_len, lead_v = vf[F_POS, lead], vf[F_LEN, lead], vf[F_SPEED, lead]
+            else:
+                # nobody ahead in the lane: look along the path it would take from
+                # there (its connector, then the lane after it) and at the vehicle
+                # that last left the lane, which may be only metres past the line
+                lead_x, lead_len, lead_v = BIG, 0.0, 0.0
+                le = last_entrant[tl]
+                if le >= 0 and vi[I_ALIVE, le] == 1 and g_kind[vi[I_LANE, le]] == KIND_CONNECTOR:
+                    lead_x, lead_len, lead_v = g_length[tl] + vf[F_POS, le], vf[F_LEN, le], vf[F_SPEED, le]
+                ct = _conn_for(tl, turn, cls, g_conn, g_conn_wide, g_next, em_lane, -1)
+                if lane_n[ct] > 0:
+                    o = order[lane_start[ct]]
+                    if g_length[tl] + vf[F_POS, o] < lead_x:
+                        lead_x, lead_len, lead_v = g_length[tl] + vf[F_POS, o], vf[F_LEN, o], vf[F_SPEED, o]
+                elif lane_n[g_next[ct]] > 0:
+                    o = order[lane_start[g_next[ct]]]
+                    xo = g_length[tl] + g_length[ct] + vf[F_POS, o]
+                    if xo < lead_x:
+                        lead_x, lead_len, lead_v = xo, vf[F_LEN, o], vf[F_SPEED, o]
+            if lead_x - lead_len - x < MIN_LC_GAP:
+                continue
+            if foll >= 0 and x - length - vf[F_POS, foll] < MIN_LC_GAP:
+                continue
+            if lead_x < BIG:
+                a_new = idm(v, v0t, _eff_gap(lead_x, lead_len, x, p), lead_v, True, p)
+            else:
+                a_new = idm(v, v0t, BIG, 0.0, False, p)
+            # MOBIL's own advantage against the acceleration it has now; the polite
+            # terms can add at most politeness * a, so below that nothing can pay off
+            a_old = vf[F_ACC, s]
+            if not mandatory and a_new - a_old + p[P_POLITE] * p[P_A] <= p[P_LC_GAIN]:
+                continue
+            a_foll_new = 0.0
+            a_foll_old = 0.0
+            if foll >= 0:
+                v0f = _v0(foll, tl, vi, vf, g_speed, g_speed_ev)
+                gap = _eff_gap(x, length, vf[F_POS, foll], p)
+                a_foll_new = idm(vf[F_SPEED, foll], v0f, gap, v, True, p)
+                a_foll_old = _acc_behind(foll, lead, vf, p, v0f)
+            limit = MANDATORY_BRAKE if mandatory else p[P_LC_BRAKE]
+            if a_foll_new < -limit or a_new < -limit:
+                continue
+            if mandatory:
+                best_lane = tl
+                break
+            # MOBIL incentive
+            own_lead = order[rank[s] + 1] if rank[s] + 1 < n and vi[I_LANE, order[rank[s] + 1]] == ln else -1
+            own_foll = order[rank[s] - 1] if rank[s] >= 1 and vi[I_LANE, order[rank[s] - 1]] == ln else -1
+            gain = a_new - a_old + p[P_POLITE] * (a_foll_new - a_foll_old)
+            if own_foll >= 0:
+                v0o = _v0(own_foll, ln, vi, vf, g_speed, g_speed_ev)
+                a_of_old = _acc_behind(own_foll, s, vf, p, v0o)
+                a_of_new = _acc_behind(own_foll, own_lead, vf, p, v0o)
+                gain += p[P_POLITE] * (a_of_new - a_of_old)
+            if gain > p[P_LC_GAIN] and gain > best_gain:
+                best_gain, best_lane = gain, tl
+        if best_lane >= 0:
+            vi[I_LANE, s] = best_lane
+            lc_into[best_lane] = True
+            lc_into[ln] = True  # the freed lane takes no entrant this substep either
+            vi[I_COMMIT, s] = COMMIT_NONE
+            vi[I_RESERVED, s] = -1
+            any_change = True
+    if any_change:
+        n = _sort(order, n, vi, vf, free_slots)
+        _segments(order, n, vi, lane_start, lane_n, rank)
+    return n
+
+
+@njit(cache=True, error_model="numpy")
+def _accelerations(
+    dt,
+    n,
+    n_junc,
+    ev,
+    claim,
+    vf,
+    vi,
+    order,
+    sf,
+    p,
+    g_length,
+    g_speed,
+    g_speed_ev,
+    g_kind,
+    g_approach,
+    g_junction,
+    g_next,
+    g_conn,
+    g_conn_wide,
+    g_perm,
+    g_movement,
+    g_source,
+    g_conflict,
+    g_shared,
+    conf_ptr,
+    conf_idx,
+    sig_f,
+    mov_state,
+    em_lane,
+    em_approach_open,
+    lane_start,
+    lane_n,
+    occ,
+    pend,
+    last_entrant,
+    vr,
+    jf,
+):
+    """Every vehicle's acceleration, and whether the front vehicle of each approach lane may cross."""
+    ev_lane = vi[I_LANE, ev] if ev >= 0 else -1
+    for j in range(n_junc):
+        jf[j, JF_SPILL_NOW] = 0.0
+    for k in range(n):
+        s = order[k]
+        ln = vi[I_LANE, s]
+        cls = vi[I_CLASS, s]
+        # may it cross its stop line in this substep? only the lane's front vehicle, and
+        # only if it was let go below (I_HOLD 0); the integration enforces this
+        vi[I_HOLD, s] = 1
+        if cls == CLASS_PARKED:
+            vf[F_ACC, s] = 0.0
+            continue
+        x = vf[F_POS, s]
+        v = vf[F_SPEED, s]
+        v0 = _v0(s, ln, vi, vf, g_speed, g_speed_ev)
+        if (vi[I_COMMIT, s] == COMMIT_RED_CRAWL or vi[I_COMMIT, s] == COMMIT_MAKE_WAY) and g_kind[ln] == KIND_CONNECTOR:
+            v0 = min(v0, sf[SF_CRAWL])  # against the signal: through the box at crawl speed
+        # speed to reach by the stop line: a slower turn ahead (anticipated by the
+        # urban preset), or the crawl speed of a yielding vehicle (set below)
+        v_line = BIG
+        # (far from the line no braking curve can bind yet: v^2 / b bounds its reach)
+        if (
+            g_kind[ln] == KIND_APPROACH
+            and p[P_ANTICIPATE] > 0.5
+            and g_length[ln] - x < v * v / p[P_B] + ANTICIPATE_MARGIN_M
+        ):
+            v_line = _v0(
+                s,
+                _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s]),
+                vi,
+                vf,
+                g_speed,
+                g_speed_ev,
+            )
+        gap = BIG
+        v_lead = 0.0
+        has_lead = False
+        stop = True  # only the front vehicle of an approach lane may be let go at its line (below)
+        if k + 1 < n and vi[I_LANE, order[k + 1]] == ln:
+            o = order[k + 1]
+            gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x, p)
+            v_lead, has_lead = vf[F_SPEED, o], True
+            vi[I_RESERVED, s] = -1  # not at the line (any more): nothing to reserve
+        else:
+            dist = g_length[ln] - x  # distance from front bumper to lane end
+            stop = False
+            nl = -1
+            if g_kind[ln] == KIND_APPROACH:
+                turn = vi[I_TURN, s]
+                c = _conn_for(ln, turn, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                if vi[I_WIDE, s] < 0 and dist < WIDE_LOCK_M:
+                    # the path is chosen for good before the last metres: emergency
+                    # lanes switching on and off must not swing it at the line
+                    vi[I_WIDE, s] = 1 if c == g_conn_wide[ln, turn] else 0
+                nl = c
+                j = g_junction[ln]
+                if vi[I_RESERVED, s] != c:
+                    vi[I_RESERVED, s] = -1  # its path changed: a reservation holds for one path
+                # committed: past its last point to stop with its path reserved; only the
+                # signal rules (yellow) can still hold it, and it can still stop for those
+                committed = vi[I_RESERVED, s] >= 0
+                allowed = _may_proceed(c, cls, dist, g_perm, g_approach, em_approach_open)
+                ms = mov_state[g_movement[c]]
+                # making way: a car held at the line with the ambulance behind it in its lane
+                # crosses against the signal, yielding as the ambulance does (a commitment
+                # to it, once made, holds)
+                make_way = (
+                    cls == CLASS_CAR
+                    and allowed
+                    and ms != SIG_GREEN
+                    and (
+                        (committed and vi[I_COMMIT, s] == COMMIT_MAKE_WAY)
+                        or (ev_lane == ln and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST])
+                    )
+                )
+                if make_way and not committed:
+                    # the quickest way out of the ambulance's path: a movement from this lane
+                    # that has green now, if there is one (through first), else its own turn
+                    for t2 in (1, 2, 0):
+                        c2 = _conn_for(ln, t2, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                        if c2 >= 0 and g_perm[c2] == PERM_NORMAL and mov_state[g_movement[c2]] == SIG_GREEN:
+                            turn, c, nl = t2, c2, c2
+                            vi[I_TURN, s] = t2
+                            if vi[I_RIDX, s] < vr.shape[0]:
+                                vr[vi[I_RIDX, s], s] = t2
+                            vi[I_RESERVED, s] = -1
+                            ms = SIG_GREEN
+                            allowed = _may_proceed(c, cls, dist, g_perm, g_approach, em_approach_open)
+                            make_way = False
+                            break
+                # off the standard paths (a shared turn, the ambulance against the signal
+                # or on an ambulance-only path) a vehicle yields: it comes to the line
+                # slowly and enters only when no crossing path is occupied and nobody
+                # who cannot stop is about to enter one
+                yielding = (
+                    g_perm[c] != PERM_NORMAL
+                    or c == g_conn_wide[ln, turn]
+                    or (cls == CLASS_EV and ms != SIG_GREEN)
+                    or make_way
+                )
+                crawl = yielding and (cls == CLASS_CAR or ms != SIG_GREEN)
+                if crawl:
+                    v_line = min(v_line, sf[SF_CRAWL])
+                can_stop = _stop_distance(v, dt, p) < dist
+                if cls == CLASS_CAR:
+                    if not allowed:
+                        stop = True
+                    elif make_way:
+                        pass
+                    else:
+                        stop = _signal_stop(s, ms, dist, v, v_line, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p)
+                    if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
+                        stop = True  # hold for the ambulance waiting at a red
+                if not stop and yielding and not committed:
+                    stop = not _yield_clear(
+                        c,
+                        j,
+                        order,
+                        vi,
+                        vf,
+                        lane_start,
+                        lane_n,
+                        g_conflict,
+                        g_conn,
+                        g_conn_wide,
+                        g_movement,
+                        g_junction,
+                        g_kind,
+                        occ,
+                        mov_state,
+                        p,
+                        ln,
+                        g_length,
+                    )
+                if cls == CLASS_EV:
+                    vi[I_COMMIT, s] = COMMIT_RED_CRAWL if (crawl and not stop) else COMMIT_NONE
+                elif make_way:
+                    vi[I_COMMIT, s] = COMMIT_MAKE_WAY if not stop else COMMIT_NONE
+                elif vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
+                    vi[I_COMMIT, s] = COMMIT_NONE
+                if not stop and not committed:
+                    # box conflicts: wait while a crossing path is occupied (or reserved)
+                    for ci in range(conf_ptr[c], conf_ptr[c + 1]):
+                        if occ[conf_idx[ci]] > 0:
+                            stop = True
+                            break
+                if not stop and not committed:
+                    # do not block the box: the exit lane must have room
+                    el = g_next[c]
+                    room = g_length[el]
+                    if lane_n[el] > 0:
+                        tail = order[lane_start[el]]
+                        # a moving tail makes room as fast as we follow it; only a
+                        # standing one can leave us stuck in the box
+                        if vf[F_SPEED, tail] < JAM_SPEED:
+                            room = vf[F_POS, tail] - vf[F_LEN, tail]
+                    room -= pend[el] * (vf[F_LEN, s] + p[P_S0])
+                    if room < vf[F_LEN, s] + p[P_S0] and not (lane_n[el] == 0 and room >= 0):
+                        stop = True
+                        if mov_state[g_movement[c]] == SIG_GREEN:
+                            jf[j, JF_SPILL_NOW] = 1.0  # green, but the queue downstream reaches back
+                if not stop and not committed and _past_stop_point(v, dist, dt, p):
+                    # the last substep in which it could still stop comfortably, and the way
+                    # is clear: it commits and reserves its path (seen by every vehicle decided
+                    # after it now, by all from the next substep on), so a crossing path is
+                    # only ever taken by a vehicle that can still stop for it
+                    vi[I_RESERVED, s] = c
+                    occ[c] += 1
+                if not stop and dist < v * dt + LINE_EPS_M:
+                    pend[g_next[c]] += 1
+                if stop:
+                    gap = _line_gap(dist, p)
+                    v_lead, has_lead = 0.0, True
+                    vi[I_RESERVED, s] = -1  # held at the line after all: it blocks no one's path
+                else:
+                    vi[I_HOLD, s] = 0
+                    # follow the last vehicle entered from this lane (paths share their start)
+                    le = last_entrant[ln]
+                    if le >= 0 and vi[I_ALIVE, le] == 1 and g_kind[vi[I_LANE, le]] == KIND_CONNECTOR:
+                        gap = _eff_gap(dist + vf[F_POS, le], vf[F_LEN, le], 0.0, p)
+                        v_lead, has_lead = vf[F_SPEED, le], True
+            else:
+                nl = g_next[ln]
+            if not stop and nl >= 0 and not has_lead:
+                # the last vehicle on the next lanes ahead
+                acc_dist = dist
+                q = nl
+                while q >= 0 and acc_dist < LOOKAHEAD:
+                    if lane_n[q] > 0:
+                        o = order[lane_start[q]]
+                        gap = _eff_gap(acc_dist + vf[F_POS, o], vf[F_LEN, o], 0.0, p)
+                        v_lead, has_lead = vf[F_SPEED, o], True
+                        break
+                    acc_dist += g_length[q]
+                    q = g_next[q] if g_kind[q] != KIND_APPROACH else -1
+        # paths leaving one lane share their first metres: keep behind a vehicle on a sibling path
+        # there too (as a second leader: the nearer one need not be the one that binds, e.g. a car
+        # moving off ahead of a vehicle held at its line)
+        gs = BIG
+        vs = 0.0
+        if g_kind[ln] == KIND_CONNECTOR and x < g_shared[ln]:
+            gs, vs = _sibling_gap(ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p)
+        elif g_kind[ln] == KIND_APPROACH and (k + 1 >= n or vi[I_LANE, order[k + 1]] != ln):
+            # (held or not: the rear of a vehicle stuck across the line is in the way either way)
+            gs, vs = _sibling_gap(
+                -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
+            )
+        acc = idm(v, v0, gap, v_lead, has_lead, p)
+        if gs < BIG:
+            acc = min(acc, idm(v, v0, gs, vs, True, p))
+            has_lead = True
+        if vi[I_COMMIT, s] == COMMIT_YELLOW and g_kind[ln] == KIND_APPROACH and not has_lead and acc < 0.0:
+            acc = 0.0  # committed on yellow: it keeps its speed to the line (it planned to clear in time)
+        if cls == CLASS_CAR and g_kind[ln] == KIND_APPROACH and (k + 1 < n and vi[I_LANE, order[k + 1]] == ln):
+            # a follower sees the signal too: it does not trail a vehicle that may still cross
+            # into a red it could have stopped for (it decides on yellow as the front vehicle does)
+            dl = g_length[ln] - x
+            if dl < v * v / p[P_B] + SIGNAL_LOOK_M:
+                cf = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                jf_ = g_junction[ln]
+                t_left = sf[SF_YELLOW] - sig_f[jf_, 0]
+                if _signal_stop(s, mov_state[g_movement[cf]], dl, v, v_line, t_left, dt, vi, p):
+                    acc = min(acc, idm(v, v0, _line_gap(dl, p), 0.0, True, p))
+        if v > v_line:
+            # brake along the constant deceleration that reaches v_line at the line,
+            # once that needs more than half the comfortable deceleration
+            d = max(g_length[ln] - x, BRAKE_CURVE_MIN_M)
+            a_need = (v_line * v_line - v * v) / (2.0 * d)
+            if a_need < -BRAKE_CURVE_SHARE * p[P_B]:
+                acc = min(acc, a_need)
+        if acc > p[P_ACC_MAX]:
+            acc = p[P_ACC_MAX]
+        elif acc < -p[P_ACC_MAX]:
+            acc = -p[P_ACC_MAX]
+        vf[F_ACC, s] = acc
+    for j in range(n_junc):
+        if jf[j, JF_SPILL_NOW] > 0.0:
+            jf[j, JF_SPILL_S] += dt
+            if jf[j, JF_SPILL_PREV] == 0.0:
+                jf[j, JF_SPILL_EVENTS] += 1.0
+        jf[j, JF_SPILL_PREV] = jf[j, JF_SPILL_NOW]
+
+
+@njit(cache=True, error_model="numpy")
+def _integrate(
+    t,
+    dt,
+    n,
+    rec_on,
+    emis_on,
+    vf,
+    vi,
+    order,
+    sf,
+    si,
+    p,
+    g_length,
+    g_kind,
+    g_approach,
+    g_junction,
+    g_next,
+    g_conn,
+    g_conn_wide,
+    g_movement,
+    mov_state,
+    em_lane,
+    last_entrant,
+    vr,
+    jf,
+    ev_path,
+    emis,
+    g_speed_ref,
+    g_speed_ev_ref,
+    trip_sum,
+    trip_f,
+    trip_r,
+    vh,
+):
+    """Move every vehicle (highway-env's Euler step), carry it across lanes, account time loss and
+    emissions, record trips; return the substep's time loss of ordinary vehicles [s]."""
+    loss = 0.0
+    for k in range(n):
+        s = order[k]
+        if vi[I_CLASS, s] == CLASS_PARKED:
+            continue
+        ln = vi[I_LANE, s]
+        v = vf[F_SPEED, s]
+        x_new = vf[F_POS, s] + v * dt
+        v_new = v + vf[F_ACC, s] * dt
+        if v_new < 0.0:
+            v_new = 0.0
+        cls = vi[I_CLASS, s]
+        if x_new >= g_length[ln] and g_kind[ln] == KIND_APPROACH:
+            c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+            ms = mov_state[g_movement[c]]
+            legal = (
+                ms == SIG_GREEN
+                or (ms == SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW)
+                or vi[I_COMMIT, s] == COMMIT_MAKE_WAY
+            )
+            if cls == CLASS_EV:
+                legal = ms == SIG_GREEN or vi[I_COMMIT, s] == COMMIT_RED_CRAWL
+            if not legal or vi[I_HOLD, s] == 1:
+                # a vehicle told to stop never rolls over the line on its old speed (the
+                # box rules decided on it being stopped); the stop is counted as hard
+                # when it needs more braking than acc_max, so tests can assert it is rare
+                d = max(g_length[ln] - vf[F_POS, s], 1e-6)
+                if v * v > 2.0 * p[P_ACC_MAX] * d:
+                    si[SI_HARD_STOPS] += 1
+                x_new = g_length[ln] - LINE_EPS_M
+                v_new = 0.0
+        if cls == CLASS_EV:
+            if v >= sf[SF_HALT] and v_new < sf[SF_HALT]:
+                si[SI_EV_STOPS] += 1
+                if g_junction[ln] >= 0:
+                    jf[g_junction[ln], JF_EV_STOPS] += 1.0
+        elif emis_on:
+            # instantaneous fuel and CO2 of ordinary traffic (model in emis)
+            acc = vf[F_ACC, s]
+            for e in range(2):
+                rate = emis[e, 0] + v * (
+                    emis[e, 1] * acc + emis[e, 2] * acc * acc + emis[e, 3] + v * (emis[e, 4] + v * emis[e, 5])
+                )
+                if rate > 0.0:
+                    sf[SF_FUEL + e] += rate * dt
+        if rec_on:
+            if v >= sf[SF_HALT] and v_new < sf[SF_HALT]:
+                vi[I_STOPS, s] += 1
+            if v_new < sf[SF_HALT]:
+                vf[F_WAIT, s] += dt
+        vf[F_SPEED, s] = v_new
+        # lane transitions; ff: free-flow time of the way driven in this substep, lane by lane
+        x_from = vf[F_POS, s]
+        ff = 0.0
+        driven = 0.0
+        last = ln
+        while x_new >= g_length[ln]:
+            ff += (g_length[ln] - x_from) / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+            driven += g_length[ln] - x_from
+            x_from = 0.0
+            x_new -= g_length[ln]
+            last = ln
+            if g_kind[ln] == KIND_APPROACH:
+                if vi[I_NJ, s] < vh.shape[0]:
+                    vh[vi[I_NJ, s], s] = g_approach[ln]
+                vi[I_NJ, s] += 1
+                c = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                if cls == CLASS_CAR and mov_state[g_movement[c]] == SIG_RED:
+                    if vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
+                        si[SI_MAKE_WAY] += 1
+                    else:
+                        si[SI_RED_VIOLATIONS] += 1
+                last_entrant[ln] = s
+                if cls == CLASS_CAR:
+                    jf[g_junction[ln], JF_CROSS] += 1.0
+                if cls == CLASS_EV and si[SI_EV_PATH_N] < ev_path.shape[0]:
+                    ev_path[si[SI_EV_PATH_N]] = g_junction[ln]
+                    si[SI_EV_PATH_N] += 1
+                ln = c
+                vi[I_WIDE, s] = -1
+                vi[I_RESERVED, s] = -1  # it occupies the path itself now
+                # the next turn on the route, for the junction after this one
+                r = vi[I_RIDX, s] + 1
+                vi[I_RIDX, s] = r
+                vi[I_TURN, s] = vr[r, s] if r < vr.shape[0] else 1
+            elif g_kind[ln] == KIND_CONNECTOR:
+                vi[I_LASTCONN, s] = ln
+                vi[I_COMMIT, s] = COMMIT_NONE  # a yellow or red commitment holds for one junction
+                ln = g_next[ln]
+            else:
+                ln = g_next[ln]
+                if ln < 0:
+                    break
+        if (
+            ln >= 0
+            and cls == CLASS_EV
+            and g_kind[ln] == KIND_APPROACH
+            and g_approach[ln] == si[SI_EV_DEST_APPROACH]
+            and x_new >= sf[SF_EV_DEST_POS]
+        ):
+            # reached the incident: done, leaves the traffic
+            d = max(sf[SF_EV_DEST_POS] - x_from, 0.0)
+            ff += d / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+            driven += d
+            last = ln
+            ln = -1
+        if ln >= 0:
+            vi[I_LANE, s] = ln
+            vf[F_POS, s] = x_new
+            ff += (x_new - x_from) / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+            dl = dt - ff  # time loss (see the module docstring)
+            vf[F_LOSS, s] += dl
+            j = g_junction[ln]
+        else:
+            # leaves the network: its front reaches the end point (driving at v) within the substep
+            t_used = driven / v if v > 0.0 else 0.0
+            dl = t_used - ff
+            vf[F_LOSS, s] += dl
+            j = g_junction[last]
+            vi[I_ALIVE, s] = 0
+            si[SI_EXITED] += 1
+            si[SI_EXITED_STEP] += 1
+            if cls == CLASS_EV:
+                si[SI_EV_STATE] = EV_DONE
+                si[SI_EV_SLOT] = -1
+                sf[SF_EV_EXIT] = t + t_used
+            else:
+                a = vi[I_ORIGIN, s]
+                trip_sum[a, TS_N] += 1.0
+                trip_sum[a, TS_DELAY] += vf[F_DEPART, s] - vf[F_ARRIVE, s] + vf[F_LOSS, s]
+            if rec_on:
+                _record_trip(s, last, t + t_used, vf, vi, si, trip_f, trip_r, vh)
+        if cls == CLASS_EV:
+            sf[SF_EV_LOSS] += dl
+            sf[SF_EV_LOSS_STEP] += dl
+            if j >= 0:
+                jf[j, JF_EV_LOSS] += dl
+        else:
+            loss += dl
+            if j >= 0:
+                jf[j, JF_LOSS] += dl
+    return loss
+
+
+@njit(cache=True, error_model="numpy")
+def _arrivals(
+    t,
+    dt,
+    n_app,
+    loss,
+    vf,
+    vi,
+    order,
+    free_slots,
+    sf,
+    si,
+    p,
+    g_speed,
+    g_speed_ev,
+    g_approach,
+    g_conn,
+    g_perm,
+    g_entry,
+    em_lane,
+    em_approach_open,
+    arr_t,
+    arr_route,
+    arr_v0f,
+    arr_n,
+    arr_ptr,
+    lane_start,
+    lane_n,
+    lc_into,
+    vr,
+    ev_route,
+):
+    """Count the backlogs' lost time and insert the arrivals due by the end of the substep (the
+    ambulance first); return ``loss`` plus the backlogs' lost time [s]."""
+    for a in range(n_app):
+        q = arr_ptr[a]
+        while q < arr_n[a] and arr_t[a, q] <= t + TIME_EPS:
+            loss += dt
+            q += 1
+    if si[SI_EV_STATE] == EV_WAITING:
+        sf[SF_EV_LOSS] += dt
+        sf[SF_EV_LOSS_STEP] += dt
+    t_in = t + dt
+    if si[SI_EV_STATE] == EV_PENDING and t_in + TIME_EPS >= sf[SF_EV_SPAWN]:
+        si[SI_EV_STATE] = EV_WAITING
+    for a in range(n_app):
+        ev_tried = False
+        while True:
+            # the waiting ambulance goes first; if it cannot enter, cars may still
+            # take the lanes it does not want
+            ev_here = not ev_tried and si[SI_EV_STATE] == EV_WAITING and si[SI_EV_APPROACH] == a
+            if ev_here:
+                ev_tried = True
+                cls, route, v0f, t_arr = CLASS_EV, ev_route, 1.0, sf[SF_EV_SPAWN]
+            elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t_in + TIME_EPS:
+                q = arr_ptr[a]
+                cls, route, v0f, t_arr = CLASS_CAR, arr_route[a, q], arr_v0f[a, q], arr_t[a, q]
+            else:
+                break
+            slot = _insert(
+                a,
+                cls,
+                route,
+                v0f,
+                t_arr,
+                sf[SF_VLEN],
+                vf,
+                vi,
+                order,
+                free_slots,
+                si,
+                p,
+                g_entry,
+                g_speed,
+                g_speed_ev,
+                g_conn,
+                g_perm,
+                em_lane,
+                g_approach,
+                em_approach_open,
+                lane_start,
+                lane_n,
+                lc_into,
+                vr,
+            )
+            if slot >= 0:
+                vf[F_DEPART, slot] = t_in
+                vi[I_TRIP, slot] = -1 if ev_here else arr_ptr[a]
+            if ev_here:
+                if slot >= 0:
+                    si[SI_EV_STATE] = EV_IN_NETWORK
+                    si[SI_EV_SLOT] = slot
+                continue
+            if slot < 0:
+                break
+            arr_ptr[a] += 1
+    return loss
 
 
 @njit(cache=True, error_model="numpy")

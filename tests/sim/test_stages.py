@@ -1,0 +1,63 @@
+"""The kernel's substep stages, each called on its own (``advance`` runs them in order)."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+
+import evcorridor  # noqa: F401  (registers the ids)
+from evcorridor.network.lane_graph import KIND_CONNECTOR, SIG_GREEN, SIG_RED, SIG_YELLOW
+from evcorridor.sim import kernel as K
+
+
+def _busy_core():
+    env = gym.make("EVCorridor/Intersection-v1", config={"demand_vph": (1500.0,) * 4, "warmup_s": 90.0})
+    env.reset(seed=1)
+    return env.unwrapped.core
+
+
+def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> None:
+    core = _busy_core()
+    g = core.graph
+    dt, yellow, all_red = core.settings.dt, core.sf[K.SF_YELLOW], core.sf[K.SF_ALL_RED]
+    sig_i, sig_f, mov_state = core.sig_i.copy(), core.sig_f.copy(), core.mov_state.copy()
+    # one junction green on phase 0 for a long time, asked for phase 1
+    sig_i[0] = (K.GS_GREEN, 0, 0, 1)
+    sig_f[0, 0] = 100.0
+    served = g.phase_movements[0, 0] & ~g.phase_movements[0, 1]
+    states, greens = [], []
+    for _ in range(int(round((yellow + all_red) / dt)) + 2):
+        K._signals(dt, 1, core.sf, core.si, g.phase_movements, sig_i, sig_f, mov_state)
+        states.append(int(sig_i[0, K.G_STATE]))
+        greens.append(mov_state[:12][served].copy())
+    n_yellow, n_red = int(round(yellow / dt)), int(round(all_red / dt))
+    assert states[: n_yellow + n_red + 1] == [K.GS_YELLOW] * n_yellow + [K.GS_ALL_RED] * n_red + [K.GS_GREEN]
+    assert sig_i[0, K.G_PHASE] == 1
+    assert all((s == SIG_YELLOW).all() for s in greens[:n_yellow])  # phase 0's own movements turn yellow
+    assert all((s == SIG_RED).all() for s in greens[n_yellow:])  # then red, and stay red on phase 1
+    assert (mov_state[:12][g.phase_movements[0, 1]] != SIG_RED).any()
+    assert SIG_GREEN in mov_state[:12]
+
+
+def test_occupancy_counts_the_box_and_the_vehicles_bound_for_each_lane() -> None:
+    core = _busy_core()
+    g = core.graph
+    occ, pend = np.zeros_like(core.occ), np.zeros_like(core.pend)
+    n = K._occupancy(
+        core.vf, core.vi, core.order, core.free_slots, core.si, g.kind, g.next,
+        core.lane_start, core.lane_n, core.rank, occ, pend,
+    )  # fmt: skip
+    al = core.alive()
+    assert n == al.size
+    lanes = core.vi[K.I_LANE, al]
+    on_conn = lanes[g.kind[lanes] == KIND_CONNECTOR]
+    expected_pend = np.bincount(g.next[on_conn], minlength=g.n_lanes)
+    np.testing.assert_array_equal(pend, expected_pend)
+    # every connector vehicle counts in its box, and so do reservations and rears still in the box
+    assert (occ[on_conn] >= 1).all() and occ.sum() >= on_conn.size
+    # the order is by (lane, position): each lane's segment is its vehicles, front last
+    order = core.order[:n]
+    for ln in np.unique(lanes):
+        seg = order[core.lane_start[ln] : core.lane_start[ln] + core.lane_n[ln]]
+        assert set(seg) == set(al[lanes == ln])
+        assert np.all(np.diff(core.vf[K.F_POS, seg]) >= 0)
