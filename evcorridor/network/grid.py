@@ -320,6 +320,13 @@ def build_grid(spec: GridSpec) -> Network:
                         f"{movement_name(x)} and {movement_name(y)}"
                     )
         phase_mov[:, p, ids] = True
+    # pedestrians: a turn enters arm b = (arm + TURN_TARGET[turn]) % 4, whose crosswalk walks while
+    # b's through movement is red in a phase that has a through movement
+    ped_guard = np.array(
+        [-1 if t == 1 else ((a + TURN_TARGET[t]) % 4) * 3 + 1 for _ in range(n_j) for a in range(4) for t in range(3)],
+        dtype=np.int64,
+    )
+    phase_walk = phase_mov[:, :, [a * 3 + 1 for a in range(4)]].any(axis=2)
 
     graph = LaneGraph(
         length=np.array([ln.length for ln in hw], dtype=np.float64),
@@ -343,6 +350,9 @@ def build_grid(spec: GridSpec) -> Network:
         exit_lanes=exit_lanes,
         phase_movements=phase_mov,
         n_phases=np.full(n_j, len(phases), dtype=np.int64),
+        movement_start=np.arange(n_j + 1, dtype=np.int64) * 12,
+        ped_guard=ped_guard,
+        phase_walk=phase_walk,
         approach_lanes=approach_lanes,
         entry_approach=np.array(entries, dtype=np.int64),
         next_approach=next_approach,

@@ -48,8 +48,11 @@ class LaneGraph:
     shared_m: np.ndarray  # float64 [L] connectors: length along which it shares the road with a sibling [m]
     entry_lanes: np.ndarray  # int64 [E, n] approach lanes of each network entry (boundary approach)
     exit_lanes: np.ndarray  # int64 [X, n] lanes of each network exit
-    phase_movements: np.ndarray  # bool [J, P, 12] local movements green in each phase
+    phase_movements: np.ndarray  # bool [J, P, M_max] local movements green in each phase
     n_phases: np.ndarray  # int64 [J]
+    movement_start: np.ndarray  # int64 [J + 1] junction j's movements are ids movement_start[j] .. [j + 1] - 1
+    ped_guard: np.ndarray  # int64 [M] local movement whose red lets pedestrians cross where movement m enters, -1
+    phase_walk: np.ndarray  # bool [J, P] the phase carries pedestrian crossings (it has a through movement)
     approach_lanes: np.ndarray  # int64 [4J, n] lanes of approach j*4+arm
     entry_approach: np.ndarray  # int64 [E] approach id of each entry
     next_approach: np.ndarray  # int64 [4J, 3] approach reached by a turn, -1 if it leaves the network

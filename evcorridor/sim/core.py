@@ -139,7 +139,7 @@ class TrafficCore:
         self.sf = np.zeros(K.NSF)
         self.si = np.zeros(K.NSI, dtype=np.int64)
         n_junc = graph.n_junctions
-        n_mov = 12 * n_junc
+        n_mov = int(graph.movement_start[-1])
         self.sig_i = np.zeros((n_junc, 4), dtype=np.int64)
         self.sig_f = np.zeros((n_junc, 1))
         self.mov_state = np.zeros(n_mov, dtype=np.int64)
@@ -360,6 +360,9 @@ class TrafficCore:
             "conf_idx": self.conf_idx,
             "g_entry": g.entry_lanes,
             "phase_mov": g.phase_movements,
+            "g_mov_start": g.movement_start,
+            "g_ped_guard": g.ped_guard,
+            "g_phase_walk": g.phase_walk,
             "sig_i": self.sig_i,
             "sig_f": self.sig_f,
             "mov_state": self.mov_state,

@@ -399,6 +399,9 @@ def advance(
     conf_idx,
     g_entry,
     phase_mov,
+    g_mov_start,
+    g_ped_guard,
+    g_phase_walk,
     sig_i,
     sig_f,
     mov_state,
@@ -462,6 +465,9 @@ def advance(
             sf,
             si,
             phase_mov,
+            g_mov_start,
+            g_ped_guard,
+            g_phase_walk,
             sig_i,
             sig_f,
             mov_state,
@@ -684,11 +690,15 @@ def _signals(
     sf,
     si,
     phase_mov,
+    g_mov_start,
+    g_ped_guard,
+    g_phase_walk,
     sig_i,
     sig_f,
     mov_state,
 ):
-    """Advance every junction's signal state machine by dt and set each movement's state."""
+    """Advance every junction's signal state machine by dt and set the state of each of its own
+    movements (``g_mov_start[j]`` on; ``phase_mov[j, phase, m]`` for its local movement m)."""
     for j in range(n_junc):
         sig_f[j, 0] += dt
         st = sig_i[j, G_STATE]
@@ -709,17 +719,16 @@ def _signals(
         st = sig_i[j, G_STATE]
         cur, nxt = sig_i[j, G_PHASE], sig_i[j, G_NEXT]
         walk = st == GS_GREEN and sig_f[j, 0] < sf[SF_PED_BLOCK]
-        for m in range(12):
+        for g in range(g_mov_start[j], g_mov_start[j + 1]):
+            m = g - g_mov_start[j]
             a_cur = phase_mov[j, cur, m]
-            g = j * 12 + m
             if st == GS_GREEN:
                 mov_state[g] = SIG_GREEN if a_cur else SIG_RED
-                if walk and a_cur and m % 3 != 1:
-                    # pedestrians walk across the arm this turn enters while that
-                    # arm's traffic has red; the turning traffic waits for them
-                    b = (m // 3 + 1 + m % 3) % 4
-                    if not phase_mov[j, cur, b * 3 + 1] and _has_through(phase_mov, j, cur):
-                        mov_state[g] = SIG_RED
+                b = g_ped_guard[g]
+                if walk and a_cur and b >= 0 and not phase_mov[j, cur, b] and g_phase_walk[j, cur]:
+                    # pedestrians walk across the arm this turn enters while that arm's
+                    # traffic has red (in a phase with crossings); the turning traffic waits
+                    mov_state[g] = SIG_RED
             else:
                 both = a_cur and phase_mov[j, nxt, m]
                 if both:
@@ -1597,15 +1606,6 @@ def _record_trip(s, last_lane, t_end, vf, vi, si, trip_f, trip_r, vh):
     nh = min(vi[I_NJ, s], vh.shape[0])
     for h in range(trip_r.shape[0]):
         trip_r[h, r] = vh[h, s] if h < nh else -1
-
-
-@njit(cache=True, error_model="numpy")
-def _has_through(phase_mov, j, p):
-    # a phase with a through movement carries the parallel pedestrian crossings
-    for arm in range(4):
-        if phase_mov[j, p, arm * 3 + 1]:
-            return True
-    return False
 
 
 @njit(cache=True, error_model="numpy")

@@ -27,7 +27,19 @@ def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> No
     served = g.phase_movements[0, 0] & ~g.phase_movements[0, 1]
     states, greens = [], []
     for _ in range(int(round((yellow + all_red) / dt)) + 2):
-        K._signals(dt, 1, core.sf, core.si, g.phase_movements, sig_i, sig_f, mov_state)
+        K._signals(
+            dt,
+            1,
+            core.sf,
+            core.si,
+            g.phase_movements,
+            g.movement_start,
+            g.ped_guard,
+            g.phase_walk,
+            sig_i,
+            sig_f,
+            mov_state,
+        )
         states.append(int(sig_i[0, K.G_STATE]))
         greens.append(mov_state[:12][served].copy())
     n_yellow, n_red = int(round(yellow / dt)), int(round(all_red / dt))

@@ -23,7 +23,8 @@ import evcorridor  # noqa: F401  (registers the ids)
 DATA = Path(__file__).parent / "data"
 
 # (name, env id, config, seeds): every registered id, both action modes, sensing on (the
-# default noisy sensors; one perfect case each), and a non-default network size
+# default noisy sensors; one perfect case each), a non-default network size, pedestrian phases
+# and the what-if options
 CASES: list[tuple[str, str, dict[str, Any], tuple[int, ...]]] = [
     ("intersection", "EVCorridor/Intersection-v1", {}, (0, 1, 2)),
     ("intersection-perfect", "EVCorridor/Intersection-v1", {"sensing": "perfect"}, (3,)),
@@ -41,6 +42,15 @@ CASES: list[tuple[str, str, dict[str, Any], tuple[int, ...]]] = [
     ("grid-raw", "EVCorridor/Grid-v1", {"action_mode": "raw"}, (0, 1, 2)),
     ("grid-perfect", "EVCorridor/Grid-v1", {"sensing": "perfect"}, (3,)),
     ("grid-2x3-4lanes-raw", "EVCorridor/Grid-v1", {"rows": 2, "cols": 3, "lanes": 4, "action_mode": "raw"}, (4,)),
+    ("corridor-pedestrians", "EVCorridor/Corridor-v1", {"pedestrian_phases": True}, (5,)),
+    ("grid-pedestrians-raw", "EVCorridor/Grid-v1", {"pedestrian_phases": True, "action_mode": "raw"}, (5,)),
+    (
+        "corridor-what-if",
+        "EVCorridor/Corridor-v1",
+        {"reserved_lane": True, "parking_zone_m": 60.0, "weather": "rain", "demand_profile": "am_peak"},
+        (6,),
+    ),
+    ("grid-snow-reserved", "EVCorridor/Grid-v1", {"weather": "snow", "reserved_lane": True}, (6,)),
 ]
 
 
