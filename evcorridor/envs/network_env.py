@@ -176,6 +176,7 @@ class NetworkEnv(TrafficEnv):
             ev_distance_scale_m=self._ev_scale_m,
         )
         self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
+        self._obs_starts = self.layout.starts()
 
     _routable: ClassVar[bool] = False  # grid: the ambulance's path can be chosen
 
@@ -464,6 +465,7 @@ class NetworkEnv(TrafficEnv):
         c, det = self.core, self._ev_detector.last
         arrays = (
             self._obs_buf,
+            self._obs_starts,
             self._detectors.kept,
             self._row_cap,
             c.sig_i,

@@ -52,6 +52,35 @@ SIGNAL_STATES: tuple[str, ...] = ("green", "yellow", "all-red")
 """Names of the signal states, in the order of the ``signal_state`` one-hots."""
 
 
+BLOCKS: tuple[str, ...] = (
+    "lane_count",
+    "lane_queue",
+    "lane_occupancy",
+    "phase",
+    "signal_state",
+    "time_in_state",
+    "emergency_lane",
+    "ev_detected",
+    "ev_distance",
+    "ev_dispatched",
+    "ev_route",
+)
+"""The network observation's blocks, in vector order (``B_*`` index them)."""
+(
+    B_LANE_COUNT,
+    B_LANE_QUEUE,
+    B_LANE_OCCUPANCY,
+    B_PHASE,
+    B_SIGNAL_STATE,
+    B_TIME_IN_STATE,
+    B_EMERGENCY_LANE,
+    B_EV_DETECTED,
+    B_EV_DISTANCE,
+    B_EV_DISPATCHED,
+    B_EV_ROUTE,
+) = range(len(BLOCKS))
+
+
 class BlockLayout:
     """A flat observation made of named blocks; subclasses define ``sizes`` in vector order."""
 
@@ -97,7 +126,7 @@ class NetworkObservationLayout(BlockLayout):
         """Return block name -> width, in vector order."""
         n_j, n_app = self.n_junctions, 4 * self.n_junctions
         n_rows = n_app * self.n
-        return {
+        widths = {
             "lane_count": n_rows,
             "lane_queue": n_rows,
             "lane_occupancy": n_rows,
@@ -110,6 +139,11 @@ class NetworkObservationLayout(BlockLayout):
             "ev_dispatched": 1,
             "ev_route": n_app,
         }
+        return {name: widths[name] for name in BLOCKS}
+
+    def starts(self) -> np.ndarray:
+        """Return each block's offset in the flat vector, indexed by ``B_*`` (what ``assemble`` writes by)."""
+        return np.array([sl.start for sl in self.slices.values()], dtype=np.int64)
 
     def junction_index(self, j: int) -> dict[str, np.ndarray]:
         """Return block name -> the flat-vector indices of junction ``j``'s entries (its approach lanes,
@@ -276,37 +310,28 @@ ASSEMBLE_SCALARS = (types.int64, types.float64)  # assemble's n_phases, distance
 
 @njit(cache=True, error_model="numpy")
 def assemble(
-    n_phases, distance_scale_m, out, reading, row_cap, sig_i, sig_f, si, em_open, detected, distance_m, on_route
+    n_phases, distance_scale_m, out, start, reading, row_cap, sig_i, sig_f, si, em_open, detected, distance_m, on_route
 ):
-    """Write the flat observation (layout in the module docstring) into ``out`` from the detector ``reading``
-    [3, rows] (count, queue, occupancy), the ambulance detections and the core's signal and ambulance state.
-    Returns None."""
+    """Write the flat observation into ``out``, each block from its offset ``start[B_*]`` (the layout's
+    own, :meth:`NetworkObservationLayout.starts`), from the detector ``reading`` [3, rows] (count,
+    queue, occupancy), the ambulance detections and the core's signal and ambulance state. Returns None."""
     n_rows = reading.shape[1]
     n_j = sig_i.shape[0]
     n_app = em_open.shape[0]
-    i = 0
     for r in range(n_rows):
-        out[i + r] = min(reading[0, r] / row_cap[r], 1.0)
-        out[i + n_rows + r] = min(reading[1, r] / row_cap[r], 1.0)
-        out[i + 2 * n_rows + r] = reading[2, r]
-    i += 3 * n_rows
-    out[i : i + n_j * (n_phases + 4)] = 0.0
+        out[start[B_LANE_COUNT] + r] = min(reading[0, r] / row_cap[r], 1.0)
+        out[start[B_LANE_QUEUE] + r] = min(reading[1, r] / row_cap[r], 1.0)
+        out[start[B_LANE_OCCUPANCY] + r] = reading[2, r]
+    out[start[B_PHASE] : start[B_PHASE] + n_j * n_phases] = 0.0
+    out[start[B_SIGNAL_STATE] : start[B_SIGNAL_STATE] + n_j * 3] = 0.0
     for j in range(n_j):
-        out[i + j * n_phases + sig_i[j, K.G_PHASE]] = 1.0
-    i += n_j * n_phases
-    for j in range(n_j):
-        out[i + j * 3 + sig_i[j, K.G_STATE]] = 1.0
-    i += n_j * 3
-    for j in range(n_j):
-        out[i + j] = min(sig_f[j, 0] / TIME_SCALE_S, 1.0)
-    i += n_j
+        out[start[B_PHASE] + j * n_phases + sig_i[j, K.G_PHASE]] = 1.0
+        out[start[B_SIGNAL_STATE] + j * 3 + sig_i[j, K.G_STATE]] = 1.0
+        out[start[B_TIME_IN_STATE] + j] = min(sig_f[j, 0] / TIME_SCALE_S, 1.0)
     for a in range(n_app):
-        out[i + a] = 1.0 if em_open[a] else 0.0
-        out[i + n_app + a] = 1.0 if detected[a] else 0.0
-        out[i + 2 * n_app + a] = min(distance_m[a] / distance_scale_m, 1.0)
-    i += 3 * n_app
+        out[start[B_EMERGENCY_LANE] + a] = 1.0 if em_open[a] else 0.0
+        out[start[B_EV_DETECTED] + a] = 1.0 if detected[a] else 0.0
+        out[start[B_EV_DISTANCE] + a] = min(distance_m[a] / distance_scale_m, 1.0)
+        out[start[B_EV_ROUTE] + a] = on_route[a]
     ev_state = si[K.SI_EV_STATE]
-    out[i] = 1.0 if ev_state == K.EV_WAITING or ev_state == K.EV_IN_NETWORK else 0.0
-    i += 1
-    for a in range(n_app):
-        out[i + a] = on_route[a]
+    out[start[B_EV_DISPATCHED]] = 1.0 if ev_state == K.EV_WAITING or ev_state == K.EV_IN_NETWORK else 0.0
