@@ -11,7 +11,6 @@ from evcorridor.envs import observation as O
 from evcorridor.envs.actions import check_discrete_action
 from evcorridor.envs.base import TrafficEnv
 from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward, zero_rewards
-from evcorridor.network.grid import ev_free_flow_time
 from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import APPROACHES, TURNS, IntersectionConfig
 from evcorridor.sim import kernel as K
@@ -19,6 +18,7 @@ from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.params import PRESETS
+from evcorridor.sim.routing import ev_free_flow_time
 from evcorridor.sim.signal_timing import FixedTimePlan, webster_plan
 
 EM_CHOICES = O.EM_CHOICES  # emergency lane: closed, open on N, E, S, W

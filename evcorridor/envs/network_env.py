@@ -22,7 +22,7 @@ from evcorridor.envs.network_observation import (
     assemble,
     decode_network,
 )
-from evcorridor.network.grid import GridSpec, Network, build_grid, hop_time, permitted_lanes
+from evcorridor.network.grid import GridSpec, Network, build_grid, permitted_lanes
 from evcorridor.scenario.config import NetworkConfig
 from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import actuated_requests, serving_rows
@@ -31,7 +31,7 @@ from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
 from evcorridor.sim.params import PRESETS
-from evcorridor.sim.routing import cost_to_go, plan_from, reroute_away
+from evcorridor.sim.routing import AmbulancePlan, reroute_away
 from evcorridor.sim.weather import WEATHER_PRESETS
 
 OPERATOR_ACTIONS: tuple[str, ...] = (
@@ -44,7 +44,6 @@ OPERATOR_ACTIONS: tuple[str, ...] = (
     "reroute_ev",  # re-plan its path from the next junction (alternative turn, queue-aware)
     "reroute_traffic",  # vehicles ahead of it on its path turn off it
 )
-HALT_PENALTY_S = 2.0  # rerouting: estimated seconds lost per queued vehicle on a link
 REROUTE_MIN_DIST_M = 50.0  # vehicles this close to their stop line keep their turn
 CURB_CLEAR_M = 25.0  # no parking this close to a stop line
 
@@ -218,19 +217,16 @@ class NetworkEnv(TrafficEnv):
         )
         ev_time = cfg.warmup_s + float(rng.uniform(*cfg.ev_entry_time_s))
         entry, dest_exit, dest_approach, dest_pos = self._ev_trip()
-        self._dest_exit = dest_exit
-        self._ctg = cost_to_go(g, dest_exit)
-        self._plan = plan_from(g, int(g.entry_approach[entry]), self._ctg, dest_exit)
+        self._route = AmbulancePlan.from_entry(g, entry, dest_exit, (dest_approach, dest_pos))
         core.reset(
             arrivals,
             ev_time=ev_time,
             ev_approach=entry,
-            ev_route=np.array([t for _, t in self._plan]),
+            ev_route=self._route.turns(),
             ev_dest_approach=dest_approach,
             ev_dest_pos_m=dest_pos,
         )
-        self._dest = (dest_approach, dest_pos)
-        self._ev_free_flow_s = self._plan_free_flow()
+        self._ev_free_flow_s = self._route.free_flow_s(self._ref_graph)
         if cfg.parking_zone_m > 0:
             for a in self._arterial_approaches():
                 lane = int(g.approach_lanes[a, -1])
@@ -242,8 +238,7 @@ class NetworkEnv(TrafficEnv):
         self._on_route = np.zeros(4 * self.n_junctions)
         self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)  # steps return copies
         self._reset_sensors()
-        self._known = 0  # index in the plan of the ambulance's last known approach
-        self._plan_version, self._on_route_version = 0, -1
+        self._on_route_version = -1  # the plan version _on_route shows
         self._commanded = np.zeros(self.n_junctions, dtype=bool)
         self._timed = np.ones(self.n_junctions, dtype=bool)  # junctions on actuated timing this step
         for _ in range(int(round(cfg.warmup_s))):
@@ -264,19 +259,6 @@ class NetworkEnv(TrafficEnv):
         }
         return obs, info
 
-    def _plan_free_flow(self) -> float:
-        """Return the ambulance's free-flow time (clear weather) along its current plan to its destination."""
-        g = self._ref_graph
-        dest_approach, dest_pos = self._dest
-        total = 0.0
-        for a, t in self._plan:
-            if a == dest_approach:
-                lane = g.approach_lanes[a, 0]
-                return total + dest_pos / float(g.speed_ev[lane])
-            total += hop_time(g, a, t)
-        ex = g.exit_lanes[self._dest_exit, 0]
-        return total + float(g.length[ex] / g.speed_ev[ex])
-
     # ------------------------------------------------------------ per step
     def _actuated(self, mask: np.ndarray) -> None:
         """Actuated default timing (:mod:`evcorridor.sim.actuated`) for the junctions in ``mask``."""
@@ -292,22 +274,8 @@ class NetworkEnv(TrafficEnv):
             self.scenario.max_green_s,
         )
 
-    def _update_known_position(self, det) -> None:
-        # the operator knows the plan; detections on it tell how far the ambulance got
-        if self._ev_detector.reporting:  # no report anywhere: nothing learnt
-            for idx in range(self._known, len(self._plan)):
-                if det.detected[self._plan[idx][0]] and idx != self._known:
-                    self._known = idx
-                    self._plan_version += 1
-        # past the stop line of the known approach the detector loses it; the plan moves on
-        ev_state = self.core.si[K.SI_EV_STATE]
-        if ev_state == K.EV_DONE:
-            if self._known != len(self._plan) - 1:
-                self._known = len(self._plan) - 1
-                self._plan_version += 1
-
     def _next_hops(self, k: int) -> list[tuple[int, int]]:
-        return self._plan[self._known : self._known + k]
+        return self._route.next_hops(k)
 
     def _apply_operator(self, a: int) -> None:
         name = OPERATOR_ACTIONS[a]
@@ -356,51 +324,44 @@ class NetworkEnv(TrafficEnv):
         alternative by free-flow cost-to-go plus the sensed queues on the next link)."""
         if not self._routable or self.core.si[K.SI_EV_STATE] == K.EV_DONE:
             return
-        g = self.network.graph
-        core = self.core
+        core, route = self.core, self._route
         here = self._ev_route_index()
         locked = core.ev_turn_locked()  # in its last metres before a junction its turn there is fixed
         if turn >= 0 and locked:
             return  # an explicit turn is for the junction it heads for: too late for that one
         idx = here + int(locked)  # the best alternative: at the first junction still open to choice
-        if idx >= len(self._plan):
+        if idx >= len(route.hops):
             return
-        approach, current = self._plan[idx]
         if turn < 0:
-            costs = np.full(3, np.inf)
-            queue = self._last_reading.queue.reshape(-1, self.network.n).sum(axis=1)
-            for t in range(3):
-                b = g.next_approach[approach, t]
-                if t == current or b < 0:
-                    continue
-                costs[t] = hop_time(g, approach, t) + self._ctg[b] + HALT_PENALTY_S * queue[b]
-            if not np.isfinite(costs).any():
+            turn = route.best_alternative(idx, self._last_reading.queue.reshape(-1, self.network.n).sum(axis=1))
+            if turn < 0:
                 return
-            turn = int(np.argmin(costs))
-        b = g.next_approach[approach, turn]
-        if b < 0 and g.exit_index[approach, turn] != self._dest_exit:
-            return  # it would leave the network away from its destination: refused
-        self._plan = self._plan[:idx] + plan_from(g, approach, self._ctg, self._dest_exit, first_turn=turn)
-        self._plan_version += 1
-        core.set_ev_route(np.array([t for _, t in self._plan[here:]], dtype=np.int64))
-        self._ev_free_flow_s = self._plan_free_flow()
+        if route.replan(idx, turn):  # refused when it would leave the network away from its destination
+            core.set_ev_route(route.turns(here))
+            self._ev_free_flow_s = route.free_flow_s(self._ref_graph)
 
     def ev_planned_turn(self) -> int:
         """Return the ambulance's planned turn (0 L, 1 T, 2 R) at the junction it heads for (1 when none
         is left)."""
         idx = self._ev_route_index()
-        return self._plan[idx][1] if idx < len(self._plan) else 1
+        hops = self._route.hops
+        return hops[idx][1] if idx < len(hops) else 1
 
     @property
     def ev_plan(self) -> tuple[tuple[int, int], ...]:
         """The ambulance's planned path: (approach id, turn) per junction, from its entry on."""
-        return tuple(self._plan)
+        return tuple(self._route.hops)
+
+    @property
+    def ev_destination_exit(self) -> int:
+        """The network exit the ambulance's plan leads to (its incident lies on the way when it has one)."""
+        return self._route.dest_exit
 
     def _ev_route_index(self) -> int:
         """Return the plan index of the junction the ambulance heads for: its navigation
         re-plans from where it really is, whatever the detectors last saw."""
         if self.core.si[K.SI_EV_STATE] == K.EV_DONE:
-            return len(self._plan)
+            return len(self._route.hops)
         return self.core.ev_junctions_passed()
 
     def _reroute_traffic(self) -> None:
@@ -481,11 +442,12 @@ class NetworkEnv(TrafficEnv):
     def _observe(self) -> np.ndarray:
         """Return this step's observation (a fresh array), sensed and assembled in ``_obs_buf``."""
         _reading, det = self._sense()
-        self._update_known_position(det)
-        if self._plan_version != self._on_route_version:
+        done = self.core.si[K.SI_EV_STATE] == K.EV_DONE
+        self._route.note_detections(det.detected, self._ev_detector.reporting, done)
+        if self._route.version != self._on_route_version:
             self._on_route[:] = 0.0
-            self._on_route[[a for a, _ in self._plan[self._known :]]] = 1.0
-            self._on_route_version = self._plan_version
+            self._on_route[self._route.remaining_approaches()] = 1.0
+            self._on_route_version = self._route.version
         self._observe_call.call(self.n_phases, self._ev_scale_m)
         return self._obs_buf.copy()
 

@@ -431,28 +431,3 @@ def _shared_starts(
     for j in np.unique(junction[kind == KIND_CONNECTOR]):
         out[np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))] = local
     return out
-
-
-def hop_time(graph: LaneGraph, approach: int, turn: int) -> float:
-    """Return the ambulance's free-flow time [s] over ``approach`` and its ``turn`` connector,
-    on the fastest lane (it may turn from any lane)."""
-    best = np.inf
-    for ln in graph.approach_lanes[approach]:
-        c = graph.conn[ln, turn]
-        best = min(best, graph.length[ln] / graph.speed_ev[ln] + graph.length[c] / graph.speed_ev[c])
-    return float(best)
-
-
-def ev_free_flow_time(graph: LaneGraph, entry: int, turns: list[int] | np.ndarray) -> float:
-    """Return the ambulance's free-flow time [s] from network entry ``entry`` along ``turns``
-    to the network exit they lead to."""
-    total = 0.0
-    a = int(graph.entry_approach[entry])
-    for turn in turns:
-        total += hop_time(graph, a, int(turn))
-        nxt = int(graph.next_approach[a, turn])
-        if nxt < 0:
-            ex = graph.exit_lanes[graph.exit_index[a, turn], 0]
-            return total + float(graph.length[ex] / graph.speed_ev[ex])
-        a = nxt
-    return total

@@ -6,12 +6,40 @@ approach (``graph.next_approach``) or out of the network (``graph.exit_index``).
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numba import njit
 
-from evcorridor.network.grid import hop_time
 from evcorridor.network.lane_graph import KIND_APPROACH, LaneGraph
 from evcorridor.sim import kernel as K
+
+HALT_PENALTY_S = 2.0  # rerouting the ambulance: estimated seconds lost per halted vehicle on a next link [s]
+
+
+def hop_time(graph: LaneGraph, approach: int, turn: int) -> float:
+    """Return the ambulance's free-flow time [s] over ``approach`` and its ``turn`` connector,
+    on the fastest lane (it may turn from any lane)."""
+    best = np.inf
+    for ln in graph.approach_lanes[approach]:
+        c = graph.conn[ln, turn]
+        best = min(best, graph.length[ln] / graph.speed_ev[ln] + graph.length[c] / graph.speed_ev[c])
+    return float(best)
+
+
+def ev_free_flow_time(graph: LaneGraph, entry: int, turns: list[int] | np.ndarray) -> float:
+    """Return the ambulance's free-flow time [s] from network entry ``entry`` along ``turns``
+    to the network exit they lead to."""
+    total = 0.0
+    a = int(graph.entry_approach[entry])
+    for turn in turns:
+        total += hop_time(graph, a, int(turn))
+        nxt = int(graph.next_approach[a, turn])
+        if nxt < 0:
+            ex = graph.exit_lanes[graph.exit_index[a, turn], 0]
+            return total + float(graph.length[ex] / graph.speed_ev[ex])
+        a = nxt
+    return total
 
 
 def cost_to_go(graph: LaneGraph, destination_exit: int) -> np.ndarray:
@@ -123,3 +151,87 @@ def reroute_away(
             q += 1
         changed += 1
     return changed
+
+
+@dataclass
+class AmbulancePlan:
+    """The ambulance's planned path, (approach, turn) per junction from its entry on, and how far the
+    operator knows it got (``known``, from the detections; ``version`` counts changes of either).
+
+    Plans are greedy on the free-flow cost-to-go to ``dest_exit``; ``dest`` is the incident's
+    (approach, position [m]) when the trip ends inside the network, else (-1, 0)."""
+
+    graph: LaneGraph
+    dest_exit: int
+    dest: tuple[int, float]
+    ctg: np.ndarray
+    hops: list[tuple[int, int]]
+    known: int = 0
+    version: int = 0
+
+    @classmethod
+    def from_entry(cls, graph: LaneGraph, entry: int, dest_exit: int, dest: tuple[int, float]) -> AmbulancePlan:
+        """Return the fastest free-flow plan from network entry ``entry`` to ``dest_exit``."""
+        ctg = cost_to_go(graph, dest_exit)
+        hops = plan_from(graph, int(graph.entry_approach[entry]), ctg, dest_exit)
+        return cls(graph, dest_exit, dest, ctg, hops)
+
+    def turns(self, start: int = 0) -> np.ndarray:
+        """Return the planned turns from plan index ``start`` on."""
+        return np.array([t for _, t in self.hops[start:]], dtype=np.int64)
+
+    def next_hops(self, k: int) -> list[tuple[int, int]]:
+        """Return the next ``k`` (approach, turn) from the ambulance's last known approach on."""
+        return self.hops[self.known : self.known + k]
+
+    def free_flow_s(self, ref: LaneGraph) -> float:
+        """Return the ambulance's free-flow time [s] along the plan on graph ``ref`` (clear weather)."""
+        dest_approach, dest_pos = self.dest
+        total = 0.0
+        for a, t in self.hops:
+            if a == dest_approach:
+                lane = ref.approach_lanes[a, 0]
+                return total + dest_pos / float(ref.speed_ev[lane])
+            total += hop_time(ref, a, t)
+        ex = ref.exit_lanes[self.dest_exit, 0]
+        return total + float(ref.length[ex] / ref.speed_ev[ex])
+
+    def note_detections(self, detected: np.ndarray, reporting: bool, done: bool) -> None:
+        """Move ``known`` to the furthest planned approach the ambulance detectors report (or to the
+        end once the ambulance is done): the operator knows the plan, detections tell how far it got."""
+        if reporting:  # no report anywhere: nothing learnt
+            for idx in range(self.known, len(self.hops)):
+                if detected[self.hops[idx][0]] and idx != self.known:
+                    self.known = idx
+                    self.version += 1
+        if done and self.known != len(self.hops) - 1:
+            self.known = len(self.hops) - 1
+            self.version += 1
+
+    def remaining_approaches(self) -> list[int]:
+        """Return the planned approaches from the known one on."""
+        return [a for a, _ in self.hops[self.known :]]
+
+    def best_alternative(self, idx: int, halted_per_approach: np.ndarray) -> int:
+        """Return the best turn other than the planned one at plan index ``idx`` by free-flow time
+        plus cost-to-go plus ``HALT_PENALTY_S`` per halted vehicle on the next link (-1: none)."""
+        g = self.graph
+        approach, current = self.hops[idx]
+        costs = np.full(3, np.inf)
+        for t in range(3):
+            b = g.next_approach[approach, t]
+            if t == current or b < 0:
+                continue
+            costs[t] = hop_time(g, approach, t) + self.ctg[b] + HALT_PENALTY_S * halted_per_approach[b]
+        return int(np.argmin(costs)) if np.isfinite(costs).any() else -1
+
+    def replan(self, idx: int, turn: int) -> bool:
+        """Take ``turn`` at plan index ``idx`` and plan greedily from there; refused (False) when the
+        turn leaves the network away from the destination."""
+        g = self.graph
+        approach = self.hops[idx][0]
+        if g.next_approach[approach, turn] < 0 and g.exit_index[approach, turn] != self.dest_exit:
+            return False
+        self.hops = self.hops[:idx] + plan_from(g, approach, self.ctg, self.dest_exit, first_turn=turn)
+        self.version += 1
+        return True

@@ -131,7 +131,7 @@ def test_reroute_ev_replans_the_route_the_core_follows():
     for (a, t), (b, _) in zip(u.ev_plan[:-1], u.ev_plan[1:], strict=True):
         assert g.next_approach[a, t] == b
     a, t = u.ev_plan[-1]
-    assert g.exit_index[a, t] == u._dest_exit
+    assert g.exit_index[a, t] == u.ev_destination_exit
 
 
 # ----------------------------------------------------------------------------- rerouting traffic
