@@ -20,6 +20,7 @@ app = typer.Typer(
     help="evcorridor: ambulances through signalized traffic. Evaluate controllers, benchmark speed.",
     no_args_is_help=True,
     add_completion=False,
+    rich_markup_mode="markdown",  # docstring paragraphs reflow to the terminal width
 )
 console = Console()
 err_console = Console(stderr=True)
