@@ -162,7 +162,9 @@ def soak(
         list[str] | None, typer.Option("--env", help="Registered env id (repeatable; default: every one).")
     ] = None,
     horizon: Annotated[float, typer.Option(min=10.0, help="Episode length in simulated seconds.")] = 300.0,
-    first_seed: Annotated[int, typer.Option(min=0, help="Seed of the first episode.")] = 0,
+    first_seed: Annotated[
+        int, typer.Option(min=0, help="First episode: its seed and its place in the cycle of variants.")
+    ] = 0,
     frequency: Annotated[
         int | None, typer.Option(min=2, max=50, help="Substeps per simulated second (default: the env's).")
     ] = None,
@@ -228,6 +230,13 @@ def soak(
         console.print(f"[red]{escape(r.env_id)}[/red]\n" + escape(r.report.summary()))
         for e in r.exceptions[:3]:
             console.print(escape(e))
+        shown = ", ".join(str(i) for i in r.failed[:20]) + (" ..." if len(r.failed) > 20 else "")
+        console.print(
+            f"episodes with findings: {shown}; repeat one with "
+            f"evcorridor soak --env {escape(r.env_id)} --episodes 1 --first-seed N"
+            + (f" --horizon {horizon:g}" if horizon != 300.0 else "")
+            + (f" --frequency {frequency}" if frequency is not None else "")
+        )
     if bad:
         raise typer.Exit(1)
 

@@ -48,6 +48,7 @@ class SoakResult:
     report: SafetyReport = field(default_factory=SafetyReport)
     exceptions: list[str] = field(default_factory=list)
     ev_entered: int = 0  # episodes in which the ambulance entered the network
+    failed: list[int] = field(default_factory=list)  # episodes (index = seed) with a finding or an exception
 
     @property
     def findings(self) -> int:
@@ -101,6 +102,7 @@ def soak_episode(
 
     env = gym.make(env_id, config={**episode_config(env_id, index, horizon_s), **(overrides or {})})
     signals_only = variant(env_id, index)["actions"] == "signals"
+    raised_before = len(result.exceptions)
     try:
         env.reset(seed=seed)
         env.action_space.seed(seed)
@@ -119,7 +121,10 @@ def soak_episode(
                 break
             result.steps += 1
             done = terminated or truncated
-        result.report.merge(monitor.finish(core))
+        report = monitor.finish(core)
+        if report.findings or len(result.exceptions) > raised_before:
+            result.failed.append(seed)
+        result.report.merge(report)
         result.ev_entered += int(core.si[K.SI_EV_STATE] in (K.EV_IN_NETWORK, K.EV_DONE))
         result.episodes += 1
     finally:
@@ -135,13 +140,14 @@ def soak(
     overrides: dict[str, Any] | None = None,
     on_episode: Callable[[SoakResult], None] | None = None,
 ) -> SoakResult:
-    """Return the findings of ``episodes`` random-action episodes of ``env_id`` (seeds from ``first_seed``;
-    ``overrides`` on top of each episode's config)."""
+    """Return the findings of ``episodes`` random-action episodes of ``env_id``: episode ``i`` from
+    ``first_seed`` on has variant ``i`` and seed ``i``, so ``soak(env_id, 1, first_seed=i)`` repeats it
+    (``overrides`` on top of each episode's config)."""
     if env_id not in VARIANTS:
         raise ValueError(f"no soak set-up for {env_id!r}; known: {', '.join(VARIANTS)}")
     result = SoakResult(env_id)
-    for i in range(episodes):
-        soak_episode(env_id, i, first_seed + i, horizon_s, result, overrides)
+    for i in range(first_seed, first_seed + episodes):
+        soak_episode(env_id, i, i, horizon_s, result, overrides)
         if on_episode is not None:
             on_episode(result)
     return result

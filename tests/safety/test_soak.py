@@ -12,7 +12,7 @@ from __future__ import annotations
 import pytest
 
 import evcorridor
-from evcorridor.safety.soak import VARIANTS, SoakResult, soak_episode, variant
+from evcorridor.safety.soak import VARIANTS, SoakResult, soak, soak_episode, variant
 
 CASES = [(env_id, i) for env_id in evcorridor.ENV_IDS for i in range(len(VARIANTS[env_id]))]
 
@@ -78,3 +78,21 @@ def test_the_coarsest_allowed_substep_finds_nothing(env_id: str, index: int) -> 
     soak_episode(env_id, index, 3000 + index, 300.0, result, overrides={"simulation_frequency_hz": 2})
     assert not result.exceptions, result.exceptions[0]
     assert result.report.findings == 0, result.report.summary()
+
+
+def test_a_soak_names_the_episodes_with_findings_so_each_can_be_repeated(monkeypatch) -> None:
+    from evcorridor.safety.checker import SafetyMonitor
+
+    finish = SafetyMonitor.finish
+    seen: list[int] = []
+
+    def finish_with_a_finding_in_the_second(self, core):  # plant a finding in the second episode
+        report = finish(self, core)
+        seen.append(1)
+        if len(seen) == 2:
+            report.counts["overlaps"] += 1
+        return report
+
+    monkeypatch.setattr(SafetyMonitor, "finish", finish_with_a_finding_in_the_second)
+    result = soak("EVCorridor/Intersection-v1", 3, first_seed=7, horizon_s=10.0)
+    assert result.episodes == 3 and result.failed == [8]
