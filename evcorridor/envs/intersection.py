@@ -76,7 +76,7 @@ class IntersectionEnv(TrafficEnv):
 
     ## Version History
     - v0: initial release.
-    - v1: safe junctions on every network, an emergency lane that never strands the ambulance,
+    - v1: safe junctions on every network, an emergency lane that no longer strands the ambulance,
       exact delay metrics, strict configs, sensing on every env (CHANGELOG 0.2.0).
 
     >>> import gymnasium as gym, evcorridor
