@@ -28,7 +28,8 @@ called around every substep and records, as readable strings:
   for the last ``WAY_ON_S`` of them while it could go on: the lane beside it is free (nobody
   within ``FREE_BEHIND_M`` behind it to a car length ahead, counting a vehicle whose rear is
   still over that lane's stop line, nobody standing ahead of it there, no vehicle in the box
-  on a path crossing that lane's path for its turn, room after the box), or it is first at the
+  on, still leaving, or about to enter (a vehicle that can no longer stop before its line) a path
+  crossing that lane's path for its turn, room after the box), or it is first at the
   line, the junction box is empty, nobody moves within ``FREE_BEHIND_M`` of the junction's
   other stop lines and its exit lane has room.
 """
@@ -41,6 +42,7 @@ import numpy as np
 
 from evcorridor.network.lane_graph import KIND_APPROACH, KIND_CONNECTOR, PERM_EV, SIG_RED, LaneGraph
 from evcorridor.sim import kernel as K
+from evcorridor.sim.params import P_B
 
 TOL_M = 1e-6  # positions closer than this are not an overlap [m]
 MAX_EXAMPLES = 5  # violations quoted per category
@@ -57,6 +59,7 @@ CHECKS: tuple[str, ...] = (
 )
 EV_STRANDED_S = 5  # the ambulance standing this long, the last WAY_ON_S with a way on, is stranded [s]
 WAY_ON_S = 2  # seconds a way on must have been open for the ambulance to have missed it [s]
+YIELD_MOVING_MPS = 0.5  # a vehicle faster than this that cannot stop before its line is about to enter [m/s]
 FREE_BEHIND_M = 30.0  # a lane is free this far behind a position (and nobody moves this close to a line) [m]
 KERNEL_COUNTERS: dict[str, int] = {
     "collisions": K.SI_COLLISIONS,
@@ -125,6 +128,7 @@ class SafetyMonitor:
         self._ev_standing_s = 0  # seconds the ambulance has stood still on an approach lane
         self._way_on_s = 0  # of those, the last seconds in a row with a way on open to it
         self._reported = False  # this stop has been reported
+        self._rear_in: dict[int, int] = {}  # slot -> path its rear is still in, after it left the box
         self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
         self._made_way: dict[int, int] = {}  # slot -> approach on which the ambulance came within yield distance
 
@@ -180,6 +184,9 @@ class SafetyMonitor:
         cls = vi[K.I_CLASS]
         car = cls == K.CLASS_CAR
         lane0, alive0, ms0, ms1 = self._lane0, self._alive0, self._ms0, core.mov_state
+        # ---- vehicles leaving a box: their rear stays in the path until it is out
+        for s in np.flatnonzero(alive0 & alive1 & (g.kind[lane0] == KIND_CONNECTOR) & (lane1 != lane0)):
+            self._rear_in[int(s)] = int(lane0[s])
         # ---- stop-line crossings
         left = alive0 & alive1 & (g.kind[lane0] == KIND_APPROACH) & (lane1 != lane0) & (g.kind[lane1] != KIND_APPROACH)
         for s in np.flatnonzero(left):
@@ -274,6 +281,22 @@ class SafetyMonitor:
         src = np.where(on_conn, g.source[np.maximum(ln, 0)], -1)
         over = on_conn & (pos < vf[K.F_LEN, al])
 
+        # paths in use: occupied, left by a vehicle whose rear is still in them, or about to be
+        # entered by a vehicle that can no longer stop before its line (v^2 / 2b + 1 m)
+        for s in list(self._rear_in):
+            if vi[K.I_ALIVE, s] != 1 or vf[K.F_POS, s] >= vf[K.F_LEN, s] or g.kind[vi[K.I_LANE, s]] == KIND_CONNECTOR:
+                del self._rear_in[s]
+        rear_in = list(self._rear_in.values())
+        app = g.kind[ln] == KIND_APPROACH
+        dist = np.where(app, g.length[np.maximum(ln, 0)] - pos, np.inf)
+        b = float(core.params[P_B])
+        unstoppable = app & (v > YIELD_MOVING_MPS) & (v * v / (2.0 * b) + 1.0 > dist)
+        coming = [g.conn[ln[k], vi[K.I_TURN, al[k]]] for k in np.flatnonzero(unstoppable)]
+        busy = np.unique(
+            np.concatenate([ln[on_conn], np.asarray(rear_in, dtype=np.int64), np.asarray(coming, dtype=np.int64)])
+        )
+        busy = busy[busy >= 0]
+
         def room(exit_lane: int) -> bool:  # room for it at the start of the lane after the box
             tail = pos[ln == exit_lane] - vf[K.F_LEN, al][ln == exit_lane]
             return tail.size == 0 or bool(tail.min() > 2 * length)
@@ -285,7 +308,7 @@ class SafetyMonitor:
             beside = on & (pos > x - FREE_BEHIND_M) & (pos - vf[K.F_LEN, al] < x + length)
             beside |= over & (src == adj) & (g.length[adj] + pos - vf[K.F_LEN, al] < x + length)
             path = g.conn[adj, vi[K.I_TURN, ev]]
-            blocked = g.conflict[path, ln[on_conn]].any() or not room(g.next[path])
+            blocked = g.conflict[path, busy].any() or not room(g.next[path])
             if not beside.any() and not (on & standing & (pos > x)).any() and not blocked:
                 return f"lane {adj} beside it is free, and its path through the junction too"
         j = g.junction[lane]
