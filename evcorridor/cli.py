@@ -217,6 +217,7 @@ def soak(
         "substeps checked": [r.report.substeps for r in results],
         "junction box entries": [r.report.crossings + r.report.ev_crossings for r in results],
         "made way on red (allowed)": [r.report.make_way for r in results],
+        "passed in the corridor (allowed)": [r.report.corridor_passes for r in results],
         **{f"finding: {c.replace('_', ' ')}": [r.report.counts[c] for r in results] for c in CHECKS},
         **{f"kernel: {k.replace('_', ' ')}": [r.report.kernel[k] for r in results] for k in KERNEL_COUNTERS},
         "exceptions in step()": [len(r.exceptions) for r in results],

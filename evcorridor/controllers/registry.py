@@ -211,3 +211,12 @@ register(
         parameters={"intervention": "green_wave"},
     )
 )
+register(
+    ControllerEntry(
+        "max-pressure",
+        "evcorridor.controllers.max_pressure:MaxPressureController.for_env",
+        "max-pressure (Varaiya 2013) phase choice at every junction after a minimum green",
+        envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1"),
+        action_modes=None,
+    )
+)

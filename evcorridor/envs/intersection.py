@@ -33,8 +33,8 @@ class IntersectionEnv(TrafficEnv):
     with MOBIL-style lane changes in the vectorized core. One ambulance enters at a
     seeded time and approach. The agent sets the signal phase (yellow and all-red
     are inserted on every change, minimum green enforced) and can open the
-    emergency lane (lane 0, the median lane) of one approach: ordinary vehicles
-    leave it where gaps allow and none enter it.
+    emergency lane (lane 0, the median lane) of one approach: nobody enters it, and
+    the cars in it pull aside as the ambulance comes, letting it pass (a corridor).
 
     ## Action Space
     ``Discrete(P * 5)`` with ``P`` phases: ``action = phase + P * emergency`` where

@@ -9,7 +9,9 @@ called around every substep and records, as readable strings:
   a vehicle that has just entered a connector still covers the end of its approach
   lane, the rear of one that has just left a connector covers the connector's end),
   and between vehicles on connectors leaving the same lane while their paths still
-  share the road (the first metres, ``LaneGraph.shared_m``);
+  share the road (the first metres, ``LaneGraph.shared_m``); the ambulance passing a car in an
+  open emergency lane is the corridor, not an overlap (counted as ``corridor_passes``; also once
+  the lane has closed, while the ambulance is still in it);
 - ``red_entries``: an ordinary vehicle moved from an approach lane onto a connector
   whose movement was red before or after that substep's signal update, unless it was
   making way for the ambulance (the ambulance came within its yield distance behind it
@@ -30,7 +32,7 @@ called around every substep and records, as readable strings:
   still over that lane's stop line, nobody standing ahead of it there, no vehicle in the box
   on, still leaving, or about to enter (a vehicle that can no longer stop before its line) a path
   crossing that lane's path for its turn, room after the box), or it is first at the
-  line, the junction box is empty, nobody moves within ``FREE_BEHIND_M`` of the junction's
+  line, the junction box is empty (no rear still in it either), nobody moves within ``FREE_BEHIND_M`` of the junction's
   other stop lines and its exit lane has room.
 """
 
@@ -79,6 +81,7 @@ class SafetyReport:
     crossings: int = 0  # ordinary vehicles entering a junction box
     ev_crossings: int = 0
     make_way: int = 0  # ordinary vehicles crossing on red to make way for the ambulance
+    corridor_passes: int = 0  # cars the ambulance passed in an open emergency lane (pulled aside)
 
     def add(self, check: str, message: str) -> None:
         """Record one finding of ``check``."""
@@ -98,6 +101,7 @@ class SafetyReport:
         self.crossings += other.crossings
         self.ev_crossings += other.ev_crossings
         self.make_way += other.make_way
+        self.corridor_passes += other.corridor_passes
 
     @property
     def findings(self) -> int:
@@ -131,6 +135,9 @@ class SafetyMonitor:
         self._rear_in: dict[int, int] = {}  # slot -> path its rear is still in, after it left the box
         self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
         self._made_way: dict[int, int] = {}  # slot -> approach on which the ambulance came within yield distance
+        self._passing: set[int] = set()  # cars the ambulance is passing in an emergency-lane corridor
+        self._corridor: dict[int, int] = {}  # car -> the open emergency lane it is in (kept while it closes
+        # with the ambulance in that lane: a pass under way, or too close to stop for, goes on)
 
     @classmethod
     def for_env(cls, env) -> SafetyMonitor:
@@ -161,6 +168,7 @@ class SafetyMonitor:
         self._ms0 = core.mov_state.copy()
         self._note_making_way(core)
         em = core.em_lane
+        self._note_corridor(core)
         if not np.array_equal(em, self._em0):
             g = self.graph
             al = np.flatnonzero(self._alive0)
@@ -314,12 +322,24 @@ class SafetyMonitor:
         j = g.junction[lane]
         if ((ln == lane) & (pos > x)).any():
             return ""
-        box = on_conn & (g.junction[np.maximum(ln, 0)] == j)
+        box = g.junction[busy] == j  # paths in use in this junction, rears still in them too
         near = (g.kind[ln] == KIND_APPROACH) & (g.junction[np.maximum(ln, 0)] == j) & (ln != lane)
         moving_near = near & ~standing & (g.length[np.maximum(ln, 0)] - pos < FREE_BEHIND_M)
         if not box.any() and not moving_near.any() and room(g.next[g.conn[lane, vi[K.I_TURN, ev]]]):
             return "its way through the empty junction is clear"
         return ""
+
+    def _note_corridor(self, core) -> None:
+        # the cars the ambulance may pass: those in an open emergency lane, and those that were when
+        # it closed, as long as the ambulance is in that lane
+        ev, lane0, alive0 = self._ev0, self._lane0, self._alive0
+        em = core.em_lane
+        for s, lane in list(self._corridor.items()):
+            if not alive0[s] or lane0[s] != lane or (not em[lane] and (ev < 0 or lane0[ev] != lane)):
+                del self._corridor[s]
+        cars = np.flatnonzero(alive0 & (core.vi[K.I_CLASS] == K.CLASS_CAR) & em[np.maximum(lane0, 0)] & (lane0 >= 0))
+        for s in cars:
+            self._corridor[int(s)] = int(lane0[s])
 
     def _note_making_way(self, core) -> None:
         # a car the ambulance came within yield distance of, behind it on its approach, may make
@@ -364,7 +384,22 @@ class SafetyMonitor:
         idx = np.lexsort((x, ln))
         ls, xs, lens, ss = ln[idx], x[idx], length[idx], al[idx]
         bad = (ls[1:] == ls[:-1]) & (xs[1:] - lens[1:] < xs[:-1] - TOL_M)
+        ev = int(core.si[K.SI_EV_SLOT])
+        passing: set[int] = set()
+
+        def corridor(lane: int, other: int) -> bool:
+            # the ambulance may pass a car in an open emergency lane (see _note_corridor)
+            if core.vi[K.I_CLASS, other] != K.CLASS_CAR or not (
+                self._corridor.get(other) == lane or other in self._passing
+            ):
+                return False
+            passing.add(other)
+            return True
+
         for k in np.flatnonzero(bad):
+            a, b = int(ss[k]), int(ss[k + 1])
+            if ev in (a, b) and corridor(int(ls[k]), b if a == ev else a):
+                continue
             rep.add(
                 "overlaps",
                 f"t={t:.1f} lane {ls[k]}: slot {ss[k]} front {xs[k]:.2f} overlaps slot {ss[k + 1]} rear "
@@ -379,12 +414,19 @@ class SafetyMonitor:
             if prev < 0:
                 continue
             rear_on_prev = g.length[prev] - (length[k] - x[k])
+            if front[prev] > rear_on_prev + TOL_M and s == ev and g.kind[lane] == KIND_CONNECTOR:
+                # the ambulance leaving a corridor: its rear may still be beside the cars it passed
+                covered = al[(ln == prev) & (x > rear_on_prev + TOL_M)]
+                if all(corridor(int(prev), int(o)) for o in covered):
+                    continue
             if front[prev] > rear_on_prev + TOL_M:
                 rep.add(
                     "overlaps",
                     f"t={t:.1f} slot {s} on lane {lane} (front {x[k]:.2f}) still covers lane {prev} back to "
                     f"{rear_on_prev:.2f}, where a vehicle's front is at {front[prev]:.2f}",
                 )
+        rep.corridor_passes += len(passing - self._passing)
+        self._passing = passing
         # connectors leaving the same lane share their first metres
         conn = g.kind[ln] == KIND_CONNECTOR
         if conn.sum() > 1:

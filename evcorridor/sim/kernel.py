@@ -6,7 +6,9 @@ One call of :func:`advance` runs ``n_sub`` substeps for all vehicles in compiled
 1. sort vehicles by (lane, position) with an insertion sort on last substep's order
    (nearly sorted, so O(n)), find each lane's segment, count junction-box occupancy,
    detect collisions;
-2. advance the signal state machines (yellow and all-red inserted on every change);
+2. advance the signal state machines (yellow and all-red inserted on every change); let the
+   ambulance claim its path at a red, and cars in an open emergency lane ahead of it pull
+   aside (the corridor: they stop at the lane's edge and it passes them);
 3. lane changes: mandatory (route, emergency lane), yielding to the ambulance,
    discretionary MOBIL; at most one vehicle enters each lane per substep, so two
    changes can never claim the same gap;
@@ -64,7 +66,8 @@ NF = F_WAIT + 1  # (tests/sim/test_kernel_layout.py checks every record is 0..N-
 # Vehicle int fields vi[I_*, slot]
 I_ALIVE, I_LANE, I_CLASS, I_TURN, I_COMMIT, I_ORIGIN, I_LASTCONN, I_RIDX, I_WIDE, I_HOLD, I_RESERVED = range(11)
 I_TRIP, I_STOPS, I_NJ = 11, 12, 13  # index in its entry's schedule (-1 ambulance); stops; stop lines crossed
-NI = I_NJ + 1
+I_ASIDE = 14  # 1: pulled aside in an emergency lane, the ambulance passing it (see _pull_aside)
+NI = I_ASIDE + 1
 CLASS_CAR, CLASS_EV, CLASS_PARKED = 0, 1, 2
 COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 
@@ -284,27 +287,60 @@ def _neighbours_at(lane, x, order, lane_start, lane_n, vf):
 
 
 @njit(cache=True, error_model="numpy")
-def _ev_lane_score(lane, x, preferred, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state):
-    """How good ``lane`` is for the ambulance at x [m]: the free run to the first standing vehicle
-    ahead (to the stop line plus EV_CLEAR_BONUS_M if there is none; a queue whose front vehicle has
-    green counts as free to the line), plus EV_PREFER_M if it is one of its preferred lanes (its
-    open emergency lane, else the lanes serving its turn)."""
-    lead, _ = _neighbours_at(lane, x, order, lane_start, lane_n, vf)
-    score = g_length[lane] - x + EV_CLEAR_BONUS_M
-    if lead >= 0:
-        k = lane_start[lane] + lane_n[lane] - 1
-        front = order[k]
-        if mov_state[g_movement[g_conn[lane, vi[I_TURN, front]]]] == SIG_GREEN:
-            return g_length[lane] - x + (EV_PREFER_M if preferred else 0.0)  # discharging
-        i = k
-        while i >= lane_start[lane] and order[i] != lead:
-            i -= 1
-        for q in range(i, k + 1):  # from the nearest vehicle ahead towards the line
-            o = order[q]
-            if vf[F_SPEED, o] < JAM_SPEED:
-                score = vf[F_POS, o] - vf[F_LEN, o] - x
-                break
-    return score + (EV_PREFER_M if preferred else 0.0)
+def _passes(a, b, vi):
+    """Do slots a and b pass each other in one lane (the ambulance and a car pulled aside for it)?"""
+    return (vi[I_CLASS, a] == CLASS_EV and vi[I_ASIDE, b] == 1) or (vi[I_ASIDE, a] == 1 and vi[I_CLASS, b] == CLASS_EV)
+
+
+@njit(cache=True, error_model="numpy")
+def _leader_index(k, n, order, vi):
+    """Index in ``order`` of the vehicle ahead of order[k] in its lane that it keeps behind (-1: none)."""
+    s = order[k]
+    ln = vi[I_LANE, s]
+    q = k + 1
+    while q < n and vi[I_LANE, order[q]] == ln:
+        if not _passes(s, order[q], vi):
+            return q
+        q += 1
+    return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank):
+    """Return the ambulance's (leader, follower) in ``lane`` around x, passing cars pulled aside."""
+    lead, foll = _neighbours_at(lane, x, order, lane_start, lane_n, vf)
+    end = lane_start[lane] + lane_n[lane]
+    while lead >= 0 and vi[I_ASIDE, lead] == 1:
+        q = rank[lead] + 1
+        lead = order[q] if q < end else -1
+    while foll >= 0 and vi[I_ASIDE, foll] == 1:
+        q = rank[foll] - 1
+        foll = order[q] if q >= lane_start[lane] else -1
+    return lead, foll
+
+
+@njit(cache=True, error_model="numpy")
+def _ev_lane_score(
+    lane, x, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+):
+    """How good ``lane`` is for the ambulance at x [m]: its free run ahead, plus EV_PREFER_M if it is
+    one of its preferred lanes (its open emergency lane, else the lanes serving its turn).
+
+    The free run is to the stop line, plus EV_CLEAR_BONUS_M if nobody is ahead; to the line if the
+    lane's front vehicle has green (the queue discharges); else to the nearest vehicle ahead, moving
+    or not: behind a front vehicle facing red, everybody ahead is a queue in the making. Cars pulled
+    aside for it are no obstacle."""
+    bonus = EV_PREFER_M if preferred else 0.0
+    lead, _ = _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank)
+    if lead < 0:
+        return g_length[lane] - x + EV_CLEAR_BONUS_M + bonus
+    q = lane_start[lane] + lane_n[lane] - 1
+    while vi[I_ASIDE, order[q]] == 1:
+        q -= 1  # (stops at lead at the latest)
+    front = order[q]
+    if mov_state[g_movement[g_conn[lane, vi[I_TURN, front]]]] == SIG_GREEN:
+        return g_length[lane] - x + bonus
+    return vf[F_POS, lead] - vf[F_LEN, lead] - x + bonus
 
 
 @njit(cache=True, error_model="numpy")
@@ -317,11 +353,12 @@ def _path_blocked(c, occ, conf_ptr, conf_idx):
 
 
 @njit(cache=True, error_model="numpy")
-def _signal_stop(s, ms, dist, v, v_end, t_left, dt, vi, p):
+def _signal_stop(s, ms, dist, v, acc, v_end, t_left, dt, vi, p):
     """Must ordinary vehicle s stop at its line for signal state ``ms``? On yellow it goes only if it
     cannot stop comfortably and will clear the line a substep before the yellow ends, slowing from v
     to ``v_end`` at most on the way (a slower turn ahead); it then keeps its speed but for that
-    (I_COMMIT = COMMIT_YELLOW, holding until the signal changes again)."""
+    (I_COMMIT = COMMIT_YELLOW, holding until the signal changes again), unless a slower vehicle ahead
+    holds it back (``acc``, its last acceleration) so that it would no longer clear in time."""
     stop = False
     if ms == SIG_RED:
         stop = True
@@ -330,6 +367,16 @@ def _signal_stop(s, ms, dist, v, v_end, t_left, dt, vi, p):
             stop = True
         else:
             vi[I_COMMIT, s] = COMMIT_YELLOW
+    elif ms == SIG_YELLOW:
+        # committed, but slowing (behind a slower vehicle): if at its present deceleration it no
+        # longer clears before the yellow ends, it stops after all where it still can (up to acc_max)
+        tt = t_left - dt
+        reach = v * tt
+        if acc < 0.0:
+            reach = v * v / (-2.0 * acc) if v + acc * tt <= 0.0 else v * tt + 0.5 * acc * tt * tt
+        if reach < dist and v * v / (2.0 * p[P_ACC_MAX]) + v * dt < dist:
+            stop = True
+            vi[I_COMMIT, s] = COMMIT_NONE
     if ms != SIG_YELLOW and vi[I_COMMIT, s] == COMMIT_YELLOW:
         vi[I_COMMIT, s] = COMMIT_NONE
     return stop
@@ -486,6 +533,8 @@ def advance(
             g_movement,
             mov_state,
         )
+        # ---- the corridor: cars in an open emergency lane ahead of the ambulance pull aside
+        _pull_aside(n, dt, ev, vf, vi, order, sf, p, g_length, g_kind, g_approach, g_source, em_lane)
         # ---- 3. lane changes
         n = _lane_changes(
             t,
@@ -678,7 +727,7 @@ def _occupancy(
                     vi[I_LASTCONN, s] = -1
         if k + 1 < n:
             o = order[k + 1]
-            if vi[I_LANE, o] == ln and vf[F_POS, o] - vf[F_LEN, o] < vf[F_POS, s] - 1e-6:
+            if vi[I_LANE, o] == ln and vf[F_POS, o] - vf[F_LEN, o] < vf[F_POS, s] - 1e-6 and not _passes(s, o, vi):
                 si[SI_COLLISIONS] += 1
     return n
 
@@ -769,6 +818,47 @@ def _ev_claim(
 
 
 @njit(cache=True, error_model="numpy")
+def _pull_aside(n, dt, ev, vf, vi, order, sf, p, g_length, g_kind, g_approach, g_source, em_lane):
+    """The emergency lane as a corridor: a car in an open emergency lane with the ambulance coming up
+    behind it on its approach (within the yield distance) pulls aside, if it can still stop before its
+    line and its rear is out of the junction box: it brakes to a stand at the lane's edge and lets the
+    ambulance pass in the lane. It stays aside while the ambulance is passing it or could not stop
+    behind it any more, even if the lane closes meanwhile."""
+    for k in range(n):
+        s = order[k]
+        was = vi[I_ASIDE, s] == 1
+        vi[I_ASIDE, s] = 0
+        if ev < 0 or vi[I_CLASS, s] != CLASS_CAR:
+            continue
+        ln = vi[I_LANE, s]
+        el = vi[I_LANE, ev]
+        if g_kind[ln] != KIND_APPROACH:
+            continue
+        # the ambulance's front along this lane: in it, on a path from it, or beside it on the approach
+        along = True
+        if el == ln:
+            ev_front = vf[F_POS, ev]
+        elif g_kind[el] == KIND_CONNECTOR and g_source[el] == ln:
+            ev_front = g_length[ln] + vf[F_POS, ev]
+        elif g_kind[el] == KIND_APPROACH and g_approach[el] == g_approach[ln]:
+            ev_front, along = vf[F_POS, ev], False
+        else:
+            continue
+        x = vf[F_POS, s]
+        if ev_front - vf[F_LEN, ev] >= x + p[P_S0]:
+            continue  # the ambulance is past it
+        gap = x - vf[F_LEN, s] - ev_front  # from the ambulance's front to its rear (< 0: side by side)
+        if was and along and gap < _stop_distance(vf[F_SPEED, ev], dt, p) + p[P_S0]:
+            vi[I_ASIDE, s] = 1  # being passed, or too close to stop behind it: it stays aside
+        elif (
+            em_lane[ln]
+            and x - ev_front < sf[SF_YIELD_DIST]
+            and (was or (x >= vf[F_LEN, s] and _stop_distance(vf[F_SPEED, s], dt, p) < g_length[ln] - x))
+        ):
+            vi[I_ASIDE, s] = 1
+
+
+@njit(cache=True, error_model="numpy")
 def _lane_changes(
     t,
     dt,
@@ -821,8 +911,8 @@ def _lane_changes(
         if lft < 0 and rgt < 0:
             continue
         cls = vi[I_CLASS, s]
-        if cls == CLASS_PARKED:
-            continue
+        if cls == CLASS_PARKED or vi[I_ASIDE, s] == 1:
+            continue  # (a car pulled aside waits at its lane's edge for the ambulance to pass)
         # drivers reconsider their lane every LC_STRIDE substeps (staggered by slot);
         # the ambulance every substep
         if cls == CLASS_CAR and (tick + s) % LC_STRIDE != 0:
@@ -843,15 +933,19 @@ def _lane_changes(
             and vi[I_CLASS, order[nxt_k]] == CLASS_PARKED
             and vf[F_POS, order[nxt_k]] - x < PARKED_LOOKAHEAD
         )
+        # a car already in a lane when it became an emergency lane keeps it, on its usual path (it
+        # pulls aside when the ambulance comes, see _pull_aside); nobody enters it
+        keeps_em_lane = cls == CLASS_CAR and em_lane[ln] and g_perm[g_conn[ln, turn]] == PERM_NORMAL
         if cls == CLASS_EV:
             # the ambulance takes the lane with the longest free run ahead (it may take any path from
             # any lane, yielding where it is not the usual one), never kept behind a standing vehicle
             # while another lane is free
             # near the line, a lane whose path into the box is blocked now counts as blocked
             near = g_length[ln] - x < EV_PATH_LOOK_M
-            pref = g_perm[g_conn[ln, turn]] == PERM_NORMAL
+            em_open = em_approach_open[g_approach[ln]]
+            pref = em_lane[ln] if em_open else g_perm[g_conn[ln, turn]] == PERM_NORMAL
             best = EV_LANE_HYST_M + _ev_lane_score(
-                ln, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
+                ln, x, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
             )
             if near and _path_blocked(g_conn[ln, turn], occ, conf_ptr, conf_idx):
                 best -= EV_BLOCKED_PATH_M
@@ -859,9 +953,9 @@ def _lane_changes(
                 q = lft if dirn < 0 else rgt
                 steps = 0
                 while q >= 0:
-                    pref = g_perm[g_conn[q, turn]] == PERM_NORMAL
+                    pref = em_lane[q] if em_open else g_perm[g_conn[q, turn]] == PERM_NORMAL
                     sc = _ev_lane_score(
-                        q, x, pref, order, lane_start, lane_n, vf, vi, g_length, g_conn, g_movement, mov_state
+                        q, x, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
                     )
                     sc -= steps * EV_LANE_STEP_M
                     if near and _path_blocked(g_conn[q, turn], occ, conf_ptr, conf_idx):
@@ -874,9 +968,9 @@ def _lane_changes(
                 continue
         elif parked_ahead:
             target_dir, mandatory = (-1 if lft >= 0 else 1), True
-        elif cls == CLASS_CAR and em_lane[ln]:
-            target_dir, mandatory = 1, True
-        elif not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+        elif not keeps_em_lane and not _turn_allowed(
+            ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open
+        ):
             if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
                 # stuck at the line in a lane that does not serve its turn (no gap
                 # came): the driver takes a turn this lane serves and drives on
@@ -946,7 +1040,10 @@ def _lane_changes(
                     continue
             if pend[tl] > 0 and x < LC_ENTRY_GUARD:
                 continue  # a vehicle in the junction box is about to enter that lane behind us
-            lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
+            if cls == CLASS_EV:
+                lead, foll = _ev_neighbours_at(tl, x, order, lane_start, lane_n, vf, vi, rank)
+            else:
+                lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
             length = vf[F_LEN, s]
             v0t = _v0(s, tl, vi, vf, g_speed, g_speed_ev)
             if lead >= 0:
@@ -1099,8 +1196,9 @@ def _accelerations(
         v_lead = 0.0
         has_lead = False
         stop = True  # only the front vehicle of an approach lane may be let go at its line (below)
-        if k + 1 < n and vi[I_LANE, order[k + 1]] == ln:
-            o = order[k + 1]
+        lk = _leader_index(k, n, order, vi)
+        if lk >= 0:
+            o = order[lk]
             gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x, p)
             v_lead, has_lead = vf[F_SPEED, o], True
             vi[I_RESERVED, s] = -1  # not at the line (any more): nothing to reserve
@@ -1108,7 +1206,14 @@ def _accelerations(
             dist = g_length[ln] - x  # distance from front bumper to lane end
             stop = False
             nl = -1
-            if g_kind[ln] == KIND_APPROACH:
+            if vi[I_ASIDE, s] == 1:
+                # pulled aside: it stays behind its line whatever its signal
+                stop = True
+                vi[I_COMMIT, s] = COMMIT_NONE
+                vi[I_RESERVED, s] = -1
+                gap = _line_gap(dist, p)
+                v_lead, has_lead = 0.0, True
+            elif g_kind[ln] == KIND_APPROACH:
                 turn = vi[I_TURN, s]
                 c = _conn_for(ln, turn, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
                 if vi[I_WIDE, s] < 0 and dist < WIDE_LOCK_M:
@@ -1171,7 +1276,9 @@ def _accelerations(
                     elif make_way:
                         pass
                     else:
-                        stop = _signal_stop(s, ms, dist, v, v_line, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p)
+                        stop = _signal_stop(
+                            s, ms, dist, v, vf[F_ACC, s], v_line, sf[SF_YELLOW] - sig_f[j, 0], dt, vi, p
+                        )
                     if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
                         stop = True  # hold for the ambulance waiting at a red
                 if not stop and yielding and not committed:
@@ -1263,7 +1370,7 @@ def _accelerations(
         vs = 0.0
         if g_kind[ln] == KIND_CONNECTOR and x < g_shared[ln]:
             gs, vs = _sibling_gap(ln, g_source[ln], x, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p)
-        elif g_kind[ln] == KIND_APPROACH and (k + 1 >= n or vi[I_LANE, order[k + 1]] != ln):
+        elif g_kind[ln] == KIND_APPROACH and lk < 0:
             # (held or not: the rear of a vehicle stuck across the line is in the way either way)
             gs, vs = _sibling_gap(
                 -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
@@ -1282,7 +1389,7 @@ def _accelerations(
                 cf = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
                 jf_ = g_junction[ln]
                 t_left = sf[SF_YELLOW] - sig_f[jf_, 0]
-                if _signal_stop(s, mov_state[g_movement[cf]], dl, v, v_line, t_left, dt, vi, p):
+                if _signal_stop(s, mov_state[g_movement[cf]], dl, v, vf[F_ACC, s], v_line, t_left, dt, vi, p):
                     acc = min(acc, idm(v, v0, _line_gap(dl, p), 0.0, True, p))
         if v > v_line:
             # brake along the constant deceleration that reaches v_line at the line,
@@ -1291,6 +1398,8 @@ def _accelerations(
             a_need = (v_line * v_line - v * v) / (2.0 * d)
             if a_need < -BRAKE_CURVE_SHARE * p[P_B]:
                 acc = min(acc, a_need)
+        if vi[I_ASIDE, s] == 1:
+            acc = min(acc, -min(p[P_B], v / dt))  # to a stand at the lane's edge, comfortably
         if acc > p[P_ACC_MAX]:
             acc = p[P_ACC_MAX]
         elif acc < -p[P_ACC_MAX]:
@@ -1633,7 +1742,7 @@ def _yield_clear(
     is occupied and no vehicle that cannot stop is about to enter one."""
     n_lanes = occ.shape[0]
     for q in range(n_lanes):
-        if occ[q] > 0 and (g_conflict[c, q] or q == c):
+        if occ[q] > 0 and g_conflict[c, q]:
             return False
     for ln in range(n_lanes):
         if g_kind[ln] != KIND_APPROACH or g_junction[ln] != j or ln == own_lane or lane_n[ln] == 0:

@@ -1,5 +1,7 @@
 """The emergency lane never strands the ambulance, and opening it does not cost it time.
 
+With the lane open, the cars in it pull aside and the ambulance passes them (the corridor).
+
 Two policies on Intersection-v1 (perfect sensing, so they react when the ambulance really
 appears), each with the lane opened on the ambulance's approach and with it closed:
 
@@ -23,10 +25,19 @@ from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.safety import SafetyMonitor
 
 ENV_ID = "EVCorridor/Intersection-v1"
+SEEDS = range(6)
 
 
 def run(seed: int, policy: str, open_lane: bool) -> tuple[dict, dict[str, int]]:
     """Return (episode metrics, checker findings) of one episode."""
+    m, report = run_report(seed, policy, open_lane)
+    found = {k: v for k, v in report.counts.items() if v}
+    found.update({f"kernel {k}": v for k, v in report.kernel.items() if v})
+    return m, found
+
+
+def run_report(seed: int, policy: str, open_lane: bool):
+    """Return (episode metrics, the checker's SafetyReport) of one episode."""
     env = gym.make(ENV_ID, config={"sensing": "perfect"})
     obs, _ = env.reset(seed=seed)
     u = env.unwrapped
@@ -49,9 +60,14 @@ def run(seed: int, policy: str, open_lane: bool) -> tuple[dict, dict[str, int]]:
         obs, _, _, _, info = env.step(action)
     report = monitor.finish(u.core)
     env.close()
-    found = {k: v for k, v in report.counts.items() if v}
-    found.update({f"kernel {k}": v for k, v in report.kernel.items() if v})
-    return info["metrics"], found
+    return info["metrics"], report
+
+
+def test_the_ambulance_passes_the_cars_pulled_aside_in_an_open_lane() -> None:
+    passes = {
+        flag: sum(run_report(seed, "preempt", flag)[1].corridor_passes for seed in SEEDS) for flag in (True, False)
+    }
+    assert passes[True] > 0 and passes[False] == 0, passes
 
 
 @pytest.mark.parametrize("seed", [1, 4, 9])
@@ -62,9 +78,6 @@ def test_the_stranding_reproduction_completes(seed: int) -> None:
     assert not found, found
 
 
-SEEDS = range(6)
-
-
 @pytest.mark.parametrize("open_lane", [True, False], ids=["lane-open", "lane-closed"])
 @pytest.mark.parametrize("policy", ["hold-ew", "preempt"])
 def test_never_stranded(policy: str, open_lane: bool) -> None:
@@ -72,6 +85,12 @@ def test_never_stranded(policy: str, open_lane: bool) -> None:
         m, found = run(seed, policy, open_lane)
         assert m["ev_completed"], (seed, m["ev_response_time_s"])
         assert not found, (seed, found)
+
+
+# Opening the lane changes other drivers' choices too (nobody may enter it), so the ambulance's
+# run can differ by a hair even where the lane gives it nothing: a slower run within a quarter
+# of a substep is the same run.
+SAME_RUN_S = 0.05
 
 
 @pytest.mark.slow
@@ -85,11 +104,11 @@ def test_opening_the_lane_over_50_seeds(policy: str) -> None:
     closed = np.array([m["ev_response_time_s"] for m, _ in runs[False]])
     diff = opened - closed
     print(
-        f"\n{policy}: open {opened.mean():.1f} s, closed {closed.mean():.1f} s, paired difference {diff.mean():+.2f} s"
+        f"\n{policy}: open {opened.mean():.2f} s, closed {closed.mean():.2f} s, paired difference {diff.mean():+.2f} s"
     )
-    print(f"slower with the lane open on {int((diff > 1e-9).sum())} of 50 seeds, worst {diff.max():+.1f} s")
-    # Measured (2026-12-14): with the lane open the ambulance is slower on 5 (hold-ew) and 10
-    # (preempt) of 50 seeds, by at most 6.4 s, never stranded: opening the median lane moves its
-    # left-turners into the next lane, where one held at a red can delay the ambulance by seconds.
-    assert diff.mean() <= 1.0
-    assert diff.max() <= 10.0
+    print(f"slower with the lane open on {int((diff > 1e-9).sum())} of 50 seeds, worst {diff.max():+.3f} s")
+    # Measured (2026-12-15): hold-ew never slower, 1.72 s faster on average; preempt 3.84 s faster
+    # on average, slower on 2 of 50 seeds by 0.00003 s and 0.029 s (another driver's lane change
+    # one substep later).
+    assert diff.mean() < 0.0
+    assert diff.max() <= SAME_RUN_S, (int(np.argmax(diff)), diff.max())

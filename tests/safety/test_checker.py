@@ -109,6 +109,35 @@ def _standing_ambulance():
     return core, g
 
 
+@pytest.mark.parametrize("open_lane", [True, False], ids=["lane-open", "lane-closed"])
+def test_the_ambulance_passing_a_car_is_a_corridor_only_in_an_open_emergency_lane(open_lane: bool) -> None:
+    core, g = _standing_ambulance()
+    ev = int(core.si[K.SI_EV_SLOT])
+    lane = int(core.vi[K.I_LANE, ev])
+    approach = int(g.approach[lane])
+    em = int(g.approach_lanes[approach, 0])
+    if open_lane:
+        core.set_emergency_lane(approach)
+    car = next(s for s in core.alive() if s != ev and core.vi[K.I_CLASS, s] == K.CLASS_CAR)
+    core.vi[K.I_LANE, car] = em  # a car standing in the median lane, ahead of the ambulance
+    core.vf[K.F_POS, car] = core.vf[K.F_POS, ev] + 30.0
+    core.vf[K.F_SPEED, car] = 0.0
+
+    def corrupt() -> None:  # the ambulance moves into the median lane, side by side with it
+        core.vi[K.I_LANE, ev] = em
+        core.vf[K.F_POS, ev] = core.vf[K.F_POS, car] - 2.0
+
+    monitor = SafetyMonitor(g)
+    monitor.before_substep(core)
+    corrupt()
+    monitor.after_substep(core)
+    found = {k: v for k, v in monitor.report.counts.items() if v}
+    if open_lane:
+        assert not found and monitor.report.corridor_passes == 1, found
+    else:
+        assert "overlaps" in found and monitor.report.corridor_passes == 0
+
+
 def test_an_ambulance_standing_with_a_way_on_is_found_stranded() -> None:
     core, g = _standing_ambulance()
     monitor = SafetyMonitor(g)

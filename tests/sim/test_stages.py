@@ -8,6 +8,7 @@ import numpy as np
 import evcorridor  # noqa: F401  (registers the ids)
 from evcorridor.network.lane_graph import KIND_CONNECTOR, SIG_GREEN, SIG_RED, SIG_YELLOW
 from evcorridor.sim import kernel as K
+from evcorridor.sim.params import P_B
 
 
 def _busy_core():
@@ -73,3 +74,47 @@ def test_occupancy_counts_the_box_and_the_vehicles_bound_for_each_lane() -> None
         seg = order[core.lane_start[ln] : core.lane_start[ln] + core.lane_n[ln]]
         assert set(seg) == set(al[lanes == ln])
         assert np.all(np.diff(core.vf[K.F_POS, seg]) >= 0)
+
+
+def test_pull_aside_sets_aside_the_cars_of_an_open_emergency_lane_ahead_of_the_ambulance() -> None:
+    core = _busy_core()
+    g = core.graph
+    al = core.alive()
+    lanes = core.vi[K.I_LANE, al]
+    # an approach with cars in its median lane; the ambulance put 60 m behind the nearest one there
+    approach = next(a for a in range(g.approach_lanes.shape[0]) if (lanes == g.approach_lanes[a, 0]).sum() >= 2)
+    em = int(g.approach_lanes[approach, 0])
+    in_em = al[lanes == em]
+    in_em = in_em[np.argsort(core.vf[K.F_POS, in_em])]
+    ev = int(in_em[0])
+    core.vi[K.I_CLASS, ev] = K.CLASS_EV
+    core.si[K.SI_EV_SLOT] = ev
+    core.vf[K.F_POS, ev] = max(core.vf[K.F_POS, ev] - 60.0, 0.0)
+    cars = in_em[1:]
+    dt = core.settings.dt
+    n = K._occupancy(
+        core.vf, core.vi, core.order, core.free_slots, core.si, g.kind, g.next,
+        core.lane_start, core.lane_n, core.rank, core.occ, core.pend,
+    )  # fmt: skip
+
+    def pull(lanes_open: np.ndarray) -> np.ndarray:
+        K._pull_aside(
+            n, dt, ev, core.vf, core.vi, core.order, core.sf, core.params, g.length, g.kind, g.approach, g.source,
+            lanes_open,
+        )  # fmt: skip
+        return core.vi[K.I_ASIDE, cars].copy()
+
+    closed = np.zeros(g.n_lanes, dtype=np.bool_)
+    opened = closed.copy()
+    opened[em] = True
+    assert not pull(closed).any()  # closed: nobody pulls aside
+    aside = pull(opened)
+    ahead = core.vf[K.F_POS, cars] - core.vf[K.F_POS, ev]
+    dist = g.length[em] - core.vf[K.F_POS, cars]
+    v = core.vf[K.F_SPEED, cars]
+    can_stop = v * v / (2.0 * core.params[P_B]) + v * dt < dist
+    expected = (
+        (ahead < core.settings.ev_yield_distance_m) & can_stop & (core.vf[K.F_POS, cars] >= core.vf[K.F_LEN, cars])
+    )
+    np.testing.assert_array_equal(aside.astype(bool), expected)
+    assert expected.any()

@@ -1,4 +1,4 @@
-"""Re-record every trace in ``data/`` (only with an env version bump; see ``tracing.py``)."""
+"""Re-record every trace in ``data/`` (only on purpose, with a CHANGELOG entry; see ``tracing.py``)."""
 
 from __future__ import annotations
 

@@ -5,7 +5,8 @@ reward exactly and a digest of everything the step returned (observation, reward
 components, ``info["truth"]``, the end flags); at the end ``info["metrics"]`` exactly. The
 recorded traces in ``data/`` pin today's dynamics: a refactor that changes any bit of any
 of them changes what the benchmark measures. Re-record (``python tests/traces/record.py``)
-only together with an env version bump and a CHANGELOG entry saying why.
+only with a CHANGELOG entry saying why, and together with an env version bump once results of
+that version are published (v1's first leaderboard is not yet: v1 fixes land in it until then).
 """
 
 from __future__ import annotations

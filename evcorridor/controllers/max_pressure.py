@@ -1,0 +1,178 @@
+"""Max-pressure signal control (Varaiya 2013), from the sensed lane counts.
+
+At every junction, once its phase has been green for ``min_green_s``, the controller picks
+the phase of largest pressure: the vehicles on the approach lanes its movements leave from
+minus the vehicles on the lanes they feed (the next junction's approach lanes inside a
+network, the exit lanes of Intersection-v1; a road leaving the network counts empty). Ties
+keep the phase shown. It never opens an emergency lane. The weights come from the lane graph
+at construction; ``predict`` reads only the observation.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evcorridor.controllers.base import as_batch
+from evcorridor.network.lane_graph import KIND_APPROACH, PERM_NORMAL, LaneGraph
+
+
+def pressure_weights(graph: LaneGraph, out_rows: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Return (W_in [J, P, 4Jn], W_out [J, P, R]): 1 where a phase's movements leave from / feed a
+    lane. Approach lane ``approach_lanes[a, i]`` is column ``a * n + i`` of W_in; ``out_rows`` maps
+    each lane a movement may feed to its column in W_out (lanes it does not name count empty)."""
+    n_j, n_p = graph.phase_movements.shape[:2]
+    rows_in = {int(lane): r for r, lane in enumerate(graph.approach_lanes.reshape(-1))}
+    w_in = np.zeros((n_j, n_p, len(rows_in)))
+    w_out = np.zeros((n_j, n_p, max(out_rows.values(), default=-1) + 1))
+    for lane, r in rows_in.items():
+        j = int(graph.junction[lane])
+        for turn in range(3):
+            c = int(graph.conn[lane, turn])
+            if c < 0 or graph.perm[c] != PERM_NORMAL:
+                continue
+            local = int(graph.movement[c] - graph.movement_start[j])
+            fed = _fed_lane(graph, int(graph.next[c]))
+            for p in range(int(graph.n_phases[j])):
+                if graph.phase_movements[j, p, local]:
+                    w_in[j, p, r] = 1.0  # a lane serving two movements of the phase counts once
+                    if fed in out_rows:
+                        w_out[j, p, out_rows[fed]] = 1.0
+    return w_in, w_out
+
+
+def phase_mask(graph: LaneGraph) -> np.ndarray:
+    """Return bool [J, P]: the phases each junction has (junctions may have fewer than P)."""
+    n_j, n_p = graph.phase_movements.shape[:2]
+    return np.arange(n_p)[None, :] < graph.n_phases[:, None]
+
+
+def _fed_lane(graph: LaneGraph, lane: int) -> int:
+    """Return the first approach lane reached from ``lane`` along the road, else the last lane (an exit)."""
+    last = lane
+    while lane >= 0 and graph.kind[lane] != KIND_APPROACH:
+        last, lane = lane, int(graph.next[lane])
+    return lane if lane >= 0 else last
+
+
+class MaxPressureController:
+    """Max-pressure (Varaiya 2013) at every junction, with a minimum green; SB3's ``predict`` signature.
+
+    The phases it is switching to are the recurrent ``state`` (one int per junction and env;
+    ``episode_start`` or a new batch size resets them to the phases shown).
+    """
+
+    def __init__(
+        self,
+        decode,
+        obs_size: int,
+        w_in: np.ndarray,
+        w_out: np.ndarray,
+        min_green_s: float,
+        encode,
+    ) -> None:
+        self._decode = decode
+        self.obs_size = obs_size
+        self.w_in, self.w_out = w_in, w_out
+        self.valid = np.ones(w_in.shape[:2], dtype=bool)
+        self.min_green_s = min_green_s
+        self._encode = encode
+        self._target: np.ndarray | None = None
+
+    @classmethod
+    def for_env(cls, env, min_green_s: float | None = None) -> MaxPressureController:
+        """Return the controller for ``env``: Intersection-v1, or Corridor-v1 with ``action_mode="raw"``
+        (``min_green_s``: seconds a phase stays green before it is reconsidered; default the env's)."""
+        from evcorridor.envs.intersection import IntersectionEnv
+        from evcorridor.envs.network_env import NetworkEnv
+
+        base = env.unwrapped
+        g = base.network.graph
+        hold = float(base.core.settings.min_green_s if min_green_s is None else min_green_s)
+        if hold < 0 or not np.isfinite(hold):
+            raise ValueError(f"min_green_s must be a finite number >= 0, got {min_green_s!r}")
+        if isinstance(base, IntersectionEnv):
+            out_rows = {int(lane): r for r, lane in enumerate(g.exit_lanes.reshape(-1))}
+            n_phases = base.n_phases
+
+            def decode(obs):
+                d = base.decode(obs)
+                return (
+                    d.lane_count.reshape(-1),
+                    d.exit_count.reshape(-1),
+                    [d.phase],
+                    [d.signal_state],
+                    [d.time_in_state_s],
+                )
+
+            def encode(phases):
+                return int(phases[0]) % n_phases  # emergency choice 0: no lane opened
+
+            size = base.layout.size
+        elif isinstance(base, NetworkEnv):
+            if base.scenario.action_mode != "raw" or base.routable:
+                raise ValueError(
+                    "max-pressure sets every junction's phase: it needs action_mode='raw' on a network "
+                    "whose raw action is phases and emergency lanes only (Corridor-v1)"
+                )
+            out_rows = {int(lane): r for r, lane in enumerate(g.approach_lanes.reshape(-1))}
+            n_em = len(base.emergency_lane_sites)
+
+            def decode(obs):
+                d = base.decode(obs)
+                counts = d.lane_count.reshape(-1)
+                return counts, counts, d.phase, d.signal_state, d.time_in_state_s
+
+            def encode(phases):
+                return np.concatenate([phases, np.zeros(n_em, dtype=np.int64)])
+
+            size = base.observation_space.shape[0]
+        else:
+            raise ValueError("max-pressure drives Intersection-v1 and Corridor-v1 (action_mode='raw')")
+        w_in, w_out = pressure_weights(g, out_rows)
+        controller = cls(decode, size, w_in, w_out, hold, encode)
+        controller.valid = phase_mask(g)
+        return controller
+
+    def pressures(self, observation: np.ndarray) -> np.ndarray:
+        """Return the pressure of every junction's phases [J, P] for one observation [veh]; -inf where
+        a junction has no such phase."""
+        counts_in, counts_out, *_ = self._decode(np.asarray(observation))
+        return np.where(self.valid, self.w_in @ counts_in - self.w_out @ counts_out, -np.inf)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,  # noqa: ARG002
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """Return (actions, (target phases [n_envs, J],)): per env the action requesting each junction's phase."""
+        obs, single = as_batch(observation, self.obs_size)
+        n, n_j = obs.shape[0], self.w_in.shape[0]
+        if state is not None:
+            target = np.asarray(state[0], dtype=np.int64).reshape(n, n_j).copy()
+        elif self._target is not None and self._target.shape[0] == n:
+            target = self._target
+        else:
+            target = np.full((n, n_j), -1, dtype=np.int64)
+        if episode_start is not None:
+            target[np.asarray(episode_start, dtype=bool).reshape(n)] = -1
+        actions = []
+        for e in range(n):
+            _, _, phase, signal, t_state = self._decode(obs[e])
+            pressure = self.pressures(obs[e])
+            for j in range(n_j):
+                if target[e, j] < 0:
+                    target[e, j] = phase[j]  # first look: keep what is shown
+                if signal[j] == "green" and phase[j] == target[e, j] and t_state[j] >= self.min_green_s:
+                    best = int(np.argmax(pressure[j]))
+                    if pressure[j, best] > pressure[j, target[e, j]]:
+                        target[e, j] = best
+            actions.append(self._encode(target[e]))
+        self._target = target
+        out = np.asarray(actions, dtype=np.int64)
+        return (out[0] if single else out), (target,)
+
+    def reset(self) -> None:
+        """Forget the phases being switched to (start of a new episode when no state is passed)."""
+        self._target = None

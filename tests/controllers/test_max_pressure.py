@@ -1,0 +1,92 @@
+"""Max-pressure: the phase of largest pressure, from constructed observations and in episodes."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import evcorridor  # noqa: F401  (registers the ids)
+from evcorridor.controllers import registry
+from evcorridor.controllers.max_pressure import MaxPressureController
+from evcorridor.envs.observation import TIME_SCALE_S
+
+
+def _intersection():
+    env = gym.make("EVCorridor/Intersection-v1", config={"sensing": "perfect"})
+    env.reset(seed=0)
+    return env, env.unwrapped
+
+
+def _constructed(u, queued_lanes: np.ndarray, phase: int, t_state_s: float) -> np.ndarray:
+    """An observation with 10 vehicles on the given approach lanes, nothing elsewhere, phase green."""
+    lay = u.layout
+    obs = np.zeros(lay.size)  # float64: the blocks are views of it
+    b = lay.blocks(obs)
+    counts = np.zeros((4, lay.n))
+    counts.reshape(-1)[queued_lanes] = 10.0
+    b["lane_count"][:] = (counts / lay.lane_capacity).reshape(-1)
+    b["phase"][phase] = 1.0
+    b["signal_state"][0] = 1.0  # green
+    b["time_in_state"][0] = min(t_state_s / TIME_SCALE_S, 1.0)
+    return obs
+
+
+def test_it_switches_to_the_phase_whose_lanes_are_loaded_once_min_green_is_over() -> None:
+    env, u = _intersection()
+    mp = MaxPressureController.for_env(env)
+    # load exactly the lanes phase 1's movements leave from
+    loaded = np.flatnonzero(mp.w_in[0, 1])
+    obs = _constructed(u, loaded, phase=0, t_state_s=30.0)
+    p = mp.pressures(obs)[0]
+    assert int(np.argmax(p)) == 1 and p[1] == pytest.approx(10.0 * loaded.size)
+    action, (target,) = mp.predict(obs)
+    assert action == 1 and target[0, 0] == 1
+    # before the minimum green it keeps the phase shown
+    mp.reset()
+    early = _constructed(u, loaded, phase=0, t_state_s=mp.min_green_s - 1.0)
+    assert mp.predict(early)[0] == 0
+
+
+def test_an_empty_junction_keeps_its_phase() -> None:
+    env, u = _intersection()
+    mp = MaxPressureController.for_env(env)
+    obs = _constructed(u, np.array([], dtype=np.int64), phase=2, t_state_s=59.0)
+    assert mp.predict(obs)[0] == 2  # all pressures 0: a tie keeps the phase
+
+
+def test_downstream_vehicles_lower_the_pressure() -> None:
+    env, u = _intersection()
+    mp = MaxPressureController.for_env(env)
+    loaded = np.flatnonzero(mp.w_in[0, 1])
+    obs = _constructed(u, loaded, phase=0, t_state_s=30.0)
+    b = u.layout.blocks(obs)
+    fed = np.flatnonzero(mp.w_out[0, 1])
+    exits = np.zeros(b["exit_count"].shape)
+    exits[fed] = 1.0  # the lanes phase 1 feeds are full
+    b["exit_count"][:] = exits
+    full = (u.layout.exit_capacity.reshape(-1)[fed]).sum()
+    assert mp.pressures(obs)[0, 1] == pytest.approx(10.0 * loaded.size - full, rel=1e-5)
+
+
+@pytest.mark.parametrize(
+    ("env_id", "config"),
+    [("EVCorridor/Intersection-v1", {}), ("EVCorridor/Corridor-v1", {"action_mode": "raw"})],
+)
+def test_it_runs_whole_episodes_from_the_registry(env_id: str, config: dict) -> None:
+    env = gym.make(env_id, config={**config, "horizon_s": 120.0, "ev_entry_time_s": (10.0, 20.0)})
+    obs, _ = env.reset(seed=3)
+    mp = registry.get("max-pressure").make(env)
+    info: dict = {}
+    while "metrics" not in info:
+        action, _ = mp.predict(obs)
+        assert env.action_space.contains(action)
+        obs, _, _, _, info = env.step(action)
+    assert info["metrics"]["vehicles_served"] > 0
+
+
+def test_it_refuses_the_operator_action_mode() -> None:
+    env = gym.make("EVCorridor/Corridor-v1")
+    env.reset(seed=0)
+    with pytest.raises(registry.ControllerSupportError, match="action_mode='raw'"):
+        registry.get("max-pressure").make(env)
