@@ -57,7 +57,7 @@ class ControllerEntry:
     ``factory`` is a callable ``(env, **parameters) -> controller`` or a ``"module:attr"``
     string imported on first use (so listing the registry imports no controller code).
     ``envs`` holds env ids and/or env classes (subclasses match), ``action_modes`` the
-    values of the env config's ``action_mode``; None means any.
+    values of the env config's ``action_mode`` (envs without one always match); None means any.
     """
 
     name: str
@@ -83,7 +83,8 @@ class ControllerEntry:
 
     def supports(self, env_id: str, mode: str | None) -> bool:
         """Return whether this controller drives ``env_id`` in action mode ``mode``."""
-        return self._supports_env(env_id) and (self.action_modes is None or mode in self.action_modes)
+        # (an env with one action space has no mode: the modes constrain only envs that have several)
+        return self._supports_env(env_id) and (self.action_modes is None or mode is None or mode in self.action_modes)
 
     def check(self, env_id: str, mode: str | None) -> None:
         """Raise ControllerSupportError (one line, naming what is supported) unless ``supports``."""
@@ -217,6 +218,15 @@ register(
         "evcorridor.controllers.max_pressure:MaxPressureController.for_env",
         "max-pressure (Varaiya 2013) phase choice at every junction after a minimum green",
         envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1"),
-        action_modes=None,
+        action_modes=("raw",),
+    )
+)
+register(
+    ControllerEntry(
+        "preemption",
+        "evcorridor.controllers.preemption:PreemptionController.for_env",
+        "fixed-time; ambulance's phase early enough to flush its queue, its lane opened if that "
+        "cannot clear in time; short-way recovery",
+        envs=("EVCorridor/Intersection-v1",),
     )
 )
