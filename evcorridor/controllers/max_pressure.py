@@ -79,7 +79,7 @@ class MaxPressureController:
         self._target: np.ndarray | None = None
 
     @classmethod
-    def for_env(cls, env, min_green_s: float | None = None) -> MaxPressureController:
+    def for_env(cls, env, min_green_s: float | None = None, measure: str = "count") -> MaxPressureController:
         """Return the controller for ``env``: Intersection-v1, or Corridor-v1 with ``action_mode="raw"``
         (``min_green_s``: seconds a phase stays green before it is reconsidered; default the env's)."""
         from evcorridor.envs.intersection import IntersectionEnv
@@ -87,6 +87,9 @@ class MaxPressureController:
 
         base = env.unwrapped
         g = base.network.graph
+        if measure not in ("count", "queue"):
+            raise ValueError(f"measure must be 'count' (vehicles on a lane) or 'queue' (halted ones), got {measure!r}")
+        field = "lane_count" if measure == "count" else "lane_queue"
         hold = float(base.core.settings.min_green_s if min_green_s is None else min_green_s)
         if hold < 0 or not np.isfinite(hold):
             raise ValueError(f"min_green_s must be a finite number >= 0, got {min_green_s!r}")
@@ -119,7 +122,7 @@ class MaxPressureController:
 
             def decode(obs):
                 d = base.decode(obs)
-                counts = d.lane_count.reshape(-1)
+                counts = getattr(d, field).reshape(-1)
                 return counts, counts, d.phase, d.signal_state, d.time_in_state_s
 
             def encode(phases):

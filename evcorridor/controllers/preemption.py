@@ -34,6 +34,8 @@ from evcorridor.network.grid import movement_name
 STARTUP_LOST_S = 2.0  # start-up lost time of a queue discharging at green (HCM's default) [s]
 HEADWAY_S = 2.0  # saturation headway per lane: 1800 veh/h, the core's measured discharge [s/veh]
 MARGIN_S = 2.0  # preempt this much earlier than the computed lead [s]
+SPEED_SMOOTHING = 0.3  # weight of each new detected speed in its running (exponential) mean
+SPEED_BOUNDS = (0.5, 1.1)  # the detected speed, kept within these fractions of its desired speed
 
 
 @dataclass(frozen=True)
@@ -144,3 +146,180 @@ class PreemptionController:
         self.fixed.reset()
         self._preempting = None
         self.decisions = []
+
+
+def lead_time(queue: float, clearance_s: float) -> float:
+    """Return the seconds of green-plus-clearance needed before an ambulance arrives behind ``queue``
+    halted vehicles per lane: start-up lost time, one saturation headway per vehicle, and the
+    clearance of the phase shown if its own phase is not green."""
+    return STARTUP_LOST_S + queue * HEADWAY_S + clearance_s
+
+
+class CorridorPreemptionController:
+    """Max-pressure at every junction, with timed preemption along the ambulance's path; SB3's ``predict``.
+
+    For Corridor-v1 with ``action_mode="raw"``. The path is the observation's ``ev_route``
+    (approaches still on its plan, chained by the lane graph); the ambulance's position is its
+    detection on the first of them (kept while it crosses a box undetected), its speed the running
+    mean of the change of the detected distance (its desired speed until two detections; within
+    SPEED_BOUNDS of it, as detections are noisy). A junction on the path is preempted (its phase
+    serving the ambulance's movement requested) once the ambulance's arrival there, at that
+    speed, is within ``lead_time + MARGIN_S``, and stays preempted until the ambulance has passed
+    it: a green wave timed to its speed.
+    The emergency lane of an approach on the path opens when its queue cannot be flushed in time
+    and stays open until the ambulance has passed. Junctions off its path, and each junction once
+    passed, run max-pressure (a recovery without a cycle to return to). At the last junction of
+    the path the turn is not observed: the phase serving its through movement is requested.
+    """
+
+    def __init__(self, env, record: bool = False) -> None:
+        from evcorridor.controllers.max_pressure import MaxPressureController
+
+        self.max_pressure = MaxPressureController.for_env(env)  # refuses what it cannot drive
+        base = env.unwrapped
+        g, cfg = base.network.graph, base.scenario
+        self._decode = base.decode
+        self.obs_size = self.max_pressure.obs_size
+        self.record = record
+        self.decisions: list[Decision] = []
+        self._graph = g
+        self._sites = {int(a): k for k, a in enumerate(base.emergency_lane_sites)}
+        self._speed = cfg.speed_limit_mps * cfg.ev_speed_factor
+        self._clearance = cfg.yellow_s + cfg.all_red_s
+        self._min_green = cfg.min_green_s
+        n_j = g.n_junctions
+        self._serving = np.full((n_j, 12), -1, dtype=np.int64)  # phase serving each local movement
+        for j in range(n_j):
+            for m in range(12):
+                phases = np.flatnonzero(g.phase_movements[j, : int(g.n_phases[j]), m])
+                self._serving[j, m] = phases[0] if phases.size else -1
+        # metres from one stop line to the next along each (approach, turn): box, exit road, approach
+        self._hop_m = np.zeros(g.next_approach.shape)
+        for a in range(g.next_approach.shape[0]):
+            for turn in range(3):
+                nxt = int(g.next_approach[a, turn])
+                c = int(g.conn[g.approach_lanes[a, 0], turn])
+                lane, metres = c, 0.0
+                while lane >= 0 and nxt >= 0 and lane != g.approach_lanes[nxt, 0]:
+                    metres += float(g.length[lane])
+                    lane = int(g.next[lane])
+                self._hop_m[a, turn] = metres + (float(g.length[g.approach_lanes[nxt, 0]]) if nxt >= 0 else 0.0)
+        self._memory: dict[str, object] = {}
+
+    @classmethod
+    def for_env(cls, env, record: bool = False) -> CorridorPreemptionController:
+        """Return the controller for ``env`` (Corridor-v1, ``action_mode="raw"``)."""
+        return cls(env, record)
+
+    def _path(self, on_route: np.ndarray) -> list[tuple[int, int]]:
+        """Return the path as (approach, turn) in driving order; the last turn is through (not observed)."""
+        g = self._graph
+        nodes = set(np.flatnonzero(on_route).tolist())
+        fed = {int(g.next_approach[a, t]) for a in nodes for t in range(3)}
+        start = [a for a in nodes if a not in fed]
+        path, a = [], (start[0] if start else -1)
+        while a >= 0 and len(path) <= len(nodes):
+            nxt = [t for t in range(3) if int(g.next_approach[a, t]) in nodes]
+            path.append((a, nxt[0] if nxt else 1))
+            a = int(g.next_approach[a, nxt[0]]) if nxt else -1
+        return path
+
+    def decide(self, observation: np.ndarray, phases: np.ndarray, memory: dict) -> tuple[np.ndarray, list[Decision]]:
+        """Return (the raw action, the decisions behind it) for one observation; ``phases`` are the
+        max-pressure phases, ``memory`` carries the ambulance's last detection and the open lanes."""
+        d = self._decode(observation)
+        path = self._path(d.ev_route)
+        phases = phases.copy()
+        em = np.zeros(len(self._sites), dtype=np.int64)
+        decisions: list[Decision] = []
+        if not d.ev_dispatched or not path:
+            memory.clear()
+            return np.concatenate([phases, em]), decisions
+        a0 = path[0][0]
+        if d.ev_detected[a0]:
+            dist = float(d.ev_distance_m[a0])
+            last = memory.get("seen")
+            if last is not None and last[0] == a0:
+                lo, hi = SPEED_BOUNDS
+                measured = min(max(last[1] - dist, lo * self._speed), hi * self._speed)  # metres per 1 s step
+                old = float(memory.get("speed", self._speed))
+                memory["speed"] = old + SPEED_SMOOTHING * (measured - old)
+            memory["seen"] = (a0, dist)
+        seen = memory.get("seen")
+        if seen is None or seen[0] != a0:
+            return np.concatenate([phases, em]), decisions  # not seen on its path yet
+        speed = float(memory.get("speed", self._speed))
+        ahead = seen[1]
+        on_path = {a for a, _ in path}
+        opened: set = memory.setdefault("open", set())
+        opened &= on_path  # passed approaches close
+        preempted: set = memory.setdefault("preempted", set())
+        preempted &= on_path  # passed junctions recover
+        queue = 0.0
+        for a, turn in path:
+            j, arm = divmod(a, 4)
+            phase = int(self._serving[j, arm * 3 + turn])
+            arrival = ahead / speed
+            # everybody between the ambulance and this line must cross it first: the vehicles on
+            # this approach and on the approaches before it on the path (released towards it)
+            queue += float(d.lane_count[a].max())
+            shown = d.phase[j] == phase and d.signal_state[j] == "green"
+            clearance = 0.0 if shown else self._clearance + max(self._min_green - float(d.time_in_state_s[j]), 0.0)
+            lead = lead_time(queue, clearance)
+            where = f"junction {j}: ambulance {ahead:.0f} m out ({arrival:.1f} s at {speed:.1f} m/s)"
+            queued = f"{queue:.0f} vehicles ahead of it per lane"
+            if phase >= 0 and (a in preempted or arrival <= lead + MARGIN_S):
+                preempted.add(a)
+                phases[j] = phase
+                lane = a in opened or (lead > arrival and a in self._sites)
+                if lane:
+                    opened.add(a)
+                why = f"{where}; {queued} need {lead:.1f} s: phase {phase}" + (", lane open" if lane else "")
+                decisions.append(Decision(phase, "preempt+lane" if lane else "preempt", why))
+            ahead += self._hop_m[a, turn]
+        for a in opened:
+            em[self._sites[a]] = 1
+        return np.concatenate([phases, em]), decisions
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """Return (raw actions, max-pressure's state): max-pressure phases, overridden along the ambulance's path."""
+        obs, single = as_batch(observation, self.obs_size)
+        n = obs.shape[0]
+        _, mp_state = self.max_pressure.predict(obs, state, episode_start, deterministic)
+        targets = mp_state[0]
+        memories = self._memory.setdefault("envs", [])
+        if len(memories) != n:
+            memories[:] = [{} for _ in range(n)]
+        if episode_start is not None:
+            for e in np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(n)):
+                memories[e].clear()
+        actions = []
+        for e in range(n):
+            action, decisions = self.decide(obs[e], targets[e], memories[e])
+            actions.append(action)
+            if self.record:
+                self.decisions.extend(decisions)
+        out = np.asarray(actions, dtype=np.int64)
+        return (out[0] if single else out), mp_state
+
+    def reset(self) -> None:
+        """Forget the episode: max-pressure's phases, the ambulance's last detection, open lanes, decisions."""
+        self.max_pressure.reset()
+        self._memory = {}
+        self.decisions = []
+
+
+def for_env(env, record: bool = False) -> PreemptionController | CorridorPreemptionController:
+    """Return the preemption controller for ``env``: fixed-time based on Intersection-v1, max-pressure
+    based on Corridor-v1 (``action_mode="raw"``)."""
+    from evcorridor.envs.intersection import IntersectionEnv
+
+    if isinstance(env.unwrapped, IntersectionEnv):
+        return PreemptionController.for_env(env, record)
+    return CorridorPreemptionController.for_env(env, record)

@@ -224,9 +224,10 @@ register(
 register(
     ControllerEntry(
         "preemption",
-        "evcorridor.controllers.preemption:PreemptionController.for_env",
-        "fixed-time; ambulance's phase early enough to flush its queue, its lane opened if that "
-        "cannot clear in time; short-way recovery",
-        envs=("EVCorridor/Intersection-v1",),
+        "evcorridor.controllers.preemption:for_env",
+        "ambulance's phase early enough to flush its queue (a green wave timed to its speed on a "
+        "corridor), its lane opened if that cannot clear in time; fixed-time / max-pressure otherwise",
+        envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1"),
+        action_modes=("raw",),
     )
 )
