@@ -99,3 +99,22 @@ def test_it_beats_fixed_time_on_the_ambulance_and_records_why(seed: int) -> None
             rules = {d.rule for d in controller.decisions}
             assert {"plan", "recover"} <= rules and rules & {"preempt", "preempt+lane"}
     assert times["preempt"] <= times["fixed"], times
+
+
+def test_on_a_corridor_the_timed_green_wave_beats_its_max_pressure_base() -> None:
+    from evcorridor.controllers.max_pressure import MaxPressureController
+    from evcorridor.controllers.preemption import CorridorPreemptionController
+
+    times: dict[str, list[float]] = {"base": [], "preempt": []}
+    for seed in (0, 1):
+        for name, make in (("base", MaxPressureController.for_env), ("preempt", CorridorPreemptionController.for_env)):
+            env = gym.make("EVCorridor/Corridor-v1", config={"action_mode": "raw"})
+            obs, _ = env.reset(seed=seed)
+            controller = make(env)
+            info: dict = {}
+            while "metrics" not in info:
+                action, _ = controller.predict(obs)
+                obs, _, _, _, info = env.step(action)
+            times[name].append(info["metrics"]["ev_response_time_s"])
+    # measured 2026-12-15: 80.8 -> 67.9 s and 102.8 -> 85.8 s
+    assert all(p < b for p, b in zip(times["preempt"], times["base"], strict=True)), times
