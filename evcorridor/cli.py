@@ -135,6 +135,56 @@ def evaluate(
 
 
 @app.command()
+def recommend(
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
+    seeds: Annotated[int, typer.Option(min=1, help="Number of seeds (first_seed .. first_seed + N - 1).")] = 5,
+    first_seed: Annotated[int, typer.Option(min=0, help="First seed.")] = 0,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
+) -> None:
+    """Print the operational recommendations of a scenario and their measured effect.
+
+    Per seed the baseline (fixed-time) and the follower of the recommendations run from the same
+    seed; the table gives how often each rule fired with an example reason, and the paired
+    difference (follower - baseline) per metric with its 95% bootstrap CI.
+    """
+    import json
+
+    from evcorridor.envs.intersection import IntersectionEnv
+    from evcorridor.envs.registration import env_class
+    from evcorridor.recommend.report import recommendation_report
+
+    if env_id not in evcorridor.ENV_IDS:
+        raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
+    if not issubclass(env_class(env_id), IntersectionEnv):
+        raise _fail(f"recommendations exist for EVCorridor/Intersection-v1 only so far, not {env_id}")
+    seed_list = list(range(first_seed, first_seed + seeds))
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=err_console if as_json else console, transient=True,
+    ) as progress:  # fmt: skip
+        task = progress.add_task("episodes", total=2 * len(seed_list))
+        report = recommendation_report(env_id, seed_list, on_episode=lambda: progress.advance(task))
+    if as_json:
+        console.print_json(json.dumps(report))
+        return
+    rules = Table(title=escape(f"Recommendations on {env_id}, seeds {_seed_label(seed_list)} (following them)"))
+    for col in ("rule", "steps fired", "example reason", "expected effect"):
+        rules.add_column(col)
+    for name, r in report["rules"].items():
+        rules.add_row(name, str(r["steps"]), escape(r["example"]), escape(r["effect"]))
+    console.print(rules)
+    effects = Table(title="Measured effect: follower - fixed-time on the same seeds (paired), 95% bootstrap CI")
+    for col, justify in (("metric", "left"), ("definition", "left"), ("fixed-time", "right"), ("follower", "right"),
+                         ("difference", "right"), ("95% CI", "right")):  # fmt: skip
+        effects.add_column(col, justify=justify)
+    for key, e in report["effects"].items():
+        ci = f"[{e['ci_low']:+.2f}, {e['ci_high']:+.2f}]" if e["ci_low"] is not None else "n/a (1 seed)"
+        effects.add_row(key, escape(e["definition"]), f"{e['baseline']:.2f}", f"{e['follower']:.2f}",
+                        f"{e['paired_difference']:+.2f}", escape(ci))  # fmt: skip
+    console.print(effects)
+
+
+@app.command()
 def controllers() -> None:
     """List the available controllers: built-ins and those installed packages register."""
     found, errors = registry.entries()

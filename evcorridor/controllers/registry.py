@@ -231,3 +231,11 @@ register(
         action_modes=("raw",),
     )
 )
+register(
+    ControllerEntry(
+        "recommendations",
+        "evcorridor.recommend.operational:RecommendationController.for_env",
+        "follows the traffic-sense recommendations: preemption, emergency lane, adaptive green split",
+        envs=("EVCorridor/Intersection-v1",),
+    )
+)

@@ -5,11 +5,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from constructed import intersection_observation
 
 import evcorridor  # noqa: F401  (registers the ids)
 from evcorridor.controllers import registry
 from evcorridor.controllers.max_pressure import MaxPressureController
-from evcorridor.envs.observation import TIME_SCALE_S
 
 
 def _intersection():
@@ -20,16 +20,9 @@ def _intersection():
 
 def _constructed(u, queued_lanes: np.ndarray, phase: int, t_state_s: float) -> np.ndarray:
     """An observation with 10 vehicles on the given approach lanes, nothing elsewhere, phase green."""
-    lay = u.layout
-    obs = np.zeros(lay.size)  # float64: the blocks are views of it
-    b = lay.blocks(obs)
-    counts = np.zeros((4, lay.n))
+    counts = np.zeros((4, u.layout.n))
     counts.reshape(-1)[queued_lanes] = 10.0
-    b["lane_count"][:] = (counts / lay.lane_capacity).reshape(-1)
-    b["phase"][phase] = 1.0
-    b["signal_state"][0] = 1.0  # green
-    b["time_in_state"][0] = min(t_state_s / TIME_SCALE_S, 1.0)
-    return obs
+    return intersection_observation(u, counts=counts, phase=phase, t_state_s=t_state_s)
 
 
 def test_it_switches_to_the_phase_whose_lanes_are_loaded_once_min_green_is_over() -> None:

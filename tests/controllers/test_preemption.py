@@ -5,11 +5,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from constructed import intersection_observation
 
 import evcorridor  # noqa: F401  (registers the ids)
 from evcorridor.controllers import preemption as P
 from evcorridor.controllers.preemption import PreemptionController
-from evcorridor.envs.observation import TIME_SCALE_S
 
 
 def _env():
@@ -21,22 +21,9 @@ def _env():
 def _obs(u, approach: int, turn: int, distance_m: float, queue: float, phase: int, t_state_s: float = 30.0):
     """The ambulance detected ``distance_m`` before the line of ``approach``, ``queue`` halted on every
     lane there; ``phase`` green for ``t_state_s``."""
-    lay = u.layout
-    obs = np.zeros(lay.size)  # float64: the blocks are views of it
-    b = lay.blocks(obs)
-    q = np.zeros((4, lay.n))
+    q = np.zeros((4, u.layout.n))
     q[approach] = queue
-    b["lane_queue"][:] = (q / lay.lane_capacity).reshape(-1)
-    b["lane_count"][:] = b["lane_queue"]
-    b["phase"][phase] = 1.0
-    b["signal_state"][0] = 1.0
-    b["time_in_state"][0] = min(t_state_s / TIME_SCALE_S, 1.0)
-    b["ev_dispatched"][0] = 1.0
-    b["ev_approach"][approach] = 1.0
-    b["ev_turn"][turn] = 1.0
-    b["ev_detected"][approach] = 1.0
-    b["ev_distance"][approach] = distance_m / lay.ev_distance_scale_m
-    return obs
+    return intersection_observation(u, queue=q, phase=phase, t_state_s=t_state_s, ev=(approach, turn, distance_m))
 
 
 def _phase_of(u, name: str) -> int:

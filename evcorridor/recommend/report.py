@@ -1,0 +1,71 @@
+"""A scenario's operational recommendations and their measured effect, as ``evcorridor recommend`` prints it.
+
+For every seed, the env's baseline (fixed-time) runs one episode and the follower of the
+recommendations (:class:`RecommendationController`) another from the same seed; the report
+counts the steps each rule fired, keeps an example reason per rule, and gives the paired
+difference (follower minus baseline) of ambulance response time, mean delay and mean queue
+with its 95% bootstrap CI: the measured effect of following them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from evcorridor.controllers.fixed_time import FixedTimeController
+from evcorridor.evaluation.runner import duplicate_seeds, run_episode
+from evcorridor.evaluation.statistics import METRIC_DEFINITIONS, summarize
+from evcorridor.recommend.operational import RecommendationController
+
+EFFECT_METRICS: tuple[str, ...] = ("ev_response_time_s", "mean_delay_s", "mean_queue_veh")
+
+
+def recommendation_report(
+    env_id: str,
+    seeds: Iterable[int],
+    *,
+    config: dict | None = None,
+    on_episode: Callable[[], None] | None = None,
+) -> dict[str, Any]:
+    """Return the report as plain data (JSON-ready): ``rules`` (per rule: steps fired over all seeds,
+    an example reason and its expected effect) and ``effects`` (per metric: definition, baseline and
+    follower means, the paired difference's mean and 95% CI, and the per-seed values)."""
+    seeds = [int(s) for s in seeds]
+    if duplicate_seeds(seeds):
+        raise ValueError(f"seeds repeat {duplicate_seeds(seeds)}: each seed must be a distinct episode")
+    env = gym.make(env_id, config=config or {})
+    rules: dict[str, dict[str, Any]] = {}
+    base_runs, follow_runs = [], []
+    try:
+        for seed in seeds:
+            base_runs.append(run_episode(env, FixedTimeController.for_env(env), seed))
+            if on_episode is not None:
+                on_episode()
+            follower = RecommendationController.for_env(env, record=True)
+            follow_runs.append(run_episode(env, follower, seed))
+            if on_episode is not None:
+                on_episode()
+            for step in follower.log:
+                for rec in step:
+                    entry = rules.setdefault(rec.rule, {"steps": 0, "example": rec.reason, "effect": rec.effect})
+                    entry["steps"] += 1
+    finally:
+        env.close()
+    effects = {}
+    for key in EFFECT_METRICS:
+        b = np.array([float(r[key]) for r in base_runs])
+        f = np.array([float(r[key]) for r in follow_runs])
+        diff = summarize(f - b)
+        effects[key] = {
+            "definition": METRIC_DEFINITIONS[key],
+            "baseline": float(b.mean()),
+            "follower": float(f.mean()),
+            "paired_difference": diff.mean,
+            "ci_low": diff.low if diff.has_ci else None,
+            "ci_high": diff.high if diff.has_ci else None,
+            "per_seed": {"seeds": seeds, "baseline": b.tolist(), "follower": f.tolist()},
+        }
+    return {"env": env_id, "seeds": seeds, "baseline": "fixed-time", "rules": rules, "effects": effects}
