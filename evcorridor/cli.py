@@ -134,46 +134,102 @@ def evaluate(
         _print_summary(title, episodes)
 
 
+def _load_config_file(path: Path) -> dict:
+    """Return the config overrides in ``path`` (TOML or JSON, a table of config fields); exit on a bad file."""
+    import json
+
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise _fail(f"cannot read config file {path}: {exc.strerror}") from exc
+    try:
+        if path.suffix == ".json":
+            data = json.loads(text)
+        else:
+            if sys.version_info >= (3, 11):
+                import tomllib
+            else:  # pragma: no cover
+                import tomli as tomllib
+            data = tomllib.loads(text)
+    except ValueError as exc:
+        raise _fail(f"config file {path} is not valid {'JSON' if path.suffix == '.json' else 'TOML'}: {exc}") from exc
+    if not isinstance(data, dict):
+        raise _fail(f"config file {path} must hold a table of config fields")
+    return data
+
+
 @app.command()
 def recommend(
     env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
+    config: Annotated[
+        Path | None, typer.Option(help="A TOML or JSON file of config fields for the scenario.", show_default=False)
+    ] = None,
     seeds: Annotated[int, typer.Option(min=1, help="Number of seeds (first_seed .. first_seed + N - 1).")] = 5,
     first_seed: Annotated[int, typer.Option(min=0, help="First seed.")] = 0,
     as_json: Annotated[bool, typer.Option("--json", help="Print the report as JSON.")] = False,
 ) -> None:
-    """Print the operational recommendations of a scenario and their measured effect.
+    """Print a scenario's traffic-sense recommendations and their measured effect.
 
-    Per seed the baseline (fixed-time) and the follower of the recommendations run from the same
-    seed; the table gives how often each rule fired with an example reason, and the paired
-    difference (follower - baseline) per metric with its 95% bootstrap CI.
+    Operational (Intersection-v1): per seed the baseline (fixed-time) and the follower of the
+    recommendations run from the same seed; how often each rule fired with an example reason, and
+    the paired difference per metric with its 95% bootstrap CI. Planning (Corridor-v1, Grid-v1):
+    each design what-if that applies, run with and without on the same seeds under the actuated
+    baseline; recommended only when its interval supports it.
     """
     import json
 
     from evcorridor.envs.intersection import IntersectionEnv
     from evcorridor.envs.registration import env_class
+    from evcorridor.errors import ConfigError
+    from evcorridor.recommend.planning import planning_report
     from evcorridor.recommend.report import recommendation_report
 
     if env_id not in evcorridor.ENV_IDS:
         raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
-    if not issubclass(env_class(env_id), IntersectionEnv):
-        raise _fail(f"recommendations exist for EVCorridor/Intersection-v1 only so far, not {env_id}")
+    cfg = _load_config_file(config) if config is not None else {}
+    operational = issubclass(env_class(env_id), IntersectionEnv)
     seed_list = list(range(first_seed, first_seed + seeds))
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
         console=err_console if as_json else console, transient=True,
     ) as progress:  # fmt: skip
-        task = progress.add_task("episodes", total=2 * len(seed_list))
-        report = recommendation_report(env_id, seed_list, on_episode=lambda: progress.advance(task))
+        task = progress.add_task("episodes", total=None)
+        tick = lambda: progress.advance(task)  # noqa: E731
+        try:
+            report = {
+                "env": env_id,
+                "seeds": seed_list,
+                "config": cfg,
+                "operational": recommendation_report(env_id, seed_list, config=cfg, on_episode=tick)
+                if operational
+                else None,
+                "planning": planning_report(env_id, seed_list, config=cfg, on_episode=tick),
+            }
+        except ConfigError as exc:
+            raise _fail(str(exc)) from exc
     if as_json:
         console.print_json(json.dumps(report))
         return
-    rules = Table(title=escape(f"Recommendations on {env_id}, seeds {_seed_label(seed_list)} (following them)"))
+    if report["operational"] is None:
+        console.print(f"operational recommendations: Intersection-v1 only so far, not {env_id}")
+    else:
+        _print_operational(report["operational"])
+    if not report["planning"]:
+        console.print("planning recommendations: no design what-if applies to this scenario")
+    else:
+        _print_planning(env_id, seed_list, report["planning"])
+
+
+def _print_operational(report: dict) -> None:
+    rules = Table(title=escape(f"Recommendations on {report['env']}, seeds {_seed_label(report['seeds'])}"))
     for col in ("rule", "steps fired", "example reason", "expected effect"):
         rules.add_column(col)
     for name, r in report["rules"].items():
         rules.add_row(name, str(r["steps"]), escape(r["example"]), escape(r["effect"]))
     console.print(rules)
-    effects = Table(title="Measured effect: follower - fixed-time on the same seeds (paired), 95% bootstrap CI")
+    effects = Table(
+        title="Measured effect of following them: follower - fixed-time on the same seeds, 95% bootstrap CI"
+    )
     for col, justify in (("metric", "left"), ("definition", "left"), ("fixed-time", "right"), ("follower", "right"),
                          ("difference", "right"), ("95% CI", "right")):  # fmt: skip
         effects.add_column(col, justify=justify)
@@ -182,6 +238,25 @@ def recommend(
         effects.add_row(key, escape(e["definition"]), f"{e['baseline']:.2f}", f"{e['follower']:.2f}",
                         f"{e['paired_difference']:+.2f}", escape(ci))  # fmt: skip
     console.print(effects)
+
+
+def _print_planning(env_id: str, seeds: list[int], entries: list[dict]) -> None:
+    table = Table(
+        title=escape(f"Design what-ifs on {env_id}, seeds {_seed_label(seeds)}: with - without (paired), 95% CI")
+    )
+    for col in ("what-if", "source", "ambulance response (s)", "mean delay (s/veh)", "mean queue (veh)", "verdict"):
+        table.add_column(col)
+
+    def cell(e: dict) -> str:
+        ci = f" [{e['ci_low']:+.2f}, {e['ci_high']:+.2f}]" if e["ci_low"] is not None else ""
+        return f"{e['paired_difference']:+.2f}{ci}"
+
+    for w in entries:
+        eff = w["effects"]
+        verdict = ("recommended: " if w["recommended"] else "not recommended: ") + w["verdict"]
+        table.add_row(f"{w['name']}: {w['description']}", w["rule"], cell(eff["ev_response_time_s"]),
+                      cell(eff["mean_delay_s"]), cell(eff["mean_queue_veh"]), escape(verdict))  # fmt: skip
+    console.print(table)
 
 
 @app.command()

@@ -28,11 +28,13 @@ def test_the_reported_effect_is_the_paired_difference_of_the_two_controllers() -
     assert report["rules"] and all(r["steps"] > 0 and r["example"] for r in report["rules"].values())
 
 
-def test_the_cli_prints_json_and_refuses_envs_without_recommendations() -> None:
+def test_the_cli_prints_json_and_names_a_bad_config_file(tmp_path) -> None:
     runner = CliRunner()
     out = runner.invoke(app, ["recommend", "--seeds", "1", "--json"])
     assert out.exit_code == 0, out.output
-    data = json.loads(out.stdout)
+    data = json.loads(out.stdout)["operational"]
     assert set(data["effects"]) == set(EFFECT_METRICS) and data["effects"]["mean_delay_s"]["ci_low"] is None
-    refused = runner.invoke(app, ["recommend", "--env", "EVCorridor/Grid-v1"])
-    assert refused.exit_code == 2 and "Intersection-v1 only" in refused.output
+    bad = tmp_path / "bad.toml"
+    bad.write_text("min_green_s = 'long'\n")
+    refused = runner.invoke(app, ["recommend", "--config", str(bad)])
+    assert refused.exit_code == 2 and "min_green_s" in refused.output

@@ -1,0 +1,47 @@
+"""Planning what-ifs: the reported effect is the paired difference recomputed here; the verdict
+follows the intervals."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evcorridor.controllers.actuated import ActuatedController
+from evcorridor.evaluation.runner import evaluate
+from evcorridor.recommend import planning as P
+
+ENV = "EVCorridor/Corridor-v1"
+CONFIG = {"parking_zone_m": 60.0, "horizon_s": 150.0, "ev_entry_time_s": (10.0, 40.0)}
+
+
+def test_the_reported_effect_is_the_paired_difference_with_and_without_the_change() -> None:
+    seeds = [0, 1]
+    report = P.planning_report(ENV, seeds, config=CONFIG)
+    assert [w["name"] for w in report] == ["reserved-lane", "no-parking-zone"]
+    for w in report:
+        without = evaluate(ENV, ActuatedController.for_env, seeds, config=CONFIG)
+        with_ = evaluate(ENV, ActuatedController.for_env, seeds, config={**CONFIG, **w["change"]})
+        for key in P.EFFECT_METRICS:
+            expected = np.mean([a[key] - b[key] for a, b in zip(with_, without, strict=True)])
+            assert w["effects"][key]["paired_difference"] == expected, (w["name"], key)
+
+
+def test_only_the_what_ifs_that_change_the_scenario_are_measured() -> None:
+    assert P.planning_report("EVCorridor/Intersection-v1", [0]) == []  # no design what-ifs there
+    names = [w.name for w in P.WHAT_IFS if w.applies(P.NetworkConfig.from_dict({"reserved_lane": True}))]
+    assert names == []  # reserved already, and no parking to remove
+
+
+def _effects(primary: tuple[float, float], other: tuple[float, float]) -> dict:
+    def e(ci):
+        return {"paired_difference": float(np.mean(ci)), "ci_low": ci[0], "ci_high": ci[1]}
+
+    return {"ev_response_time_s": e(primary), "mean_delay_s": e(other), "mean_queue_veh": e((-1.0, 1.0))}
+
+
+def test_a_change_is_recommended_only_when_its_interval_supports_it() -> None:
+    lane = P.WHAT_IFS[0]  # primary: ambulance response time
+    assert P._verdict(lane, _effects((-9.0, -2.0), (-1.0, 3.0)))["recommended"]  # noqa: SLF001
+    no_gain = P._verdict(lane, _effects((-9.0, 0.5), (-1.0, 3.0)))  # noqa: SLF001
+    assert not no_gain["recommended"] and "no measured gain" in no_gain["verdict"]
+    costly = P._verdict(lane, _effects((-9.0, -2.0), (4.0, 9.0)))  # noqa: SLF001
+    assert not costly["recommended"] and "costs mean_delay_s" in costly["verdict"]
