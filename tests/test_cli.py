@@ -71,7 +71,7 @@ def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
     [
         (["--env", "EVCorridor/Corridor-v1", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v1"]),
         (["--env", "EVCorridor/Grid-v1", "--controller", "fixed-time"], ["'fixed-time'", "Grid-v1"]),
-        (["--controller", "actuated"], ["'actuated'", "Intersection-v1", "Corridor-v1, EVCorridor/Grid-v1"]),
+        (["--controller", "green-wave"], ["'green-wave'", "Intersection-v1", "Corridor-v1, EVCorridor/Grid-v1"]),
         (["--controller", "nope"], ["unknown controller 'nope'", "fixed-time, actuated, green-wave"]),
         (["--env", "Nope-v0"], ["unknown env 'Nope-v0'"]),
     ],

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import as_batch
+from evcorridor.controllers.base import as_batch, phase_lanes
 
 
 class OperatorRuleController:
@@ -51,3 +51,97 @@ class ActuatedController(OperatorRuleController):
     def for_env(cls, env, intervention: str = "none") -> ActuatedController:
         """Return the actuated baseline for ``env`` (operator action mode)."""
         return super().for_env(env, intervention)
+
+
+DEMAND_QUEUE_VEH = 2.0  # a lane reports demand from this many halted vehicles (above the sensing noise) [veh]
+
+
+class IntersectionActuatedController:
+    """Gap-out / max-out actuated timing on Intersection-v1, from the sensed lanes; SB3's ``predict``.
+
+    As the multi-junction envs' default timing (:mod:`evcorridor.sim.actuated`), but reading the
+    observation: the phase shown is extended after its minimum green while a lane it serves
+    reports demand, up to ``max_green_s``; then the next phase in cyclic order with demand is
+    requested. Demand is ``DEMAND_QUEUE_VEH`` halted vehicles on a lane: the observation counts
+    whole lanes, not a zone before the line, so a queue still waiting to discharge stands in for
+    the detector call (moving vehicles would keep every green to its maximum). It never opens an
+    emergency lane.
+    """
+
+    def __init__(self, decode, obs_size: int, serves: np.ndarray, min_green_s: float, max_green_s: float) -> None:
+        self._decode = decode
+        self.obs_size = obs_size
+        self.serves = serves  # bool [P, 4, n]: the approach lanes each phase serves
+        self.min_green_s = min_green_s
+        self.max_green_s = max_green_s
+        self._target: np.ndarray | None = None
+
+    @classmethod
+    def for_env(cls, env, max_green_s: float = 45.0) -> IntersectionActuatedController:
+        """Return the controller for ``env`` (Intersection-v1); ``max_green_s``: longest green while demand persists."""
+        from evcorridor.envs.intersection import IntersectionEnv
+
+        base = env.unwrapped
+        if not isinstance(base, IntersectionEnv):
+            raise ValueError("this actuated controller drives Intersection-v1 (the networks run their own)")
+        min_green = base.scenario.min_green_s
+        if not np.isfinite(max_green_s) or max_green_s < min_green:
+            raise ValueError(f"max_green_s must be a number >= min_green_s ({min_green}), got {max_green_s!r}")
+        serves = phase_lanes(env)
+        return cls(base.decode, base.layout.size, serves, min_green, float(max_green_s))
+
+    def decide(self, observation: np.ndarray, target: int) -> int:
+        """Return the phase to request for one observation; ``target`` is the phase last requested
+        (-1 at the start), kept through yellow and all-red."""
+        d = self._decode(observation)
+        demand = d.lane_queue >= DEMAND_QUEUE_VEH
+        cur, n_p = max(d.phase, 0), self.serves.shape[0]
+        if target < 0:
+            target = cur
+        if d.signal_state != "green" or cur != target or d.time_in_state_s < self.min_green_s:
+            return target  # a change under way, or the minimum green
+        if d.time_in_state_s < self.max_green_s and demand[self.serves[cur]].any():
+            return cur
+        for k in range(1, n_p):
+            p = (cur + k) % n_p
+            if demand[self.serves[p]].any():
+                return p
+        return cur
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,  # noqa: ARG002
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
+        """Return (phases requested, (targets,)): per env the phase requested (emergency lanes closed)."""
+        obs, single = as_batch(observation, self.obs_size)
+        n = obs.shape[0]
+        if state is not None:
+            target = np.asarray(state[0], dtype=np.int64).reshape(n).copy()
+        elif self._target is not None and self._target.shape[0] == n:
+            target = self._target
+        else:
+            target = np.full(n, -1, dtype=np.int64)
+        if episode_start is not None:
+            target[np.asarray(episode_start, dtype=bool).reshape(n)] = -1
+        for e in range(n):
+            target[e] = self.decide(obs[e], int(target[e]))
+        self._target = target
+        actions = target.copy()
+        return (actions[0] if single else actions), (target,)
+
+    def reset(self) -> None:
+        """Forget the phases requested (start of a new episode when no state is passed)."""
+        self._target = None
+
+
+def actuated_for_env(env, max_green_s: float = 45.0):
+    """Return the actuated baseline for ``env``: on Intersection-v1 the observation-driven one, on the
+    networks operator action "none" (their own actuated timing; ``max_green_s`` is then the config's)."""
+    from evcorridor.envs.intersection import IntersectionEnv
+
+    if isinstance(env.unwrapped, IntersectionEnv):
+        return IntersectionActuatedController.for_env(env, max_green_s)
+    return ActuatedController.for_env(env)

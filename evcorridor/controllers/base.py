@@ -37,3 +37,28 @@ def as_batch(observation: np.ndarray, obs_size: int) -> tuple[np.ndarray, bool]:
     if obs.ndim != 2 or obs.shape[1] != obs_size:
         raise ValueError(f"observation batch has shape {obs.shape}, expected (n_envs, {obs_size})")
     return obs, False
+
+
+def lanes_serving(graph, approach: int, turn: int) -> list[int]:
+    """Return the lane indices (0 = median) of ``approach`` whose ordinary path serves ``turn``
+    (the ambulance-only and shared paths every lane also has do not count)."""
+    from evcorridor.network.lane_graph import PERM_NORMAL
+
+    lanes = graph.approach_lanes[approach]
+    return [
+        i
+        for i, lane in enumerate(lanes)
+        if graph.conn[lane, turn] >= 0 and graph.perm[graph.conn[lane, turn]] == PERM_NORMAL
+    ]
+
+
+def phase_lanes(env) -> np.ndarray:
+    """Return bool [P, 4, n]: the approach lanes each phase of Intersection-v1 ``env`` serves."""
+    base = env.unwrapped
+    g, n = base.network.graph, base.network.n
+    out = np.zeros((base.n_phases, 4, n), dtype=bool)
+    for p, movements in enumerate(base.network.phases):
+        for name in movements:
+            a = "NESW".index(name[0])
+            out[p, a, lanes_serving(g, a, "LTR".index(name[1]))] = True
+    return out

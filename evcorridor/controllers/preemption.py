@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evcorridor.controllers.base import as_batch
+from evcorridor.controllers.base import as_batch, lanes_serving
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.network.grid import movement_name
 
@@ -72,7 +72,7 @@ class PreemptionController:
             for turn in range(3):
                 name = "NESW"[a] + "LTR"[turn]
                 phase = next((i for i, ph in enumerate(base.network.phases) if name in ph), -1)
-                lanes = [i for i in range(base.network.n) if graph.conn[graph.approach_lanes[a, i], turn] >= 0]
+                lanes = lanes_serving(graph, a, turn)
                 served[a, turn] = (phase, lanes)
         info = {
             "decode": base.decode,

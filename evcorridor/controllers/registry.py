@@ -196,9 +196,9 @@ register(
 register(
     ControllerEntry(
         "actuated",
-        "evcorridor.controllers.actuated:ActuatedController.for_env",
-        "no intervention: gap-out/max-out actuated timing at every junction",
-        envs=_NETWORK_ENVS,
+        "evcorridor.controllers.actuated:actuated_for_env",
+        "gap-out/max-out actuated timing at every junction (networks: their own, no intervention)",
+        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
         action_modes=("operator",),
     )
 )

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evcorridor.controllers.base import as_batch
+from evcorridor.controllers.base import as_batch, phase_lanes
 from evcorridor.controllers.preemption import HEADWAY_S, PreemptionController
 
 SPLIT_RATIO = 2.0  # another phase's queue at least this many times the shown one's switches the green
@@ -50,15 +50,7 @@ class Recommender:
         self.n_phases = base.n_phases
         self.obs_size = base.layout.size
         self._min_green = base.scenario.min_green_s
-        g, n = base.network.graph, base.network.n
-        # lanes (approach, lane) each phase serves
-        self._phase_lanes = np.zeros((self.n_phases, 4, n), dtype=bool)
-        for p, movements in enumerate(base.network.phases):
-            for name in movements:
-                a, turn = "NESW".index(name[0]), "LTR".index(name[1])
-                for i in range(n):
-                    if g.conn[g.approach_lanes[a, i], turn] >= 0:
-                        self._phase_lanes[p, a, i] = True
+        self._phase_lanes = phase_lanes(env)  # [P, 4, n]: the approach lanes each phase serves
 
     def phase_lanes(self, phase: int) -> np.ndarray:
         """Return bool [4, n]: the approach lanes ``phase`` serves."""

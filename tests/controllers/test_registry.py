@@ -56,16 +56,17 @@ def test_builtins_declare_what_they_support() -> None:
     assert fixed.supports(INTERSECTION, None) and not fixed.supports(CORRIDOR, "operator")
     for entry in (actuated, wave):
         assert entry.supports(CORRIDOR, "operator") and entry.supports(GRID, "operator")
-        assert not entry.supports(GRID, "raw") and not entry.supports(INTERSECTION, None)
+        assert not entry.supports(GRID, "raw")
+    assert actuated.supports(INTERSECTION, None) and not wave.supports(INTERSECTION, None)
     assert registry.action_mode(GRID) == "operator" and registry.action_mode(GRID, {"action_mode": "raw"}) == "raw"
     assert registry.action_mode(INTERSECTION) is None
 
 
 def test_check_names_controller_env_and_what_is_supported() -> None:
     with pytest.raises(registry.ControllerSupportError) as exc:
-        registry.get("actuated").check(INTERSECTION, None)
+        registry.get("green-wave").check(INTERSECTION, None)
     msg = str(exc.value)
-    assert "\n" not in msg and "'actuated'" in msg and INTERSECTION in msg and CORRIDOR in msg and "operator" in msg
+    assert "\n" not in msg and "'green-wave'" in msg and INTERSECTION in msg and CORRIDOR in msg and "operator" in msg
     with pytest.raises(registry.ControllerSupportError, match="Grid-v1 with action_mode 'raw'"):
         registry.get("green-wave").check(GRID, "raw")
 
