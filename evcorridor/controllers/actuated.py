@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import as_batch, phase_lanes
+from evcorridor.controllers.base import Decision, as_batch, phase_lanes
 
 
 class OperatorRuleController:
@@ -68,17 +68,22 @@ class IntersectionActuatedController:
     emergency lane.
     """
 
-    def __init__(self, decode, obs_size: int, serves: np.ndarray, min_green_s: float, max_green_s: float) -> None:
+    def __init__(
+        self, decode, obs_size: int, serves: np.ndarray, min_green_s: float, max_green_s: float, record: bool = False
+    ) -> None:
         self._decode = decode
         self.obs_size = obs_size
         self.serves = serves  # bool [P, 4, n]: the approach lanes each phase serves
         self.min_green_s = min_green_s
         self.max_green_s = max_green_s
+        self.record = record
+        self.decisions: list[Decision] = []
         self._target: np.ndarray | None = None
 
     @classmethod
-    def for_env(cls, env, max_green_s: float = 45.0) -> IntersectionActuatedController:
-        """Return the controller for ``env`` (Intersection-v1); ``max_green_s``: longest green while demand persists."""
+    def for_env(cls, env, max_green_s: float = 45.0, record: bool = False) -> IntersectionActuatedController:
+        """Return the controller for ``env`` (Intersection-v1); ``max_green_s``: longest green while demand
+        persists; ``record``: keep every decision."""
         from evcorridor.envs.intersection import IntersectionEnv
 
         base = env.unwrapped
@@ -88,25 +93,40 @@ class IntersectionActuatedController:
         if not np.isfinite(max_green_s) or max_green_s < min_green:
             raise ValueError(f"max_green_s must be a number >= min_green_s ({min_green}), got {max_green_s!r}")
         serves = phase_lanes(env)
-        return cls(base.decode, base.layout.size, serves, min_green, float(max_green_s))
+        return cls(base.decode, base.layout.size, serves, min_green, float(max_green_s), record)
 
     def decide(self, observation: np.ndarray, target: int) -> int:
         """Return the phase to request for one observation; ``target`` is the phase last requested
         (-1 at the start), kept through yellow and all-red."""
+        decision = self.explain(observation, target)
+        if self.record:
+            self.decisions.append(decision)
+        return decision.action
+
+    def explain(self, observation: np.ndarray, target: int) -> Decision:
+        """Return the decision for one observation with its rule and reason (see ``decide``)."""
         d = self._decode(observation)
         demand = d.lane_queue >= DEMAND_QUEUE_VEH
         cur, n_p = max(d.phase, 0), self.serves.shape[0]
         if target < 0:
             target = cur
-        if d.signal_state != "green" or cur != target or d.time_in_state_s < self.min_green_s:
-            return target  # a change under way, or the minimum green
-        if d.time_in_state_s < self.max_green_s and demand[self.serves[cur]].any():
-            return cur
+        t = d.time_in_state_s
+        if d.signal_state != "green" or cur != target:
+            return Decision(target, "clearing", f"phase {target} requested, {d.signal_state} on phase {cur}")
+        if t < self.min_green_s:
+            return Decision(cur, "min-green", f"phase {cur} green {t:.0f} s < minimum {self.min_green_s:.0f} s")
+        queued = float(d.lane_queue[self.serves[cur]].max(initial=0.0))
+        if t < self.max_green_s and demand[self.serves[cur]].any():
+            return Decision(
+                cur, "extend", f"phase {cur} extended at {t:.0f} s: {queued:.0f} halted on a lane it serves"
+            )
+        why = "max-out" if t >= self.max_green_s else "gap-out"
         for k in range(1, n_p):
             p = (cur + k) % n_p
             if demand[self.serves[p]].any():
-                return p
-        return cur
+                waiting = float(d.lane_queue[self.serves[p]].max())
+                return Decision(p, why, f"phase {cur} {why} at {t:.0f} s; phase {p} has {waiting:.0f} halted")
+        return Decision(cur, "rest", f"phase {cur} rests in green: no demand elsewhere")
 
     def predict(
         self,
@@ -133,8 +153,9 @@ class IntersectionActuatedController:
         return (actions[0] if single else actions), (target,)
 
     def reset(self) -> None:
-        """Forget the phases requested (start of a new episode when no state is passed)."""
+        """Forget the phases requested and the recorded decisions (a new episode when no state is passed)."""
         self._target = None
+        self.decisions = []
 
 
 def actuated_for_env(env, max_green_s: float = 45.0):

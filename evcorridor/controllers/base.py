@@ -8,9 +8,20 @@ DQN and a rule the same way. Observations may be one vector or a batch (n_envs, 
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
+
+
+@dataclass(frozen=True)
+class Decision:
+    """One decision of a rule-based controller: the action (a junction's phase, or the env action),
+    the rule that made it, and why, naming the quantities."""
+
+    action: int
+    rule: str
+    reason: str
 
 
 class Controller(Protocol):

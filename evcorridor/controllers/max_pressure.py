@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import as_batch
+from evcorridor.controllers.base import Decision, as_batch
 from evcorridor.network.lane_graph import KIND_APPROACH, PERM_NORMAL, LaneGraph
 
 
@@ -69,6 +69,7 @@ class MaxPressureController:
         w_out: np.ndarray,
         min_green_s: float,
         encode,
+        record: bool = False,
     ) -> None:
         self._decode = decode
         self.obs_size = obs_size
@@ -76,12 +77,17 @@ class MaxPressureController:
         self.valid = np.ones(w_in.shape[:2], dtype=bool)
         self.min_green_s = min_green_s
         self._encode = encode
+        self.record = record
+        self.decisions: list[Decision] = []  # per junction and step, when recording
         self._target: np.ndarray | None = None
 
     @classmethod
-    def for_env(cls, env, min_green_s: float | None = None, measure: str = "count") -> MaxPressureController:
+    def for_env(
+        cls, env, min_green_s: float | None = None, measure: str = "count", record: bool = False
+    ) -> MaxPressureController:
         """Return the controller for ``env``: Intersection-v1, or Corridor-v1 with ``action_mode="raw"``
-        (``min_green_s``: seconds a phase stays green before it is reconsidered; default the env's)."""
+        (``min_green_s``: seconds a phase stays green before it is reconsidered, default the env's;
+        ``measure``: vehicles on a lane or halted ones; ``record``: keep every decision)."""
         from evcorridor.envs.intersection import IntersectionEnv
         from evcorridor.envs.network_env import NetworkEnv
 
@@ -132,7 +138,7 @@ class MaxPressureController:
         else:
             raise ValueError("max-pressure drives Intersection-v1 and Corridor-v1 (action_mode='raw')")
         w_in, w_out = pressure_weights(g, out_rows)
-        controller = cls(decode, size, w_in, w_out, hold, encode)
+        controller = cls(decode, size, w_in, w_out, hold, encode, record)
         controller.valid = phase_mask(g)
         return controller
 
@@ -167,15 +173,24 @@ class MaxPressureController:
             for j in range(n_j):
                 if target[e, j] < 0:
                     target[e, j] = phase[j]  # first look: keep what is shown
-                if signal[j] == "green" and phase[j] == target[e, j] and t_state[j] >= self.min_green_s:
+                rule = "clearing" if signal[j] != "green" or phase[j] != target[e, j] else "min-green"
+                if rule == "min-green" and t_state[j] >= self.min_green_s:
                     best = int(np.argmax(pressure[j]))
+                    rule = "keep"
                     if pressure[j, best] > pressure[j, target[e, j]]:
-                        target[e, j] = best
+                        target[e, j], rule = best, "switch"
+                if self.record:
+                    p = int(target[e, j])
+                    why = (
+                        f"junction {j}: phase {p} (pressure {pressure[j, p]:.1f} veh; highest {pressure[j].max():.1f})"
+                    )
+                    self.decisions.append(Decision(p, rule, why))
             actions.append(self._encode(target[e]))
         self._target = target
         out = np.asarray(actions, dtype=np.int64)
         return (out[0] if single else out), (target,)
 
     def reset(self) -> None:
-        """Forget the phases being switched to (start of a new episode when no state is passed)."""
+        """Forget the phases being switched to and the recorded decisions (a new episode when no state is passed)."""
         self._target = None
+        self.decisions = []

@@ -23,11 +23,9 @@ Every decision can be recorded with the rule that made it and a reason naming th
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
-from evcorridor.controllers.base import as_batch, lanes_serving
+from evcorridor.controllers.base import Decision, as_batch, lanes_serving
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.network.grid import movement_name
 
@@ -36,15 +34,6 @@ HEADWAY_S = 2.0  # saturation headway per lane: 1800 veh/h, the core's measured 
 MARGIN_S = 2.0  # preempt this much earlier than the computed lead [s]
 SPEED_SMOOTHING = 0.3  # weight of each new detected speed in its running (exponential) mean
 SPEED_BOUNDS = (0.5, 1.1)  # the detected speed, kept within these fractions of its desired speed
-
-
-@dataclass(frozen=True)
-class Decision:
-    """One step's decision of a rule-based controller: the action, the rule, and why."""
-
-    action: int
-    rule: str  # "plan", "preempt", "preempt+lane" or "recover"
-    reason: str
 
 
 class PreemptionController:

@@ -115,3 +115,23 @@ def test_entry_points_are_listed_and_resolved(plugin, monkeypatch) -> None:
     assert registry.get("actuated").factory != "x:y"  # a built-in name is not taken over
     with pytest.raises(registry.ControllerLookupError, match="'broken'.*cannot be loaded"):
         registry.get("broken")
+
+
+@pytest.mark.parametrize(
+    ("env_id", "config", "factory"),
+    [
+        (INTERSECTION, {}, "evcorridor.controllers.fixed_time:FixedTimeController.for_env"),
+        (INTERSECTION, {}, "evcorridor.controllers.actuated:IntersectionActuatedController.for_env"),
+        (INTERSECTION, {}, "evcorridor.controllers.max_pressure:MaxPressureController.for_env"),
+        (INTERSECTION, {}, "evcorridor.controllers.preemption:PreemptionController.for_env"),
+        (CORRIDOR, {"action_mode": "raw"}, "evcorridor.controllers.max_pressure:MaxPressureController.for_env"),
+    ],
+)
+def test_every_rule_based_controller_records_its_decisions(env_id: str, config: dict, factory: str) -> None:
+    env = gym.make(env_id, config={**config, "horizon_s": 20.0})
+    obs, _ = env.reset(seed=0)
+    controller = registry.load_object(factory)(env, record=True)
+    for _ in range(5):
+        action, _ = controller.predict(obs)
+        obs, *_ = env.step(action)
+    assert controller.decisions and all(d.rule and d.reason for d in controller.decisions)
