@@ -312,3 +312,81 @@ def for_env(env, record: bool = False) -> PreemptionController | CorridorPreempt
     if isinstance(env.unwrapped, IntersectionEnv):
         return PreemptionController.for_env(env, record)
     return CorridorPreemptionController.for_env(env, record)
+
+
+LANE_QUEUE_VEH = 3.0  # operator preemption: open the emergency lanes ahead when a lane on its path has this many halted
+
+
+class OperatorPreemptionController:
+    """Ambulance preemption with the operator interventions of Corridor-v1 / Grid-v1; SB3's ``predict``.
+
+    No intervention (the junctions' actuated timing) until the ambulance is first detected on its
+    path; from then until it has left it (no approach of its path left in the observation's
+    ``ev_route``), each step: ``open_lane`` when an approach on its path ahead has
+    ``LANE_QUEUE_VEH`` or more halted on a lane and no emergency lane there is open (the operator
+    opens them on its current and next links), else ``green_wave`` (the junctions ahead switch to
+    the phases serving it); then ``close_lanes`` once, and none. It does not reroute.
+    """
+
+    def __init__(self, decode, obs_size: int, actions: dict[str, int], record: bool = False) -> None:
+        self._decode = decode
+        self.obs_size = obs_size
+        self._actions = actions
+        self.record = record
+        self.decisions: list[Decision] = []
+        self._active: np.ndarray | None = None
+
+    @classmethod
+    def for_env(cls, env, record: bool = False) -> OperatorPreemptionController:
+        """Return the controller for ``env`` (Corridor-v1 / Grid-v1 in the operator action mode)."""
+        from evcorridor.envs.network_env import OPERATOR_ACTIONS, NetworkEnv
+
+        base = env.unwrapped
+        if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
+            raise ValueError("operator preemption drives the operator action space of Corridor-v1 / Grid-v1")
+        actions = {name: OPERATOR_ACTIONS.index(name) for name in ("none", "green_wave", "open_lane", "close_lanes")}
+        return cls(base.decode, base.observation_space.shape[0], actions, record)
+
+    def decide(self, observation: np.ndarray, active: bool) -> tuple[Decision, bool]:
+        """Return (the decision for one observation, whether preemption is on afterwards)."""
+        d = self._decode(observation)
+        act = self._actions
+        on_path = d.ev_route if d.ev_dispatched else np.zeros_like(d.ev_route)
+        active = (active or bool((d.ev_detected & on_path).any())) and bool(on_path.any())
+        if not active:
+            if d.emergency_lane.any():
+                return Decision(act["close_lanes"], "recover", "the ambulance has left its path: lanes close"), False
+            return Decision(act["none"], "none", "no ambulance on its path: actuated timing"), False
+        worst = float(d.lane_queue[on_path].max(initial=0.0))
+        if worst >= LANE_QUEUE_VEH and not d.emergency_lane[on_path].any():
+            why = f"{worst:.0f} halted on a lane of its path ahead: emergency lanes open ahead of it"
+            return Decision(act["open_lane"], "open-lane", why), True
+        junctions = sorted({int(a) // 4 for a in np.flatnonzero(on_path)})
+        return Decision(act["green_wave"], "green-wave", f"green wave over junctions {junctions} of its path"), True
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: tuple[np.ndarray, ...] | None = None,  # noqa: ARG002
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,  # noqa: ARG002
+    ) -> tuple[np.ndarray, None]:
+        """Return the operator action per observation."""
+        obs, single = as_batch(observation, self.obs_size)
+        n = obs.shape[0]
+        if self._active is None or self._active.shape[0] != n:
+            self._active = np.zeros(n, dtype=bool)
+        if episode_start is not None:
+            self._active[np.asarray(episode_start, dtype=bool).reshape(n)] = False
+        actions = np.empty(n, dtype=np.int64)
+        for e in range(n):
+            decision, self._active[e] = self.decide(obs[e], bool(self._active[e]))
+            actions[e] = decision.action
+            if self.record:
+                self.decisions.append(decision)
+        return (actions[0] if single else actions), None
+
+    def reset(self) -> None:
+        """Forget the preemption state and the recorded decisions."""
+        self._active = None
+        self.decisions = []

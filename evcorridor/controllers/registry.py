@@ -239,3 +239,13 @@ register(
         envs=("EVCorridor/Intersection-v1",),
     )
 )
+register(
+    ControllerEntry(
+        "operator-preemption",
+        "evcorridor.controllers.preemption:OperatorPreemptionController.for_env",
+        "once the ambulance is detected: its emergency lanes opened where its path ahead is queued, "
+        "else a green wave ahead of it; lanes closed after it",
+        envs=_NETWORK_ENVS,
+        action_modes=("operator",),
+    )
+)

@@ -105,3 +105,24 @@ def test_on_a_corridor_the_timed_green_wave_beats_its_max_pressure_base() -> Non
             times[name].append(info["metrics"]["ev_response_time_s"])
     # measured 2026-12-15: 80.8 -> 67.9 s and 102.8 -> 85.8 s
     assert all(p < b for p, b in zip(times["preempt"], times["base"], strict=True)), times
+
+
+@pytest.mark.parametrize("env_id", ["EVCorridor/Corridor-v1", "EVCorridor/Grid-v1"])
+def test_operator_preemption_beats_the_actuated_timing_on_the_ambulance(env_id: str) -> None:
+    from evcorridor.controllers.actuated import ActuatedController
+    from evcorridor.controllers.preemption import OperatorPreemptionController
+
+    times: dict[str, float] = {}
+    for name, make in (("actuated", ActuatedController.for_env), ("preempt", OperatorPreemptionController.for_env)):
+        env = gym.make(env_id)
+        obs, _ = env.reset(seed=0)
+        controller = make(env, record=True) if name == "preempt" else make(env)
+        info: dict = {}
+        while "metrics" not in info:
+            action, _ = controller.predict(obs)
+            obs, _, _, _, info = env.step(action)
+        times[name] = info["metrics"]["ev_response_time_s"]
+        if name == "preempt":
+            assert {"none", "green-wave"} <= {d.rule for d in controller.decisions}
+    # measured 2026-12-15, seed 0: Corridor 81.0 -> 69.2 s, Grid 93.9 -> 76.8 s
+    assert times["preempt"] < times["actuated"], times

@@ -125,6 +125,8 @@ def test_entry_points_are_listed_and_resolved(plugin, monkeypatch) -> None:
         (INTERSECTION, {}, "evcorridor.controllers.max_pressure:MaxPressureController.for_env"),
         (INTERSECTION, {}, "evcorridor.controllers.preemption:PreemptionController.for_env"),
         (CORRIDOR, {"action_mode": "raw"}, "evcorridor.controllers.max_pressure:MaxPressureController.for_env"),
+        (CORRIDOR, {"action_mode": "raw"}, "evcorridor.controllers.preemption:CorridorPreemptionController.for_env"),
+        (GRID, {}, "evcorridor.controllers.preemption:OperatorPreemptionController.for_env"),
     ],
 )
 def test_every_rule_based_controller_records_its_decisions(env_id: str, config: dict, factory: str) -> None:
