@@ -115,6 +115,7 @@ EV_LANE_HYST_M = 10.0  # ... another lane must be this much better to change [m]
 EV_PATH_LOOK_M = 15.0  # ... this close to the line it also looks at whether each lane's path is clear [m]
 EV_BLOCKED_PATH_M = 100.0  # ... a lane whose path is blocked counts this much less [m]
 EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
+EV_DISCHARGE_M = 30.0  # ... a queue discharging at green: this much less per vehicle ahead of it [m] (2 s at ~15 m/s)
 SIGNAL_LOOK_M = 10.0  # a follower heeds its signal within its braking reach plus this much [m]
 COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
 SHARED_PROMISE_M = 30.0  # a car this close to the line keeps a shared turn even as its lane stops sharing [m]
@@ -293,6 +294,12 @@ def _passes(a, b, vi):
 
 
 @njit(cache=True, error_model="numpy")
+def _in_pass(o, vi):
+    """Is slot o the ambulance or a car pulled aside for it (two that may overlap in a lane)?"""
+    return vi[I_CLASS, o] == CLASS_EV or vi[I_ASIDE, o] == 1
+
+
+@njit(cache=True, error_model="numpy")
 def _leader_index(k, n, order, vi):
     """Index in ``order`` of the vehicle ahead of order[k] in its lane that it keeps behind (-1: none)."""
     s = order[k]
@@ -303,6 +310,44 @@ def _leader_index(k, n, order, vi):
             return q
         q += 1
     return -1
+
+
+@njit(cache=True, error_model="numpy")
+def _group_gap(q, n, order, vi, vf, x, p):
+    """Return (gap, speed) of the binding leader for a vehicle at x behind order[q] when that is the
+    ambulance passing cars pulled aside (the run of them, which overlap): the nearest rear and the
+    lowest speed among them, so that it keeps behind each."""
+    ln = vi[I_LANE, order[q]]
+    gap = BIG
+    v_lead = BIG
+    r = q
+    while r < n and vi[I_LANE, order[r]] == ln and _in_pass(order[r], vi):
+        o = order[r]
+        gap = min(gap, _eff_gap(vf[F_POS, o], vf[F_LEN, o], x, p))
+        v_lead = min(v_lead, vf[F_SPEED, o])
+        r += 1
+    return gap, v_lead
+
+
+@njit(cache=True, error_model="numpy")
+def _near_pass(lane, lead, foll, order, lane_start, lane_n, vi, rank):
+    """Is a lane-change gap (lead, follower in ``lane``) next to the ambulance passing cars pulled
+    aside there? Nobody changes into that."""
+    end = lane_start[lane] + lane_n[lane]
+    for o in (lead, foll):
+        if o < 0 or not _in_pass(o, vi):
+            continue
+        q = rank[o]
+        while q < end and _in_pass(order[q], vi):
+            if vi[I_ASIDE, order[q]] == 1:
+                return True
+            q += 1
+        q = rank[o]
+        while q >= lane_start[lane] and _in_pass(order[q], vi):
+            if vi[I_ASIDE, order[q]] == 1:
+                return True
+            q -= 1
+    return False
 
 
 @njit(cache=True, error_model="numpy")
@@ -326,10 +371,11 @@ def _ev_lane_score(
     """How good ``lane`` is for the ambulance at x [m]: its free run ahead, plus EV_PREFER_M if it is
     one of its preferred lanes (its open emergency lane, else the lanes serving its turn).
 
-    The free run is to the stop line, plus EV_CLEAR_BONUS_M if nobody is ahead; to the line if the
-    lane's front vehicle has green (the queue discharges); else to the nearest vehicle ahead, moving
-    or not: behind a front vehicle facing red, everybody ahead is a queue in the making. Cars pulled
-    aside for it are no obstacle."""
+    The free run is to the stop line, plus EV_CLEAR_BONUS_M if nobody is ahead; to the line less
+    EV_DISCHARGE_M per vehicle ahead if the lane's front vehicle has green (the queue discharges,
+    each vehicle ahead crossing first); else to the nearest vehicle ahead, moving or not: behind a
+    front vehicle facing red, everybody ahead is a queue in the making. Cars pulled aside for it
+    are no obstacle."""
     bonus = EV_PREFER_M if preferred else 0.0
     lead, _ = _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank)
     if lead < 0:
@@ -339,7 +385,10 @@ def _ev_lane_score(
         q -= 1  # (stops at lead at the latest)
     front = order[q]
     if mov_state[g_movement[g_conn[lane, vi[I_TURN, front]]]] == SIG_GREEN:
-        return g_length[lane] - x + bonus
+        ahead = 0
+        for i in range(rank[lead], lane_start[lane] + lane_n[lane]):
+            ahead += 1 - vi[I_ASIDE, order[i]]
+        return g_length[lane] - x - ahead * EV_DISCHARGE_M + bonus
     return vf[F_POS, lead] - vf[F_LEN, lead] - x + bonus
 
 
@@ -1044,6 +1093,8 @@ def _lane_changes(
                 lead, foll = _ev_neighbours_at(tl, x, order, lane_start, lane_n, vf, vi, rank)
             else:
                 lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
+                if _near_pass(tl, lead, foll, order, lane_start, lane_n, vi, rank):
+                    continue
             length = vf[F_LEN, s]
             v0t = _v0(s, tl, vi, vf, g_speed, g_speed_ev)
             if lead >= 0:
@@ -1201,6 +1252,8 @@ def _accelerations(
             o = order[lk]
             gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x, p)
             v_lead, has_lead = vf[F_SPEED, o], True
+            if _in_pass(o, vi) and not _in_pass(s, vi):
+                gap, v_lead = _group_gap(lk, n, order, vi, vf, x, p)
             vi[I_RESERVED, s] = -1  # not at the line (any more): nothing to reserve
         else:
             dist = g_length[ln] - x  # distance from front bumper to lane end
