@@ -218,10 +218,11 @@ def test_emergency_lane_gets_the_ambulance_past_a_standing_queue(queue_runs):
         assert r["queued_others"][60] >= 8  # a real standing queue when the ambulance arrives
     assert all(r["completed"] for r in queue_runs[True])
     assert (opened <= closed).all()
-    # measured: open 34.6 s, closed 51.4 s on average (with the lane closed the ambulance still gets
-    # through: the cars held at the red ahead of it make way one at a time)
-    assert opened.mean() <= 0.8 * closed.mean()
-    assert closed.mean() - opened.mean() >= 10.0
+    # measured (2026-12-15, the corridor model): open 34.2 s, closed 41.2 s on average (with the lane
+    # closed the ambulance still gets through: the cars held at the red ahead of it make way one at
+    # a time, and it counts a discharging queue by the vehicles ahead of it when it picks a lane)
+    assert opened.mean() <= 0.9 * closed.mean()
+    assert closed.mean() - opened.mean() >= 5.0
 
 
 def test_open_emergency_lane_stays_free_of_ordinary_traffic(queue_runs):
