@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import Decision, as_batch, phase_lanes
+from evcorridor.controllers.base import Decision, as_batch, per_env_state, phase_lanes
 
 
 class OperatorRuleController:
@@ -138,14 +138,7 @@ class IntersectionActuatedController:
         """Return (phases requested, (targets,)): per env the phase requested (emergency lanes closed)."""
         obs, single = as_batch(observation, self.obs_size)
         n = obs.shape[0]
-        if state is not None:
-            target = np.asarray(state[0], dtype=np.int64).reshape(n).copy()
-        elif self._target is not None and self._target.shape[0] == n:
-            target = self._target
-        else:
-            target = np.full(n, -1, dtype=np.int64)
-        if episode_start is not None:
-            target[np.asarray(episode_start, dtype=bool).reshape(n)] = -1
+        target = per_env_state(state, self._target, episode_start, (n,), -1, np.int64)
         for e in range(n):
             target[e] = self.decide(obs[e], int(target[e]))
         self._target = target

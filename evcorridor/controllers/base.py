@@ -73,3 +73,25 @@ def phase_lanes(env) -> np.ndarray:
             a = "NESW".index(name[0])
             out[p, a, lanes_serving(g, a, "LTR".index(name[1]))] = True
     return out
+
+
+def per_env_state(
+    state: tuple[np.ndarray, ...] | None,
+    own: np.ndarray | None,
+    episode_start: np.ndarray | None,
+    shape: tuple[int, ...],
+    fresh: float | int | bool,
+    dtype: type,
+) -> np.ndarray:
+    """Return a controller's per-env recurrent array of ``shape`` (n_envs first): a copy of
+    ``state[0]`` when SB3 passes a state, else the controller's own array ``own`` when it fits the
+    batch, else a new one filled with ``fresh``; the rows of envs starting an episode are ``fresh``."""
+    if state is not None:
+        arr = np.asarray(state[0], dtype=dtype).reshape(shape).copy()
+    elif own is not None and own.shape == shape:
+        arr = own
+    else:
+        arr = np.full(shape, fresh, dtype=dtype)
+    if episode_start is not None:
+        arr[np.asarray(episode_start, dtype=bool).reshape(shape[0])] = fresh
+    return arr

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import Decision, as_batch
+from evcorridor.controllers.base import Decision, as_batch, per_env_state
 from evcorridor.envs.intersection import IntersectionEnv
 from evcorridor.sim.signal_timing import FixedTimePlan, webster_plan
 
@@ -50,14 +50,7 @@ class FixedTimeController:
         """Return (actions, (clock,)): the phase of the plan at each env's clock."""
         obs, single = as_batch(observation, self.obs_size)
         n = obs.shape[0]
-        if state is not None:
-            clock = np.asarray(state[0], dtype=np.float64).copy()
-        elif self._clock is not None and self._clock.shape[0] == n:
-            clock = self._clock
-        else:
-            clock = np.zeros(n)
-        if episode_start is not None:
-            clock[np.asarray(episode_start, dtype=bool).reshape(n)] = 0.0
+        clock = per_env_state(state, self._clock, episode_start, (n,), 0.0, np.float64)
         actions = np.array([self.plan.phase_at(self.offset_s + t) for t in clock], dtype=np.int64)
         if self.record:
             for a, t in zip(actions, clock, strict=True):

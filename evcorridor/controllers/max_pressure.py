@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import Decision, as_batch
+from evcorridor.controllers.base import Decision, as_batch, per_env_state
 from evcorridor.network.lane_graph import KIND_APPROACH, PERM_NORMAL, LaneGraph
 
 
@@ -158,14 +158,7 @@ class MaxPressureController:
         """Return (actions, (target phases [n_envs, J],)): per env the action requesting each junction's phase."""
         obs, single = as_batch(observation, self.obs_size)
         n, n_j = obs.shape[0], self.w_in.shape[0]
-        if state is not None:
-            target = np.asarray(state[0], dtype=np.int64).reshape(n, n_j).copy()
-        elif self._target is not None and self._target.shape[0] == n:
-            target = self._target
-        else:
-            target = np.full((n, n_j), -1, dtype=np.int64)
-        if episode_start is not None:
-            target[np.asarray(episode_start, dtype=bool).reshape(n)] = -1
+        target = per_env_state(state, self._target, episode_start, (n, n_j), -1, np.int64)
         actions = []
         for e in range(n):
             _, _, phase, signal, t_state = self._decode(obs[e])

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.controllers.base import Decision, as_batch, lanes_serving
+from evcorridor.controllers.base import Decision, as_batch, lanes_serving, per_env_state
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.network.grid import movement_name
 
@@ -118,10 +118,7 @@ class PreemptionController:
         n = obs.shape[0]
         plan, fixed_state = self.fixed.predict(obs, state, episode_start, deterministic)
         plan = np.atleast_1d(plan)
-        if self._preempting is None or self._preempting.shape[0] != n:
-            self._preempting = np.zeros(n, dtype=np.int64)
-        if episode_start is not None:
-            self._preempting[np.asarray(episode_start, dtype=bool).reshape(n)] = 0
+        self._preempting = per_env_state(None, self._preempting, episode_start, (n,), 0, np.int64)
         actions = np.empty(n, dtype=np.int64)
         for e in range(n):
             decision, self._preempting[e] = self.decide(obs[e], int(plan[e]), int(self._preempting[e]))
@@ -374,10 +371,7 @@ class OperatorPreemptionController:
         """Return the operator action per observation."""
         obs, single = as_batch(observation, self.obs_size)
         n = obs.shape[0]
-        if self._active is None or self._active.shape[0] != n:
-            self._active = np.zeros(n, dtype=bool)
-        if episode_start is not None:
-            self._active[np.asarray(episode_start, dtype=bool).reshape(n)] = False
+        self._active = per_env_state(None, self._active, episode_start, (n,), False, bool)
         actions = np.empty(n, dtype=np.int64)
         for e in range(n):
             decision, self._active[e] = self.decide(obs[e], bool(self._active[e]))

@@ -10,6 +10,7 @@ from constructed import intersection_observation
 import evcorridor  # noqa: F401  (registers the ids)
 from evcorridor.controllers import preemption as P
 from evcorridor.controllers.preemption import PreemptionController
+from evcorridor.evaluation.runner import run_episode
 
 
 def _env():
@@ -75,13 +76,8 @@ def test_it_beats_fixed_time_on_the_ambulance_and_records_why(seed: int) -> None
     times = {}
     for name, make in (("fixed", FixedTimeController.for_env), ("preempt", PreemptionController.for_env)):
         env = gym.make("EVCorridor/Intersection-v1")
-        obs, _ = env.reset(seed=seed)
         controller = make(env, record=True) if name == "preempt" else make(env)
-        info: dict = {}
-        while "metrics" not in info:
-            action, _ = controller.predict(obs)
-            obs, _, _, _, info = env.step(action)
-        times[name] = info["metrics"]["ev_response_time_s"]
+        times[name] = run_episode(env, controller, seed)["ev_response_time_s"]
         if name == "preempt":
             rules = {d.rule for d in controller.decisions}
             assert {"plan", "recover"} <= rules and rules & {"preempt", "preempt+lane"}
@@ -96,13 +92,7 @@ def test_on_a_corridor_the_timed_green_wave_beats_its_max_pressure_base() -> Non
     for seed in (0, 1):
         for name, make in (("base", MaxPressureController.for_env), ("preempt", CorridorPreemptionController.for_env)):
             env = gym.make("EVCorridor/Corridor-v1", config={"action_mode": "raw"})
-            obs, _ = env.reset(seed=seed)
-            controller = make(env)
-            info: dict = {}
-            while "metrics" not in info:
-                action, _ = controller.predict(obs)
-                obs, _, _, _, info = env.step(action)
-            times[name].append(info["metrics"]["ev_response_time_s"])
+            times[name].append(run_episode(env, make(env), seed)["ev_response_time_s"])
     # measured 2026-12-15: 80.8 -> 67.9 s and 102.8 -> 85.8 s
     assert all(p < b for p, b in zip(times["preempt"], times["base"], strict=True)), times
 
@@ -115,13 +105,8 @@ def test_operator_preemption_beats_the_actuated_timing_on_the_ambulance(env_id: 
     times: dict[str, float] = {}
     for name, make in (("actuated", ActuatedController.for_env), ("preempt", OperatorPreemptionController.for_env)):
         env = gym.make(env_id)
-        obs, _ = env.reset(seed=0)
         controller = make(env, record=True) if name == "preempt" else make(env)
-        info: dict = {}
-        while "metrics" not in info:
-            action, _ = controller.predict(obs)
-            obs, _, _, _, info = env.step(action)
-        times[name] = info["metrics"]["ev_response_time_s"]
+        times[name] = run_episode(env, controller, 0)["ev_response_time_s"]
         if name == "preempt":
             assert {"none", "green-wave"} <= {d.rule for d in controller.decisions}
     # measured 2026-12-15, seed 0: Corridor 81.0 -> 69.2 s, Grid 93.9 -> 76.8 s

@@ -7,6 +7,7 @@ import sys
 import textwrap
 
 import gymnasium as gym
+import numpy as np
 import pytest
 
 import evcorridor
@@ -137,3 +138,27 @@ def test_every_rule_based_controller_records_its_decisions(env_id: str, config: 
         action, _ = controller.predict(obs)
         obs, *_ = env.step(action)
     assert controller.decisions and all(d.rule and d.reason for d in controller.decisions)
+
+
+@pytest.mark.parametrize(
+    ("name", "env_id", "config"),
+    [
+        ("fixed-time", INTERSECTION, {}),
+        ("actuated", INTERSECTION, {}),
+        ("max-pressure", INTERSECTION, {}),
+        ("preemption", INTERSECTION, {}),
+        ("recommendations", INTERSECTION, {}),
+        ("max-pressure", CORRIDOR, {"action_mode": "raw"}),
+        ("preemption", CORRIDOR, {"action_mode": "raw"}),
+        ("operator-preemption", GRID, {}),
+    ],
+)
+def test_every_builtin_drives_a_vector_env_through_sb3_evaluate_policy(name: str, env_id: str, config: dict) -> None:
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    short = {**config, "horizon_s": 40.0, "ev_entry_time_s": (5.0, 10.0)}
+    venv = DummyVecEnv([lambda: gym.make(env_id, config=short)] * 2)
+    controller = registry.get(name).make(venv.envs[0])
+    mean, _ = evaluate_policy(controller, venv, n_eval_episodes=2, deterministic=True, warn=False)
+    assert np.isfinite(mean)
