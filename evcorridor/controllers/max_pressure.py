@@ -1,6 +1,7 @@
 """Max-pressure signal control (Varaiya 2013), from the sensed lane counts.
 
-At every junction, once its phase has been green for ``min_green_s``, the controller picks
+At every junction, once its phase has been green for ``min_green_s`` (default 20 s, see
+``DEFAULT_MIN_GREEN_S``), the controller picks
 the phase of largest pressure: the vehicles on the approach lanes its movements leave from
 minus the vehicles on the lanes they feed (the next junction's approach lanes inside a
 network, the exit lanes of Intersection-v1; a road leaving the network counts empty). Ties
@@ -14,6 +15,13 @@ import numpy as np
 
 from evcorridor.controllers.base import Decision, as_batch, per_env_state
 from evcorridor.network.lane_graph import KIND_APPROACH, PERM_NORMAL, LaneGraph
+
+# Seconds a phase stays green before max-pressure reconsiders it. Chosen on tuning seeds 100-109
+# (never the evaluation seeds), Intersection-v1, mean delay against Webster fixed-time: at high
+# demand (1350/900 veh/h) 10 s gives +2.0 s, 15 s -2.9 s, 20 s -8.3 s, 30 s -10.3 s; at the default
+# demand 10 s gives -3.9 s, 20 s +0.2 s, 30 s +6.3 s. Short greens lose a yellow and all-red per
+# switch while saturated queues keep trading the largest pressure; 20 s is the best compromise.
+DEFAULT_MIN_GREEN_S = 20.0
 
 
 def pressure_weights(graph: LaneGraph, out_rows: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
@@ -70,12 +78,14 @@ class MaxPressureController:
         min_green_s: float,
         encode,
         record: bool = False,
+        margin_veh: float = 0.0,
     ) -> None:
         self._decode = decode
         self.obs_size = obs_size
         self.w_in, self.w_out = w_in, w_out
         self.valid = np.ones(w_in.shape[:2], dtype=bool)
         self.min_green_s = min_green_s
+        self.margin_veh = margin_veh
         self._encode = encode
         self.record = record
         self.decisions: list[Decision] = []  # per junction and step, when recording
@@ -86,7 +96,8 @@ class MaxPressureController:
         cls, env, min_green_s: float | None = None, measure: str = "count", record: bool = False
     ) -> MaxPressureController:
         """Return the controller for ``env``: Intersection-v1, or Corridor-v1 with ``action_mode="raw"``
-        (``min_green_s``: seconds a phase stays green before it is reconsidered, default the env's;
+        (``min_green_s``: seconds a phase stays green before it is reconsidered, default
+        ``DEFAULT_MIN_GREEN_S`` and never less than the env's own minimum green;
         ``measure``: vehicles on a lane or halted ones; ``record``: keep every decision)."""
         from evcorridor.envs.intersection import IntersectionEnv
         from evcorridor.envs.network_env import NetworkEnv
@@ -96,9 +107,10 @@ class MaxPressureController:
         if measure not in ("count", "queue"):
             raise ValueError(f"measure must be 'count' (vehicles on a lane) or 'queue' (halted ones), got {measure!r}")
         field = "lane_count" if measure == "count" else "lane_queue"
-        hold = float(base.core.settings.min_green_s if min_green_s is None else min_green_s)
+        hold = float(DEFAULT_MIN_GREEN_S if min_green_s is None else min_green_s)
         if hold < 0 or not np.isfinite(hold):
             raise ValueError(f"min_green_s must be a finite number >= 0, got {min_green_s!r}")
+        hold = max(hold, float(base.core.settings.min_green_s))
         if isinstance(base, IntersectionEnv):
             out_rows = {int(lane): r for r, lane in enumerate(g.exit_lanes.reshape(-1))}
             n_phases = base.n_phases
@@ -106,8 +118,8 @@ class MaxPressureController:
             def decode(obs):
                 d = base.decode(obs)
                 return (
-                    d.lane_count.reshape(-1),
-                    d.exit_count.reshape(-1),
+                    getattr(d, field).reshape(-1),
+                    d.exit_count.reshape(-1),  # (exit lanes have no halted-vehicle detector: their count)
                     [d.phase],
                     [d.signal_state],
                     [d.time_in_state_s],
@@ -170,7 +182,7 @@ class MaxPressureController:
                 if rule == "min-green" and t_state[j] >= self.min_green_s:
                     best = int(np.argmax(pressure[j]))
                     rule = "keep"
-                    if pressure[j, best] > pressure[j, target[e, j]]:
+                    if pressure[j, best] > pressure[j, target[e, j]] + self.margin_veh:
                         target[e, j], rule = best, "switch"
                 if self.record:
                     p = int(target[e, j])

@@ -161,7 +161,9 @@ class CorridorPreemptionController:
     def __init__(self, env, record: bool = False) -> None:
         from evcorridor.controllers.max_pressure import MaxPressureController
 
-        self.max_pressure = MaxPressureController.for_env(env)  # refuses what it cannot drive
+        # refuses what it cannot drive; on the corridor's short links a 10 s minimum green served
+        # better than the 20 s default (tuning seeds 100-109: +5.5 vs +8.1 s delay against actuated)
+        self.max_pressure = MaxPressureController.for_env(env, min_green_s=10.0)
         base = env.unwrapped
         g, cfg = base.network.graph, base.scenario
         self._decode = base.decode

@@ -156,7 +156,7 @@ class TrafficCore:
         self.conf_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         self.conf_idx = np.nonzero(graph.conflict)[1].astype(np.int64)
         self.last_entrant = np.full(n_lanes, -1, dtype=np.int64)
-        self.lc_into = np.zeros(n_lanes, dtype=np.bool_)
+        self.lc_into = np.zeros(n_lanes, dtype=np.int64)  # per substep: gaps taken by lane changes (kernel.LC_*)
         self.arrivals = ArrivalSchedule(
             np.full((n_app, 1), np.inf),
             np.ones((n_app, 1, route_len), dtype=np.int64),

@@ -116,6 +116,9 @@ EV_PATH_LOOK_M = 15.0  # ... this close to the line it also looks at whether eac
 EV_BLOCKED_PATH_M = 100.0  # ... a lane whose path is blocked counts this much less [m]
 EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
 EV_DISCHARGE_M = 30.0  # ... a queue discharging at green: this much less per vehicle ahead of it [m] (2 s at ~15 m/s)
+LC_NONE, LC_CLOSED = -1, -2  # lc_into per lane and substep: no entrant yet / no more; else the entrant's slot
+EV_DISCHARGE_HEADWAY_S = 2.0  # ... of which one vehicle per this many seconds will have crossed before it arrives [s]
+EV_ARRIVE_MIN_SPEED = 5.0  # ... arriving at its speed, at least this [m/s]
 SIGNAL_LOOK_M = 10.0  # a follower heeds its signal within its braking reach plus this much [m]
 COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
 SHARED_PROMISE_M = 30.0  # a car this close to the line keeps a shared turn even as its lane stops sharing [m]
@@ -366,14 +369,16 @@ def _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank):
 
 @njit(cache=True, error_model="numpy")
 def _ev_lane_score(
-    lane, x, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+    lane, x, v, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
 ):
-    """How good ``lane`` is for the ambulance at x [m]: its free run ahead, plus EV_PREFER_M if it is
-    one of its preferred lanes (its open emergency lane, else the lanes serving its turn).
+    """How good ``lane`` is for the ambulance at x [m] moving at v [m/s]: its free run ahead, plus
+    EV_PREFER_M if it is one of its preferred lanes (its open emergency lane, else the lanes serving
+    its turn).
 
     The free run is to the stop line, plus EV_CLEAR_BONUS_M if nobody is ahead; to the line less
     EV_DISCHARGE_M per vehicle ahead if the lane's front vehicle has green (the queue discharges,
-    each vehicle ahead crossing first); else to the nearest vehicle ahead, moving or not: behind a
+    each vehicle ahead crossing first; those that will have crossed, one per
+    EV_DISCHARGE_HEADWAY_S, by the time it reaches the line do not count); else to the nearest vehicle ahead, moving or not: behind a
     front vehicle facing red, everybody ahead is a queue in the making. Cars pulled aside for it
     are no obstacle."""
     bonus = EV_PREFER_M if preferred else 0.0
@@ -388,7 +393,8 @@ def _ev_lane_score(
         ahead = 0
         for i in range(rank[lead], lane_start[lane] + lane_n[lane]):
             ahead += 1 - vi[I_ASIDE, order[i]]
-        return g_length[lane] - x - ahead * EV_DISCHARGE_M + bonus
+        gone = (g_length[lane] - x) / max(v, EV_ARRIVE_MIN_SPEED) / EV_DISCHARGE_HEADWAY_S
+        return g_length[lane] - x - max(ahead - gone, 0.0) * EV_DISCHARGE_M + bonus
     return vf[F_POS, lead] - vf[F_LEN, lead] - x + bonus
 
 
@@ -579,6 +585,7 @@ def advance(
             g_kind,
             g_junction,
             g_conn,
+            g_perm,
             g_movement,
             mov_state,
         )
@@ -848,11 +855,13 @@ def _ev_claim(
     g_kind,
     g_junction,
     g_conn,
+    g_perm,
     g_movement,
     mov_state,
 ):
-    """Let the ambulance, close to a stop line it may not pass, claim its path through that junction;
-    return its slot and lane (-1 when it is not in the network)."""
+    """Let the ambulance, close to a stop line it may not pass or on an ambulance-only path (one that
+    crosses its own approach's flows, e.g. left from the right lane), claim its path through that
+    junction; return its slot and lane (-1 when it is not in the network)."""
     ev = si[SI_EV_SLOT]
     for j in range(n_junc):
         claim[j] = -1
@@ -861,7 +870,8 @@ def _ev_claim(
         ev_lane = vi[I_LANE, ev]
         if g_kind[ev_lane] == KIND_APPROACH:
             c = g_conn[ev_lane, vi[I_TURN, ev]]
-            if mov_state[g_movement[c]] != SIG_GREEN and g_length[ev_lane] - vf[F_POS, ev] < CLAIM_DISTANCE:
+            usual = mov_state[g_movement[c]] == SIG_GREEN and g_perm[c] == PERM_NORMAL
+            if not usual and g_length[ev_lane] - vf[F_POS, ev] < CLAIM_DISTANCE:
                 claim[g_junction[ev_lane]] = c
     return ev, ev_lane
 
@@ -948,7 +958,7 @@ def _lane_changes(
 ):
     """Change lanes (mandatory, yielding to the ambulance, MOBIL; at most one entrant per lane);
     return the number of vehicles."""
-    lc_into[:] = False
+    lc_into[:] = LC_NONE
     any_change = False
     tick = int(t / dt + 0.5)
     for k in range(n):
@@ -994,7 +1004,7 @@ def _lane_changes(
             em_open = em_approach_open[g_approach[ln]]
             pref = em_lane[ln] if em_open else g_perm[g_conn[ln, turn]] == PERM_NORMAL
             best = EV_LANE_HYST_M + _ev_lane_score(
-                ln, x, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+                ln, x, v, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
             )
             if near and _path_blocked(g_conn[ln, turn], occ, conf_ptr, conf_idx):
                 best -= EV_BLOCKED_PATH_M
@@ -1004,7 +1014,7 @@ def _lane_changes(
                 while q >= 0:
                     pref = em_lane[q] if em_open else g_perm[g_conn[q, turn]] == PERM_NORMAL
                     sc = _ev_lane_score(
-                        q, x, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+                        q, x, v, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
                     )
                     sc -= steps * EV_LANE_STEP_M
                     if near and _path_blocked(g_conn[q, turn], occ, conf_ptr, conf_idx):
@@ -1027,6 +1037,7 @@ def _lane_changes(
                     if _turn_allowed(ln, alt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
                         vi[I_TURN, s] = alt
                         vr[vi[I_RIDX, s], s] = alt
+                        vi[I_WIDE, s] = -1  # a new turn is a new path: choose it afresh
                         break
                 continue
             # move towards the nearest lane that serves the turn
@@ -1075,7 +1086,7 @@ def _lane_changes(
         for ci in range(n_cand):
             dirn = target_dir if mandatory else (2 * ci - 1)
             tl = lft if dirn < 0 else rgt
-            if tl < 0 or lc_into[tl]:
+            if tl < 0 or lc_into[tl] == LC_CLOSED:
                 continue
             if not mandatory and not _turn_allowed(
                 tl, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open
@@ -1095,6 +1106,15 @@ def _lane_changes(
                 lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
                 if _near_pass(tl, lead, foll, order, lane_start, lane_n, vi, rank):
                     continue
+            e = lc_into[tl]
+            if e >= 0:
+                # a vehicle changed into this lane this substep: in the same gap it is now a neighbour
+                ex = vf[F_POS, e]
+                if (foll < 0 or vf[F_POS, foll] < ex) and (lead < 0 or ex < vf[F_POS, lead]):
+                    if ex >= x:
+                        lead = e
+                    else:
+                        foll = e
             length = vf[F_LEN, s]
             v0t = _v0(s, tl, vi, vf, g_speed, g_speed_ev)
             if lead >= 0:
@@ -1156,8 +1176,10 @@ def _lane_changes(
                 best_gain, best_lane = gain, tl
         if best_lane >= 0:
             vi[I_LANE, s] = best_lane
-            lc_into[best_lane] = True
-            lc_into[ln] = True  # the freed lane takes no entrant this substep either
+            vi[I_WIDE, s] = -1  # the path from the new lane is chosen afresh (locked again near the line)
+            # at most two entrants per lane and substep: the second is checked against the first
+            lc_into[best_lane] = s if lc_into[best_lane] == LC_NONE else LC_CLOSED
+            lc_into[ln] = LC_CLOSED  # the freed lane takes no entrant this substep either
             vi[I_COMMIT, s] = COMMIT_NONE
             vi[I_RESERVED, s] = -1
             any_change = True
@@ -1298,8 +1320,11 @@ def _accelerations(
                     # the quickest way out of the ambulance's path: a movement from this lane
                     # that has green now, if there is one (through first), else its own turn
                     for t2 in (1, 2, 0):
-                        c2 = _conn_for(ln, t2, cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+                        w2 = vi[I_WIDE, s] if t2 == turn else -1  # another turn's path is chosen afresh
+                        c2 = _conn_for(ln, t2, cls, g_conn, g_conn_wide, g_next, em_lane, w2)
                         if c2 >= 0 and g_perm[c2] == PERM_NORMAL and mov_state[g_movement[c2]] == SIG_GREEN:
+                            if t2 != turn and g_conn_wide[ln, t2] >= 0:
+                                vi[I_WIDE, s] = 1 if c2 == g_conn_wide[ln, t2] else 0
                             turn, c, nl = t2, c2, c2
                             vi[I_TURN, s] = t2
                             if vi[I_RIDX, s] < vr.shape[0]:
@@ -1853,7 +1878,7 @@ def _insert(
     n_l = g_entry.shape[1]
     for i in range(n_l):
         ln = g_entry[a, i]
-        if lc_into[ln]:
+        if lc_into[ln] != LC_NONE:
             continue  # one entrant per lane and substep
         if not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
             continue  # ambulance: its open emergency lane, else a lane serving its turn
@@ -1893,7 +1918,7 @@ def _insert(
     vi[I_LASTCONN, s] = -1
     vi[I_WIDE, s] = -1
     vi[I_RESERVED, s] = -1
-    lc_into[best_lane] = True
+    lc_into[best_lane] = LC_CLOSED
     order[si[SI_N]] = s
     si[SI_N] += 1
     si[SI_ENTERED] += 1

@@ -140,6 +140,7 @@ def reroute_away(
         r = vi[K.I_RIDX, s]
         vi[K.I_TURN, s] = new
         vr[r, s] = new
+        vi[K.I_WIDE, s] = -1  # a new turn is a new path: its connector is chosen afresh
         b = next_approach[a, new]
         q = r + 1
         while b >= 0 and q < route_len:

@@ -83,3 +83,20 @@ def test_it_refuses_the_operator_action_mode() -> None:
     env.reset(seed=0)
     with pytest.raises(registry.ControllerSupportError, match="action_mode='raw'"):
         registry.get("max-pressure").make(env)
+
+
+def test_it_beats_fixed_time_on_mean_delay_at_high_demand() -> None:
+    from evcorridor.evaluation.runner import evaluate
+    from evcorridor.evaluation.statistics import summarize
+
+    config = {"demand_vph": (1350.0, 900.0, 1350.0, 900.0)}  # 1.5x the default
+    seeds = list(range(10))
+    delay = {
+        name: np.array(
+            [m["mean_delay_s"] for m in evaluate("EVCorridor/Intersection-v1", registry.get(name).make, seeds, config=config)]
+        )
+        for name in ("fixed-time", "max-pressure")
+    }
+    paired = summarize(delay["max-pressure"] - delay["fixed-time"])
+    # measured 2026-12-15 on these seeds: -7.9 s (fixed-time 60.1 s); the whole 95% CI below 0
+    assert paired.high < 0.0, paired

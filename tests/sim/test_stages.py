@@ -6,7 +6,7 @@ import gymnasium as gym
 import numpy as np
 
 import evcorridor  # noqa: F401  (registers the ids)
-from evcorridor.network.lane_graph import KIND_CONNECTOR, SIG_GREEN, SIG_RED, SIG_YELLOW
+from evcorridor.network.lane_graph import KIND_CONNECTOR, PERM_EV, PERM_NORMAL, SIG_GREEN, SIG_RED, SIG_YELLOW
 from evcorridor.sim import kernel as K
 from evcorridor.sim.params import P_B
 
@@ -118,3 +118,30 @@ def test_pull_aside_sets_aside_the_cars_of_an_open_emergency_lane_ahead_of_the_a
     )
     np.testing.assert_array_equal(aside.astype(bool), expected)
     assert expected.any()
+
+
+def test_ev_claim_holds_crossing_traffic_at_a_red_and_on_an_ambulance_only_path() -> None:
+    core = _busy_core()
+    g = core.graph
+    approach_lanes = np.flatnonzero(g.kind == 0)
+    # one lane whose through path is the usual one, one whose through path is ambulance-only
+    usual = next(int(ln) for ln in approach_lanes if g.perm[g.conn[ln, 1]] == PERM_NORMAL)
+    ev_only = next(int(ln) for ln in approach_lanes if g.perm[g.conn[ln, 1]] == PERM_EV)
+    ev = int(core.alive()[0])
+
+    def claim_from(lane: int, dist_m: float, state: int) -> int:
+        vi, vf, si = core.vi.copy(), core.vf.copy(), core.si.copy()
+        vi[K.I_LANE, ev], vi[K.I_TURN, ev], vi[K.I_CLASS, ev] = lane, 1, K.CLASS_EV
+        vf[K.F_POS, ev] = g.length[lane] - dist_m
+        si[K.SI_EV_SLOT] = ev
+        claim = np.zeros(1, dtype=np.int64)
+        mov_state = np.full_like(core.mov_state, state)
+        K._ev_claim(1, claim, vf, vi, si, g.length, g.kind, g.junction, g.conn, g.perm, g.movement, mov_state)
+        return int(claim[0])
+
+    near, far = K.CLAIM_DISTANCE - 5.0, K.CLAIM_DISTANCE + 5.0
+    assert claim_from(usual, near, SIG_GREEN) == -1  # its usual path at green: nothing to claim
+    assert claim_from(usual, near, SIG_RED) == g.conn[usual, 1]
+    # ambulance-only: it crosses its own approach's flows, which hold for it even at green
+    assert claim_from(ev_only, near, SIG_GREEN) == g.conn[ev_only, 1]
+    assert claim_from(ev_only, far, SIG_GREEN) == -1
