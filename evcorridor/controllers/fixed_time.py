@@ -1,44 +1,93 @@
-"""Fixed-time control timed by Webster's method from the configured demand."""
+"""Fixed-time control timed by Webster's method from the configured demand.
+
+Intersection-v1: one Webster plan. Corridor-v1 / Grid-v1 (``action_mode="raw"``): a coordinated
+plan as a city runs an arterial: every junction's Webster splits on the common cycle (the longest
+junction optimum), each offset by the free-flow travel time from the west-most junction of its
+row, so eastbound platoons meet green (a one-way progression; westbound gets what the offsets
+leave). The expected flow at every junction comes from the entry demand carried downstream by
+the turn ratios (:func:`evcorridor.sim.signal_timing.approach_flows`).
+"""
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 
 from evcorridor.controllers.base import Decision, as_batch, per_env_state
 from evcorridor.envs.intersection import IntersectionEnv
-from evcorridor.sim.signal_timing import FixedTimePlan, webster_plan
+from evcorridor.sim.signal_timing import FixedTimePlan, junction_lane_flows, webster_from_flows, webster_plan
 
 
 class FixedTimeController:
-    """Cycles through the phases on Webster's plan; never opens the emergency lane
-    (action = phase, i.e. emergency choice 0).
+    """Cycles every junction through its phases on its Webster plan; never opens an emergency lane.
 
-    The cycle clock is the recurrent ``state`` of SB3's ``predict``: one float per env,
-    the seconds since the episode started (``episode_start`` resets it). Without a
-    state passed in, the controller keeps its own clock.
+    The cycle clock is the recurrent ``state`` of SB3's ``predict``: one float per env, the seconds
+    since the episode started (``episode_start`` resets it). Without a state passed in, the
+    controller keeps its own clock.
     """
 
     def __init__(
-        self, plan: FixedTimePlan, obs_size: int, n_phases: int, offset_s: float = 0.0, record: bool = False
+        self,
+        plans: list[FixedTimePlan],
+        offsets_s: np.ndarray,
+        obs_size: int,
+        encode: Callable[[np.ndarray], object],
+        record: bool = False,
     ) -> None:
-        self.plan = plan
+        self.plans = plans
+        self.offsets_s = np.asarray(offsets_s, dtype=np.float64)
         self.obs_size = obs_size
-        self.n_phases = n_phases
-        self.offset_s = offset_s
+        self._encode = encode
         self.record = record
         self.decisions: list[Decision] = []
         self._clock: np.ndarray | None = None
 
+    @property
+    def plan(self) -> FixedTimePlan:
+        """The plan of the first (on Intersection-v1 the only) junction."""
+        return self.plans[0]
+
+    @property
+    def offset_s(self) -> float:
+        """The first junction's clock offset [s]: where in its cycle the episode starts."""
+        return float(self.offsets_s[0])
+
     @classmethod
     def for_env(cls, env, record: bool = False) -> FixedTimeController:
-        """Return the Webster controller for ``env`` (a gymnasium env or wrapper of IntersectionEnv);
-        ``record`` keeps every decision (:class:`Decision`)."""
+        """Return the Webster controller for ``env``: Intersection-v1, or Corridor-v1 / Grid-v1 with
+        ``action_mode="raw"`` (the coordinated plan); ``record`` keeps every decision (:class:`Decision`)."""
+        from evcorridor.envs.network_env import KEEP_PLAN, NetworkEnv
+
         base = env.unwrapped
-        if not isinstance(base, IntersectionEnv):
-            raise ValueError("the fixed-time controller drives the single intersection of Intersection-v1")
-        plan = webster_plan(base.scenario, base.network.phases)
-        # continue the warm-up's cycle so the first decision does not force a switch
-        return cls(plan, base.layout.size, base.n_phases, offset_s=base.scenario.warmup_s, record=record)
+        if isinstance(base, IntersectionEnv):
+            plan = webster_plan(base.scenario, base.network.phases)
+            # continue the warm-up's cycle so the first decision does not force a switch
+            return cls([plan], np.array([base.scenario.warmup_s]), base.layout.size, lambda p: int(p[0]), record)
+        if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "raw":
+            raise ValueError("fixed-time drives Intersection-v1, and Corridor-v1 / Grid-v1 with action_mode='raw'")
+        cfg, net = base.scenario, base.network
+        g = net.graph
+        flows = base.expected_flows_vph()
+        clearance = cfg.yellow_s + cfg.all_red_s
+        served = [
+            [set(np.flatnonzero(g.phase_movements[j, p]).tolist()) for p in range(int(g.n_phases[j]))]
+            for j in range(net.n_junctions)
+        ]
+        lane = [junction_lane_flows(g, flows, j) for j in range(net.n_junctions)]
+        own = [webster_from_flows(lane[j], served[j], clearance, cfg.min_green_s) for j in range(net.n_junctions)]
+        common = max(p.cycle_s for p in own)
+        plans = [webster_from_flows(lane[j], served[j], clearance, cfg.min_green_s, common) for j in range(len(own))]
+        x = net.centres[:, 0]
+        row_start = np.array([x[np.isclose(net.centres[:, 1], y)].min() for y in net.centres[:, 1]])
+        # a junction d metres downstream sees the platoon d / v later: its cycle runs that much behind
+        offsets = -(x - row_start) / cfg.speed_limit_mps
+        tail = np.array([0] * len(base.emergency_lane_sites) + ([KEEP_PLAN, 0] if base.routable else []))
+
+        def encode(phases: np.ndarray) -> np.ndarray:
+            return np.concatenate([phases, tail]).astype(np.int64)
+
+        return cls(plans, offsets, base.observation_space.shape[0], encode, record)
 
     def predict(
         self,
@@ -47,19 +96,26 @@ class FixedTimeController:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,  # noqa: ARG002
     ) -> tuple[np.ndarray, tuple[np.ndarray, ...]]:
-        """Return (actions, (clock,)): the phase of the plan at each env's clock."""
+        """Return (actions, (clock,)): per env, every junction's phase of the plan at its clock."""
         obs, single = as_batch(observation, self.obs_size)
         n = obs.shape[0]
         clock = per_env_state(state, self._clock, episode_start, (n,), 0.0, np.float64)
-        actions = np.array([self.plan.phase_at(self.offset_s + t) for t in clock], dtype=np.int64)
-        if self.record:
-            for a, t in zip(actions, clock, strict=True):
-                into = (self.offset_s + t) % self.plan.cycle_s
-                why = f"phase {a}: {into:.0f} s into the {self.plan.cycle_s:.0f} s Webster cycle"
-                self.decisions.append(Decision(int(a), "plan", why))
+        actions = []
+        for t in clock:
+            phases = np.array(
+                [plan.phase_at(off + t) for plan, off in zip(self.plans, self.offsets_s, strict=True)], dtype=np.int64
+            )
+            actions.append(self._encode(phases))
+            if self.record:
+                for j, (plan, off) in enumerate(zip(self.plans, self.offsets_s, strict=True)):
+                    into = (off + t) % plan.cycle_s
+                    where = f"junction {j}: " if len(self.plans) > 1 else ""
+                    why = f"{where}phase {phases[j]}: {into:.0f} s into the {plan.cycle_s:.0f} s Webster cycle"
+                    self.decisions.append(Decision(int(phases[j]), "plan", why))
         clock = clock + 1.0
         self._clock = clock
-        return (actions[0] if single else actions), (clock,)
+        out = np.asarray(actions, dtype=np.int64)
+        return (out[0] if single else out), (clock,)
 
     def reset(self) -> None:
         """Forget the internal clock and the recorded decisions (start of a new episode when no state is passed)."""

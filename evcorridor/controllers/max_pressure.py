@@ -95,12 +95,12 @@ class MaxPressureController:
     def for_env(
         cls, env, min_green_s: float | None = None, measure: str = "count", record: bool = False
     ) -> MaxPressureController:
-        """Return the controller for ``env``: Intersection-v1, or Corridor-v1 with ``action_mode="raw"``
+        """Return the controller for ``env``: Intersection-v1, or Corridor-v1 / Grid-v1 with ``action_mode="raw"``
         (``min_green_s``: seconds a phase stays green before it is reconsidered, default
         ``DEFAULT_MIN_GREEN_S`` and never less than the env's own minimum green;
         ``measure``: vehicles on a lane or halted ones; ``record``: keep every decision)."""
         from evcorridor.envs.intersection import IntersectionEnv
-        from evcorridor.envs.network_env import NetworkEnv
+        from evcorridor.envs.network_env import KEEP_PLAN, NetworkEnv
 
         base = env.unwrapped
         g = base.network.graph
@@ -130,11 +130,8 @@ class MaxPressureController:
 
             size = base.layout.size
         elif isinstance(base, NetworkEnv):
-            if base.scenario.action_mode != "raw" or base.routable:
-                raise ValueError(
-                    "max-pressure sets every junction's phase: it needs action_mode='raw' on a network "
-                    "whose raw action is phases and emergency lanes only (Corridor-v1)"
-                )
+            if base.scenario.action_mode != "raw":
+                raise ValueError("max-pressure sets every junction's phase: it needs action_mode='raw'")
             out_rows = {int(lane): r for r, lane in enumerate(g.approach_lanes.reshape(-1))}
             n_em = len(base.emergency_lane_sites)
 
@@ -143,12 +140,15 @@ class MaxPressureController:
                 counts = getattr(d, field).reshape(-1)
                 return counts, counts, d.phase, d.signal_state, d.time_in_state_s
 
+            # no emergency lane opened; on a grid the ambulance's plan stands and nobody is rerouted
+            tail = np.array([0] * n_em + ([KEEP_PLAN, 0] if base.routable else []), dtype=np.int64)
+
             def encode(phases):
-                return np.concatenate([phases, np.zeros(n_em, dtype=np.int64)])
+                return np.concatenate([phases, tail])
 
             size = base.observation_space.shape[0]
         else:
-            raise ValueError("max-pressure drives Intersection-v1 and Corridor-v1 (action_mode='raw')")
+            raise ValueError("max-pressure drives Intersection-v1, and Corridor-v1 / Grid-v1 with action_mode='raw'")
         w_in, w_out = pressure_weights(g, out_rows)
         controller = cls(decode, size, w_in, w_out, hold, encode, record)
         controller.valid = phase_mask(g)

@@ -189,8 +189,10 @@ register(
     ControllerEntry(
         "fixed-time",
         "evcorridor.controllers.fixed_time:FixedTimeController.for_env",
-        "Webster fixed-time plan from the configured demand; never opens the emergency lane",
-        envs=("EVCorridor/Intersection-v1",),
+        "Webster fixed-time plan from the configured demand (networks: coordinated on a common cycle, "
+        "offsets for eastbound progression); never opens an emergency lane",
+        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        action_modes=("raw",),
     )
 )
 register(
@@ -217,7 +219,7 @@ register(
         "max-pressure",
         "evcorridor.controllers.max_pressure:MaxPressureController.for_env",
         "max-pressure (Varaiya 2013) phase choice at every junction after a minimum green",
-        envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1"),
+        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
         action_modes=("raw",),
     )
 )

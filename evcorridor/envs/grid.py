@@ -23,10 +23,10 @@ class GridEnv(NetworkEnv):
     (reroute the ambulance) picks the best alternative turn at its next junction by
     free-flow time to the destination plus 2 s per sensed queued vehicle on the next
     link, and plans the rest of the way. ``action_mode="raw"``:
-    ``MultiDiscrete([P] * J + [2] * 4J + [3, 2])``: every junction's next phase, every
+    ``MultiDiscrete([P] * J + [2] * 4J + [4, 2])``: every junction's next phase, every
     approach's emergency lane, the ambulance's turn at its next junction (0 L, 1 T,
-    2 R; a turn that would leave the network away from its destination is refused),
-    and 1 to reroute the traffic ahead of it.
+    2 R; a turn that would leave the network away from its destination is refused;
+    3 keeps its plan), and 1 to reroute the traffic ahead of it.
 
     ## Observation Space
     As Corridor-v1 (per approach lane detector readings, signals, emergency lanes,

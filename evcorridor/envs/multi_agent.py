@@ -21,7 +21,7 @@ from pettingzoo import ParallelEnv
 import evcorridor  # noqa: F401  (registers the gymnasium ids)
 from evcorridor.envs.actions import check_discrete_action
 from evcorridor.envs.metrics import weighted_reward, zero_rewards
-from evcorridor.envs.network_env import NetworkEnv
+from evcorridor.envs.network_env import KEEP_PLAN, NetworkEnv
 from evcorridor.sim import kernel as K
 
 # per-agent observation blocks, in order, and their size given (lanes n, phases P)
@@ -232,7 +232,7 @@ class SignalsParallelEnv(ParallelEnv):
             raw[j] = a % p
             raw[self._em_slots[j]] = a // p
         if self._routable:
-            raw[-2] = self.network_env.ev_planned_turn()  # the plan stands: no agent reroutes
+            raw[-2] = KEEP_PLAN  # no agent reroutes
             raw[-1] = 0
         return raw
 

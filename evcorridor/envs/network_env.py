@@ -32,6 +32,7 @@ from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
 from evcorridor.sim.params import PRESETS
 from evcorridor.sim.routing import AmbulancePlan, reroute_away
+from evcorridor.sim.signal_timing import approach_flows
 from evcorridor.sim.weather import WEATHER_PRESETS
 
 OPERATOR_ACTIONS: tuple[str, ...] = (
@@ -46,6 +47,10 @@ OPERATOR_ACTIONS: tuple[str, ...] = (
 )
 REROUTE_MIN_DIST_M = 50.0  # vehicles this close to their stop line keep their turn
 CURB_CLEAR_M = 25.0  # no parking this close to a stop line
+
+KEEP_PLAN = 3
+"""Raw-action value of ``ev_next_turn`` (grid) that leaves the ambulance's planned turn as it is
+(0 L, 1 T, 2 R choose one)."""
 
 
 class NetworkEnv(TrafficEnv):
@@ -160,7 +165,7 @@ class NetworkEnv(TrafficEnv):
         nvec = [self.n_phases] * self.n_junctions + [2] * len(self._em_site_ids)
         if self._routable:
             names += ["ev_next_turn", "reroute_traffic"]
-            nvec += [3, 2]
+            nvec += [KEEP_PLAN + 1, 2]
         self._raw_nvec = np.array(nvec, dtype=np.int64)
         self._raw_names = names
         if cfg.action_mode == "raw":
@@ -182,7 +187,8 @@ class NetworkEnv(TrafficEnv):
     @property
     def raw_action_nvec(self) -> np.ndarray:
         """Return the raw action layout (a copy): J phases, one flag per emergency-lane site, then
-        (grid) the ambulance's next turn and a reroute flag; the action space itself when ``action_mode="raw"``."""
+        (grid) the ambulance's next turn (``KEEP_PLAN``: its plan stands) and a reroute flag; the
+        action space itself when ``action_mode="raw"``."""
         return self._raw_nvec.copy()
 
     @property
@@ -309,7 +315,7 @@ class NetworkEnv(TrafficEnv):
         self._set_em(em)
         if self._routable:
             turn, reroute = int(action[-2]), int(action[-1])
-            if turn != self.ev_planned_turn():
+            if turn != KEEP_PLAN and turn != self.ev_planned_turn():
                 self._reroute_ev(turn)
             if reroute:
                 self._reroute_traffic()
@@ -339,6 +345,12 @@ class NetworkEnv(TrafficEnv):
         if route.replan(idx, turn):  # refused when it would leave the network away from its destination
             core.set_ev_route(route.turns(here))
             self._ev_free_flow_s = route.free_flow_s(self._ref_graph)
+
+    def expected_flows_vph(self) -> np.ndarray:
+        """Return [4J, 3] the expected hourly flow per approach and turn (0 L, 1 T, 2 R): the configured
+        entry demand carried downstream by the turn ratios (what a fixed-time plan is timed for)."""
+        g = self.network.graph
+        return approach_flows(g.next_approach, g.entry_approach, self._demand_vph, self._ratios)
 
     def ev_planned_turn(self) -> int:
         """Return the ambulance's planned turn (0 L, 1 T, 2 R) at the junction it heads for (1 when none

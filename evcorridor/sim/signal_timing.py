@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from evcorridor.network.grid import movement_id, permitted_lanes
+from evcorridor.network.lane_graph import PERM_NORMAL, LaneGraph
 from evcorridor.scenario.config import IntersectionConfig
 
 SATURATION_FLOW_VPH = 1800.0  # per lane, the urban preset's measured discharge (tests/sim)
@@ -52,29 +53,98 @@ def lane_flows(cfg: IntersectionConfig) -> np.ndarray:
 
 def webster_plan(cfg: IntersectionConfig, phases: tuple[tuple[str, ...], ...]) -> FixedTimePlan:
     """Return Webster's fixed-time plan for ``cfg``'s demand and ``phases``."""
-    flows = lane_flows(cfg)
+    served = [{movement_id(m) for m in phase} for phase in phases]
+    return webster_from_flows(lane_flows(cfg), served, cfg.yellow_s + cfg.all_red_s, cfg.min_green_s)
+
+
+def webster_from_flows(
+    flows: np.ndarray,
+    served: list[set[int]],
+    clearance_s: float,
+    min_green_s: float,
+    cycle_s: float | None = None,
+) -> FixedTimePlan:
+    """Return Webster's plan for one junction: ``flows`` [4, n, 3] veh/h per approach arm, lane and
+    turn; ``served`` the movements (``3 * arm + turn``) of each phase; ``cycle_s`` imposes a cycle
+    (a coordinated system's common one) instead of the junction's own optimum."""
     lane_total = flows.sum(axis=2)  # [4, n]
     ratios = []
-    for phase in phases:
-        served = {movement_id(m) for m in phase}
+    for movements in served:
         y = 0.0
-        for a in range(4):
-            for i in range(cfg.lanes):
-                if any(a * 3 + t in served and flows[a, i, t] > 0 for t in range(3)):
+        for a in range(flows.shape[0]):
+            for i in range(flows.shape[1]):
+                if any(a * 3 + t in movements and flows[a, i, t] > 0 for t in range(3)):
                     y = max(y, lane_total[a, i] / SATURATION_FLOW_VPH)
         ratios.append(y)
-    clearance = cfg.yellow_s + cfg.all_red_s
-    lost = clearance * len(phases)
+    n_p = len(served)
+    lost = clearance_s * n_p
     big_y = sum(ratios)
-    if big_y < 0.95:
+    if cycle_s is not None:
+        cycle = cycle_s
+    elif big_y < 0.95:
         cycle = min((1.5 * lost + 5.0) / (1.0 - big_y), MAX_CYCLE_S)
     else:
         cycle = MAX_CYCLE_S
-    cycle = max(cycle, lost + cfg.min_green_s * len(phases))
+    cycle = max(cycle, lost + min_green_s * n_p)
     green_total = cycle - lost
-    if big_y > 0:
-        greens = [float(max(green_total * y / big_y, cfg.min_green_s)) for y in ratios]
+    if big_y > 0 and cycle_s is not None:
+        greens = _split_with_floor(green_total, ratios, min_green_s)  # the sum stays the imposed cycle
+    elif big_y > 0:
+        greens = [float(max(green_total * y / big_y, min_green_s)) for y in ratios]
     else:
-        greens = [green_total / len(phases)] * len(phases)
-    slots = tuple(float(g + clearance) for g in greens)
+        greens = [green_total / n_p] * n_p
+    slots = tuple(float(g + clearance_s) for g in greens)
     return FixedTimePlan(float(sum(slots)), tuple(greens), slots, tuple(float(y) for y in ratios))
+
+
+def _split_with_floor(total: float, ratios: list[float], floor: float) -> list[float]:
+    """Return greens summing to ``total``, in proportion to ``ratios`` but none below ``floor``."""
+    fixed = [False] * len(ratios)
+    while True:
+        rest = total - floor * sum(fixed)
+        weight = sum(y for y, f in zip(ratios, fixed, strict=True) if not f)
+        greens = [
+            floor if f else (rest * y / weight if weight > 0 else floor) for y, f in zip(ratios, fixed, strict=True)
+        ]
+        low = [not f and g < floor for g, f in zip(greens, fixed, strict=True)]
+        if not any(low):
+            return [float(g) for g in greens]
+        fixed = [f or lo for f, lo in zip(fixed, low, strict=True)]
+
+
+def approach_flows(
+    next_approach: np.ndarray, entry_approach: np.ndarray, entry_vph: np.ndarray, turn_ratios: np.ndarray
+) -> np.ndarray:
+    """Return [A, 3] expected veh/h per approach and turn of a network: the entry demand carried
+    downstream by each approach's turn ratios (``next_approach[a, turn]``, -1 an exit), the
+    solution of f = d + M^T f."""
+    n_a = next_approach.shape[0]
+    carry = np.zeros((n_a, n_a))  # carry[b, a]: share of b's flow that goes on to a
+    for b in range(n_a):
+        for t in range(3):
+            a = int(next_approach[b, t])
+            if a >= 0:
+                carry[b, a] += turn_ratios[b, t]
+    d = np.zeros(n_a)
+    np.add.at(d, entry_approach, entry_vph)
+    f = np.linalg.solve(np.eye(n_a) - carry.T, d)
+    return f[:, None] * turn_ratios
+
+
+def junction_lane_flows(graph: LaneGraph, approach_vph: np.ndarray, j: int) -> np.ndarray:
+    """Return [4, n, 3] veh/h per arm, lane and turn at junction ``j``: each approach's turn flow
+    (``approach_vph`` [A, 3], from :func:`approach_flows`) split equally over the lanes whose usual
+    path serves that turn."""
+    n = graph.approach_lanes.shape[1]
+    flows = np.zeros((4, n, 3))
+    for arm in range(4):
+        a = 4 * j + arm
+        for t in range(3):
+            lanes = [
+                i
+                for i in range(n)
+                if (c := int(graph.conn[graph.approach_lanes[a, i], t])) >= 0 and graph.perm[c] == PERM_NORMAL
+            ]
+            for i in lanes:
+                flows[arm, i, t] += approach_vph[a, t] / len(lanes)
+    return flows

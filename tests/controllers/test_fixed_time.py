@@ -10,7 +10,7 @@ import evcorridor  # noqa: F401
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.network.intersection import default_phases
 from evcorridor.scenario.config import IntersectionConfig
-from evcorridor.sim.signal_timing import SATURATION_FLOW_VPH, webster_plan
+from evcorridor.sim.signal_timing import SATURATION_FLOW_VPH, approach_flows, webster_plan
 
 ENV = "EVCorridor/Intersection-v1"
 SHORT = {"horizon_s": 60, "warmup_s": 30, "ev_entry_time_s": (0.0, 20.0)}
@@ -72,3 +72,40 @@ def test_works_with_sb3_evaluate_policy() -> None:
     ctrl = FixedTimeController.for_env(venv.envs[0])
     mean, std = evaluate_policy(ctrl, venv, n_eval_episodes=2, deterministic=True)
     assert np.isfinite(mean) and mean < 0
+
+
+def test_approach_flows_carry_the_entry_demand_downstream_by_hand() -> None:
+    # two approaches in a row: entry 0 feeds approach 1 with its through share; 1 leaves the network
+    next_approach = np.array([[-1, 1, -1], [-1, -1, -1]])
+    ratios = np.array([[0.2, 0.7, 0.1], [0.1, 0.8, 0.1]])
+    flows = approach_flows(next_approach, np.array([0]), np.array([1000.0]), ratios)
+    np.testing.assert_allclose(flows, [[200.0, 700.0, 100.0], [70.0, 560.0, 70.0]])
+
+
+@pytest.mark.parametrize("env_id", ["EVCorridor/Corridor-v1", "EVCorridor/Grid-v1"])
+def test_network_plan_is_coordinated_and_conserves_the_demand(env_id: str) -> None:
+    env = gym.make(env_id, config={"action_mode": "raw"})
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    g, net = u.network.graph, u.network
+    flows = u.expected_flows_vph()
+    leaving = sum(flows[a, t] for a in range(flows.shape[0]) for t in range(3) if g.next_approach[a, t] < 0)
+    entering = sum(flows[a].sum() for a in g.entry_approach)
+    assert leaving == pytest.approx(entering)  # whatever enters leaves by some exit
+    ctrl = FixedTimeController.for_env(env, record=True)
+    assert len({round(p.cycle_s, 9) for p in ctrl.plans}) == 1  # one common cycle
+    x = net.centres[:, 0]
+    west = x == x.min()
+    np.testing.assert_allclose(ctrl.offsets_s[west], 0.0)
+    assert (ctrl.offsets_s[~west] < 0).all()  # downstream junctions run behind by the travel time
+    for _ in range(30):
+        action, _ = ctrl.predict(obs)
+        assert env.action_space.contains(action)
+        obs, *_ = env.step(action)
+    assert {d.rule for d in ctrl.decisions} == {"plan"}
+
+
+def test_network_fixed_time_refuses_the_operator_mode() -> None:
+    env = gym.make("EVCorridor/Corridor-v1")
+    with pytest.raises(ValueError, match="action_mode='raw'"):
+        FixedTimeController.for_env(env)

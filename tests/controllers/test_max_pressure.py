@@ -64,7 +64,11 @@ def test_downstream_vehicles_lower_the_pressure() -> None:
 
 @pytest.mark.parametrize(
     ("env_id", "config"),
-    [("EVCorridor/Intersection-v1", {}), ("EVCorridor/Corridor-v1", {"action_mode": "raw"})],
+    [
+        ("EVCorridor/Intersection-v1", {}),
+        ("EVCorridor/Corridor-v1", {"action_mode": "raw"}),
+        ("EVCorridor/Grid-v1", {"action_mode": "raw"}),
+    ],
 )
 def test_it_runs_whole_episodes_from_the_registry(env_id: str, config: dict) -> None:
     env = gym.make(env_id, config={**config, "horizon_s": 120.0, "ev_entry_time_s": (10.0, 20.0)})
@@ -93,7 +97,10 @@ def test_it_beats_fixed_time_on_mean_delay_at_high_demand() -> None:
     seeds = list(range(10))
     delay = {
         name: np.array(
-            [m["mean_delay_s"] for m in evaluate("EVCorridor/Intersection-v1", registry.get(name).make, seeds, config=config)]
+            [
+                m["mean_delay_s"]
+                for m in evaluate("EVCorridor/Intersection-v1", registry.get(name).make, seeds, config=config)
+            ]
         )
         for name in ("fixed-time", "max-pressure")
     }

@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import evcorridor  # noqa: F401  (registers the env ids)
+from evcorridor.envs.network_env import KEEP_PLAN
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import APPROACHES, ConfigError, GridConfig
 from evcorridor.sim import kernel as K
@@ -272,3 +273,17 @@ def test_config_reachability_agrees_with_routing(rows: int, cols: int) -> None:
         else:
             with pytest.raises(ConfigError, match="cannot reach that exit"):
                 GridConfig.from_dict({"rows": rows, "cols": cols, **trip})
+
+
+def test_raw_keep_plan_leaves_the_ambulance_path_alone() -> None:
+    env = make(action_mode="raw")
+    u = env.unwrapped
+    env.reset(seed=2)
+    env.action_space.seed(2)
+    plan = u.ev_plan
+    for _ in range(120):
+        action = env.action_space.sample()
+        action[-2:] = (KEEP_PLAN, 0)
+        env.step(action)
+    assert u.ev_plan == plan
+    assert env.action_space.nvec[-2] == KEEP_PLAN + 1

@@ -13,6 +13,7 @@ with warnings.catch_warnings():  # pettingzoo.test imports its own deprecated en
     from pettingzoo.test import parallel_api_test
 
 from evcorridor.envs.multi_agent import CorridorParallelEnv, GridParallelEnv  # noqa: E402
+from evcorridor.envs.network_env import KEEP_PLAN  # noqa: E402
 from evcorridor.scenario.config import ConfigError  # noqa: E402
 from evcorridor.sim import kernel as K  # noqa: E402
 
@@ -147,7 +148,7 @@ def test_grid_agents_leave_the_ambulance_route_alone() -> None:
     while not done:
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
         raw = env._raw_action(actions)
-        assert raw[-2] == base.ev_planned_turn() and raw[-1] == 0  # the plan's own turn, no rerouting
+        assert raw[-2] == KEEP_PLAN and raw[-1] == 0  # the plan stands, no rerouting
         _, _, _, trunc, _ = env.step(actions)
         done = all(trunc.values())
     assert base.ev_plan == plan
