@@ -28,6 +28,7 @@ import numpy as np
 from evcorridor.controllers.base import Decision, as_batch, lanes_serving, per_env_state
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.network.grid import movement_name
+from evcorridor.sim.routing import HALT_PENALTY_S
 
 STARTUP_LOST_S = 2.0  # start-up lost time of a queue discharging at green (HCM's default) [s]
 HEADWAY_S = 2.0  # saturation headway per lane: 1800 veh/h, the core's measured discharge [s/veh]
@@ -314,6 +315,8 @@ def for_env(env, record: bool = False) -> PreemptionController | CorridorPreempt
 
 
 LANE_QUEUE_VEH = 3.0  # operator preemption: open the emergency lanes ahead when a lane on its path has this many halted
+REROUTE_MARGIN_S = 10.0  # ... reroute (grid) when an alternative next link is estimated this much faster [s]
+TURN_LOCK_M = 40.0  # ... not within this of its line: its turn there is fixed (the kernel's WIDE_LOCK_M) [m]
 
 
 class OperatorPreemptionController:
@@ -324,27 +327,71 @@ class OperatorPreemptionController:
     ``ev_route``), each step: ``open_lane`` when an approach on its path ahead has
     ``LANE_QUEUE_VEH`` or more halted on a lane and no emergency lane there is open (the operator
     opens them on its current and next links), else ``green_wave`` (the junctions ahead switch to
-    the phases serving it); then ``close_lanes`` once, and none. It does not reroute.
+    the phases serving it); then ``close_lanes`` once, and none.
+
+    On a grid, with ``reroute=True`` (registered as ``operator-preemption-reroute``; off by
+    default because it did not help: on tuning seeds 100-119 it changed the response time by
+    -0.04 s [-0.11, 0] at the default demand and +1.0 s [-0.4, +2.9] at 450 veh/h per entry,
+    and with a 4 s margin it cost +3.7 s and +5.7 s), it first checks the route: with the ambulance detected on an
+    approach more than ``TURN_LOCK_M`` before its line, the estimated time to the destination via
+    each next link is the free-flow time plus ``HALT_PENALTY_S`` per halted vehicle sensed on that
+    link (the env's own estimate for ``reroute_ev``); when an alternative beats the planned link by
+    ``REROUTE_MARGIN_S``, it sends ``reroute_ev``.
     """
 
-    def __init__(self, decode, obs_size: int, actions: dict[str, int], record: bool = False) -> None:
+    def __init__(self, decode, obs_size: int, actions: dict[str, int], record: bool = False, route_costs=None) -> None:
         self._decode = decode
         self.obs_size = obs_size
         self._actions = actions
+        self._route_costs = route_costs  # (next_approach [A, 3], hop_s [A, 3], cost_to_go_s [A]) or None
         self.record = record
         self.decisions: list[Decision] = []
         self._active: np.ndarray | None = None
 
     @classmethod
-    def for_env(cls, env, record: bool = False) -> OperatorPreemptionController:
-        """Return the controller for ``env`` (Corridor-v1 / Grid-v1 in the operator action mode)."""
+    def for_env(cls, env, record: bool = False, reroute: bool = False) -> OperatorPreemptionController:
+        """Return the controller for ``env`` (Corridor-v1 / Grid-v1 in the operator action mode;
+        ``reroute``: on a grid, reroute the ambulance when another next link is clearly faster)."""
         from evcorridor.envs.network_env import OPERATOR_ACTIONS, NetworkEnv
+        from evcorridor.sim.routing import cost_to_go, hop_time
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
             raise ValueError("operator preemption drives the operator action space of Corridor-v1 / Grid-v1")
-        actions = {name: OPERATOR_ACTIONS.index(name) for name in ("none", "green_wave", "open_lane", "close_lanes")}
-        return cls(base.decode, base.observation_space.shape[0], actions, record)
+        names = ("none", "green_wave", "open_lane", "close_lanes", "reroute_ev")
+        actions = {name: OPERATOR_ACTIONS.index(name) for name in names}
+        costs = None
+        if reroute and base.routable:
+            g = base.network.graph
+            hop = np.array([[hop_time(g, a, t) for t in range(3)] for a in range(g.next_approach.shape[0])])
+            costs = (g.next_approach, hop, cost_to_go(g, base.ev_destination_exit))
+        return cls(base.decode, base.observation_space.shape[0], actions, record, costs)
+
+    def _reroute(self, d) -> str:
+        """Return why the ambulance should take another next link, or "" to keep its plan."""
+        nxt, hop, ctg = self._route_costs
+        here = np.flatnonzero(d.ev_detected & d.ev_route)
+        if here.size != 1 or d.ev_distance_m[here[0]] < TURN_LOCK_M:
+            return ""
+        a = int(here[0])
+        halted = d.lane_queue.sum(axis=1)
+        cost = np.full(3, np.inf)
+        for t in range(3):
+            b = int(nxt[a, t])
+            if b >= 0 and np.isfinite(ctg[b]):
+                cost[t] = hop[a, t] + ctg[b] + HALT_PENALTY_S * halted[b]
+        planned = [t for t in range(3) if nxt[a, t] >= 0 and d.ev_route[nxt[a, t]]]
+        if len(planned) != 1 or not np.isfinite(cost[planned[0]]):
+            return ""
+        p = planned[0]
+        alt = min((t for t in range(3) if t != p), key=lambda t: cost[t])
+        if cost[alt] + REROUTE_MARGIN_S >= cost[p]:
+            return ""
+        b, b_alt = int(nxt[a, p]), int(nxt[a, alt])
+        return (
+            f"its next link (approach {b}): {halted[b]:.0f} halted, est. {cost[p]:.0f} s to go; "
+            f"via approach {b_alt}: {halted[b_alt]:.0f} halted, est. {cost[alt]:.0f} s"
+        )
 
     def decide(self, observation: np.ndarray, active: bool) -> tuple[Decision, bool]:
         """Return (the decision for one observation, whether preemption is on afterwards)."""
@@ -356,6 +403,10 @@ class OperatorPreemptionController:
             if d.emergency_lane.any():
                 return Decision(act["close_lanes"], "recover", "the ambulance has left its path: lanes close"), False
             return Decision(act["none"], "none", "no ambulance on its path: actuated timing"), False
+        if self._route_costs is not None:
+            why = self._reroute(d)
+            if why:
+                return Decision(act["reroute_ev"], "reroute", why), True
         worst = float(d.lane_queue[on_path].max(initial=0.0))
         if worst >= LANE_QUEUE_VEH and not d.emergency_lane[on_path].any():
             why = f"{worst:.0f} halted on a lane of its path ahead: emergency lanes open ahead of it"

@@ -251,3 +251,14 @@ register(
         action_modes=("operator",),
     )
 )
+register(
+    ControllerEntry(
+        "operator-preemption-reroute",
+        "evcorridor.controllers.preemption:OperatorPreemptionController.for_env",
+        "operator-preemption that also reroutes the ambulance when another next link is estimated "
+        "10 s faster (free-flow time plus 2 s per halted vehicle)",
+        envs=("EVCorridor/Grid-v1",),
+        action_modes=("operator",),
+        parameters={"reroute": True},
+    )
+)

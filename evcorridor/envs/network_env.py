@@ -366,8 +366,10 @@ class NetworkEnv(TrafficEnv):
 
     @property
     def ev_destination_exit(self) -> int:
-        """The network exit the ambulance's plan leads to (its incident lies on the way when it has one)."""
-        return self._route.dest_exit
+        """The network exit the ambulance's plan leads to (its incident lies on the way when it has one);
+        before the first reset, the configured one."""
+        route = getattr(self, "_route", None)
+        return route.dest_exit if route is not None else self._ev_trip()[1]
 
     def _ev_route_index(self) -> int:
         """Return the plan index of the junction the ambulance heads for: its navigation

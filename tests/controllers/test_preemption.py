@@ -111,3 +111,61 @@ def test_operator_preemption_beats_the_actuated_timing_on_the_ambulance(env_id: 
             assert {"none", "green-wave"} <= {d.rule for d in controller.decisions}
     # measured 2026-12-15, seed 0: Corridor 81.0 -> 69.2 s, Grid 93.9 -> 76.8 s
     assert times["preempt"] < times["actuated"], times
+
+
+PREEMPTING = {
+    "EVCorridor/Intersection-v1": [("preemption", {})],
+    "EVCorridor/Corridor-v1": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
+    "EVCorridor/Grid-v1": [("operator-preemption", {})],
+}
+BASELINES = [("fixed-time", {"action_mode": "raw"}), ("actuated", {})]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("env_id", sorted(PREEMPTING))
+def test_preemption_beats_fixed_time_and_actuated_on_the_ambulance_on_every_env(env_id: str) -> None:
+    from evcorridor.controllers import registry
+    from evcorridor.evaluation.runner import evaluate
+    from evcorridor.evaluation.statistics import summarize
+
+    def times(name: str, config: dict) -> np.ndarray:
+        if env_id.endswith("Intersection-v1"):
+            config = {}  # one action space there
+        runs = evaluate(env_id, registry.get(name).make, range(10), config=config)
+        return np.array([m["ev_response_time_s"] for m in runs])
+
+    base = {name: times(name, config) for name, config in BASELINES}
+    for name, config in PREEMPTING[env_id]:
+        mine = times(name, config)
+        for against, theirs in base.items():
+            paired = summarize(mine - theirs)
+            # measured 2026-12-15, seeds 0-9: -8.1 to -26.3 s, every 95% CI upper bound at -4.4 s or below
+            assert paired.high < 0.0, (name, against, paired)
+
+
+def test_grid_reroute_fires_when_the_planned_link_is_queued_and_stays_silent_otherwise() -> None:
+    from evcorridor.controllers.preemption import TURN_LOCK_M, OperatorPreemptionController
+
+    env = gym.make("EVCorridor/Grid-v1")
+    obs, _ = env.reset(seed=0)
+    u = env.unwrapped
+    g = u.network.graph
+    ctrl = OperatorPreemptionController.for_env(env, record=True, reroute=True)
+    a, turn = u.ev_plan[0]
+    b = int(g.next_approach[a, turn])
+
+    def observation(dist_m: float, queued: bool) -> np.ndarray:
+        o = np.zeros(obs.shape, dtype=np.float64)  # (blocks() views a float64 observation in place)
+        blocks = u.layout.blocks(o)
+        blocks["ev_dispatched"][:] = 1.0
+        blocks["ev_route"].reshape(-1)[[approach for approach, _ in u.ev_plan]] = 1.0
+        blocks["ev_detected"].reshape(-1)[a] = 1.0
+        blocks["ev_distance"].reshape(-1)[a] = dist_m / u.layout.ev_distance_scale_m
+        if queued:
+            blocks["lane_queue"].reshape(-1, u.network.n)[b] = 1.0  # every lane of the next link full, halted
+        return o
+
+    d, _ = ctrl.decide(observation(100.0, queued=True), active=True)
+    assert d.rule == "reroute" and f"approach {b}" in d.reason
+    assert ctrl.decide(observation(100.0, queued=False), active=True)[0].rule != "reroute"  # the plan is shortest
+    assert ctrl.decide(observation(TURN_LOCK_M - 5.0, queued=True), active=True)[0].rule != "reroute"  # turn fixed
