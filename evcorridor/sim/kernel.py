@@ -114,6 +114,7 @@ EV_PREFER_M = 5.0  # ... its preferred lanes (open emergency lane, else serving 
 EV_LANE_HYST_M = 10.0  # ... another lane must be this much better to change [m]
 EV_PATH_LOOK_M = 15.0  # ... this close to the line it also looks at whether each lane's path is clear [m]
 EV_BLOCKED_PATH_M = 100.0  # ... a lane whose path is blocked counts this much less [m]
+EV_ROOM_AFTER_M = 8.0  # ... as is one whose next lane has standing traffic this close to its start [m]
 EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane in between [m]
 EV_DISCHARGE_M = 30.0  # ... a queue discharging at green: this much less per vehicle ahead of it [m] (2 s at ~15 m/s)
 LC_NONE, LC_CLOSED = -1, -2  # lc_into per lane and substep: no entrant yet / no more; else the entrant's slot
@@ -404,6 +405,21 @@ def _path_blocked(c, occ, conf_ptr, conf_idx):
     for ci in range(conf_ptr[c], conf_ptr[c + 1]):
         if occ[conf_idx[ci]] > 0:
             return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _ev_path_blocked(c, nxt, occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
+    """Is the ambulance's path c into the box blocked now: a crossing or merging path in use, or
+    standing traffic on it (a vehicle stopped on c, or the next lane nxt full to its start)?"""
+    if _path_blocked(c, occ, conf_ptr, conf_idx):
+        return True
+    if lane_n[c] > 0:
+        t = order[lane_start[c]]
+        return vf[F_SPEED, t] < STUCK_SPEED and vf[F_ACC, t] <= 0.0
+    if lane_n[nxt] > 0:
+        t = order[lane_start[nxt]]
+        return vf[F_SPEED, t] < STUCK_SPEED and vf[F_ACC, t] <= 0.0 and vf[F_POS, t] - vf[F_LEN, t] < EV_ROOM_AFTER_M
     return False
 
 
@@ -1006,7 +1022,8 @@ def _lane_changes(
             best = EV_LANE_HYST_M + _ev_lane_score(
                 ln, x, v, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
             )
-            if near and _path_blocked(g_conn[ln, turn], occ, conf_ptr, conf_idx):
+            c = g_conn[ln, turn]
+            if near and _ev_path_blocked(c, g_next[c], occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
                 best -= EV_BLOCKED_PATH_M
             for dirn in (-1, 1):
                 q = lft if dirn < 0 else rgt
@@ -1017,7 +1034,8 @@ def _lane_changes(
                         q, x, v, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
                     )
                     sc -= steps * EV_LANE_STEP_M
-                    if near and _path_blocked(g_conn[q, turn], occ, conf_ptr, conf_idx):
+                    c = g_conn[q, turn]
+                    if near and _ev_path_blocked(c, g_next[c], occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
                         sc -= EV_BLOCKED_PATH_M
                     if sc > best:
                         best, target_dir, mandatory = sc, dirn, True
