@@ -107,10 +107,21 @@ class ControllerEntry:
         return names
 
     def support_text(self) -> str:
-        """Return what this controller supports as a phrase, e.g. "supports X, Y with action_mode 'operator'"."""
-        modes = "" if self.action_modes is None else " with action_mode " + " or ".join(map(repr, self.action_modes))
-        envs = "any env" if self.envs is None else ", ".join(self.env_names())
-        return f"it supports {envs}{modes}"
+        """Return what this controller supports as a phrase, e.g. "it supports X; Y, Z with action_mode 'raw'"
+        (the modes named only for the envs that have several)."""
+        if self.envs is None:
+            names, one_space = ["any env"], []
+        else:
+            names = self.env_names()
+            one_space = [
+                n for n in names if n in ENV_IDS and "action_mode" not in env_class(n).config_class.model_fields
+            ]
+        if self.action_modes is None:
+            return f"it supports {', '.join(names)}"
+        modes = " with action_mode " + " or ".join(map(repr, self.action_modes))
+        moded = [n for n in names if n not in one_space]
+        parts = ([", ".join(one_space)] if one_space else []) + ([", ".join(moded) + modes] if moded else [])
+        return "it supports " + "; ".join(parts)
 
 
 _REGISTRY: dict[str, ControllerEntry] = {}

@@ -162,3 +162,10 @@ def test_every_builtin_drives_a_vector_env_through_sb3_evaluate_policy(name: str
     controller = registry.get(name).make(venv.envs[0])
     mean, _ = evaluate_policy(controller, venv, n_eval_episodes=2, deterministic=True, warn=False)
     assert np.isfinite(mean)
+
+
+def test_support_text_names_the_action_modes_only_for_envs_that_have_them() -> None:
+    text = registry.get("fixed-time").support_text()
+    assert text == (
+        "it supports EVCorridor/Intersection-v1; EVCorridor/Corridor-v1, EVCorridor/Grid-v1 with action_mode 'raw'"
+    )
