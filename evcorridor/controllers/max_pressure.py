@@ -78,14 +78,12 @@ class MaxPressureController:
         min_green_s: float,
         encode,
         record: bool = False,
-        margin_veh: float = 0.0,
     ) -> None:
         self._decode = decode
         self.obs_size = obs_size
         self.w_in, self.w_out = w_in, w_out
         self.valid = np.ones(w_in.shape[:2], dtype=bool)
         self.min_green_s = min_green_s
-        self.margin_veh = margin_veh
         self._encode = encode
         self.record = record
         self.decisions: list[Decision] = []  # per junction and step, when recording
@@ -182,7 +180,7 @@ class MaxPressureController:
                 if rule == "min-green" and t_state[j] >= self.min_green_s:
                     best = int(np.argmax(pressure[j]))
                     rule = "keep"
-                    if pressure[j, best] > pressure[j, target[e, j]] + self.margin_veh:
+                    if pressure[j, best] > pressure[j, target[e, j]]:
                         target[e, j], rule = best, "switch"
                 if self.record:
                     p = int(target[e, j])

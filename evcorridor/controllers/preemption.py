@@ -28,7 +28,7 @@ import numpy as np
 from evcorridor.controllers.base import Decision, as_batch, lanes_serving, per_env_state
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.network.grid import movement_name
-from evcorridor.sim.routing import HALT_PENALTY_S
+from evcorridor.sim.routing import next_link_costs
 
 STARTUP_LOST_S = 2.0  # start-up lost time of a queue discharging at green (HCM's default) [s]
 HEADWAY_S = 2.0  # saturation headway per lane: 1800 veh/h, the core's measured discharge [s/veh]
@@ -353,7 +353,7 @@ class OperatorPreemptionController:
         """Return the controller for ``env`` (Corridor-v1 / Grid-v1 in the operator action mode;
         ``reroute``: on a grid, reroute the ambulance when another next link is clearly faster)."""
         from evcorridor.envs.network_env import OPERATOR_ACTIONS, NetworkEnv
-        from evcorridor.sim.routing import cost_to_go, hop_time
+        from evcorridor.sim.routing import cost_to_go, hop_table
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
@@ -363,8 +363,7 @@ class OperatorPreemptionController:
         costs = None
         if reroute and base.routable:
             g = base.network.graph
-            hop = np.array([[hop_time(g, a, t) for t in range(3)] for a in range(g.next_approach.shape[0])])
-            costs = (g.next_approach, hop, cost_to_go(g, base.ev_destination_exit))
+            costs = (g.next_approach, hop_table(g), cost_to_go(g, base.ev_destination_exit))
         return cls(base.decode, base.observation_space.shape[0], actions, record, costs)
 
     def _reroute(self, d) -> str:
@@ -375,11 +374,7 @@ class OperatorPreemptionController:
             return ""
         a = int(here[0])
         halted = d.lane_queue.sum(axis=1)
-        cost = np.full(3, np.inf)
-        for t in range(3):
-            b = int(nxt[a, t])
-            if b >= 0 and np.isfinite(ctg[b]):
-                cost[t] = hop[a, t] + ctg[b] + HALT_PENALTY_S * halted[b]
+        cost = next_link_costs(nxt, hop, ctg, a, halted)
         planned = [t for t in range(3) if nxt[a, t] >= 0 and d.ev_route[nxt[a, t]]]
         if len(planned) != 1 or not np.isfinite(cost[planned[0]]):
             return ""

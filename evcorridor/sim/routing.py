@@ -42,6 +42,25 @@ def ev_free_flow_time(graph: LaneGraph, entry: int, turns: list[int] | np.ndarra
     return total
 
 
+def hop_table(graph: LaneGraph) -> np.ndarray:
+    """Return [4J, 3] ``hop_time`` of every approach and turn."""
+    return np.array([[hop_time(graph, a, t) for t in range(3)] for a in range(graph.approach_lanes.shape[0])])
+
+
+def next_link_costs(
+    next_approach: np.ndarray, hop_s: np.ndarray, ctg: np.ndarray, approach: int, halted_per_approach: np.ndarray
+) -> np.ndarray:
+    """Return [3] the ambulance's estimated time to its destination [s] by each turn at ``approach``:
+    free-flow over the hop, cost-to-go from the next approach, ``HALT_PENALTY_S`` per halted vehicle
+    there (inf for a turn leaving the network)."""
+    costs = np.full(3, np.inf)
+    for t in range(3):
+        b = next_approach[approach, t]
+        if b >= 0:
+            costs[t] = hop_s[approach, t] + ctg[b] + HALT_PENALTY_S * halted_per_approach[b]
+    return costs
+
+
 def cost_to_go(graph: LaneGraph, destination_exit: int) -> np.ndarray:
     """Return [4J] the ambulance's free-flow time from each approach's start to leaving
     by ``destination_exit`` (inf where it cannot), by Bellman-Ford on the approach graph."""
@@ -49,7 +68,7 @@ def cost_to_go(graph: LaneGraph, destination_exit: int) -> np.ndarray:
     exit_s = float(
         graph.length[graph.exit_lanes[destination_exit, 0]] / graph.speed_ev[graph.exit_lanes[destination_exit, 0]]
     )
-    hop = np.array([[hop_time(graph, a, t) for t in range(3)] for a in range(n_app)])
+    hop = hop_table(graph)
     ctg = np.full(n_app, np.inf)
     for _ in range(n_app + 1):
         nxt = graph.next_approach
@@ -167,6 +186,7 @@ class AmbulancePlan:
     dest: tuple[int, float]
     ctg: np.ndarray
     hops: list[tuple[int, int]]
+    hop_s: np.ndarray  # [4J, 3] hop_time of every approach and turn
     known: int = 0
     version: int = 0
 
@@ -175,7 +195,7 @@ class AmbulancePlan:
         """Return the fastest free-flow plan from network entry ``entry`` to ``dest_exit``."""
         ctg = cost_to_go(graph, dest_exit)
         hops = plan_from(graph, int(graph.entry_approach[entry]), ctg, dest_exit)
-        return cls(graph, dest_exit, dest, ctg, hops)
+        return cls(graph, dest_exit, dest, ctg, hops, hop_table(graph))
 
     def turns(self, start: int = 0) -> np.ndarray:
         """Return the planned turns from plan index ``start`` on."""
@@ -216,14 +236,9 @@ class AmbulancePlan:
     def best_alternative(self, idx: int, halted_per_approach: np.ndarray) -> int:
         """Return the best turn other than the planned one at plan index ``idx`` by free-flow time
         plus cost-to-go plus ``HALT_PENALTY_S`` per halted vehicle on the next link (-1: none)."""
-        g = self.graph
         approach, current = self.hops[idx]
-        costs = np.full(3, np.inf)
-        for t in range(3):
-            b = g.next_approach[approach, t]
-            if t == current or b < 0:
-                continue
-            costs[t] = hop_time(g, approach, t) + self.ctg[b] + HALT_PENALTY_S * halted_per_approach[b]
+        costs = next_link_costs(self.graph.next_approach, self.hop_s, self.ctg, approach, halted_per_approach)
+        costs[current] = np.inf
         return int(np.argmin(costs)) if np.isfinite(costs).any() else -1
 
     def replan(self, idx: int, turn: int) -> bool:
