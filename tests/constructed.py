@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from evcorridor.envs.observation import TIME_SCALE_S
@@ -37,3 +39,13 @@ def intersection_observation(
         b["ev_detected"][approach] = 1.0
         b["ev_distance"][approach] = distance_m / lay.ev_distance_scale_m
     return obs
+
+
+@functools.cache
+def movement_id(name: str) -> int:
+    """Return the core's movement id of ``name`` (``"ST"``) at the Intersection-v1 junction (any lane count:
+    a four-arm junction always has the same twelve movements)."""
+    from evcorridor.network.intersection import build_intersection
+    from evcorridor.scenario.config import IntersectionConfig
+
+    return build_intersection(IntersectionConfig()).movement_id(0, name)

@@ -13,6 +13,8 @@ from typing import Protocol
 
 import numpy as np
 
+from evcorridor.network.spec import movement_code
+
 
 @dataclass(frozen=True)
 class Decision:
@@ -55,7 +57,7 @@ def lanes_serving(graph, approach: int, turn: int) -> list[int]:
     (the ambulance-only and shared paths every lane also has do not count)."""
     from evcorridor.network.lane_graph import PERM_NORMAL
 
-    lanes = graph.approach_lanes[approach]
+    lanes = graph.approach_lanes[approach, : graph.approach_n[approach]]
     return [
         i
         for i, lane in enumerate(lanes)
@@ -70,8 +72,8 @@ def phase_lanes(env) -> np.ndarray:
     out = np.zeros((base.n_phases, 4, n), dtype=bool)
     for p, movements in enumerate(base.network.phases):
         for name in movements:
-            a = "NESW".index(name[0])
-            out[p, a, lanes_serving(g, a, "LTR".index(name[1]))] = True
+            arm, turn = movement_code(name)
+            out[p, arm, lanes_serving(g, g.approach_at(0, arm), turn)] = True
     return out
 
 

@@ -16,7 +16,13 @@ import numpy as np
 
 from evcorridor.controllers.base import Decision, as_batch, per_env_state
 from evcorridor.envs.intersection import IntersectionEnv
-from evcorridor.sim.signal_timing import FixedTimePlan, junction_lane_flows, webster_from_flows, webster_plan
+from evcorridor.sim.signal_timing import (
+    FixedTimePlan,
+    junction_lane_flows,
+    junction_served,
+    webster_from_flows,
+    webster_plan,
+)
 
 
 class FixedTimeController:
@@ -70,10 +76,7 @@ class FixedTimeController:
         g = net.graph
         flows = base.expected_flows_vph()
         clearance = cfg.yellow_s + cfg.all_red_s
-        served = [
-            [set(np.flatnonzero(g.phase_movements[j, p]).tolist()) for p in range(int(g.n_phases[j]))]
-            for j in range(net.n_junctions)
-        ]
+        served = [junction_served(g, j) for j in range(net.n_junctions)]
         lane = [junction_lane_flows(g, flows, j) for j in range(net.n_junctions)]
         own = [webster_from_flows(lane[j], served[j], clearance, cfg.min_green_s) for j in range(net.n_junctions)]
         common = max(p.cycle_s for p in own)

@@ -24,14 +24,17 @@ from evcorridor.network.lane_graph import KIND_APPROACH, PERM_NORMAL, LaneGraph
 DEFAULT_MIN_GREEN_S = 20.0
 
 
-def pressure_weights(graph: LaneGraph, out_rows: dict[int, int]) -> tuple[np.ndarray, np.ndarray]:
-    """Return (W_in [J, P, 4Jn], W_out [J, P, R]): 1 where a phase's movements leave from / feed a
-    lane. Approach lane ``approach_lanes[a, i]`` is column ``a * n + i`` of W_in; ``out_rows`` maps
-    each lane a movement may feed to its column in W_out (lanes it does not name count empty)."""
+def pressure_weights(graph: LaneGraph, out_lanes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return (W_in [J, P, A n_max], W_out [J, P, R]): 1 where a phase's movements leave from / feed a
+    lane. Approach lane ``approach_lanes[a, i]`` is column ``a * n_max + i`` of W_in (the decoded
+    observation's ``lane_count.reshape(-1)``; padding columns stay 0); lane ``out_lanes.reshape(-1)[r]``
+    (a -1 padded array of the lanes a movement may feed) is column ``r`` of W_out (lanes it does not
+    name count empty)."""
     n_j, n_p = graph.phase_movements.shape[:2]
-    rows_in = {int(lane): r for r, lane in enumerate(graph.approach_lanes.reshape(-1))}
-    w_in = np.zeros((n_j, n_p, len(rows_in)))
-    w_out = np.zeros((n_j, n_p, max(out_rows.values(), default=-1) + 1))
+    rows_in = lane_columns(graph.approach_lanes)
+    w_in = np.zeros((n_j, n_p, graph.approach_lanes.size))
+    out_rows = lane_columns(out_lanes)
+    w_out = np.zeros((n_j, n_p, out_lanes.size))
     for lane, r in rows_in.items():
         j = int(graph.junction[lane])
         for turn in range(3):
@@ -46,6 +49,11 @@ def pressure_weights(graph: LaneGraph, out_rows: dict[int, int]) -> tuple[np.nda
                     if fed in out_rows:
                         w_out[j, p, out_rows[fed]] = 1.0
     return w_in, w_out
+
+
+def lane_columns(lanes: np.ndarray) -> dict[int, int]:
+    """Return lane id -> its column in ``lanes.reshape(-1)`` (a -1 padded [rows, n_max] array)."""
+    return {int(lane): r for r, lane in enumerate(lanes.reshape(-1)) if lane >= 0}
 
 
 def phase_mask(graph: LaneGraph) -> np.ndarray:
@@ -110,7 +118,7 @@ class MaxPressureController:
             raise ValueError(f"min_green_s must be a finite number >= 0, got {min_green_s!r}")
         hold = max(hold, float(base.core.settings.min_green_s))
         if isinstance(base, IntersectionEnv):
-            out_rows = {int(lane): r for r, lane in enumerate(g.exit_lanes.reshape(-1))}
+            out_lanes = g.exit_lanes
             n_phases = base.n_phases
 
             def decode(obs):
@@ -130,7 +138,7 @@ class MaxPressureController:
         elif isinstance(base, NetworkEnv):
             if base.scenario.action_mode != "raw":
                 raise ValueError("max-pressure sets every junction's phase: it needs action_mode='raw'")
-            out_rows = {int(lane): r for r, lane in enumerate(g.approach_lanes.reshape(-1))}
+            out_lanes = g.approach_lanes
             n_em = len(base.emergency_lane_sites)
 
             def decode(obs):
@@ -147,7 +155,7 @@ class MaxPressureController:
             size = base.observation_space.shape[0]
         else:
             raise ValueError("max-pressure drives Intersection-v1, and Corridor-v1 / Grid-v1 with action_mode='raw'")
-        w_in, w_out = pressure_weights(g, out_rows)
+        w_in, w_out = pressure_weights(g, out_lanes)
         controller = cls(decode, size, w_in, w_out, hold, encode, record)
         controller.valid = phase_mask(g)
         return controller

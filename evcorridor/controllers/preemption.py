@@ -27,7 +27,7 @@ import numpy as np
 
 from evcorridor.controllers.base import Decision, as_batch, lanes_serving, per_env_state
 from evcorridor.controllers.fixed_time import FixedTimeController
-from evcorridor.network.grid import movement_name
+from evcorridor.network.spec import ARMS, movement_name
 from evcorridor.sim.routing import next_link_costs
 
 STARTUP_LOST_S = 2.0  # start-up lost time of a queue discharging at green (HCM's default) [s]
@@ -60,7 +60,7 @@ class PreemptionController:
         served = {}
         for a in range(4):
             for turn in range(3):
-                name = "NESW"[a] + "LTR"[turn]
+                name = movement_name(a, turn)  # the single junction's approach ids are its arms
                 phase = next((i for i, ph in enumerate(base.network.phases) if name in ph), -1)
                 lanes = lanes_serving(graph, a, turn)
                 served[a, turn] = (phase, lanes)
@@ -93,7 +93,7 @@ class PreemptionController:
         lead = flush + clearance
         arrival = float(d.ev_distance_m[a]) / info["speed_mps"]
         where = (
-            f"ambulance {d.ev_distance_m[a]:.0f} m out on {'NESW'[a]} ({arrival:.1f} s at {info['speed_mps']:.1f} m/s)"
+            f"ambulance {d.ev_distance_m[a]:.0f} m out on {ARMS[a]} ({arrival:.1f} s at {info['speed_mps']:.1f} m/s)"
         )
         if not mode and arrival > lead + MARGIN_S:
             return Decision(plan_phase, "plan", f"{where}; {queue:.0f} queued flush in {lead:.1f} s: not yet"), 0
@@ -102,7 +102,7 @@ class PreemptionController:
         why = (
             f"{where}; {queue:.0f} queued need {flush:.1f} s to flush"
             + (f" after {clearance:.1f} s clearance" if clearance else "")
-            + f": {movement_name(a * 3 + turn)} green"
+            + f": {movement_name(a, turn)} green"
             + (" and its emergency lane open (the queue cannot clear in time)" if lane else "")
         )
         return Decision(int(action), "preempt+lane" if lane else "preempt", why), 2 if lane else 1
@@ -176,12 +176,8 @@ class CorridorPreemptionController:
         self._speed = cfg.speed_limit_mps * cfg.ev_speed_factor
         self._clearance = cfg.yellow_s + cfg.all_red_s
         self._min_green = cfg.min_green_s
-        n_j = g.n_junctions
-        self._serving = np.full((n_j, 12), -1, dtype=np.int64)  # phase serving each local movement
-        for j in range(n_j):
-            for m in range(12):
-                phases = np.flatnonzero(g.phase_movements[j, : int(g.n_phases[j]), m])
-                self._serving[j, m] = phases[0] if phases.size else -1
+        # the phase serving each (approach, turn), -1 where none does
+        self._serving = np.array([[g.serving_phase(a, t) for t in range(3)] for a in range(g.n_approaches)])
         # metres from one stop line to the next along each (approach, turn): box, exit road, approach
         self._hop_m = np.zeros(g.next_approach.shape)
         for a in range(g.next_approach.shape[0]):
@@ -246,12 +242,12 @@ class CorridorPreemptionController:
         preempted &= on_path  # passed junctions recover
         queue = 0.0
         for a, turn in path:
-            j, arm = divmod(a, 4)
-            phase = int(self._serving[j, arm * 3 + turn])
+            j = int(self._graph.approach_junction[a])
+            phase = int(self._serving[a, turn])
             arrival = ahead / speed
             # everybody between the ambulance and this line must cross it first: the vehicles on
             # this approach and on the approaches before it on the path (released towards it)
-            queue += float(d.lane_count[a].max())
+            queue += float(d.lane_count[a].max())  # lanes an approach lacks read 0
             shown = d.phase[j] == phase and d.signal_state[j] == "green"
             clearance = 0.0 if shown else self._clearance + max(self._min_green - float(d.time_in_state_s[j]), 0.0)
             lead = lead_time(queue, clearance)
@@ -339,8 +335,17 @@ class OperatorPreemptionController:
     ``REROUTE_MARGIN_S``, it sends ``reroute_ev``.
     """
 
-    def __init__(self, decode, obs_size: int, actions: dict[str, int], record: bool = False, route_costs=None) -> None:
+    def __init__(
+        self,
+        decode,
+        obs_size: int,
+        actions: dict[str, int],
+        record: bool = False,
+        route_costs=None,
+        approach_junction: np.ndarray | None = None,
+    ) -> None:
         self._decode = decode
+        self._approach_junction = approach_junction  # junction of each approach (for the reasons given)
         self.obs_size = obs_size
         self._actions = actions
         self._route_costs = route_costs  # (next_approach [A, 3], hop_s [A, 3], cost_to_go_s [A]) or None
@@ -364,7 +369,8 @@ class OperatorPreemptionController:
         if reroute and base.routable:
             g = base.network.graph
             costs = (g.next_approach, hop_table(g), cost_to_go(g, base.ev_destination_exit))
-        return cls(base.decode, base.observation_space.shape[0], actions, record, costs)
+        junction = base.network.graph.approach_junction
+        return cls(base.decode, base.observation_space.shape[0], actions, record, costs, junction)
 
     def _reroute(self, d) -> str:
         """Return why the ambulance should take another next link, or "" to keep its plan."""
@@ -406,7 +412,8 @@ class OperatorPreemptionController:
         if worst >= LANE_QUEUE_VEH and not d.emergency_lane[on_path].any():
             why = f"{worst:.0f} halted on a lane of its path ahead: emergency lanes open ahead of it"
             return Decision(act["open_lane"], "open-lane", why), True
-        junctions = sorted({int(a) // 4 for a in np.flatnonzero(on_path)})
+        junction = self._approach_junction
+        junctions = sorted({int(junction[a]) if junction is not None else int(a) for a in np.flatnonzero(on_path)})
         return Decision(act["green_wave"], "green-wave", f"green wave over junctions {junctions} of its path"), True
 
     def predict(

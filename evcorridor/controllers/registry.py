@@ -195,7 +195,7 @@ def baseline_name(env: gym.Env | str) -> str:
     return "fixed-time" if issubclass(cls, IntersectionEnv) else "actuated"
 
 
-_NETWORK_ENVS = ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1")
+_NETWORK_ENVS = ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1", "EVCorridor/Arterial-v1")
 register(
     ControllerEntry(
         "fixed-time",
@@ -240,7 +240,7 @@ register(
         "evcorridor.controllers.preemption:for_env",
         "ambulance's phase early enough to flush its queue (a green wave timed to its speed on a "
         "corridor), its lane opened if that cannot clear in time; fixed-time / max-pressure otherwise",
-        envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1"),
+        envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1", "EVCorridor/Arterial-v1"),
         action_modes=("raw",),
     )
 )

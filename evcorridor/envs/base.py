@@ -38,7 +38,18 @@ class TrafficEnv(AbstractEnv):
     config_class: ClassVar[type[TrafficConfig]] = TrafficConfig
     view_radius_m: ClassVar[float | None] = None  # None: fit the whole network
     # config fields that shape the spaces (named when a reset option would change one)
-    space_fields: ClassVar[tuple[str, ...]] = ("lanes", "phases", "action_mode", "junctions", "rows", "cols")
+    space_fields: ClassVar[tuple[str, ...]] = (
+        "lanes",
+        "phases",
+        "action_mode",
+        "junctions",
+        "rows",
+        "cols",
+        "side_streets",
+        "arterial_lanes",
+        "side_lanes",
+        "junction_phases",
+    )
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -151,9 +162,10 @@ class TrafficEnv(AbstractEnv):
     def _build_sensing(self, extra_lanes: np.ndarray | None = None, zone_m: float = 0.0) -> None:
         """Set the sensor models, truth buffers and observation scales (``zone_m``: actuated detection zone [m])."""
         g = self.network.graph
-        lanes = g.approach_lanes.reshape(-1)
+        lanes = g.approach_lane_ids()
         if extra_lanes is not None:
-            lanes = np.concatenate([lanes, np.asarray(extra_lanes, dtype=np.int64).reshape(-1)])
+            extra = np.asarray(extra_lanes, dtype=np.int64).reshape(-1)
+            lanes = np.concatenate([lanes, extra[extra >= 0]])
         self._n_rows = int(lanes.shape[0])
         self._lane_row = np.full(g.n_lanes, -1, dtype=np.int64)
         self._lane_row[lanes] = np.arange(self._n_rows)
@@ -164,17 +176,18 @@ class TrafficEnv(AbstractEnv):
         self._truth = np.zeros((4, self._n_rows))  # per row: count, halted, occupied length [m], in zone
         self._ev_truth = np.zeros(2)  # ambulance site (-1: not on an approach), distance to its stop line [m]
         # true halted vehicles per approach, entry backlogs included, and [their sum, maximum]: last sensed
-        self._queues = np.zeros(g.approach_lanes.shape[0])
+        self._queues = np.zeros(g.n_approaches)
+        self._approach_rows = g.approach_row_start()  # approach a's lanes are rows [a] .. [a + 1] - 1
         self._queue_stats = np.zeros(2)
         self._det_cfg, self._ev_cfg = sensing_configs(self.scenario)
         # no true distance exceeds the longest approach: a finer scale, exact under perfect sensing
-        self._ev_scale_m = min(self._ev_cfg.range_m, float(g.length[g.approach_lanes].max()))
+        self._ev_scale_m = min(self._ev_cfg.range_m, float(g.length[g.approach_lane_ids()].max()))
 
     def _reset_sensors(self) -> None:
         """Start the episode's detectors on the env's seeded generator."""
         rng = self.np_random
         self._detectors = LaneDetectors(self._n_rows, self._det_cfg, rng)
-        self._ev_detector = EVDetector(self.network.graph.approach_lanes.shape[0], self._ev_cfg, rng)
+        self._ev_detector = EVDetector(self.network.graph.n_approaches, self._ev_cfg, rng)
         # the detectors' own buffers, rewritten in place at every step
         self._last_reading, self._last_det = self._detectors.last, self._ev_detector.last
         self._bind_sensing()
@@ -203,6 +216,7 @@ class TrafficEnv(AbstractEnv):
             c.arrivals.count,
             c.arr_ptr,
             g.entry_approach,
+            self._approach_rows,
             self._queues,
             self._queue_stats,
         )
@@ -237,7 +251,7 @@ class TrafficEnv(AbstractEnv):
         if self._sensed_core_args is not self.core._args:
             self._bind_sensing()
         row, first = self._detectors._next_draws()
-        self._sense_call.call(row, first, self._zone_m, self.network.n)
+        self._sense_call.call(row, first, self._zone_m)
         ev = self._ev_truth
         self._ev_detector._advance(int(ev[0]), float(ev[1]))
         return self._last_reading, self._last_det

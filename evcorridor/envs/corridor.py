@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from evcorridor.envs.network_env import NetworkEnv
+from evcorridor.network.spec import NetworkSpec
 from evcorridor.scenario.config import CorridorConfig
 
 ARM_N, ARM_E, ARM_S, ARM_W = range(4)
@@ -35,7 +36,7 @@ class CorridorEnv(NetworkEnv):
     arterial approach (junction-major, E then W arm).
 
     ## Observation Space
-    ``Box(0, 1)``: per approach lane (approach ``j * 4 + arm``, lane 0 first) the
+    ``Box(0, 1)``: per approach lane (approaches junction by junction, arms N, E, S, W; lane 0 first) the
     detector count, queue and occupancy (sensor noise from ``sensing``); per junction
     phase one-hot, signal state one-hot, time in state / 60 s; emergency lane state
     per approach; ambulance detections per approach (flag, distance / distance scale,
@@ -74,19 +75,19 @@ class CorridorEnv(NetworkEnv):
     config_class = CorridorConfig
     scenario: CorridorConfig
 
-    def _layout(self):
+    def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
         cfg = self.scenario
         k = cfg.junctions
         spacing = cfg.spacing_m * (k - 1) if len(cfg.spacing_m) == 1 else cfg.spacing_m
         side, art = cfg.side_entry_length_m, cfg.arterial_entry_length_m
-        return 1, k, tuple(spacing), (), (side, art, side, art)
+        return self._lattice(1, k, tuple(spacing), (), (side, art, side, art), speed_limit_mps)
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
         cfg, g = self.scenario, self.network.graph
         side = list(cfg.side_demand_vph) * (2 * cfg.junctions if len(cfg.side_demand_vph) == 1 else 1)
         demand, k_side = [], 0
         for a in g.entry_approach:
-            arm = a % 4
+            arm = g.approach_arm[a]
             if arm == ARM_W:
                 demand.append(cfg.arterial_demand_vph[0])
             elif arm == ARM_E:
@@ -95,7 +96,7 @@ class CorridorEnv(NetworkEnv):
                 demand.append(side[k_side])
                 k_side += 1
         ratios = np.array(
-            [cfg.arterial_turn_ratios if a % 2 == 1 else cfg.side_turn_ratios for a in range(4 * cfg.junctions)]
+            [cfg.arterial_turn_ratios if arm in (ARM_E, ARM_W) else cfg.side_turn_ratios for arm in g.approach_arm]
         )
         return np.array(demand, dtype=np.float64), ratios
 
@@ -106,15 +107,18 @@ class CorridorEnv(NetworkEnv):
             start, end, arm_in, arm_out = 0, k - 1, ARM_W, ARM_E
         else:
             start, end, arm_in, arm_out = k - 1, 0, ARM_E, ARM_W
-        entry = int(np.flatnonzero(g.entry_approach == start * 4 + arm_in)[0])
-        exit_ = int(np.flatnonzero((g.exit_junction_arm[:, 0] == end) & (g.exit_junction_arm[:, 1] == arm_out))[0])
+        entry = int(np.flatnonzero(g.entry_approach == g.approach_at(start, arm_in))[0])
+        exit_ = g.exit_at(end, arm_out)
         if cfg.ev_incident_segment < 0:
             return entry, exit_, -1, 0.0
         seg = cfg.ev_incident_segment
         j = seg + 1 if cfg.ev_origin == "W" else k - 2 - seg
-        approach = j * 4 + arm_in
+        approach = g.approach_at(j, arm_in)
         length = float(g.length[g.approach_lanes[approach, 0]])
         return entry, exit_, approach, min(cfg.ev_incident_offset_m, length - 1.0)
 
     def _em_sites(self) -> np.ndarray:
-        return np.array([j * 4 + arm for j in range(self.scenario.junctions) for arm in (ARM_E, ARM_W)], dtype=np.int64)
+        g = self.network.graph
+        return np.array(
+            [g.approach_at(j, arm) for j in range(self.scenario.junctions) for arm in (ARM_E, ARM_W)], dtype=np.int64
+        )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from evcorridor.envs.network_env import NetworkEnv
+from evcorridor.network.spec import NetworkSpec
 from evcorridor.scenario.config import GridConfig
 
 
@@ -59,28 +60,28 @@ class GridEnv(NetworkEnv):
     scenario: GridConfig
     _routable = True
 
-    def _layout(self):
+    def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
         cfg = self.scenario
         n_x, n_y = cfg.cols - 1, cfg.rows - 1
         if len(cfg.spacing_m) == 1:
             sx, sy = cfg.spacing_m * n_x, cfg.spacing_m * n_y
         else:
             sx, sy = cfg.spacing_m[:n_x], cfg.spacing_m[n_x:]
-        return cfg.rows, cfg.cols, tuple(sx), tuple(sy), (cfg.entry_length_m,) * 4
+        return self._lattice(cfg.rows, cfg.cols, tuple(sx), tuple(sy), (cfg.entry_length_m,) * 4, speed_limit_mps)
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
         cfg, g = self.scenario, self.network.graph
         n_entries = len(g.entry_approach)  # the config checked 1 or 2 (rows + cols) values
         demand = np.broadcast_to(np.array(cfg.demand_vph, dtype=np.float64), (n_entries,)).copy()
-        return demand, np.tile(np.array(cfg.turn_ratios), (g.approach_lanes.shape[0], 1))
+        return demand, np.tile(np.array(cfg.turn_ratios), (g.n_approaches, 1))
 
     def _ev_trip(self) -> tuple[int, int, int, float]:
         g = self.network.graph
         j0, a0 = self.scenario.boundary_arm("ev_origin")
         j1, a1 = self.scenario.boundary_arm("ev_destination")
-        entry = int(np.flatnonzero(g.entry_approach == j0 * 4 + a0)[0])
-        exit_ = int(np.flatnonzero((g.exit_junction_arm[:, 0] == j1) & (g.exit_junction_arm[:, 1] == a1))[0])
+        entry = int(np.flatnonzero(g.entry_approach == g.approach_at(j0, a0))[0])
+        exit_ = g.exit_at(j1, a1)
         return entry, exit_, -1, 0.0
 
     def _em_sites(self) -> np.ndarray:
-        return np.arange(4 * self.network.n_junctions, dtype=np.int64)
+        return np.arange(self.network.graph.n_approaches, dtype=np.int64)

@@ -87,7 +87,7 @@ seed), ``vclass`` (``"car"``, ``"ambulance"``), ``origin`` (entry), ``destinatio
 unfinished), ``duration_s``, ``depart_delay_s``, ``time_loss_s``, ``free_flow_s``, ``delay_s``
 (as defined above; so far for unfinished trips), ``stops`` (speed falling below the halt
 speed), ``waiting_time_s`` (time below the halt speed, in the network), ``route`` (approaches
-whose stop lines it crossed, in order; a junction is ``approach // 4``), ``completed``. The
+whose stop lines it crossed, in order; its junction is ``graph.approach_junction[approach]``), ``completed``. The
 metrics above can be recomputed from them exactly.
 """
 
@@ -231,7 +231,7 @@ def episode_metrics(core: TrafficCore, acc: EpisodeAccumulator, ev_free_flow_s: 
         "unfinished_veh": int(open_n.sum()),
         "unfinished_delay_s": _mean(open_delay.sum(), open_n.sum()),
         "mean_queue_veh": mean_queue,
-        "mean_queue_per_approach_veh": mean_queue / core.graph.approach_lanes.shape[0],
+        "mean_queue_per_approach_veh": mean_queue / core.graph.n_approaches,
         "max_queue_veh": float(acc.max_queue),
         "throughput_vph": float(done_n.sum()) / hours,
         "vehicles_served": acc.served_at_start + arrived,
@@ -255,7 +255,7 @@ def trip_records(core: TrafficCore, acc: EpisodeAccumulator) -> list[dict[str, A
     ev_id = int(offset[-1])
     exit_of = np.full(g.n_lanes, -1, dtype=np.int64)
     for x, lanes in enumerate(g.exit_lanes):
-        exit_of[lanes] = x
+        exit_of[lanes[lanes >= 0]] = x
     out: list[dict[str, Any]] = []
 
     def record(origin, index, vclass, entry, depart, arrival, loss, stops, wait, path, dest) -> dict[str, Any]:

@@ -45,13 +45,13 @@ class SignalsParallelEnv(ParallelEnv):
 
     ## Agents
     ``"junction_{j}"`` for ``j`` in ``range(J)``, junction ids as in the wrapped env
-    (approach ``a`` ends at junction ``a // 4``, arm ``a % 4``). All agents live for the
+    (approach ``a`` ends at junction ``graph.approach_junction[a]``). All agents live for the
     whole episode; they are truncated together after ``horizon_s`` decisions, then
     ``agents`` is emptied.
 
     ## Action Space
-    ``Discrete(P * 2)`` for a junction with emergency-lane sites, else ``Discrete(P)``:
-    ``action = phase + P * open``, where ``phase`` (0..P-1) is the phase the junction
+    ``Discrete(P * 2)`` for a junction with emergency-lane sites, else ``Discrete(P)``, ``P`` the
+    junction's own phase count (``junction_phases[j]``): ``action = phase + P * open``, where ``phase`` (0..P-1) is the phase the junction
     switches to (after its minimum green, through yellow and all-red) and ``open`` (0
     closed, 1 open) sets the emergency lanes of all the junction's own em-capable
     approaches (Corridor-v1: its E and W arterial approaches; Grid-v1: its four). The
@@ -118,35 +118,37 @@ class SignalsParallelEnv(ParallelEnv):
     def _setup(self) -> None:
         """(Re)build agents, spaces and index arrays from the wrapped env's layout."""
         base = self.network_env
-        nj, n_phases, n = base.n_junctions, base.n_phases, base.network.n
-        self.n_junctions, self.n_phases = nj, n_phases
+        nj, g = base.n_junctions, base.network.graph
+        self.n_junctions, self.n_phases = nj, base.n_phases
+        self.junction_phases = base.junction_phases.copy()  # phases of each junction (its action's phase part)
         self.possible_agents = [f"junction_{j}" for j in range(nj)]
         self._agent_index = {agent: j for j, agent in enumerate(self.possible_agents)}
         # raw action layout: J phases, one flag per em site, then (grid) turn and reroute
         self._raw_nvec = base.raw_action_nvec
         sites = base.emergency_lane_sites
-        self._em_slots = [nj + np.flatnonzero(sites // 4 == j) for j in range(nj)]
+        self._em_slots = [nj + np.flatnonzero(g.approach_junction[sites] == j) for j in range(nj)]
         self._routable = base.routable
         # each agent sees its junction's entries of the global observation
         layout = base.layout
         if layout.size != base.observation_space.shape[0]:
             raise RuntimeError("observation layout of the wrapped env does not match its observation space")
         self.agent_obs_index: dict[str, np.ndarray] = {}
+        # block widths of each agent's observation (junctions with fewer approaches or lanes see fewer rows)
+        self.agent_obs_sizes: dict[str, dict[str, int]] = {}
         for j, agent in enumerate(self.possible_agents):
             parts = layout.junction_index(j)
             self.agent_obs_index[agent] = np.concatenate([parts[b] for b in _AGENT_BLOCKS])
-        parts = layout.junction_index(0)
-        self.agent_obs_sizes: dict[str, int] = {b: len(parts[b]) for b in _AGENT_BLOCKS}
-        obs_dim = sum(self.agent_obs_sizes.values())
+            self.agent_obs_sizes[agent] = {b: len(parts[b]) for b in _AGENT_BLOCKS}
         self.observation_spaces = {
-            agent: gym.spaces.Box(0.0, 1.0, shape=(obs_dim,), dtype=np.float32) for agent in self.possible_agents
+            agent: gym.spaces.Box(0.0, 1.0, shape=(len(self.agent_obs_index[agent]),), dtype=np.float32)
+            for agent in self.possible_agents
         }
         self.action_spaces = {
-            agent: gym.spaces.Discrete(n_phases * (2 if self._em_slots[j].size else 1))
+            agent: gym.spaces.Discrete(int(self.junction_phases[j]) * (2 if self._em_slots[j].size else 1))
             for j, agent in enumerate(self.possible_agents)
         }
         self.state_space = base.observation_space
-        self._rows_of = [np.arange(4 * j * n, 4 * (j + 1) * n) for j in range(nj)]
+        self._approach_junction = g.approach_junction
 
     def observation_space(self, agent: str) -> gym.spaces.Box:
         """Return the agent's observation space (the same object on every call)."""
@@ -196,7 +198,7 @@ class SignalsParallelEnv(ParallelEnv):
             own = {
                 "ev_delay": comps["ev_delay"],
                 "others_delay": comps["others_delay"] / nj,
-                "queue": float(queues[4 * j : 4 * j + 4].sum()),
+                "queue": float(queues[self._approach_junction == j].sum()),
                 "switch": float(switched[j]),
             }
             rewards[agent] = weighted_reward(own, w)
@@ -222,9 +224,9 @@ class SignalsParallelEnv(ParallelEnv):
         if missing:
             raise ValueError(f"missing actions for agent(s) {missing}")
         raw = np.zeros(self._raw_nvec.shape[0], dtype=np.int64)
-        p = self.n_phases
         for agent in self.agents:
             j = self._agent_index[agent]
+            p = int(self.junction_phases[j])
             try:
                 a = check_discrete_action(actions[agent], self.action_spaces[agent].n)
             except ValueError as err:
@@ -276,4 +278,12 @@ class GridParallelEnv(SignalsParallelEnv):
         super().__init__("EVCorridor/Grid-v1", config=config, render_mode=render_mode)
 
 
-__all__ = ["CorridorParallelEnv", "GridParallelEnv", "SignalsParallelEnv"]
+class ArterialParallelEnv(SignalsParallelEnv):
+    """``EVCorridor/Arterial-v1`` with one agent per signal (T-junctions see their three approaches); see
+    :class:`SignalsParallelEnv`."""
+
+    def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
+        super().__init__("EVCorridor/Arterial-v1", config=config, render_mode=render_mode)
+
+
+__all__ = ["ArterialParallelEnv", "CorridorParallelEnv", "GridParallelEnv", "SignalsParallelEnv"]

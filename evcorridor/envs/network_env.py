@@ -22,7 +22,10 @@ from evcorridor.envs.network_observation import (
     assemble,
     decode_network,
 )
-from evcorridor.network.grid import GridSpec, Network, build_grid, permitted_lanes
+from evcorridor.network.build import LANE_WIDTH, Network, build_network
+from evcorridor.network.lane_graph import PERM_NORMAL
+from evcorridor.network.lattice import GridSpec, lattice_spec
+from evcorridor.network.spec import NetworkSpec
 from evcorridor.scenario.config import NetworkConfig
 from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import actuated_requests, serving_rows
@@ -59,30 +62,39 @@ class NetworkEnv(TrafficEnv):
     config_class: ClassVar[type[NetworkConfig]] = NetworkConfig
 
     # ------------------------------------------------------------ subclass hooks
-    def _layout(self) -> tuple[int, int, tuple[float, ...], tuple[float, ...], tuple[float, float, float, float]]:
-        """Return (rows, cols, spacing between columns, between rows, boundary entry length per arm)."""
+    def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
+        """Return the network (the layout's generator applied to the config) at ``speed_limit_mps``."""
         raise NotImplementedError
 
-    def _grid_spec(self, speed_limit_mps: float) -> GridSpec:
-        """Return the lattice spec: the subclass's layout plus the shared config fields."""
+    def _lattice(
+        self,
+        rows: int,
+        cols: int,
+        spacing_x_m: tuple[float, ...],
+        spacing_y_m: tuple[float, ...],
+        entry_length_m: tuple[float, float, float, float],
+        speed_limit_mps: float,
+    ) -> NetworkSpec:
+        """Return a lattice network (``network/lattice.py``) with the shared config fields."""
         cfg = self.scenario
-        rows, cols, sx, sy, entry = self._layout()
-        return GridSpec(
-            rows=rows,
-            cols=cols,
-            lanes=cfg.lanes,
-            spacing_x_m=tuple(sx),
-            spacing_y_m=tuple(sy),
-            entry_length_m=entry,
-            exit_length_m=(cfg.exit_length_m,) * 4,
-            speed_limit_mps=speed_limit_mps,
-            turn_lateral_accel_mps2=cfg.turn_lateral_accel_mps2,
-            ev_speed_factor=cfg.ev_speed_factor,
-            phases=cfg.phases,
+        return lattice_spec(
+            GridSpec(
+                rows=rows,
+                cols=cols,
+                lanes=cfg.lanes,
+                spacing_x_m=tuple(spacing_x_m),
+                spacing_y_m=tuple(spacing_y_m),
+                entry_length_m=entry_length_m,
+                exit_length_m=(cfg.exit_length_m,) * 4,
+                speed_limit_mps=speed_limit_mps,
+                turn_lateral_accel_mps2=cfg.turn_lateral_accel_mps2,
+                ev_speed_factor=cfg.ev_speed_factor,
+                phases=cfg.phases,
+            )
         )
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
-        """Return (veh/h per entry, turn ratios [4J, 3])."""
+        """Return (veh/h per entry, turn ratios [A, 3]; 0 for a turn an approach does not have)."""
         raise NotImplementedError
 
     def _ev_trip(self) -> tuple[int, int, int, float]:
@@ -101,17 +113,19 @@ class NetworkEnv(TrafficEnv):
     def _build(self) -> None:
         cfg = self.scenario
         weather = WEATHER_PRESETS[cfg.weather]
-        self.network: Network = build_grid(self._grid_spec(cfg.speed_limit_mps * weather.speed_factor))
+        self.network: Network = build_network(self._network_spec(cfg.speed_limit_mps * weather.speed_factor))
         g = self.network.graph
         # delay is measured against the clear-weather desired speeds, so weather scenarios compare
         self._ref_graph = g
         if weather.speed_factor != 1.0:
-            clear = build_grid(self._grid_spec(cfg.speed_limit_mps)).graph
+            clear = build_network(self._network_spec(cfg.speed_limit_mps)).graph
             self._ref_graph = dataclasses.replace(g, speed=clear.speed, speed_ev=clear.speed_ev)
         self.n_junctions = self.network.n_junctions
-        self.n_phases = len(self.network.phases)
+        self.junction_phases = g.n_phases.copy()  # phases of each junction
+        self.n_phases = int(g.n_phases.max())  # the most any junction has (the observation's one-hot width)
         self.params = weather.apply(PRESETS[cfg.idm_preset])
-        crossing_m = 2 * self.network.n * 4.0  # both directions of the crossed road
+        widest = max(jn.max_lanes for jn in self.network.spec.junctions)
+        crossing_m = 2 * widest * LANE_WIDTH  # both directions of the widest crossed road
         min_green = cfg.min_green_s
         ped_block = 0.0
         if cfg.pedestrian_phases:
@@ -121,7 +135,7 @@ class NetworkEnv(TrafficEnv):
             ped_block = 3.2 + 0.5 * crossing_m / 1.2
         self._min_green = min_green
         settings = CoreSettings.from_config(cfg, min_green_s=min_green, ped_block_s=ped_block)
-        route_len = 2 * (self.network.rows + self.network.cols) + 4
+        route_len = self.network.spec.max_route_junctions
         emis = HBEFA3_PC_G_EU4 if cfg.emissions else None
         self.core = TrafficCore(
             g,
@@ -132,20 +146,21 @@ class NetworkEnv(TrafficEnv):
             reference_speeds=(self._ref_graph.speed, self._ref_graph.speed_ev),
             trip_records=cfg.trip_records,
         )
-        n, n_app = self.network.n, g.approach_lanes.shape[0]
+        n_app = g.n_approaches
         self._build_sensing(zone_m=cfg.detection_zone_m)
-        # phase p of junction j serves rows whose lanes carry one of its movements
+        # phase p of junction j serves rows whose lanes carry one of its movements (ordinary paths)
         serve = np.zeros((self.n_junctions, self.n_phases, self._n_rows), dtype=bool)
+        row_start = g.approach_row_start()
         for a in range(n_app):
-            j, arm = divmod(a, 4)
-            for i in range(n):
+            j = int(g.approach_junction[a])
+            for i in range(int(g.approach_n[a])):
                 for turn in range(3):
-                    if i in permitted_lanes(n, turn):
-                        serve[j, g.phase_movements[j, :, arm * 3 + turn], a * n + i] = True
+                    c = int(g.conn[g.approach_lanes[a, i], turn])
+                    if c >= 0 and g.perm[c] == PERM_NORMAL:
+                        serve[j, g.serving_phases(a, turn), row_start[a] + i] = True
         self._serve_ptr, self._serve_idx = serving_rows(serve)
-        self._serving_phase = np.array(
-            [int(np.argmax(g.phase_movements[0, :, m])) if g.phase_movements[0, :, m].any() else -1 for m in range(12)]
-        )
+        # the phase serving each (approach, turn) at its junction, -1 where none does
+        self._serving_phase = np.array([[g.serving_phase(a, t) for t in range(3)] for a in range(n_app)])
         self._em_site_ids = np.asarray(self._em_sites(), dtype=np.int64)
         self._reserved = np.zeros(n_app, dtype=bool)
         if cfg.reserved_lane:
@@ -162,7 +177,7 @@ class NetworkEnv(TrafficEnv):
         cfg = self.scenario
         names = [f"phase[j{j}]" for j in range(self.n_junctions)]
         names += [f"emergency_lane[approach {a}]" for a in self._em_site_ids]
-        nvec = [self.n_phases] * self.n_junctions + [2] * len(self._em_site_ids)
+        nvec = [int(p) for p in self.junction_phases] + [2] * len(self._em_site_ids)
         if self._routable:
             names += ["ev_next_turn", "reroute_traffic"]
             nvec += [KEEP_PLAN + 1, 2]
@@ -172,11 +187,13 @@ class NetworkEnv(TrafficEnv):
             self.action_space = gym.spaces.MultiDiscrete(self._raw_nvec)
         else:
             self.action_space = gym.spaces.Discrete(len(OPERATOR_ACTIONS))
+        g = self.network.graph
         self.layout = NetworkObservationLayout(
-            n=self.network.n,
+            approach_n=g.approach_n,
+            approach_junction=g.approach_junction,
             n_junctions=self.n_junctions,
             n_phases=self.n_phases,
-            lane_capacity=self._row_cap.reshape(-1, self.network.n),
+            lane_capacity=self._row_cap,
             ev_distance_scale_m=self._ev_scale_m,
         )
         self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
@@ -193,7 +210,8 @@ class NetworkEnv(TrafficEnv):
 
     @property
     def emergency_lane_sites(self) -> np.ndarray:
-        """Return the approaches (``4 * junction + arm``) with an emergency lane to open, in raw-action order."""
+        """Return the approaches (ids of ``network.graph``; ``approach_junction``, ``approach_arm`` say where they
+        are) with an emergency lane to open, in raw-action order."""
         return self._em_site_ids.copy()
 
     @property
@@ -239,9 +257,9 @@ class NetworkEnv(TrafficEnv):
                 end = g.length[lane] - CURB_CLEAR_M
                 start = max(g.length[lane] - cfg.parking_zone_m, cfg.vehicle_length_m)
                 core.park(lane, np.arange(end, start, -(cfg.vehicle_length_m + 1.0)))
-        self._em_open = np.zeros(4 * self.n_junctions, dtype=bool)
+        self._em_open = np.zeros(g.n_approaches, dtype=bool)
         core.set_emergency_lanes(self._em_open | self._reserved)
-        self._on_route = np.zeros(4 * self.n_junctions)
+        self._on_route = np.zeros(g.n_approaches)
         self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)  # steps return copies
         self._reset_sensors()
         self._on_route_version = -1  # the plan version _on_route shows
@@ -252,7 +270,7 @@ class NetworkEnv(TrafficEnv):
             self._actuated(self._timed)
             core.advance_second()
         self._acc = EpisodeAccumulator.start(core)
-        self._approach_queue_sum = np.zeros(4 * self.n_junctions)  # per junction at the end (integers: exact)
+        self._approach_queue_sum = np.zeros(g.n_approaches)  # per junction at the end (integers: exact)
         self.time = 0.0
         self.steps = 0
         self.done = False
@@ -274,7 +292,7 @@ class NetworkEnv(TrafficEnv):
             self._truth[3],
             self._serve_ptr,
             self._serve_idx,
-            self.n_phases,
+            self.junction_phases,
             mask,
             self._min_green,
             self.scenario.max_green_s,
@@ -291,9 +309,9 @@ class NetworkEnv(TrafficEnv):
         if name in ("hold", "preempt", "green_wave") and hops:
             targets = hops[:1] if name != "green_wave" else hops
             for approach, turn in targets:
-                j, arm = divmod(approach, 4)
+                j = int(self.network.graph.approach_junction[approach])
                 self._commanded[j] = True
-                p = self._serving_phase[arm * 3 + turn] if name != "hold" else -1
+                p = self._serving_phase[approach, turn] if name != "hold" else -1
                 core.request_phase(j, p if p >= 0 else core.current_phase(j))
         elif name == "open_lane":
             sites = [ap for ap, _ in hops if ap in self._em_site_ids]
@@ -339,15 +357,19 @@ class NetworkEnv(TrafficEnv):
         if idx >= len(route.hops):
             return
         if turn < 0:
-            turn = route.best_alternative(idx, self._last_reading.queue.reshape(-1, self.network.n).sum(axis=1))
+            turn = route.best_alternative(idx, self._approach_sums(self._last_reading.queue))
             if turn < 0:
                 return
         if route.replan(idx, turn):  # refused when it would leave the network away from its destination
             core.set_ev_route(route.turns(here))
             self._ev_free_flow_s = route.free_flow_s(self._ref_graph)
 
+    def _approach_sums(self, rows: np.ndarray) -> np.ndarray:
+        """Return [A] the sum of a per-detector-row quantity over each approach's lanes."""
+        return np.add.reduceat(rows[: self._n_rows], self.network.graph.approach_row_start()[:-1])
+
     def expected_flows_vph(self) -> np.ndarray:
-        """Return [4J, 3] the expected hourly flow per approach and turn (0 L, 1 T, 2 R): the configured
+        """Return [A, 3] the expected hourly flow per approach and turn (0 L, 1 T, 2 R): the configured
         entry demand carried downstream by the turn ratios (what a fixed-time plan is timed for)."""
         g = self.network.graph
         return approach_flows(g.next_approach, g.entry_approach, self._demand_vph, self._ratios)
@@ -380,8 +402,8 @@ class NetworkEnv(TrafficEnv):
 
     def _reroute_traffic(self) -> None:
         core, g = self.core, self.network.graph
-        avoid = np.full(4 * self.n_junctions, -1, dtype=np.int64)
-        ahead = np.full(4 * self.n_junctions, 0.0)
+        avoid = np.full(g.n_approaches, -1, dtype=np.int64)
+        ahead = np.full(g.n_approaches, 0.0)
         det = self._last_det
         for k, (approach, turn) in enumerate(self._next_hops(2)):
             avoid[approach] = turn
@@ -398,6 +420,7 @@ class NetworkEnv(TrafficEnv):
             g.length,
             g.approach,
             g.next_approach,
+            g.approach_movement >= 0,
             self._cdf,
             avoid,
             REROUTE_MIN_DIST_M,
@@ -475,7 +498,9 @@ class NetworkEnv(TrafficEnv):
         """Return the episode metrics: the shared ones plus per-junction and emission figures."""
         core = self.core
         m = episode_metrics(core, self._acc, self._ev_free_flow_s)
-        junction_queue_sum = self._approach_queue_sum.reshape(-1, 4).sum(axis=1)
+        junction_queue_sum = np.bincount(
+            self.network.graph.approach_junction, self._approach_queue_sum, minlength=self.n_junctions
+        )
         jf = self._acc.junction_stats(core)
         cross = np.maximum(jf[:, K.JF_CROSS], 1.0)
         m.update(

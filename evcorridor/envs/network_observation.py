@@ -1,23 +1,23 @@
 """The Corridor-v1 / Grid-v1 observation, its decoder, and the ground truth every env's sensors measure.
 
-The observation is one flat ``Box`` in [0, 1] of sensor readings (``J`` junctions, ``n``
-lanes per approach, ``P`` phases; approach ``a = 4 j + arm`` with arms N, E, S, W; lane
-row ``a * n + lane``, lane 0 the median lane), in order:
+The observation is one flat ``Box`` in [0, 1] of sensor readings (``J`` junctions, ``A``
+approaches numbered as in the network's lane graph, ``R`` approach lanes in all, approach by
+approach, lane 0 the median lane; ``P`` the most phases a junction has), in order:
 
 ==============  =======  =====================================================================
 feature         size     value in obs (physical / scale, clipped to [0, 1])
 ==============  =======  =====================================================================
-lane_count      4 J n    detector count [veh] / lane capacity
-lane_queue      4 J n    detector count of halted vehicles [veh] / lane capacity
-lane_occupancy  4 J n    detector occupancy [fraction of time]
-phase           J P      one-hot per junction: phase shown (or being cleared)
+lane_count      R        detector count [veh] / lane capacity
+lane_queue      R        detector count of halted vehicles [veh] / lane capacity
+lane_occupancy  R        detector occupancy [fraction of time]
+phase           J P      one-hot per junction: phase shown (or being cleared); unused past its phases
 signal_state    3 J      one-hot per junction: green, yellow, all-red
 time_in_state   J        seconds in the current signal state / ``TIME_SCALE_S``
-emergency_lane  4 J      1 where the approach's emergency lane is open
-ev_detected     4 J      1 where the ambulance detectors report an ambulance
-ev_distance     4 J      reported distance to the stop line [m] / distance scale; 0 if none
+emergency_lane  A        1 where the approach's emergency lane is open
+ev_detected     A        1 where the ambulance detectors report an ambulance
+ev_distance     A        reported distance to the stop line [m] / distance scale; 0 if none
 ev_dispatched   1        1 while the ambulance is dispatched (waiting to enter or in the network)
-ev_route        4 J      1 on approaches still on its planned path, from its last detected position
+ev_route        A        1 on approaches still on its planned path, from its last detected position
 ==============  =======  =====================================================================
 
 Lane capacity is lane length / jam spacing (vehicle length plus jam gap), at least 1;
@@ -113,19 +113,30 @@ class BlockLayout:
 
 @dataclass(frozen=True)
 class NetworkObservationLayout(BlockLayout):
-    """Blocks of the Corridor-v1 / Grid-v1 observation, and the scales to undo."""
+    """Blocks of the network observation, and the scales to undo."""
 
-    n: int  # lanes per approach
+    approach_n: np.ndarray  # int [A] lanes of each approach (its detector rows, median lane first)
+    approach_junction: np.ndarray  # int [A] junction each approach ends at
     n_junctions: int
-    n_phases: int
-    lane_capacity: np.ndarray  # [4J, n] approach lane capacity [veh]
+    n_phases: int  # one-hot width per junction: the most phases any junction has
+    lane_capacity: np.ndarray  # [rows] approach lane capacity [veh], rows approach by approach
     ev_distance_scale_m: float  # [m]
+
+    @property
+    def n_approaches(self) -> int:
+        """Return the number of approaches."""
+        return int(self.approach_n.shape[0])
+
+    @property
+    def n_max(self) -> int:
+        """Return the most lanes any approach has (the width of decoded per-lane arrays)."""
+        return int(self.approach_n.max())
 
     @property
     def sizes(self) -> dict[str, int]:
         """Return block name -> width, in vector order."""
-        n_j, n_app = self.n_junctions, 4 * self.n_junctions
-        n_rows = n_app * self.n
+        n_j, n_app = self.n_junctions, self.n_approaches
+        n_rows = int(self.approach_n.sum())
         widths = {
             "lane_count": n_rows,
             "lane_queue": n_rows,
@@ -145,13 +156,26 @@ class NetworkObservationLayout(BlockLayout):
         """Return each block's offset in the flat vector, indexed by ``B_*`` (what ``assemble`` writes by)."""
         return np.array([sl.start for sl in self.slices.values()], dtype=np.int64)
 
+    def row_start(self) -> np.ndarray:
+        """Return [A + 1]: approach ``a``'s lanes are detector rows ``start[a]`` .. ``start[a + 1] - 1``."""
+        return np.concatenate([[0], np.cumsum(self.approach_n)]).astype(np.int64)
+
+    def per_lane(self, rows: np.ndarray, fill: float = 0.0) -> np.ndarray:
+        """Return a per-row array as [A, n_max] (approach, lane; median lane first), ``fill`` past an
+        approach's lanes."""
+        out = np.full((self.n_approaches, self.n_max), fill, dtype=np.float64)
+        mask = np.arange(self.n_max)[None, :] < self.approach_n[:, None]
+        out[mask] = rows
+        return out
+
     def junction_index(self, j: int) -> dict[str, np.ndarray]:
         """Return block name -> the flat-vector indices of junction ``j``'s entries (its approach lanes,
         phase, signal, its approaches; ``ev_dispatched`` is network-wide and belongs to every junction)."""
         off = {name: sl.start for name, sl in self.slices.items()}
-        n, p = self.n, self.n_phases
-        rows = np.arange(4 * j * n, 4 * (j + 1) * n)
-        apps = np.arange(4 * j, 4 * j + 4)
+        p = self.n_phases
+        apps = np.flatnonzero(self.approach_junction == j)
+        start = self.row_start()
+        rows = np.concatenate([np.arange(start[a], start[a + 1]) for a in apps])
         own = {
             "lane_count": rows,
             "lane_queue": rows,
@@ -170,19 +194,20 @@ class NetworkObservationLayout(BlockLayout):
 
 @dataclass(frozen=True)
 class NetworkObservation:
-    """A decoded Corridor-v1 / Grid-v1 observation in physical units; approach ``a = 4 j + arm`` (N, E, S, W)."""
+    """A decoded network observation in physical units; approach ids as in ``env.unwrapped.network.graph``
+    (``approach_junction``, ``approach_arm``). Per-lane arrays are [A, n_max], 0 past an approach's lanes."""
 
-    lane_count: np.ndarray  # float [4J, n]: vehicles the detectors report per approach lane [veh]; max: capacity
-    lane_queue: np.ndarray  # float [4J, n]: halted vehicles reported per approach lane [veh]; max: capacity
-    lane_occupancy: np.ndarray  # float [4J, n]: fraction of time each detector is covered, 0 .. 1
+    lane_count: np.ndarray  # float [A, n_max]: vehicles the detectors report per approach lane [veh]; max: capacity
+    lane_queue: np.ndarray  # float [A, n_max]: halted vehicles reported per approach lane [veh]; max: capacity
+    lane_occupancy: np.ndarray  # float [A, n_max]: fraction of time each detector is covered, 0 .. 1
     phase: np.ndarray  # int [J]: phase shown by each junction, or being cleared during yellow / all-red
     signal_state: tuple[str, ...]  # [J]: "green", "yellow" or "all-red"
     time_in_state_s: np.ndarray  # float [J]: seconds in the current signal state [s]; saturates at TIME_SCALE_S
-    emergency_lane: np.ndarray  # bool [4J]: the approach's emergency lane is open
-    ev_detected: np.ndarray  # bool [4J]: the ambulance detectors report an ambulance on the approach
-    ev_distance_m: np.ndarray  # float [4J]: its reported distance to the stop line [m], 0 if none; max: the scale
+    emergency_lane: np.ndarray  # bool [A]: the approach's emergency lane is open
+    ev_detected: np.ndarray  # bool [A]: the ambulance detectors report an ambulance on the approach
+    ev_distance_m: np.ndarray  # float [A]: its reported distance to the stop line [m], 0 if none; max: the scale
     ev_dispatched: bool  # the ambulance is waiting to enter or in the network
-    ev_route: np.ndarray  # bool [4J]: the approach is still on its planned path
+    ev_route: np.ndarray  # bool [A]: the approach is still on its planned path
 
     def __getitem__(self, name: str) -> np.ndarray | tuple[str, ...] | bool:
         """Return field ``name`` (``decode`` used to return a dict; ``d["ev_detected"]`` still reads the field)."""
@@ -194,14 +219,14 @@ class NetworkObservation:
 
 
 def decode_network(obs: np.ndarray, layout: NetworkObservationLayout) -> NetworkObservation:
-    """Return the named, physical-unit view of one flat Corridor-v1 / Grid-v1 observation."""
+    """Return the named, physical-unit view of one flat network observation."""
     b = layout.blocks(obs)
-    n_j, n = layout.n_junctions, layout.n
+    n_j = layout.n_junctions
     states = np.argmax(b["signal_state"].reshape(n_j, 3), axis=1)
     return NetworkObservation(
-        lane_count=b["lane_count"].reshape(-1, n) * layout.lane_capacity,
-        lane_queue=b["lane_queue"].reshape(-1, n) * layout.lane_capacity,
-        lane_occupancy=b["lane_occupancy"].reshape(-1, n),
+        lane_count=layout.per_lane(b["lane_count"] * layout.lane_capacity),
+        lane_queue=layout.per_lane(b["lane_queue"] * layout.lane_capacity),
+        lane_occupancy=layout.per_lane(b["lane_occupancy"]),
         phase=np.argmax(b["phase"].reshape(n_j, layout.n_phases), axis=1),
         signal_state=tuple(SIGNAL_STATES[s] for s in states),
         time_in_state_s=b["time_in_state"] * TIME_SCALE_S,
@@ -253,7 +278,6 @@ def _compile_sense_lanes():
         row,
         first,
         zone_m,
-        n,
         vf,
         vi,
         order,
@@ -273,12 +297,13 @@ def _compile_sense_lanes():
         arr_n,
         arr_ptr,
         entry_approach,
+        approach_rows,
         queues,
         queue_stats,
     ):
         """One step's sensing: ``lane_truth``; every detector row measured (``noisy_lane`` with ``block[row]``,
-        occupancy = occupied length / ``row_len``, at most 1); ``queues`` [4J] = true halted vehicles per
-        approach (rows ``a * n`` ..), plus the backlog of the entry into it; ``queue_stats`` = [their sum,
+        occupancy = occupied length / ``row_len``, at most 1); ``queues`` [A] = true halted vehicles per
+        approach (rows ``approach_rows[a]`` .. ``approach_rows[a + 1] - 1``), plus the backlog of the entry into it; ``queue_stats`` = [their sum,
         their maximum]. Returns None."""
         sources  # noqa: B018  (referenced: a closure value)
         lane_truth(vf, vi, order, sf, si, lane_row, lane_site, g_length, zone_m, truth, ev_truth)
@@ -287,8 +312,8 @@ def _compile_sense_lanes():
             noisy_lane(r, truth[0, r], truth[1, r], occ, block, row, first, params, kept, dropped)
         for a in range(queues.shape[0]):
             q = 0.0
-            for i in range(n):
-                q += truth[1, a * n + i]
+            for r in range(approach_rows[a], approach_rows[a + 1]):
+                q += truth[1, r]
             queues[a] = q
         t = sf[K.SF_TIME] + 1e-9
         for e in range(entry_approach.shape[0]):
@@ -304,7 +329,7 @@ def _compile_sense_lanes():
 
 
 sense_lanes = _compile_sense_lanes()
-SENSE_LANES_SCALARS = (types.int64, types.boolean, types.float64, types.int64)  # row, first, zone_m, n
+SENSE_LANES_SCALARS = (types.int64, types.boolean, types.float64)  # row, first, zone_m
 ASSEMBLE_SCALARS = (types.int64, types.float64)  # assemble's n_phases, distance_scale_m
 
 

@@ -13,6 +13,7 @@ _ENTRY_POINTS = {
     "EVCorridor/Intersection-v1": "evcorridor.envs.intersection:IntersectionEnv",
     "EVCorridor/Corridor-v1": "evcorridor.envs.corridor:CorridorEnv",
     "EVCorridor/Grid-v1": "evcorridor.envs.grid:GridEnv",
+    "EVCorridor/Arterial-v1": "evcorridor.envs.arterial:ArterialEnv",
 }
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
 

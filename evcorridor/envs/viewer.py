@@ -101,7 +101,7 @@ class NetworkViewer:
         core, net = self.env.core, self.env.network
         g = net.graph
         radius = max(self.surface.pix(0.7), 2)
-        for ln in g.approach_lanes.reshape(-1):
+        for ln in g.approach_lane_ids():
             lane = net.lanes[ln]
             for turn in range(3):
                 c = g.conn[ln, turn]

@@ -1,11 +1,10 @@
-"""A four-arm signalized intersection: the 1x1 case of the lattice builder."""
+"""Generator: a four-arm signalized intersection, the 1x1 lattice."""
 
 from __future__ import annotations
 
-from evcorridor.network.grid import GridSpec, Network, build_grid, default_phases, movement_id, movement_name
+from evcorridor.network.build import Network
+from evcorridor.network.lattice import GridSpec, build_grid
 from evcorridor.scenario.config import IntersectionConfig
-
-__all__ = ["build_intersection", "default_phases", "movement_id", "movement_name"]
 
 
 def build_intersection(cfg: IntersectionConfig) -> Network:

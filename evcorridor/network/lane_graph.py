@@ -27,7 +27,13 @@ SIG_RED, SIG_YELLOW, SIG_GREEN = 0, 1, 2
 
 @dataclass
 class LaneGraph:
-    """Arrays describing every lane; index = lane id (see module docstring)."""
+    """Arrays describing every lane; index = lane id (see module docstring).
+
+    Approaches are numbered in the builder's order (junction by junction, arm by arm); rows of
+    ``[A, n_max]`` and ``[X, n_max]`` arrays are padded with -1 past an approach's or exit's lanes.
+    Junction ``j``'s movements are ids ``movement_start[j]`` .. ``movement_start[j + 1] - 1``; its
+    local movement ``m`` (``id - movement_start[j]``) indexes ``phase_movements[j, :, m]``.
+    """
 
     length: np.ndarray  # float64 [L] lane length [m]
     speed: np.ndarray  # float64 [L] speed limit for ordinary vehicles [m/s]
@@ -35,28 +41,31 @@ class LaneGraph:
     kind: np.ndarray  # int64 [L] KIND_*
     left: np.ndarray  # int64 [L] neighbour lane towards the median, -1 if none
     right: np.ndarray  # int64 [L] neighbour lane towards the curb, -1 if none
-    approach: np.ndarray  # int64 [L] approach id j*4+arm (approach lanes, connectors), else -1
-    lane_in_link: np.ndarray  # int64 [L] index across the road (0 = median lane)
+    approach: np.ndarray  # int64 [L] approach id (approach lanes, connectors), else -1
     junction: np.ndarray  # int64 [L] junction at the end (approach) or inside (connector), -1
     next: np.ndarray  # int64 [L] next lane for connectors / exits; -1 = leaves the network
     conn: np.ndarray  # int64 [L, 3] connector for (approach lane, turn), -1 if none
     conn_wide: np.ndarray  # int64 [L, 3] the same turn into the next lane over (lane i -> i + 1), -1 if none
     perm: np.ndarray  # int64 [L] PERM_* of a connector
-    movement: np.ndarray  # int64 [L] movement id of a connector (junction * 12 + arm * 3 + turn), -1
+    movement: np.ndarray  # int64 [L] movement id of a connector, -1
     source: np.ndarray  # int64 [L] approach lane a connector starts from, -1
     conflict: np.ndarray  # bool [L, L] connectors of one junction whose paths cross or merge
     shared_m: np.ndarray  # float64 [L] connectors: length along which it shares the road with a sibling [m]
-    entry_lanes: np.ndarray  # int64 [E, n] approach lanes of each network entry (boundary approach)
-    exit_lanes: np.ndarray  # int64 [X, n] lanes of each network exit
-    phase_movements: np.ndarray  # bool [J, P, M_max] local movements green in each phase
-    n_phases: np.ndarray  # int64 [J]
-    movement_start: np.ndarray  # int64 [J + 1] junction j's movements are ids movement_start[j] .. [j + 1] - 1
+    entry_lanes: np.ndarray  # int64 [E, n_max] approach lanes of each network entry (boundary approach), -1 padded
+    exit_lanes: np.ndarray  # int64 [X, n_max] lanes of each network exit, -1 padded
+    phase_movements: np.ndarray  # bool [J, P_max, M_max] local movements green in each phase
+    n_phases: np.ndarray  # int64 [J] phases of each junction (rows of phase_movements past it are unused)
+    movement_start: np.ndarray  # int64 [J + 1] first movement id of each junction
     ped_guard: np.ndarray  # int64 [M] local movement whose red lets pedestrians cross where movement m enters, -1
-    phase_walk: np.ndarray  # bool [J, P] the phase carries pedestrian crossings (it has a through movement)
-    approach_lanes: np.ndarray  # int64 [4J, n] lanes of approach j*4+arm
+    phase_walk: np.ndarray  # bool [J, P_max] the phase carries pedestrian crossings
+    approach_lanes: np.ndarray  # int64 [A, n_max] lanes of each approach, median lane first, -1 padded
+    approach_n: np.ndarray  # int64 [A] lanes of each approach
+    approach_junction: np.ndarray  # int64 [A] junction each approach ends at
+    approach_arm: np.ndarray  # int64 [A] its compass arm there (0 N, 1 E, 2 S, 3 W)
+    approach_movement: np.ndarray  # int64 [A, 3] movement id of each turn (0 L, 1 T, 2 R), -1 if none
     entry_approach: np.ndarray  # int64 [E] approach id of each entry
-    next_approach: np.ndarray  # int64 [4J, 3] approach reached by a turn, -1 if it leaves the network
-    exit_index: np.ndarray  # int64 [4J, 3] exit reached by a turn, -1 if it stays in the network
+    next_approach: np.ndarray  # int64 [A, 3] approach reached by a turn, -1 if it leaves the network or is none
+    exit_index: np.ndarray  # int64 [A, 3] exit reached by a turn, -1 if it stays in the network or is none
     exit_junction_arm: np.ndarray  # int64 [X, 2] junction and arm of each exit
 
     @property
@@ -68,3 +77,50 @@ class LaneGraph:
     def n_junctions(self) -> int:
         """Number of signalized junctions."""
         return int(self.phase_movements.shape[0])
+
+    @property
+    def n_approaches(self) -> int:
+        """Number of approaches (inbound roads at a junction)."""
+        return int(self.approach_lanes.shape[0])
+
+    def approach_at(self, junction: int, arm: int) -> int:
+        """Return the approach id arriving at ``junction`` along compass ``arm``, -1 if it has no such arm."""
+        hit = np.flatnonzero((self.approach_junction == junction) & (self.approach_arm == arm))
+        return int(hit[0]) if hit.size else -1
+
+    def junction_approaches(self, junction: int) -> np.ndarray:
+        """Return the approach ids of ``junction``, in arm order."""
+        return np.flatnonzero(self.approach_junction == junction)
+
+    def exit_at(self, junction: int, arm: int) -> int:
+        """Return the network exit leaving ``junction`` along ``arm``, -1 if that arm is not a boundary exit."""
+        hit = np.flatnonzero((self.exit_junction_arm[:, 0] == junction) & (self.exit_junction_arm[:, 1] == arm))
+        return int(hit[0]) if hit.size else -1
+
+    def approach_lane_ids(self) -> np.ndarray:
+        """Return every approach lane, approach by approach, median lane first (the detector row order)."""
+        lanes = self.approach_lanes.reshape(-1)
+        return lanes[lanes >= 0]
+
+    def approach_row_start(self) -> np.ndarray:
+        """Return [A + 1]: approach ``a``'s lanes are rows ``start[a]`` .. ``start[a + 1] - 1`` of
+        ``approach_lane_ids()``."""
+        return np.concatenate([[0], np.cumsum(self.approach_n)]).astype(np.int64)
+
+    def local_movement(self, approach: int, turn: int) -> int:
+        """Return the local movement index (``phase_movements``' last axis) of ``turn`` at ``approach``, -1 if none."""
+        m = int(self.approach_movement[approach, turn])
+        return m - int(self.movement_start[self.approach_junction[approach]]) if m >= 0 else -1
+
+    def serving_phases(self, approach: int, turn: int) -> np.ndarray:
+        """Return the phases of ``approach``'s junction in which ``turn`` there is green (empty if none)."""
+        m = self.local_movement(approach, turn)
+        if m < 0:
+            return np.zeros(0, dtype=np.int64)
+        j = int(self.approach_junction[approach])
+        return np.flatnonzero(self.phase_movements[j, : self.n_phases[j], m])
+
+    def serving_phase(self, approach: int, turn: int) -> int:
+        """Return the first phase serving ``turn`` at ``approach``, -1 if none does."""
+        phases = self.serving_phases(approach, turn)
+        return int(phases[0]) if phases.size else -1

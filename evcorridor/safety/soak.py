@@ -22,6 +22,7 @@ MAX_DEMAND: dict[str, dict[str, Any]] = {
     "EVCorridor/Intersection-v1": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
     "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
     "EVCorridor/Grid-v1": {"demand_vph": (2000.0,)},
+    "EVCorridor/Arterial-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
 }
 LANES = (2, 3, 4)
 ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
@@ -34,6 +35,13 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
         ]
         for env_id in ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1")
     },
+    # its own lane layout (2-4 lanes, roads differing) and the narrowest one: every road 2 lanes
+    "EVCorridor/Arterial-v1": [
+        {**lanes, "action_mode": m, "actions": a}
+        for lanes, m, a in itertools.product(
+            ({}, {"arterial_lanes": (2,) * 6, "side_lanes": (2,)}), ("operator", "raw"), ACTIONS
+        )
+    ],
 }
 SIGNAL_OPERATOR_ACTIONS = 4  # operator actions 0-3 (none, hold, preempt, green wave) only touch signals
 

@@ -72,6 +72,8 @@ Vph3000 = Annotated[float, Field(ge=0.0, le=3000.0)]
 Vph2000 = Annotated[float, Field(ge=0.0, le=2000.0)]
 Spacing = Annotated[float, Field(ge=150.0, le=400.0)]
 GridJunction = Annotated[int, Field(ge=-25, le=24)]  # 5 x 5 junctions at most; negative counts from the last
+LaneCount = Annotated[int, Field(ge=2, le=4)]  # lanes per road and direction (lane 0 the emergency lane)
+SideStreets = Literal["NS", "N", "S"]
 
 C = TypeVar("C", bound="ConfigBase")
 
@@ -500,9 +502,8 @@ class IntersectionConfig(TrafficConfig):
 
 
 class NetworkConfig(TrafficConfig):
-    """Fields of the multi-junction envs (corridor, grid): network, actuated control, what-if options."""
+    """Fields of the multi-junction envs (corridor, grid, arterial): network, actuated control, what-if options."""
 
-    lanes: int = Field(3, ge=2, le=4, description="lanes per road and direction; lane 0 is the median lane")
     spacing_m: tuple[Spacing, ...] = Field(
         (250.0,), min_length=1, description="junction spacing: one value for all links, or one per link [m]"
     )
@@ -545,7 +546,13 @@ class NetworkConfig(TrafficConfig):
         return self
 
 
-class CorridorConfig(NetworkConfig):
+class LatticeConfig(NetworkConfig):
+    """Networks of identical four-arm junctions on a lattice (corridor, grid): one lane count for every road."""
+
+    lanes: int = Field(3, ge=2, le=4, description="lanes per road and direction; lane 0 is the median lane")
+
+
+class CorridorConfig(LatticeConfig):
     """Configuration of ``EVCorridor/Corridor-v1``: an arterial W-E through ``junctions`` signals."""
 
     junctions: int = Field(4, ge=2, le=8, description="signalized junctions along the arterial")
@@ -578,7 +585,7 @@ class CorridorConfig(NetworkConfig):
         return self
 
 
-class GridConfig(NetworkConfig):
+class GridConfig(LatticeConfig):
     """Configuration of ``EVCorridor/Grid-v1``: ``rows`` x ``cols`` signalized junctions."""
 
     rows: int = Field(3, ge=1, le=5, description="junction rows")
@@ -639,6 +646,71 @@ class GridConfig(NetworkConfig):
         return j, arm
 
 
+class ArterialConfig(NetworkConfig):
+    """Configuration of ``EVCorridor/Arterial-v1``: an irregular arterial W-E of four-arm and T-junctions."""
+
+    side_streets: tuple[SideStreets, ...] = Field(
+        ("NS", "S", "NS", "N", "NS"),
+        min_length=2,
+        max_length=8,
+        description="per junction W to E, its side streets: 'NS' a four-arm junction, 'N' or 'S' a T-junction",
+    )
+    spacing_m: tuple[Spacing, ...] = Field(
+        (220.0, 340.0, 180.0, 290.0), min_length=1, description="junction spacing: one value, or one per link [m]"
+    )
+    arterial_lanes: tuple[LaneCount, ...] = Field(
+        (3, 3, 4, 3, 2, 3),
+        min_length=3,
+        description="lanes per direction of each arterial road W to E: the W entry, every link, the E exit "
+        "(junctions + 1 values); lane 0 is the median lane",
+    )
+    side_lanes: tuple[LaneCount, ...] = Field(
+        (2, 2, 3, 2, 2), min_length=1, description="lanes per direction of the side streets: one, or one per junction"
+    )
+    junction_phases: tuple[tuple[tuple[Movement, ...], ...], ...] = Field(
+        (),
+        description="phase plan of every junction (empty: each junction's default plan; an empty plan in the list: "
+        "that junction's default), each a list of phases of movements like 'WT'",
+    )
+    arterial_entry_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="arterial boundary approaches [m]")
+    side_entry_length_m: float = Field(150.0, ge=50.0, le=2000.0, description="side-street boundary approaches [m]")
+    arterial_demand_vph: tuple[Vph3000, Vph3000] = Field((1000.0, 1000.0), description="W and E entries [veh/h]")
+    side_demand_vph: tuple[Vph2000, ...] = Field(
+        (250.0,), min_length=1, description="each side-street entry W to E (N before S), or one value [veh/h]"
+    )
+    arterial_turn_ratios: tuple[Ratio, Ratio, Ratio] = Field(
+        (0.1, 0.8, 0.1), description="left, through, right; a T's missing turn's share goes to the others"
+    )
+    side_turn_ratios: tuple[Ratio, Ratio, Ratio] = Field(
+        (0.2, 0.6, 0.2),
+        description="left, through, right; a T's stem has no through: left and right share it (evenly if both are 0)",
+    )
+    ev_origin: Literal["W", "E"] = Field("W", description="arterial end the ambulance enters")
+
+    @property
+    def junctions(self) -> int:
+        """Number of junctions (one per ``side_streets`` entry)."""
+        return len(self.side_streets)
+
+    @model_validator(mode="after")
+    def _arterial_rules(self) -> ArterialConfig:
+        k = self.junctions
+        if self.phases:
+            _fail(
+                "config field 'phases' does not apply to Arterial-v1: its junctions differ; "
+                "give one plan per junction in 'junction_phases'"
+            )
+        _check_ratios("arterial_turn_ratios", self.arterial_turn_ratios)
+        _check_ratios("side_turn_ratios", self.side_turn_ratios)
+        _check_count("spacing_m", self.spacing_m, (1, k - 1), f"one, or one per link with {k} junctions")
+        _check_count("arterial_lanes", self.arterial_lanes, (k + 1,), f"junctions + 1 roads for {k} junctions")
+        _check_count("side_lanes", self.side_lanes, (1, k), f"one, or one per junction for {k}")
+        _check_count("junction_phases", self.junction_phases, (0, k), f"none, or one plan per junction for {k}")
+        n_side = sum(len(s) for s in self.side_streets)
+        _check_count("side_demand_vph", self.side_demand_vph, (1, n_side), f"one, or one per side entry ({n_side})")
+        return self
+
+
 def _reachable(rows: int, cols: int, j0: int, arm0: int, j1: int, arm1: int) -> bool:
     """Return whether a vehicle entering junction ``j0`` by boundary arm ``arm0`` can leave ``j1`` by ``arm1``.
 
@@ -681,11 +753,13 @@ __all__ = [
     "SENSING_PRESET_NAMES",
     "TURNS",
     "WEATHER",
+    "ArterialConfig",
     "ConfigBase",
     "ConfigError",
     "CorridorConfig",
     "GridConfig",
     "IntersectionConfig",
+    "LatticeConfig",
     "NetworkConfig",
     "RewardWeights",
     "TrafficConfig",

@@ -15,7 +15,7 @@ from evcorridor.sim import kernel as K
 
 
 def serving_rows(serve: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Return CSR lists (ptr [J*P + 1], idx) of the lane rows serving each (junction, phase)."""
+    """Return CSR lists (ptr [J*P_max + 1], idx) of the lane rows serving each (junction, phase)."""
     flat = serve.reshape(-1, serve.shape[-1])
     counts = flat.sum(axis=1)
     return np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), np.nonzero(flat)[1].astype(np.int64)
@@ -23,8 +23,10 @@ def serving_rows(serve: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 @njit(cache=True, error_model="numpy")
 def actuated_requests(sig_i, sig_f, zone, ptr, idx, n_phases, mask, min_green_s, max_green_s):
-    """Set the requested phase of every junction in ``mask`` that shows a green."""
+    """Set the requested phase of every junction in ``mask`` that shows a green (junction ``j`` has
+    ``n_phases[j]`` phases; ``ptr`` rows are junction-major, P_max per junction)."""
     n_j = sig_i.shape[0]
+    p_max = (ptr.shape[0] - 1) // n_j
     for j in range(n_j):
         if not mask[j] or sig_i[j, K.G_STATE] != K.GS_GREEN:
             continue
@@ -33,13 +35,14 @@ def actuated_requests(sig_i, sig_f, zone, ptr, idx, n_phases, mask, min_green_s,
         if t < min_green_s:
             sig_i[j, K.G_REQ] = cur
             continue
-        if t < max_green_s and _has_demand(zone, ptr, idx, j * n_phases + cur):
+        if t < max_green_s and _has_demand(zone, ptr, idx, j * p_max + cur):
             sig_i[j, K.G_REQ] = cur
             continue
         want = cur
-        for k in range(1, n_phases + 1):
-            p = (cur + k) % n_phases
-            if p != cur and _has_demand(zone, ptr, idx, j * n_phases + p):
+        n_p = n_phases[j]
+        for k in range(1, n_p + 1):
+            p = (cur + k) % n_p
+            if p != cur and _has_demand(zone, ptr, idx, j * p_max + p):
                 want = p
                 break
         sig_i[j, K.G_REQ] = want

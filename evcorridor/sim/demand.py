@@ -64,6 +64,9 @@ def sample_routes(
     routes = np.full((k, route_len), THROUGH, dtype=np.int64)
     todo = np.arange(k)
     cdf = np.cumsum(turn_ratios, axis=1)
+    # a turn of ratio 0 is never drawn, rounding aside (a T-junction's missing turn): the first turn with a
+    # positive ratio replaces it
+    first = np.argmax(turn_ratios > 0, axis=1)
     for _attempt in range(100):
         if todo.size == 0:
             return routes
@@ -73,6 +76,7 @@ def sample_routes(
             u = rng.random(todo.size)
             turns = (u[:, None] > cdf[cur]).sum(axis=1)
             turns = np.minimum(turns, 2)
+            turns = np.where(turn_ratios[cur, turns] > 0, turns, first[cur])
             routes[todo[~done], r] = turns[~done]
             nxt = np.where(done, -1, next_approach[cur, turns])
             done |= nxt < 0

@@ -1630,7 +1630,15 @@ def _integrate(
                 # the next turn on the route, for the junction after this one
                 r = vi[I_RIDX, s] + 1
                 vi[I_RIDX, s] = r
-                vi[I_TURN, s] = vr[r, s] if r < vr.shape[0] else 1
+                t_next = vr[r, s] if r < vr.shape[0] else 1
+                nl = g_next[c]
+                if nl >= 0 and g_kind[nl] == KIND_APPROACH and g_conn[nl, t_next] < 0:
+                    # a route drawn for another path (a missed turn) meets an approach without that
+                    # turn (a T's stem has no through): through if it has one, else the first it has
+                    t_next = 1 if g_conn[nl, 1] >= 0 else (0 if g_conn[nl, 0] >= 0 else 2)
+                    if r < vr.shape[0]:
+                        vr[r, s] = t_next
+                vi[I_TURN, s] = t_next
             elif g_kind[ln] == KIND_CONNECTOR:
                 vi[I_LASTCONN, s] = ln
                 vi[I_COMMIT, s] = COMMIT_NONE  # a yellow or red commitment holds for one junction
@@ -1896,6 +1904,8 @@ def _insert(
     n_l = g_entry.shape[1]
     for i in range(n_l):
         ln = g_entry[a, i]
+        if ln < 0:
+            break  # past the entry's lanes (rows are padded to the widest road)
         if lc_into[ln] != LC_NONE:
             continue  # one entrant per lane and substep
         if not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):

@@ -19,10 +19,12 @@ HALT_PENALTY_S = 2.0  # rerouting the ambulance: estimated seconds lost per halt
 
 def hop_time(graph: LaneGraph, approach: int, turn: int) -> float:
     """Return the ambulance's free-flow time [s] over ``approach`` and its ``turn`` connector,
-    on the fastest lane (it may turn from any lane)."""
+    on the fastest lane (it may turn from any lane); inf where the approach has no such turn."""
     best = np.inf
-    for ln in graph.approach_lanes[approach]:
+    for ln in graph.approach_lanes[approach, : graph.approach_n[approach]]:
         c = graph.conn[ln, turn]
+        if c < 0:
+            continue
         best = min(best, graph.length[ln] / graph.speed_ev[ln] + graph.length[c] / graph.speed_ev[c])
     return float(best)
 
@@ -43,8 +45,8 @@ def ev_free_flow_time(graph: LaneGraph, entry: int, turns: list[int] | np.ndarra
 
 
 def hop_table(graph: LaneGraph) -> np.ndarray:
-    """Return [4J, 3] ``hop_time`` of every approach and turn."""
-    return np.array([[hop_time(graph, a, t) for t in range(3)] for a in range(graph.approach_lanes.shape[0])])
+    """Return [A, 3] ``hop_time`` of every approach and turn."""
+    return np.array([[hop_time(graph, a, t) for t in range(3)] for a in range(graph.n_approaches)])
 
 
 def next_link_costs(
@@ -62,7 +64,7 @@ def next_link_costs(
 
 
 def cost_to_go(graph: LaneGraph, destination_exit: int) -> np.ndarray:
-    """Return [4J] the ambulance's free-flow time from each approach's start to leaving
+    """Return [A] the ambulance's free-flow time from each approach's start to leaving
     by ``destination_exit`` (inf where it cannot), by Bellman-Ford on the approach graph."""
     n_app = graph.approach_lanes.shape[0]
     exit_s = float(
@@ -118,6 +120,7 @@ def reroute_away(
     g_length,
     g_approach,
     next_approach,
+    turn_exists,
     cdf,
     avoid_turn,
     min_dist_m,
@@ -129,7 +132,7 @@ def reroute_away(
     For every ordinary vehicle on an approach ``a`` with ``avoid_turn[a] >= 0`` (the
     ambulance's turn there), more than ``min_dist_m`` before the stop line and closer to
     it than ``ahead_of_m[a]`` (ahead of the ambulance), that plans the same turn: take
-    the likelier other turn and redraw the rest of its route from the turning ratios
+    the likelier other turn that exists (``turn_exists`` [A, 3]) and redraw the rest of its route from the turning ratios
     ``cdf``. Returns how many vehicles were rerouted.
     """
     changed = 0
@@ -152,10 +155,12 @@ def reroute_away(
         p_right = 1.0 - cdf[a, 1]
         if t_avoid == 1:
             new = 0 if p_left >= p_right else 2
-        elif t_avoid == 0:
-            new = 1
         else:
             new = 1
+        if not turn_exists[a, new]:
+            new = 3 - t_avoid - new  # the third turn (a T-junction lacks one)
+            if not turn_exists[a, new]:
+                continue
         r = vi[K.I_RIDX, s]
         vi[K.I_TURN, s] = new
         vr[r, s] = new

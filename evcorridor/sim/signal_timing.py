@@ -12,8 +12,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from evcorridor.network.grid import movement_id, permitted_lanes
+from evcorridor.network.build import permitted_lanes
 from evcorridor.network.lane_graph import PERM_NORMAL, LaneGraph
+from evcorridor.network.spec import movement_code
 from evcorridor.scenario.config import IntersectionConfig
 
 SATURATION_FLOW_VPH = 1800.0  # per lane, the urban preset's measured discharge (tests/sim)
@@ -53,27 +54,27 @@ def lane_flows(cfg: IntersectionConfig) -> np.ndarray:
 
 def webster_plan(cfg: IntersectionConfig, phases: tuple[tuple[str, ...], ...]) -> FixedTimePlan:
     """Return Webster's fixed-time plan for ``cfg``'s demand and ``phases``."""
-    served = [{movement_id(m) for m in phase} for phase in phases]
+    served = [{movement_code(m) for m in phase} for phase in phases]
     return webster_from_flows(lane_flows(cfg), served, cfg.yellow_s + cfg.all_red_s, cfg.min_green_s)
 
 
 def webster_from_flows(
     flows: np.ndarray,
-    served: list[set[int]],
+    served: list[set[tuple[int, int]]],
     clearance_s: float,
     min_green_s: float,
     cycle_s: float | None = None,
 ) -> FixedTimePlan:
-    """Return Webster's plan for one junction: ``flows`` [4, n, 3] veh/h per approach arm, lane and
-    turn; ``served`` the movements (``3 * arm + turn``) of each phase; ``cycle_s`` imposes a cycle
-    (a coordinated system's common one) instead of the junction's own optimum."""
-    lane_total = flows.sum(axis=2)  # [4, n]
+    """Return Webster's plan for one junction: ``flows`` [k, n, 3] veh/h per approach (row), lane and
+    turn; ``served`` the movements (row, turn) of each phase; ``cycle_s`` imposes a cycle (a
+    coordinated system's common one) instead of the junction's own optimum."""
+    lane_total = flows.sum(axis=2)  # [k, n]
     ratios = []
     for movements in served:
         y = 0.0
         for a in range(flows.shape[0]):
             for i in range(flows.shape[1]):
-                if any(a * 3 + t in movements and flows[a, i, t] > 0 for t in range(3)):
+                if any((a, t) in movements and flows[a, i, t] > 0 for t in range(3)):
                     y = max(y, lane_total[a, i] / SATURATION_FLOW_VPH)
         ratios.append(y)
     n_p = len(served)
@@ -132,19 +133,33 @@ def approach_flows(
 
 
 def junction_lane_flows(graph: LaneGraph, approach_vph: np.ndarray, j: int) -> np.ndarray:
-    """Return [4, n, 3] veh/h per arm, lane and turn at junction ``j``: each approach's turn flow
-    (``approach_vph`` [A, 3], from :func:`approach_flows`) split equally over the lanes whose usual
-    path serves that turn."""
-    n = graph.approach_lanes.shape[1]
-    flows = np.zeros((4, n, 3))
-    for arm in range(4):
-        a = 4 * j + arm
+    """Return [k, n_max, 3] veh/h per approach of junction ``j`` (``graph.junction_approaches(j)``, arm order),
+    lane and turn: each approach's turn flow (``approach_vph`` [A, 3], from :func:`approach_flows`) split
+    equally over the lanes whose usual path serves that turn."""
+    approaches = graph.junction_approaches(j)
+    flows = np.zeros((len(approaches), graph.approach_lanes.shape[1], 3))
+    for row, a in enumerate(approaches):
         for t in range(3):
             lanes = [
                 i
-                for i in range(n)
+                for i in range(int(graph.approach_n[a]))
                 if (c := int(graph.conn[graph.approach_lanes[a, i], t])) >= 0 and graph.perm[c] == PERM_NORMAL
             ]
             for i in lanes:
-                flows[arm, i, t] += approach_vph[a, t] / len(lanes)
+                flows[row, i, t] += approach_vph[a, t] / len(lanes)
     return flows
+
+
+def junction_served(graph: LaneGraph, j: int) -> list[set[tuple[int, int]]]:
+    """Return per phase of junction ``j`` the movements it serves as (row, turn), rows as in
+    :func:`junction_lane_flows`."""
+    approaches = graph.junction_approaches(j)
+    return [
+        {
+            (row, t)
+            for row, a in enumerate(approaches)
+            for t in range(3)
+            if (m := graph.local_movement(int(a), t)) >= 0 and graph.phase_movements[j, p, m]
+        }
+        for p in range(int(graph.n_phases[j]))
+    ]

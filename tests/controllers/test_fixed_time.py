@@ -8,17 +8,18 @@ import pytest
 
 import evcorridor  # noqa: F401
 from evcorridor.controllers.fixed_time import FixedTimeController
-from evcorridor.network.intersection import default_phases
+from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import IntersectionConfig
 from evcorridor.sim.signal_timing import SATURATION_FLOW_VPH, approach_flows, webster_plan
 
 ENV = "EVCorridor/Intersection-v1"
 SHORT = {"horizon_s": 60, "warmup_s": 30, "ev_entry_time_s": (0.0, 20.0)}
+PHASES_3 = build_intersection(IntersectionConfig(lanes=3)).phases  # the default plan with three lanes
 
 
 def test_webster_formula_by_hand() -> None:
     cfg = IntersectionConfig(demand_vph=(900, 600, 900, 600), turn_ratios=(0.15, 0.7, 0.15))
-    plan = webster_plan(cfg, default_phases(3))
+    plan = webster_plan(cfg, PHASES_3)
     # NS through+right: lane 2 carries 900*0.7/2 through + 900*0.15 right = 450 veh/h
     y = [450 / SATURATION_FLOW_VPH, 135 / SATURATION_FLOW_VPH, 300 / SATURATION_FLOW_VPH, 90 / SATURATION_FLOW_VPH]
     np.testing.assert_allclose(plan.flow_ratios, y)
@@ -30,8 +31,8 @@ def test_webster_formula_by_hand() -> None:
 
 
 def test_more_demand_longer_cycle() -> None:
-    low = webster_plan(IntersectionConfig(demand_vph=(400, 300, 400, 300)), default_phases(3))
-    high = webster_plan(IntersectionConfig(demand_vph=(1200, 900, 1200, 900)), default_phases(3))
+    low = webster_plan(IntersectionConfig(demand_vph=(400, 300, 400, 300)), PHASES_3)
+    high = webster_plan(IntersectionConfig(demand_vph=(1200, 900, 1200, 900)), PHASES_3)
     assert high.cycle_s > low.cycle_s
 
 

@@ -15,7 +15,7 @@ from evcorridor.controllers import baseline_for, registry
 from evcorridor.controllers.actuated import ActuatedController
 from evcorridor.controllers.fixed_time import FixedTimeController
 
-INTERSECTION, CORRIDOR, GRID = evcorridor.ENV_IDS
+INTERSECTION, CORRIDOR, GRID, ARTERIAL = evcorridor.ENV_IDS
 PLUGIN = '''
 from evcorridor.controllers.actuated import OperatorRuleController
 from evcorridor.controllers.registry import ControllerEntry
@@ -100,7 +100,7 @@ def test_module_factory_names_a_factory_or_an_entry(plugin) -> None:
     assert entry.envs is None and entry.make(gym.make(GRID)).action == 2
     declared = registry.get(f"{plugin}:ENTRY")
     assert declared.name == f"{plugin}:ENTRY" and declared.supports(GRID, "operator")
-    assert declared.env_names() == [CORRIDOR, GRID]  # a class is shown as the ids registered for it
+    assert declared.env_names() == [CORRIDOR, GRID, ARTERIAL]  # a class is shown as the ids registered for it
 
 
 def test_entry_points_are_listed_and_resolved(plugin, monkeypatch) -> None:
@@ -167,5 +167,26 @@ def test_every_builtin_drives_a_vector_env_through_sb3_evaluate_policy(name: str
 def test_support_text_names_the_action_modes_only_for_envs_that_have_them() -> None:
     text = registry.get("fixed-time").support_text()
     assert text == (
-        "it supports EVCorridor/Intersection-v1; EVCorridor/Corridor-v1, EVCorridor/Grid-v1 with action_mode 'raw'"
+        "it supports EVCorridor/Intersection-v1; EVCorridor/Corridor-v1, EVCorridor/Grid-v1, EVCorridor/Arterial-v1 "
+        "with action_mode 'raw'"
     )
+
+
+BUILTIN_ON_ARTERIAL = [e.name for e in registry.entries()[0] if e.envs and ARTERIAL in e.envs]
+
+
+@pytest.mark.parametrize("name", BUILTIN_ON_ARTERIAL)
+def test_every_controller_listing_the_arterial_drives_it(name: str) -> None:
+    # T-junctions, 2-4 lanes and a phase count per junction: the controllers read the network's lookups
+    entry = registry.get(name)
+    mode = (entry.action_modes or ("operator",))[0]
+    env = gym.make(ARTERIAL, config={"action_mode": mode, "horizon_s": 60.0, "ev_entry_time_s": (0.0, 5.0)})
+    controller = entry.make(env)
+    obs, _ = env.reset(seed=3)
+    done, steps = False, 0
+    while not done:
+        action, _ = controller.predict(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        done, steps = terminated or truncated, steps + 1
+    assert steps == 60 and np.isfinite(info["metrics"]["mean_delay_s"])
+    assert set(BUILTIN_ON_ARTERIAL) >= {"fixed-time", "actuated", "max-pressure", "preemption", "operator-preemption"}

@@ -119,7 +119,7 @@ def test_render_rgb_array(env_id: str) -> None:
     assert frame.std() > 5  # not a blank frame
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", ["EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1", "EVCorridor/Grid-v1"])
 def test_the_v0_ids_point_to_v1(env_id: str) -> None:
     # v1 changed dynamics, observations and metrics; v0 is gone and gymnasium says so by name
     old = env_id.replace("-v1", "-v0")

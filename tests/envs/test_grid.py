@@ -76,8 +76,8 @@ def run_raw(seed: int, divert: bool) -> dict:
         if divert and idx < len(u.ev_plan) and u.ev_plan[idx][0] == ENTRY:
             turn = RIGHT  # at junction 0: away from the blocked link
         if idx < len(u.ev_plan):
-            j, arm = divmod(u.ev_plan[idx][0], 4)
-            phases[j] = u._serving_phase[arm * 3 + turn]
+            approach = u.ev_plan[idx][0]
+            phases[u.network.graph.approach_junction[approach]] = u.network.graph.serving_phase(approach, turn)
         phases[1] = NS_THROUGH
         _, _, _, truncated, info = env.step(np.concatenate([phases, em, [turn, 0]]))
         # time lost this step; slightly negative only where it enters a turn a little above the turn's

@@ -11,10 +11,11 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from constructed import movement_id
 
 import evcorridor  # noqa: F401  (registers the env ids)
 from evcorridor.controllers import baseline_for
-from evcorridor.network.intersection import build_intersection, movement_id
+from evcorridor.network.intersection import build_intersection
 from evcorridor.network.lane_graph import SIG_GREEN
 from evcorridor.scenario.config import APPROACHES, IntersectionConfig
 from evcorridor.sim import kernel as K
@@ -77,7 +78,7 @@ def test_free_flow_trip_arrives_after_exactly_its_free_flow_time():
     core.request_phase(0, _phase(net, "ST"))
     core.advance(40.0)
     (trip,) = _trips(core)
-    free_flow = (250.0 + 2 * net.box_half_size + 150.0) / V0
+    free_flow = (250.0 + 2 * net.box_half_m[0] + 150.0) / V0
     assert trip["entry"] == pytest.approx(1.2, abs=1e-12) and trip["depart"] == pytest.approx(1.2, abs=1e-12)
     assert trip["arrival"] == pytest.approx(1.2 + free_flow, abs=1e-9)
     assert abs(trip["loss"]) < 1e-9
@@ -105,7 +106,7 @@ def test_waiting_at_a_blocked_entry_is_delay():
     loss_waiting = core.sf[K.SF_LOSS_STEP]
     core.advance(40.0)
     trips = sorted(_trips(core), key=lambda t: t["index"])
-    free_flow = (250.0 + 2 * net.box_half_size + 150.0) / V0
+    free_flow = (250.0 + 2 * net.box_half_m[0] + 150.0) / V0
     for trip, scheduled in zip(trips, (2.0, 3.0), strict=True):
         assert trip["depart"] == pytest.approx(20.2, abs=1e-12)
         assert trip["depart"] - trip["entry"] == pytest.approx(20.2 - scheduled, abs=1e-12)
@@ -150,7 +151,7 @@ def test_red_of_known_length():
         else:
             loss_trace += DT * (1.0 - v / V0)
     (trip,) = _trips(core)
-    free_flow = (250.0 + 2 * net.box_half_size + 150.0) / V0
+    free_flow = (250.0 + 2 * net.box_half_m[0] + 150.0) / V0
     delay = trip["depart"] - trip["entry"] + trip["loss"]
     assert green_at == pytest.approx(35.0, abs=1e-9)
     assert trip["stops"] == 1

@@ -12,7 +12,7 @@ with warnings.catch_warnings():  # pettingzoo.test imports its own deprecated en
     warnings.simplefilter("ignore", DeprecationWarning)
     from pettingzoo.test import parallel_api_test
 
-from evcorridor.envs.multi_agent import CorridorParallelEnv, GridParallelEnv  # noqa: E402
+from evcorridor.envs.multi_agent import ArterialParallelEnv, CorridorParallelEnv, GridParallelEnv  # noqa: E402
 from evcorridor.envs.network_env import KEEP_PLAN  # noqa: E402
 from evcorridor.scenario.config import ConfigError  # noqa: E402
 from evcorridor.sim import kernel as K  # noqa: E402
@@ -29,7 +29,11 @@ def _grid(**extra):
     return GridParallelEnv(config={**SMALL_GRID, **extra})
 
 
-MAKERS = {"corridor": _corridor, "grid": _grid}
+def _arterial(**extra):
+    return ArterialParallelEnv(config={**SHORT, **extra})
+
+
+MAKERS = {"corridor": _corridor, "grid": _grid, "arterial": _arterial}
 
 
 def _api_test(env, num_cycles: int) -> None:
@@ -77,9 +81,11 @@ def _global_blocks(env, obs: np.ndarray) -> dict[str, np.ndarray]:
 
 def _expected_slice(env, obs: np.ndarray, j: int) -> np.ndarray:
     b = _global_blocks(env, obs)
-    n, p = env.network_env.network.n, env.network_env.n_phases
-    lanes = slice(4 * j * n, 4 * (j + 1) * n)
-    apps = slice(4 * j, 4 * j + 4)
+    g, p = env.network_env.network.graph, env.network_env.n_phases
+    own = np.flatnonzero(g.approach_junction == j)  # its approaches: consecutive ids
+    rows = g.approach_row_start()
+    lanes = slice(rows[own[0]], rows[own[-1] + 1])
+    apps = slice(own[0], own[-1] + 1)
     return np.concatenate(
         [
             b["lane_count"][lanes],
@@ -112,8 +118,9 @@ def test_observation_is_the_agents_slice(kind: str) -> None:
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
         obs, *_ = env.step(actions)
     # the slices see something: the signal one-hots are set, lanes are not all empty
-    assert all(o[env.agent_obs_sizes["lane_count"] * 3 :].sum() >= 2 for o in obs.values())
-    assert sum(o[: env.agent_obs_sizes["lane_count"]].sum() for o in obs.values()) > 0
+    rows = {agent: env.agent_obs_sizes[agent]["lane_count"] for agent in obs}
+    assert all(o[rows[a] * 3 :].sum() >= 2 for a, o in obs.items())
+    assert sum(o[: rows[a]].sum() for a, o in obs.items()) > 0
 
 
 def test_agent_action_sets_only_its_junction() -> None:

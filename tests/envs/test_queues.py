@@ -12,6 +12,7 @@ HEAVY = {
     "EVCorridor/Intersection-v1": {"demand_vph": (2400.0,) * 4},
     "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
     "EVCorridor/Grid-v1": {"demand_vph": (1500.0,)},
+    "EVCorridor/Arterial-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
 }
 
 
@@ -20,15 +21,15 @@ def test_approach_queues_are_the_halted_vehicles_plus_the_backlogs(env_id: str) 
     env = gym.make(env_id, config={**HEAVY[env_id], "warmup_s": 60.0, "horizon_s": 200.0})
     u = env.unwrapped
     env.reset(seed=1)
-    g, n = u.network.graph, u.network.n
-    n_app = g.approach_lanes.shape[0]
+    g = u.network.graph
+    rows = g.approach_row_start()  # detector rows of each approach's lanes
     backlogged = 0
     for t in range(150):
         _, _, _, _, info = env.step(t // 20 % 2 * 2)  # intersection: NS / EW through; network: none / preempt
         core, a = u.core, u.core.arrivals
         backlog = (a.time <= core.time + 1e-9).sum(axis=1) - core.arr_ptr  # every arrival not yet entered
         np.testing.assert_array_equal(core.backlog(), backlog)
-        expected = u._truth[1][: n_app * n].reshape(n_app, n).sum(axis=1)
+        expected = np.add.reduceat(u._truth[1][: rows[-1]], rows[:-1])
         expected[g.entry_approach] += backlog
         queues = u.approach_queues()
         np.testing.assert_array_equal(queues, expected)

@@ -7,6 +7,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import evcorridor
+
 ROOT = Path(__file__).resolve().parents[2]
 RENDER = """
 import gymnasium as gym, numpy as np, evcorridor
@@ -31,6 +33,6 @@ def test_first_render_is_silent_and_drawn() -> None:
     assert proc.returncode == 0, proc.stderr
     assert "ALSA" not in proc.stderr and "XDG_RUNTIME_DIR" not in proc.stderr, proc.stderr
     lines = proc.stdout.strip().splitlines()
-    assert len(lines) == 3
+    assert len(lines) == len(evcorridor.ENV_IDS)
     for line in lines:
         assert float(line.rsplit(" ", 1)[1]) > 5, line  # drawn, not a black or blank frame

@@ -24,6 +24,7 @@ from evcorridor.envs.registration import env_class
 from evcorridor.scenario.config import ConfigError, json_schema
 
 CONFIGS = {env_id: env_class(env_id).config_class for env_id in evcorridor.ENV_IDS}
+ARTERIAL = "EVCorridor/Arterial-v1"
 PLAIN_TYPES = (bool, int, float, str, tuple, dict)
 # Valid boundary values of some fields need other fields set (cross-field rules).
 CONTEXT: dict[str, dict[str, Any]] = {
@@ -148,7 +149,12 @@ def _arrays(s: dict[str, Any], name: str) -> tuple[list[Any], list[Any]]:
         scalars = isinstance(default[0], (int, float)) and not isinstance(default[0], bool)
         bad.append(default[0])  # a scalar for a tuple
         if scalars and "prefixItems" not in s or all(i == items[0] for i in items):
-            valid += [np.array(default), tuple(np.float32(v) for v in default), tuple(np.float64(v) for v in default)]
+            valid.append(np.array(default))
+            floats = [tuple(np.float32(v) for v in default), tuple(np.float64(v) for v in default)]
+            # integral floats: refused for counts (the documented rule), accepted for real-valued items
+            (bad if items[0].get("type") == "integer" else valid).extend(floats)
+            if items[0].get("type") == "integer":
+                valid.append(tuple(np.int64(v) for v in default))
             lo, hi = items[0].get("minimum"), items[0].get("maximum")
             if lo is not None and not name.endswith("turn_ratios") and name != "ev_entry_time_s":
                 valid += [(lo,) * len(default), (hi,) * len(default)]
@@ -186,7 +192,9 @@ def _cases_for(env_id: str) -> Iterator[Case]:
             bad = [3, "x", None, [1.0], {"bogus": 1.0}]
         else:  # pragma: no cover - a new kind of field needs cases here
             raise AssertionError(f"no fuzz cases for {path}: {s}")
-        if kind == "array" or name not in ("ev_origin", "ev_destination"):  # Corridor's ev_origin is a choice
+        if name == "phases" and env_id == ARTERIAL:  # its junctions differ: one plan per junction instead
+            bad += VALID_EXTRA["phases"]
+        elif kind == "array" or name not in ("ev_origin", "ev_destination"):  # Corridor's ev_origin is a choice
             valid += VALID_EXTRA.get(name, [])
             bad += BAD_EXTRA.get(name, [])
         ctx = CONTEXT.get(name, {})
@@ -196,7 +204,7 @@ def _cases_for(env_id: str) -> Iterator[Case]:
 
 def _cross_field_cases() -> Iterator[Case]:
     """Values each fine alone but inconsistent with another field: the message names both."""
-    i, c, g = evcorridor.ENV_IDS
+    i, c, g, a = evcorridor.ENV_IDS
     both = ("ev_entry_time_s", "horizon_s")
     yield Case(i, "ev_entry_time_s", (0.0, 400.0), False, names=both)
     yield Case(c, "ev_entry_time_s", (30.0, 90.0), False, {"horizon_s": 60.0}, names=both)
@@ -216,6 +224,12 @@ def _cross_field_cases() -> Iterator[Case]:
     yield Case(g, "ev_detection_recall", -0.5, False)
     yield Case(i, "ev_entry_time_s", (90.0, 30.0), False)
     yield Case(i, "simulation_frequency_hz", 1.5, False)
+    # Arterial-v1: counts follow the number of junctions (side_streets)
+    yield Case(a, "arterial_lanes", (3, 3, 3), False, names=("arterial_lanes",))
+    yield Case(a, "side_lanes", (2, 2), False)
+    yield Case(a, "spacing_m", (200.0, 200.0), False)
+    yield Case(a, "side_demand_vph", (1.0, 2.0), False)
+    yield Case(a, "junction_phases", ((("WT", "ET"),),), False)
 
 
 ALL_CASES = [case for env_id in evcorridor.ENV_IDS for case in _cases_for(env_id)] + list(_cross_field_cases())

@@ -38,11 +38,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from constructed import movement_id
 from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.objects import Obstacle
 
-from evcorridor.network.intersection import build_intersection, movement_id
+from evcorridor.network.intersection import build_intersection
 from evcorridor.network.lane_graph import PERM_NORMAL, SIG_RED
 from evcorridor.scenario.config import APPROACHES, IntersectionConfig
 from evcorridor.sim import kernel as K

@@ -10,9 +10,10 @@ import dataclasses
 
 import numpy as np
 import pytest
+from constructed import movement_id
 
 import evcorridor  # noqa: F401  (registers the env ids)
-from evcorridor.network.intersection import build_intersection, movement_id
+from evcorridor.network.intersection import build_intersection
 from evcorridor.network.lane_graph import (
     KIND_CONNECTOR,
     SIG_GREEN,

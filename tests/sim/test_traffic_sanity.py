@@ -19,8 +19,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from constructed import movement_id
 
-from evcorridor.network.intersection import build_intersection, movement_id
+from evcorridor.network.intersection import build_intersection
 from evcorridor.network.lane_graph import KIND_CONNECTOR, PERM_NORMAL, SIG_GREEN, SIG_RED
 from evcorridor.scenario.config import APPROACHES, IntersectionConfig
 from evcorridor.sim import kernel as K

@@ -52,6 +52,9 @@ CASES: list[tuple[str, str, dict[str, Any], tuple[int, ...]]] = [
         (6,),
     ),
     ("grid-snow-reserved", "EVCorridor/Grid-v1", {"weather": "snow", "reserved_lane": True}, (6,)),
+    ("arterial-operator", "EVCorridor/Arterial-v1", {}, (0, 1)),
+    ("arterial-raw", "EVCorridor/Arterial-v1", {"action_mode": "raw"}, (0, 1)),
+    ("arterial-pedestrians-raw", "EVCorridor/Arterial-v1", {"pedestrian_phases": True, "action_mode": "raw"}, (5,)),
 ]
 
 

@@ -1,0 +1,522 @@
+"""Any :class:`~evcorridor.network.spec.NetworkSpec` -> the lane graph the core runs on, and highway-env lanes.
+
+One builder for every layout. Lanes get ids in a fixed order: the approach lanes of every
+junction (arm by arm, median lane first), then the boundary exits, then the connectors
+(approach, turn, lane; the regular path, then the wide one). Path conflicts are measured on
+the connectors' geometry, once per junction shape (arms and lane counts) and shared by every
+junction of that shape.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from highway_env.road.lane import AbstractLane, CircularLane, LineType, PolyLaneFixedWidth, StraightLane
+from highway_env.road.road import RoadNetwork
+
+from evcorridor.errors import ConfigError
+from evcorridor.network.lane_graph import (
+    KIND_APPROACH,
+    KIND_CONNECTOR,
+    KIND_EXIT,
+    PERM_EV,
+    PERM_NORMAL,
+    PERM_SHARED,
+    LaneGraph,
+)
+from evcorridor.network.spec import (
+    ARM_DIRECTION,
+    MIN_LINK_M,
+    JunctionSpec,
+    NetworkSpec,
+    movement_code,
+    movement_name,
+    turn_target,
+)
+
+LANE_WIDTH = AbstractLane.DEFAULT_WIDTH  # 4 m, highway-env's default
+CURB_RADIUS = 3.0  # extra box half-size beyond the lanes, room for right turns [m]
+CONFLICT_DISTANCE = 3.0  # two paths closer than this (centre lines) conflict [m]
+VEHICLE_WIDTH_M = 2.0  # two paths from one lane share the road until their centre lines are this far apart [m]
+
+
+def _right(d: np.ndarray) -> np.ndarray:
+    """Unit vector to the right of heading ``d`` in screen coordinates."""
+    return np.array([-d[1], d[0]])
+
+
+def permitted_lanes(n: int, turn: int, turns: tuple[int, ...] = (0, 1, 2)) -> tuple[int, ...]:
+    """Return the lanes (of ``n``) from which ordinary traffic may make ``turn`` (0 L, 1 T, 2 R) on an approach
+    whose existing turns are ``turns``.
+
+    With a through movement: three or more lanes give an exclusive left lane (0), through lanes and a
+    shared through/right curb lane; two lanes left+through (0) and through+right (1). Without a left
+    turn every lane carries through traffic. A T's stem (no through) splits its lanes: the median half
+    turns left, the curb half right.
+    """
+    if turn not in turns:
+        return ()
+    if 1 not in turns:  # a stem: left and right only
+        k = max(n // 2, 1) if 0 in turns and 2 in turns else n
+        return tuple(range(k)) if turn == 0 and 2 in turns else tuple(range(n - k, n)) if turn == 2 else tuple(range(n))
+    if turn == 0:
+        return (0,)
+    if turn == 2:
+        return (n - 1,)
+    if 0 not in turns or n == 1:
+        return tuple(range(n))
+    return tuple(range(1, n)) if n >= 3 else (0, 1)
+
+
+def _has_exclusive_lefts(jn: JunctionSpec) -> bool:
+    """Whether every approach with both a left and a through movement has an exclusive left lane."""
+    for a in jn.arm_ids:
+        turns = jn.turns(a)
+        if 0 in turns and 1 in turns:
+            arm = jn.arms[a]
+            assert arm is not None
+            if set(permitted_lanes(arm.lanes_in, 0, turns)) & set(permitted_lanes(arm.lanes_in, 1, turns)):
+                return False
+    return True
+
+
+def default_phases(jn: JunctionSpec) -> tuple[tuple[str, ...], ...]:
+    """Return a junction's default phase plan.
+
+    Four arms: protected lefts where every left has its own lane (N-S through and right, N-S lefts,
+    E-W through and right, E-W lefts), else split phasing (one approach at a time): a shared
+    left+through lane would let one waiting left-turner block through traffic. Three arms (a T):
+    the major road's through and right movements, its protected left, then the stem; split phasing
+    for the major road when its left shares a lane.
+    """
+    arms = jn.arm_ids
+    names = {a: [movement_name(a, t) for t in jn.turns(a)] for a in arms}
+    if len(arms) == 4:
+        if _has_exclusive_lefts(jn):
+            return (("NT", "NR", "ST", "SR"), ("NL", "SL"), ("ET", "ER", "WT", "WR"), ("EL", "WL"))
+        return tuple(tuple(names[a]) for a in arms)
+    stem = next(a for a in arms if (a + 2) % 4 not in arms)
+    major = [a for a in arms if a != stem]
+    if _has_exclusive_lefts(jn):
+        main = tuple(m for a in major for m in names[a] if m[1] != "L")
+        lefts = tuple(m for a in major for m in names[a] if m[1] == "L")
+        return tuple(p for p in (main, lefts, tuple(names[stem])) if p)
+    return tuple(tuple(names[a]) for a in (*major, stem))
+
+
+@dataclass
+class Network:
+    """A built network: lane graph for the core, highway-env lanes for drawing, and the spec it came from."""
+
+    graph: LaneGraph
+    road_network: RoadNetwork
+    lanes: list[AbstractLane]  # highway-env lane object of every lane id
+    spec: NetworkSpec
+    phase_plans: tuple[tuple[tuple[str, ...], ...], ...]  # per junction: movement names green in each phase
+    box_half_m: np.ndarray  # [J] distance from each junction centre to its stop lines [m]
+    centres: np.ndarray  # [J, 2] junction centres [m]
+
+    def __getstate__(self) -> dict:
+        # highway-env's spline lanes hold local functions and do not pickle; they are
+        # rebuilt from the spec (the arrays of the lane graph travel as they are)
+        state = self.__dict__.copy()
+        state["lanes"] = None
+        state["road_network"] = None
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        fresh = build_network(self.spec)
+        self.lanes, self.road_network = fresh.lanes, fresh.road_network
+
+    @property
+    def n_junctions(self) -> int:
+        """Number of junctions."""
+        return self.spec.n_junctions
+
+    @property
+    def phases(self) -> tuple[tuple[str, ...], ...]:
+        """The phase plan every junction shares; ValueError when junctions differ (see ``phase_plans``)."""
+        if any(p != self.phase_plans[0] for p in self.phase_plans):
+            raise ValueError("junctions of this network have different phase plans: use network.phase_plans[j]")
+        return self.phase_plans[0]
+
+    @property
+    def n(self) -> int:
+        """Lanes per road where every road has the same count; ValueError otherwise (see ``graph.approach_n``)."""
+        counts = set(self.graph.approach_n.tolist()) | set((self.graph.exit_lanes >= 0).sum(axis=1).tolist())
+        if len(counts) != 1:
+            raise ValueError("roads of this network have different lane counts: use graph.approach_n")
+        return counts.pop()
+
+    def movement_id(self, j: int, name: str) -> int:
+        """Return the id (``core.mov_state`` index) of movement ``name`` (``"ST"``) at junction ``j``; KeyError if
+        the junction has no such movement."""
+        code = movement_code(name)
+        movements = self.spec.junctions[j].movements()
+        if code not in movements:
+            raise KeyError(f"junction {j} has no movement {name}")
+        return int(self.graph.movement_start[j]) + movements.index(code)
+
+    def neighbour(self, j: int, arm: int) -> int:
+        """Return the junction beyond ``arm`` of junction ``j``, -1 at the boundary or where there is no arm."""
+        spec = self.spec.junctions[j].arms[arm]
+        return -1 if spec is None else spec.to
+
+
+def build_network(spec: NetworkSpec) -> Network:
+    """Return the built network for ``spec``; raises ConfigError on an inconsistent spec or a bad phase plan."""
+    spec.validate()
+    w, vmax = LANE_WIDTH, spec.speed_limit_mps
+    juncs = spec.junctions
+    n_j = len(juncs)
+    half = np.array([jn.max_lanes * w + CURB_RADIUS for jn in juncs])
+    centres = np.array([[jn.x_m, jn.y_m] for jn in juncs], dtype=np.float64).reshape(-1, 2)
+    for j, jn in enumerate(juncs):
+        for a in jn.arm_ids:
+            to = jn.arms[a].to  # type: ignore[union-attr]
+            d = float(np.linalg.norm(centres[to] - centres[j])) if to >= 0 else np.inf
+            if d < half[j] + half[to] + MIN_LINK_M:
+                raise ConfigError(
+                    f"junction spacing {d} m is too short: needs at least {half[j] + half[to] + MIN_LINK_M:.0f} m"
+                )
+    n_max = max(max(arm.lanes_in, arm.lanes_out) for jn in juncs for arm in jn.arms if arm is not None)
+    solid, striped, none = LineType.CONTINUOUS, LineType.STRIPED, LineType.NONE
+
+    hw: list[AbstractLane] = []
+    rows_data: list[dict] = []
+    net = RoadNetwork()
+
+    def add(a_node: str, b_node: str, lane: AbstractLane, **row) -> int:
+        net.add_lane(a_node, b_node, lane)
+        hw.append(lane)
+        rows_data.append(row)
+        return len(hw) - 1
+
+    def lines(i: int, n: int) -> tuple[LineType, LineType]:
+        return (solid if i == 0 else striped, solid if i == n - 1 else none)
+
+    # Approach lanes: every junction, every arm (from a neighbour's box or the boundary).
+    approach_of: dict[tuple[int, int], int] = {}
+    app_lanes: list[list[int]] = []
+    app_rows: list[tuple[int, int]] = []  # (junction, arm) of each approach
+    entries: list[int] = []  # approach ids at the boundary
+    for j, jn in enumerate(juncs):
+        for arm in jn.arm_ids:
+            spec_arm = jn.arms[arm]
+            assert spec_arm is not None
+            u = np.array(ARM_DIRECTION[arm])
+            nb, n = spec_arm.to, spec_arm.lanes_in
+            if nb >= 0:
+                start_dist = np.linalg.norm(centres[nb] - centres[j]) - half[nb]
+            else:
+                start_dist = half[j] + spec_arm.entry_length_m
+            a_id = len(app_rows)
+            approach_of[(j, arm)] = a_id
+            app_rows.append((j, arm))
+            if nb < 0:
+                entries.append(a_id)
+            ids = []
+            for i in range(n):
+                off = (i + 0.5) * w * _right(-u)
+                start, end = centres[j] + start_dist * u + off, centres[j] + half[j] * u + off
+                ids.append(
+                    add(
+                        f"s{j}_{arm}",
+                        f"ir{j}_{arm}",
+                        StraightLane(start, end, line_types=lines(i, n), speed_limit=vmax),
+                        kind=KIND_APPROACH,
+                        approach=a_id,
+                        junction=j,
+                        speed=vmax,
+                        speed_ev=vmax * spec.ev_speed_factor,
+                    )
+                )
+            app_lanes.append(ids)
+    # Boundary exits.
+    exit_rows: list[tuple[int, int]] = []
+    exit_lanes_list: list[list[int]] = []
+    exit_of_arm: dict[tuple[int, int], int] = {}
+    for j, jn in enumerate(juncs):
+        for arm in jn.arm_ids:
+            spec_arm = jn.arms[arm]
+            assert spec_arm is not None
+            if spec_arm.to >= 0:
+                continue
+            u = np.array(ARM_DIRECTION[arm])
+            n = spec_arm.lanes_out
+            ids = []
+            for i in range(n):
+                off = (i + 0.5) * w * _right(u)
+                start = centres[j] + half[j] * u + off
+                end = centres[j] + (half[j] + spec_arm.exit_length_m) * u + off
+                ids.append(
+                    add(
+                        f"il{j}_{arm}",
+                        f"x{j}_{arm}",
+                        StraightLane(start, end, line_types=lines(i, n), speed_limit=vmax),
+                        kind=KIND_EXIT,
+                        speed=vmax,
+                        speed_ev=vmax * spec.ev_speed_factor,
+                    )
+                )
+            exit_of_arm[(j, arm)] = len(exit_rows)
+            exit_rows.append((j, arm))
+            exit_lanes_list.append(ids)
+
+    # Movements (arm-major per junction) and connectors: every approach lane to every turn
+    # (permission says who may use it).
+    n_app = len(app_rows)
+    next_approach = np.full((n_app, 3), -1, dtype=np.int64)
+    exit_index = np.full((n_app, 3), -1, dtype=np.int64)
+    approach_movement = np.full((n_app, 3), -1, dtype=np.int64)
+    movement_start = np.zeros(n_j + 1, dtype=np.int64)
+    conn_rows: list[tuple[int, int, int]] = []
+    for j, jn in enumerate(juncs):
+        movements = jn.movements()
+        movement_start[j + 1] = movement_start[j] + len(movements)
+        for local, (arm, turn) in enumerate(movements):
+            a_id = approach_of[(j, arm)]
+            approach_movement[a_id, turn] = movement_start[j] + local
+            d0 = -np.array(ARM_DIRECTION[arm])
+            b = turn_target(arm, turn)
+            d1 = np.array(ARM_DIRECTION[b])
+            nb = jn.arms[b].to  # type: ignore[union-attr]
+            if nb >= 0:
+                nxt = approach_of[(nb, (b + 2) % 4)]
+                target = app_lanes[nxt]
+                next_approach[a_id, turn] = nxt
+            else:
+                target = exit_lanes_list[exit_of_arm[(j, b)]]
+                exit_index[a_id, turn] = exit_of_arm[(j, b)]
+            n, m = len(app_lanes[a_id]), len(target)
+            normal = permitted_lanes(n, turn, jn.turns(arm))
+            # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
+            # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
+            shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
+            for i in range(n):
+                perm = PERM_NORMAL if i in normal else PERM_SHARED if normal == (0,) and i == 1 else PERM_EV
+                src = app_lanes[a_id][i]
+                p0 = hw[src].position(hw[src].length, 0)
+                base = min(max(i - shift, 0), m - 1)
+                # the regular path into lane i, and a wider one into lane i + 1 that
+                # cars take when lane i of the road they enter is an emergency lane
+                for k, tgt in enumerate((base, base + 1)):
+                    if tgt >= m:
+                        continue
+                    p1 = hw[target[tgt]].position(0, 0)
+                    lane, radius = _turn_path(p0, d0, p1, d1, turn)
+                    speed = vmax if turn == 1 else min(vmax, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
+                    cid = add(
+                        f"ir{j}_{arm}",
+                        f"c{j}_{b}",
+                        lane,
+                        kind=KIND_CONNECTOR,
+                        approach=a_id,
+                        junction=j,
+                        speed=speed,
+                        speed_ev=speed * spec.ev_speed_factor if turn == 1 else speed,
+                        perm=perm,
+                        movement=int(approach_movement[a_id, turn]),
+                        source=int(src),
+                        next=int(target[tgt]),
+                        wide=k,
+                    )
+                    conn_rows.append((int(src), turn + 3 * k, cid))
+
+    n_total = len(hw)
+    conn = np.full((n_total, 3), -1, dtype=np.int64)
+    conn_wide = np.full((n_total, 3), -1, dtype=np.int64)
+    for lane_id, key, cid in conn_rows:
+        (conn if key < 3 else conn_wide)[lane_id, key % 3] = cid
+
+    def col(key: str, default, dtype) -> np.ndarray:
+        return np.array([r.get(key, default) for r in rows_data], dtype=dtype)
+
+    def padded(groups: list[list[int]]) -> np.ndarray:
+        out = np.full((len(groups), n_max), -1, dtype=np.int64)
+        for r, ids in enumerate(groups):
+            out[r, : len(ids)] = ids
+        return out
+
+    kind = col("kind", 0, np.int64)
+    left = np.full(n_total, -1, dtype=np.int64)
+    right = np.full(n_total, -1, dtype=np.int64)
+    for link in (*app_lanes, *exit_lanes_list):
+        for i in range(len(link)):
+            if i > 0:
+                left[link[i]] = link[i - 1]
+            if i < len(link) - 1:
+                right[link[i]] = link[i + 1]
+
+    source = col("source", -1, np.int64)
+    movement = col("movement", -1, np.int64)
+    perm = col("perm", PERM_NORMAL, np.int64)
+    junction = col("junction", -1, np.int64)
+    wide = col("wide", 0, np.int64)
+    conflict = np.zeros((n_total, n_total), dtype=bool)
+    shared = np.zeros(n_total)
+    # one measurement per junction shape, in the junction's own creation order of connectors
+    shapes: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+    plans: list[tuple[tuple[str, ...], ...]] = []
+    local_mov: list[np.ndarray] = []
+    for j, jn in enumerate(juncs):
+        ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))
+        key = tuple((a, arm.lanes_in, arm.lanes_out) if arm else None for a, arm in enumerate(jn.arms))
+        if key not in shapes:
+            local = _path_conflicts(hw, ids, source)
+            starts = _shared_starts(hw, ids, source)
+            n_mov = len(jn.movements())
+            mov_conflict = np.zeros((n_mov, n_mov), dtype=bool)
+            normal = np.flatnonzero((perm[ids] == PERM_NORMAL) & (wide[ids] == 0))
+            loc_m = movement[ids] - movement_start[j]
+            for x in normal:
+                for y in normal:
+                    if local[x, y]:
+                        mov_conflict[loc_m[x], loc_m[y]] = True
+            shapes[key] = (local, starts, mov_conflict)
+        local, starts, mov_conflict = shapes[key]
+        conflict[np.ix_(ids, ids)] = local
+        shared[ids] = starts
+        plans.append(_check_phases(j, jn, mov_conflict))
+        local_mov.append(mov_conflict)
+
+    p_max = max(len(p) for p in plans)
+    m_max = int(np.diff(movement_start).max())
+    phase_mov = np.zeros((n_j, p_max, m_max), dtype=bool)
+    ped_guard = np.full(int(movement_start[-1]), -1, dtype=np.int64)
+    phase_walk = np.zeros((n_j, p_max), dtype=bool)
+    for j, jn in enumerate(juncs):
+        movements = jn.movements()
+        index = {mv: k for k, mv in enumerate(movements)}
+        for p, phase in enumerate(plans[j]):
+            for name in phase:
+                phase_mov[j, p, index[movement_code(name)]] = True
+        # pedestrians cross the arm a turn enters while that arm's traffic is red (its through movement,
+        # or on a T's stem its first movement); a phase walks when it has through traffic or serves a stem
+        for k, (arm, turn) in enumerate(movements):
+            if turn == 1:
+                continue
+            b = turn_target(arm, turn)
+            guard = (b, 1) if (b, 1) in index else next((mv for mv in movements if mv[0] == b), None)
+            ped_guard[movement_start[j] + k] = index[guard] if guard is not None else -1
+        stems = [a for a in jn.arm_ids if 1 not in jn.turns(a)]
+        for p in range(len(plans[j])):
+            on = [movements[k] for k in np.flatnonzero(phase_mov[j, p, : len(movements)])]
+            phase_walk[j, p] = any(t == 1 or a in stems for a, t in on)
+
+    approach_lanes = padded(app_lanes)
+    graph = LaneGraph(
+        length=np.array([ln.length for ln in hw], dtype=np.float64),
+        speed=col("speed", vmax, np.float64),
+        speed_ev=col("speed_ev", vmax, np.float64),
+        kind=kind,
+        left=left,
+        right=right,
+        approach=col("approach", -1, np.int64),
+        junction=junction,
+        next=col("next", -1, np.int64),
+        conn=conn,
+        conn_wide=conn_wide,
+        perm=perm,
+        movement=movement,
+        source=source,
+        conflict=conflict,
+        shared_m=shared,
+        entry_lanes=approach_lanes[np.array(entries, dtype=np.int64)],
+        exit_lanes=padded(exit_lanes_list),
+        phase_movements=phase_mov,
+        n_phases=np.array([len(p) for p in plans], dtype=np.int64),
+        movement_start=movement_start,
+        ped_guard=ped_guard,
+        phase_walk=phase_walk,
+        approach_lanes=approach_lanes,
+        approach_n=np.array([len(ids) for ids in app_lanes], dtype=np.int64),
+        approach_junction=np.array([r[0] for r in app_rows], dtype=np.int64),
+        approach_arm=np.array([r[1] for r in app_rows], dtype=np.int64),
+        approach_movement=approach_movement,
+        entry_approach=np.array(entries, dtype=np.int64),
+        next_approach=next_approach,
+        exit_index=exit_index,
+        exit_junction_arm=np.array(exit_rows, dtype=np.int64).reshape(-1, 2),
+    )
+    return Network(graph, net, hw, spec, tuple(plans), half, centres)
+
+
+def _check_phases(j: int, jn: JunctionSpec, mov_conflict: np.ndarray) -> tuple[tuple[str, ...], ...]:
+    """Return junction ``j``'s phase plan (its own or the default); raises ConfigError on a movement it does not
+    have or two conflicting movements in one phase."""
+    phases = jn.phases or default_phases(jn)
+    index = {mv: k for k, mv in enumerate(jn.movements())}
+    for p, phase in enumerate(phases):
+        ids = []
+        for name in phase:
+            code = movement_code(name)
+            if code not in index:
+                raise ConfigError(f"config field 'phases': junction {j} has no movement {name} (phase {p})")
+            ids.append(index[code])
+        for x in ids:
+            for y in ids:
+                if mov_conflict[x, y]:
+                    mx, my = jn.movements()[x], jn.movements()[y]
+                    raise ConfigError(
+                        f"config field 'phases': phase {p} {tuple(phase)!r} contains conflicting movements "
+                        f"{movement_name(*mx)} and {movement_name(*my)}"
+                    )
+    return tuple(tuple(p) for p in phases)
+
+
+def _turn_path(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, turn: int) -> tuple[AbstractLane, float]:
+    """Return the path from p0 (heading d0) to p1 (heading d1) and its smallest radius [m]:
+    straight for through, a circular arc when the two offsets match, else a quadratic
+    Bezier through the tangents' intersection."""
+    none = LineType.NONE
+    if turn == 1:
+        return StraightLane(p0, p1, line_types=(none, none)), np.inf
+    n0 = _right(d0) if turn == 2 else -_right(d0)
+    n1 = _right(d1) if turn == 2 else -_right(d1)
+    t, u = np.linalg.solve(np.column_stack([n0, -n1]), p1 - p0)
+    if abs(abs(t) - abs(u)) < 1e-6:
+        centre, radius = p0 + t * n0, abs(t)
+        phi0 = float(np.arctan2(*(p0 - centre)[::-1]))
+        clockwise = turn == 2  # right turns sweep clockwise on screen
+        phi1 = phi0 + (np.pi / 2 if clockwise else -np.pi / 2)
+        return CircularLane(centre, radius, phi0, phi1, clockwise=clockwise, line_types=(none, none)), radius
+    a, _ = np.linalg.solve(np.column_stack([d0, -d1]), p1 - p0)
+    corner = p0 + a * d0
+    s = np.linspace(0.0, 1.0, 16)[:, None]
+    pts = (1 - s) ** 2 * p0 + 2 * (1 - s) * s * corner + s**2 * p1
+    return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=(none, none)), min(abs(t), abs(u))
+
+
+def _path_conflicts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarray) -> np.ndarray:
+    """Return [k, k] booleans over connectors ``ids`` of one junction: paths that cross or merge.
+
+    Connectors leaving the same approach lane share their first metres; the core keeps
+    their vehicles apart by car following instead (``last_entrant`` in the kernel).
+    """
+    samples = {i: np.array([lanes[i].position(s, 0) for s in np.linspace(0, lanes[i].length, 24)]) for i in ids}
+    local = np.zeros((len(ids), len(ids)), dtype=bool)
+    for a, x in enumerate(ids):
+        for b, y in enumerate(ids):
+            if a < b and source[x] != source[y]:
+                d = np.linalg.norm(samples[x][:, None, :] - samples[y][None, :, :], axis=-1).min()
+                local[a, b] = local[b, a] = d < CONFLICT_DISTANCE
+    return local
+
+
+def _shared_starts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarray) -> np.ndarray:
+    """Return [k] for each connector of ``ids`` the length along it [m] over which it still shares the road with
+    another connector from the same approach lane (centre lines closer than a vehicle width)."""
+    step = 0.25
+    pts = {int(c): np.array([lanes[c].position(s, 0) for s in np.arange(0.0, lanes[c].length, step)]) for c in ids}
+    local = np.zeros(len(ids))
+    for a, x in enumerate(ids):
+        for y in ids:
+            if x == y or source[x] != source[y]:
+                continue
+            n = min(len(pts[int(x)]), len(pts[int(y)]))
+            apart = np.flatnonzero(np.linalg.norm(pts[int(x)][:n] - pts[int(y)][:n], axis=1) >= VEHICLE_WIDTH_M)
+            local[a] = max(local[a], (apart[0] if apart.size else n) * step)
+    return local

@@ -1,0 +1,135 @@
+"""A road network as data: junctions, their arms, lane counts, links and phase plans.
+
+A generator (``lattice.py``, ``arterial.py``, ...) writes a :class:`NetworkSpec`; one builder
+(:func:`evcorridor.network.build.build_network`) turns any spec into the lane graph the core
+runs on and the lanes highway-env draws. Nothing downstream knows which generator made it.
+
+Arms are the compass directions N, E, S, W (clockwise, screen coordinates: x right, y down),
+each pointing away from the junction centre; a junction has three or four of them. An arm
+is a two-way road: ``lanes_in`` lanes arrive at the junction along it (its approach),
+``lanes_out`` lanes leave (its exit). It leads either to another junction (``to``, whose
+opposite arm leads back) or out of the network (a boundary entry and exit). Lane 0 of every
+road is the median lane (the emergency lane), the last one the curb lane.
+
+A movement is an approach and a turn (0 left, 1 through, 2 right): it exists where the arm it
+turns into exists. Its name is the arm letter and the turn letter, ``"NT"``, ``"WL"``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from evcorridor.errors import ConfigError
+
+ARMS: tuple[str, ...] = ("N", "E", "S", "W")
+"""Arm names, index = compass arm (clockwise, pointing away from the centre)."""
+TURNS: tuple[str, ...] = ("L", "T", "R")
+"""Turn names; index = turn code in the core."""
+ARM_DIRECTION: dict[int, tuple[float, float]] = {0: (0.0, -1.0), 1: (1.0, 0.0), 2: (0.0, 1.0), 3: (-1.0, 0.0)}
+"""Outward unit vector of each arm (screen coordinates)."""
+TURN_TARGET: tuple[int, ...] = (1, 2, 3)
+"""Turn -> arm offset: from arm ``a`` a left turn leaves by arm ``a + 1``, through ``a + 2``, right ``a + 3`` (mod 4)."""
+MIN_LINK_M = 20.0  # shortest road between two junction boxes [m]
+
+
+def turn_target(arm: int, turn: int) -> int:
+    """Return the arm a vehicle arriving along ``arm`` leaves by after ``turn``."""
+    return (arm + TURN_TARGET[turn]) % 4
+
+
+def movement_name(arm: int, turn: int) -> str:
+    """Return the name (``"NT"``) of the movement from ``arm`` with ``turn``."""
+    return ARMS[arm] + TURNS[turn]
+
+
+def movement_code(name: str) -> tuple[int, int]:
+    """Return (arm, turn) of a movement name like ``"NT"``; raises ConfigError on an unknown name."""
+    if len(name) != 2 or name[0] not in ARMS or name[1] not in TURNS:
+        raise ConfigError(f"unknown movement {name!r}: an arm of {ARMS} and a turn of {TURNS}, e.g. 'NT'")
+    return ARMS.index(name[0]), TURNS.index(name[1])
+
+
+@dataclass(frozen=True)
+class ArmSpec:
+    """One arm of a junction: a two-way road (units in the names)."""
+
+    lanes_in: int  # lanes arriving at the junction (its approach)
+    lanes_out: int  # lanes leaving it (its exit)
+    to: int = -1  # junction at the far end; -1: the network boundary
+    entry_length_m: float = 0.0  # boundary arms: length of the entry approach
+    exit_length_m: float = 0.0  # boundary arms: length of the exit
+
+
+@dataclass(frozen=True)
+class JunctionSpec:
+    """A signalized junction: centre, arms by compass direction (None: no arm), phase plan."""
+
+    x_m: float
+    y_m: float
+    arms: tuple[ArmSpec | None, ArmSpec | None, ArmSpec | None, ArmSpec | None]
+    phases: tuple[tuple[str, ...], ...] = ()  # movement names green in each phase; (): the default plan
+
+    @property
+    def arm_ids(self) -> tuple[int, ...]:
+        """Return the compass arms this junction has, in order."""
+        return tuple(a for a in range(4) if self.arms[a] is not None)
+
+    def turns(self, arm: int) -> tuple[int, ...]:
+        """Return the turns that exist from ``arm`` (the arm they lead into exists)."""
+        return tuple(t for t in range(3) if self.arms[turn_target(arm, t)] is not None)
+
+    def movements(self) -> tuple[tuple[int, int], ...]:
+        """Return every movement (arm, turn), arm-major: the junction's local movement order."""
+        return tuple((a, t) for a in self.arm_ids for t in self.turns(a))
+
+    @property
+    def max_lanes(self) -> int:
+        """Return the most lanes any road of this junction has in one direction."""
+        return max(max(arm.lanes_in, arm.lanes_out) for arm in self.arms if arm is not None)
+
+
+@dataclass(frozen=True)
+class NetworkSpec:
+    """Everything the builder needs: junctions and the speeds on their roads."""
+
+    junctions: tuple[JunctionSpec, ...]
+    speed_limit_mps: float
+    turn_lateral_accel_mps2: float  # turning speed = sqrt(this * path radius), at most the limit
+    ev_speed_factor: float  # the ambulance's desired speed / limit on straight paths
+    max_route_junctions: int  # longest route a vehicle may be drawn, in junctions
+    name: str = field(default="network", compare=False)
+
+    @property
+    def n_junctions(self) -> int:
+        """Return the number of junctions."""
+        return len(self.junctions)
+
+    def validate(self) -> None:
+        """Raise ConfigError naming the first inconsistency: a junction with fewer than three arms, a lane count
+        below one, a link whose two ends disagree (lanes, geometry) or a boundary arm without lengths."""
+        for j, jn in enumerate(self.junctions):
+            if len(jn.arm_ids) < 3:
+                raise ConfigError(f"junction {j} has {len(jn.arm_ids)} arms: a junction needs three or four")
+            for a in jn.arm_ids:
+                arm = jn.arms[a]
+                assert arm is not None
+                where = f"junction {j} arm {ARMS[a]}"
+                if arm.lanes_in < 1 or arm.lanes_out < 1:
+                    raise ConfigError(f"{where}: lanes_in and lanes_out must be at least 1")
+                if arm.to < 0:
+                    if arm.entry_length_m <= 0 or arm.exit_length_m <= 0:
+                        raise ConfigError(f"{where}: a boundary arm needs positive entry and exit lengths")
+                    continue
+                if not 0 <= arm.to < len(self.junctions) or arm.to == j:
+                    raise ConfigError(f"{where}: leads to junction {arm.to}, which does not exist")
+                other = self.junctions[arm.to].arms[(a + 2) % 4]
+                if other is None or other.to != j:
+                    raise ConfigError(f"{where}: junction {arm.to} has no arm {ARMS[(a + 2) % 4]} leading back")
+                if other.lanes_in != arm.lanes_out or other.lanes_out != arm.lanes_in:
+                    raise ConfigError(f"{where}: lane counts disagree with junction {arm.to}'s end of the road")
+                nb = self.junctions[arm.to]
+                dx, dy = ARM_DIRECTION[a]
+                along = (nb.x_m - jn.x_m) * dx + (nb.y_m - jn.y_m) * dy
+                across = (nb.x_m - jn.x_m) * dy - (nb.y_m - jn.y_m) * dx
+                if along <= 0 or abs(across) > 1e-9:
+                    raise ConfigError(f"{where}: junction {arm.to} does not lie straight along that arm")

@@ -1,0 +1,136 @@
+"""The network as data: a spec's consistency rules, and what the one builder makes of T-junctions, lane
+counts that differ by road and per-junction phase plans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from evcorridor.errors import ConfigError
+from evcorridor.network.arterial import arterial_spec
+from evcorridor.network.build import build_network, default_phases, permitted_lanes
+from evcorridor.network.lane_graph import KIND_CONNECTOR, PERM_EV, PERM_NORMAL
+from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec, movement_code
+from evcorridor.scenario.config import ArterialConfig
+
+N, E, S, W = range(4)
+
+
+def _boundary(lanes_in: int, lanes_out: int | None = None) -> ArmSpec:
+    return ArmSpec(lanes_in, lanes_in if lanes_out is None else lanes_out, -1, 150.0, 100.0)
+
+
+def _spec(*junctions: JunctionSpec) -> NetworkSpec:
+    return NetworkSpec(junctions, 13.9, 3.0, 1.3, len(junctions) + 2)
+
+
+def _tee(lanes: int = 3, stem: int = 2, phases: tuple = ()) -> NetworkSpec:
+    # a T: the major road W-E, the stem to the S
+    arms = (None, _boundary(lanes), _boundary(stem), _boundary(lanes))
+    return _spec(JunctionSpec(0.0, 0.0, arms, phases))
+
+
+def test_spec_rules_name_the_inconsistency() -> None:
+    two_arms = (None, _boundary(3), None, _boundary(3))
+    with pytest.raises(ConfigError, match="junction 0 has 2 arms"):
+        build_network(_spec(JunctionSpec(0.0, 0.0, two_arms)))
+    a = JunctionSpec(0.0, 0.0, (_boundary(2), ArmSpec(3, 3, 1), _boundary(2), _boundary(3)))
+    b = JunctionSpec(300.0, 0.0, (_boundary(2), _boundary(3), _boundary(2), ArmSpec(2, 3, 0)))
+    with pytest.raises(ConfigError, match="junction 0 arm E: lane counts disagree with junction 1"):
+        build_network(_spec(a, b))
+    crooked = JunctionSpec(300.0, 40.0, (_boundary(2), _boundary(3), _boundary(2), ArmSpec(3, 3, 0)))
+    with pytest.raises(ConfigError, match="does not lie straight along that arm"):
+        build_network(_spec(a, crooked))
+    with pytest.raises(ConfigError, match="needs positive entry and exit lengths"):
+        build_network(_spec(JunctionSpec(0.0, 0.0, (ArmSpec(2, 2), _boundary(2), _boundary(2), _boundary(2)))))
+    with pytest.raises(ConfigError, match="unknown movement 'NX'"):
+        movement_code("NX")
+
+
+def test_a_t_junction_has_its_six_movements_and_no_others() -> None:
+    net = build_network(_tee())
+    g = net.graph
+    assert g.n_approaches == 3 and list(g.approach_arm) == [E, S, W]
+    assert int(g.movement_start[-1]) == 6  # E: L (into S), T; S: L, R; W: T, R (into S)
+    east, stem, west = range(3)
+    assert g.approach_movement[east].tolist()[2] == -1  # E has no right turn (it would enter N)
+    assert g.approach_movement[stem].tolist()[1] == -1  # the stem has no through movement
+    assert g.approach_movement[west].tolist()[0] == -1
+    for a, missing in ((east, 2), (stem, 1), (west, 0)):
+        lanes = g.approach_lanes[a, : g.approach_n[a]]
+        assert (g.conn[lanes, missing] == -1).all()
+        assert g.next_approach[a, missing] == -1 and g.exit_index[a, missing] == -1
+    assert net.phase_plans[0] == (("ET", "WT", "WR"), ("EL",), ("SL", "SR"))
+
+
+def test_permitted_lanes_follow_the_turns_an_approach_has() -> None:
+    assert permitted_lanes(3, 1) == (1, 2) and permitted_lanes(2, 1) == (0, 1)  # a four-arm approach, as ever
+    assert permitted_lanes(2, 0, (0, 2)) == (0,) and permitted_lanes(2, 2, (0, 2)) == (1,)  # a stem splits
+    assert permitted_lanes(3, 1, (1, 2)) == (0, 1, 2)  # no left turn: every lane carries through traffic
+    assert permitted_lanes(3, 0, (1, 2)) == ()
+
+
+def test_a_dropped_lane_ends_at_the_median() -> None:
+    # the W approach has 4 lanes (a left-turn bay), the road it enters E 3: its through lanes 1-3 go on
+    # into lanes 0-2; left from lane 0 into the N road's median lane, right from the curb into the S road's curb
+    arms = (_boundary(2), _boundary(3, 3), _boundary(2), _boundary(4, 4))
+    net = build_network(_spec(JunctionSpec(0.0, 0.0, arms)))
+    g = net.graph
+    west = g.approach_at(0, W)
+    lanes = g.approach_lanes[west, : g.approach_n[west]]
+    east_exit = g.exit_lanes[g.exit_at(0, E)]
+    north_exit = g.exit_lanes[g.exit_at(0, N)]
+    south_exit = g.exit_lanes[g.exit_at(0, S)]
+    assert [int(np.flatnonzero(east_exit == g.next[g.conn[ln, 1]])[0]) for ln in lanes] == [0, 0, 1, 2]
+    assert g.perm[g.conn[lanes[0], 1]] == PERM_EV  # the bay's through path: ambulance only
+    assert g.next[g.conn[lanes[0], 0]] == north_exit[0] and g.next[g.conn[lanes[3], 2]] == south_exit[1]
+    # the two paths merging into lane 0 conflict (different lanes)
+    assert g.conflict[g.conn[lanes[0], 1], g.conn[lanes[1], 1]]
+    assert net.phase_plans[0] == (("NL", "NT", "NR"), ("EL", "ET", "ER"), ("SL", "ST", "SR"), ("WL", "WT", "WR"))
+
+
+def test_junctions_keep_their_own_phase_plans() -> None:
+    net = build_network(arterial_spec(ArterialConfig(), 13.9))
+    g = net.graph
+    assert [len(p) for p in net.phase_plans] == g.n_phases.tolist() == [4, 3, 4, 3, 4]
+    with pytest.raises(ValueError, match="different phase plans"):
+        _ = net.phases
+    with pytest.raises(ValueError, match="different lane counts"):
+        _ = net.n
+    assert sorted(set(g.approach_n.tolist())) == [2, 3, 4]
+    for j, plan in enumerate(net.phase_plans):
+        served = {m for phase in plan for m in phase}
+        movements = net.spec.junctions[j].movements()
+        assert len(served) == len(movements)  # every movement has a phase
+        for p, phase in enumerate(plan):
+            for name in phase:
+                assert g.phase_movements[j, p, movements.index(movement_code(name))]
+    # ordinary traffic has a normal path for every movement it is sent on
+    for a in range(g.n_approaches):
+        for t in range(3):
+            if g.approach_movement[a, t] >= 0:
+                lanes = g.approach_lanes[a, : g.approach_n[a]]
+                assert (g.perm[g.conn[lanes, t]] == PERM_NORMAL).any()
+
+
+def test_a_phase_plan_with_a_movement_the_junction_lacks_is_refused() -> None:
+    with pytest.raises(ConfigError, match="junction 0 has no movement ST"):
+        build_network(_tee(phases=(("ST",), ("ET", "WT"))))
+    with pytest.raises(ConfigError, match="conflicting movements"):
+        build_network(_tee(phases=(("EL", "WT"), ("SL", "SR"))))
+
+
+def test_default_plans_of_the_arterial_differ_by_junction() -> None:
+    cfg = ArterialConfig()
+    spec = arterial_spec(cfg, 13.9)
+    # four-arm junction 2 has 4-lane W and 3-lane E approaches and 3-lane side streets: protected lefts
+    assert default_phases(spec.junctions[2]) == (
+        ("NT", "NR", "ST", "SR"),
+        ("NL", "SL"),
+        ("ET", "ER", "WT", "WR"),
+        ("EL", "WL"),
+    )
+    assert default_phases(spec.junctions[0])[0] == ("NL", "NT", "NR")  # two-lane side streets: split phasing
+    net = build_network(spec)
+    kinds = net.graph.kind
+    assert (kinds == KIND_CONNECTOR).sum() > 0 and net.box_half_m.tolist() == [15.0, 19.0, 19.0, 15.0, 15.0]
