@@ -119,7 +119,6 @@ EV_LANE_STEP_M = 5.0  # ... a lane further away counts this much less per lane i
 EV_DISCHARGE_M = 30.0  # ... a queue discharging at green: this much less per vehicle ahead of it [m] (2 s at ~15 m/s)
 LC_NONE, LC_CLOSED = -1, -2  # lc_into per lane and substep: no entrant yet / no more; else the entrant's slot
 EV_DISCHARGE_HEADWAY_S = 2.0  # ... of which one vehicle per this many seconds will have crossed before it arrives [s]
-EV_ARRIVE_MIN_SPEED = 5.0  # ... arriving at its speed, at least this [m/s]
 SIGNAL_LOOK_M = 10.0  # a follower heeds its signal within its braking reach plus this much [m]
 COMMIT_MARGIN = 0.5  # margin on the comfortable stopping distance that fixes a vehicle's lane and path [m]
 SHARED_PROMISE_M = 30.0  # a car this close to the line keeps a shared turn even as its lane stops sharing [m]
@@ -370,16 +369,17 @@ def _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank):
 
 @njit(cache=True, error_model="numpy")
 def _ev_lane_score(
-    lane, x, v, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+    lane, x, v_free, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
 ):
-    """How good ``lane`` is for the ambulance at x [m] moving at v [m/s]: its free run ahead, plus
+    """How good ``lane`` is for the ambulance at x [m] (desired speed v_free [m/s]): its free run ahead, plus
     EV_PREFER_M if it is one of its preferred lanes (its open emergency lane, else the lanes serving
     its turn).
 
     The free run is to the stop line, plus EV_CLEAR_BONUS_M if nobody is ahead; to the line less
     EV_DISCHARGE_M per vehicle ahead if the lane's front vehicle has green (the queue discharges,
     each vehicle ahead crossing first; those that will have crossed, one per
-    EV_DISCHARGE_HEADWAY_S, by the time it reaches the line do not count); else to the nearest vehicle ahead, moving or not: behind a
+    EV_DISCHARGE_HEADWAY_S, by the time it could reach the line at its desired speed do not count: the
+    ones that take longer delay it); else to the nearest vehicle ahead, moving or not: behind a
     front vehicle facing red, everybody ahead is a queue in the making. Cars pulled aside for it
     are no obstacle."""
     bonus = EV_PREFER_M if preferred else 0.0
@@ -394,7 +394,7 @@ def _ev_lane_score(
         ahead = 0
         for i in range(rank[lead], lane_start[lane] + lane_n[lane]):
             ahead += 1 - vi[I_ASIDE, order[i]]
-        gone = (g_length[lane] - x) / max(v, EV_ARRIVE_MIN_SPEED) / EV_DISCHARGE_HEADWAY_S
+        gone = (g_length[lane] - x) / v_free / EV_DISCHARGE_HEADWAY_S
         return g_length[lane] - x - max(ahead - gone, 0.0) * EV_DISCHARGE_M + bonus
     return vf[F_POS, lead] - vf[F_LEN, lead] - x + bonus
 
@@ -1020,7 +1020,20 @@ def _lane_changes(
             em_open = em_approach_open[g_approach[ln]]
             pref = em_lane[ln] if em_open else g_perm[g_conn[ln, turn]] == PERM_NORMAL
             best = EV_LANE_HYST_M + _ev_lane_score(
-                ln, x, v, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+                ln,
+                x,
+                g_speed_ev[ln],
+                pref,
+                order,
+                lane_start,
+                lane_n,
+                vf,
+                vi,
+                rank,
+                g_length,
+                g_conn,
+                g_movement,
+                mov_state,
             )
             c = g_conn[ln, turn]
             if near and _ev_path_blocked(c, g_next[c], occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
@@ -1031,7 +1044,20 @@ def _lane_changes(
                 while q >= 0:
                     pref = em_lane[q] if em_open else g_perm[g_conn[q, turn]] == PERM_NORMAL
                     sc = _ev_lane_score(
-                        q, x, v, pref, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+                        q,
+                        x,
+                        g_speed_ev[q],
+                        pref,
+                        order,
+                        lane_start,
+                        lane_n,
+                        vf,
+                        vi,
+                        rank,
+                        g_length,
+                        g_conn,
+                        g_movement,
+                        mov_state,
                     )
                     sc -= steps * EV_LANE_STEP_M
                     c = g_conn[q, turn]
