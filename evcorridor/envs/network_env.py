@@ -1,7 +1,8 @@
-"""Multi-junction envs (corridor, grid): sensing, actuated default timing, operator actions.
+"""Multi-junction envs (corridor, grid, arterial): sensing, actuated default timing, the step.
 
-Subclasses (``corridor.py``, ``grid.py``) say what the network is, where demand enters,
-and where the ambulance goes; everything else is here.
+Subclasses (``corridor.py``, ``grid.py``, ``arterial.py``) say which network (a generator), where
+demand enters and where the ambulance goes; the operator's levers are in ``operator.py``;
+everything else is here.
 """
 
 from __future__ import annotations
@@ -22,38 +23,24 @@ from evcorridor.envs.network_observation import (
     assemble,
     decode_network,
 )
+from evcorridor.envs.operator import KEEP_PLAN, OPERATOR_ACTIONS, Operator
 from evcorridor.network.build import LANE_WIDTH, Network, build_network
 from evcorridor.network.lane_graph import PERM_NORMAL
 from evcorridor.network.lattice import GridSpec, lattice_spec
 from evcorridor.network.spec import NetworkSpec
 from evcorridor.scenario.config import NetworkConfig
 from evcorridor.sim import kernel as K
-from evcorridor.sim.actuated import actuated_requests, serving_rows
+from evcorridor.sim.actuated import serving_rows
 from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
 from evcorridor.sim.params import PRESETS
-from evcorridor.sim.routing import AmbulancePlan, reroute_away
+from evcorridor.sim.routing import AmbulancePlan
 from evcorridor.sim.signal_timing import approach_flows
 from evcorridor.sim.weather import WEATHER_PRESETS
 
-OPERATOR_ACTIONS: tuple[str, ...] = (
-    "none",  # every junction runs its actuated default timing
-    "hold",  # the ambulance's next junction keeps its current phase
-    "preempt",  # the next junction switches to the phase serving the ambulance
-    "green_wave",  # the next k junctions on its path switch to the phases serving it
-    "open_lane",  # open the emergency lane on its current and next k - 1 links
-    "close_lanes",  # close every emergency lane
-    "reroute_ev",  # re-plan its path from the next junction (alternative turn, queue-aware)
-    "reroute_traffic",  # vehicles ahead of it on its path turn off it
-)
-REROUTE_MIN_DIST_M = 50.0  # vehicles this close to their stop line keep their turn
 CURB_CLEAR_M = 25.0  # no parking this close to a stop line
-
-KEEP_PLAN = 3
-"""Raw-action value of ``ev_next_turn`` (grid) that leaves the ambulance's planned turn as it is
-(0 L, 1 T, 2 R choose one)."""
 
 
 class NetworkEnv(TrafficEnv):
@@ -159,8 +146,6 @@ class NetworkEnv(TrafficEnv):
                     if c >= 0 and g.perm[c] == PERM_NORMAL:
                         serve[j, g.serving_phases(a, turn), row_start[a] + i] = True
         self._serve_ptr, self._serve_idx = serving_rows(serve)
-        # the phase serving each (approach, turn) at its junction, -1 where none does
-        self._serving_phase = np.array([[g.serving_phase(a, t) for t in range(3)] for a in range(n_app)])
         self._em_site_ids = np.asarray(self._em_sites(), dtype=np.int64)
         self._reserved = np.zeros(n_app, dtype=bool)
         if cfg.reserved_lane:
@@ -169,7 +154,15 @@ class NetworkEnv(TrafficEnv):
         self._horizon_steps = int(round(cfg.horizon_s))
         demand, ratios = self._demand()
         self._demand_vph, self._ratios = demand, ratios
-        self._cdf = np.cumsum(ratios, axis=1)
+        self._operator = Operator(
+            self.core,
+            g,
+            self._em_site_ids,
+            self._reserved,
+            np.cumsum(ratios, axis=1),
+            self._routable,
+            cfg.green_wave_junctions,
+        )
         self.define_spaces()
 
     def define_spaces(self) -> None:
@@ -257,13 +250,12 @@ class NetworkEnv(TrafficEnv):
                 end = g.length[lane] - CURB_CLEAR_M
                 start = max(g.length[lane] - cfg.parking_zone_m, cfg.vehicle_length_m)
                 core.park(lane, np.arange(end, start, -(cfg.vehicle_length_m + 1.0)))
-        self._em_open = np.zeros(g.n_approaches, dtype=bool)
-        core.set_emergency_lanes(self._em_open | self._reserved)
+        self._operator.start(self._route)
+        self._em_open = self._operator.em_open  # the buffer the observation reads
         self._on_route = np.zeros(g.n_approaches)
         self._obs_buf = np.zeros(self.observation_space.shape[0], dtype=np.float32)  # steps return copies
         self._reset_sensors()
         self._on_route_version = -1  # the plan version _on_route shows
-        self._commanded = np.zeros(self.n_junctions, dtype=bool)
         self._timed = np.ones(self.n_junctions, dtype=bool)  # junctions on actuated timing this step
         for _ in range(int(round(cfg.warmup_s))):
             self._truth_pass()
@@ -286,83 +278,19 @@ class NetworkEnv(TrafficEnv):
     # ------------------------------------------------------------ per step
     def _actuated(self, mask: np.ndarray) -> None:
         """Actuated default timing (:mod:`evcorridor.sim.actuated`) for the junctions in ``mask``."""
-        actuated_requests(
-            self.core.sig_i,
-            self.core.sig_f,
-            self._truth[3],
-            self._serve_ptr,
-            self._serve_idx,
-            self.junction_phases,
-            mask,
-            self._min_green,
-            self.scenario.max_green_s,
+        self.core.request_actuated(
+            self._truth[3], self._serve_ptr, self._serve_idx, mask, self._min_green, self.scenario.max_green_s
         )
 
-    def _next_hops(self, k: int) -> list[tuple[int, int]]:
-        return self._route.next_hops(k)
+    def _sensed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Return what the operator senses: the ambulance detections (flags, distances) and halted vehicles per
+        approach (the detectors' last reading)."""
+        det = self._last_det
+        return det.detected, det.distance_m, self._approach_sums(self._last_reading.queue)
 
-    def _apply_operator(self, a: int) -> None:
-        name = OPERATOR_ACTIONS[a]
-        core = self.core
-        self._commanded[:] = False
-        hops = self._next_hops(self.scenario.green_wave_junctions)
-        if name in ("hold", "preempt", "green_wave") and hops:
-            targets = hops[:1] if name != "green_wave" else hops
-            for approach, turn in targets:
-                j = int(self.network.graph.approach_junction[approach])
-                self._commanded[j] = True
-                p = self._serving_phase[approach, turn] if name != "hold" else -1
-                core.request_phase(j, p if p >= 0 else core.current_phase(j))
-        elif name == "open_lane":
-            sites = [ap for ap, _ in hops if ap in self._em_site_ids]
-            self._set_em(self._em_open | np.isin(np.arange(self._em_open.size), sites))
-        elif name == "close_lanes":
-            self._set_em(np.zeros_like(self._em_open))
-        elif name == "reroute_ev":
-            self._reroute_ev(-1)
-        elif name == "reroute_traffic":
-            self._reroute_traffic()
-
-    def _apply_raw(self, action: np.ndarray) -> None:
-        core = self.core
-        nj = self.n_junctions
-        core.request_phases(action[:nj])
-        self._commanded[:] = True
-        em = np.zeros_like(self._em_open)
-        em[self._em_site_ids] = action[nj : nj + len(self._em_site_ids)] == 1
-        self._set_em(em)
-        if self._routable:
-            turn, reroute = int(action[-2]), int(action[-1])
-            if turn != KEEP_PLAN and turn != self.ev_planned_turn():
-                self._reroute_ev(turn)
-            if reroute:
-                self._reroute_traffic()
-
-    def _set_em(self, mask: np.ndarray) -> None:
-        if not np.array_equal(mask, self._em_open):
-            self._em_open[:] = mask  # in place: a buffer the observation reads
-            self.core.set_emergency_lanes(mask | self._reserved)
-
-    def _reroute_ev(self, turn: int) -> None:
-        """Re-plan the ambulance from its next junction: ``turn`` there (-1: the best
-        alternative by free-flow cost-to-go plus the sensed queues on the next link)."""
-        if not self._routable or self.core.si[K.SI_EV_STATE] == K.EV_DONE:
-            return
-        core, route = self.core, self._route
-        here = self._ev_route_index()
-        locked = core.ev_turn_locked()  # in its last metres before a junction its turn there is fixed
-        if turn >= 0 and locked:
-            return  # an explicit turn is for the junction it heads for: too late for that one
-        idx = here + int(locked)  # the best alternative: at the first junction still open to choice
-        if idx >= len(route.hops):
-            return
-        if turn < 0:
-            turn = route.best_alternative(idx, self._approach_sums(self._last_reading.queue))
-            if turn < 0:
-                return
-        if route.replan(idx, turn):  # refused when it would leave the network away from its destination
-            core.set_ev_route(route.turns(here))
-            self._ev_free_flow_s = route.free_flow_s(self._ref_graph)
+    def _replanned(self) -> None:
+        """The ambulance's plan changed: its free-flow time follows."""
+        self._ev_free_flow_s = self._route.free_flow_s(self._ref_graph)
 
     def _approach_sums(self, rows: np.ndarray) -> np.ndarray:
         """Return [A] the sum of a per-detector-row quantity over each approach's lanes."""
@@ -377,9 +305,12 @@ class NetworkEnv(TrafficEnv):
     def ev_planned_turn(self) -> int:
         """Return the ambulance's planned turn (0 L, 1 T, 2 R) at the junction it heads for (1 when none
         is left)."""
-        idx = self._ev_route_index()
-        hops = self._route.hops
-        return hops[idx][1] if idx < len(hops) else 1
+        return self._operator.planned_turn()
+
+    def ev_next_hops(self, k: int) -> list[tuple[int, int]]:
+        """Return the next ``k`` (approach, turn) of the ambulance's plan from its last detected position:
+        where operator actions act."""
+        return self._route.next_hops(k)
 
     @property
     def ev_plan(self) -> tuple[tuple[int, int], ...]:
@@ -393,49 +324,19 @@ class NetworkEnv(TrafficEnv):
         route = getattr(self, "_route", None)
         return route.dest_exit if route is not None else self._ev_trip()[1]
 
-    def _ev_route_index(self) -> int:
-        """Return the plan index of the junction the ambulance heads for: its navigation
-        re-plans from where it really is, whatever the detectors last saw."""
-        if self.core.si[K.SI_EV_STATE] == K.EV_DONE:
-            return len(self._route.hops)
-        return self.core.ev_junctions_passed()
-
-    def _reroute_traffic(self) -> None:
-        core, g = self.core, self.network.graph
-        avoid = np.full(g.n_approaches, -1, dtype=np.int64)
-        ahead = np.full(g.n_approaches, 0.0)
-        det = self._last_det
-        for k, (approach, turn) in enumerate(self._next_hops(2)):
-            avoid[approach] = turn
-            # on the ambulance's own link only the vehicles ahead of it
-            ahead[approach] = det.distance_m[approach] if (k == 0 and det.detected[approach]) else 1e9
-        uniforms = self.np_random.random(256)
-        reroute_away(
-            core.vf,
-            core.vi,
-            core.vr,
-            core.order,
-            core.si,
-            g.kind,
-            g.length,
-            g.approach,
-            g.next_approach,
-            g.approach_movement >= 0,
-            self._cdf,
-            avoid,
-            REROUTE_MIN_DIST_M,
-            ahead,
-            uniforms,
-        )
-
     def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
         core = self.core
+        op = self._operator
         if self.scenario.action_mode == "raw":
-            self._apply_raw(check_multidiscrete_action(action, self._raw_nvec, self._raw_names))
+            changed = op.apply_raw(
+                check_multidiscrete_action(action, self._raw_nvec, self._raw_names), *self._sensed(), self.np_random
+            )
         else:
-            self._apply_operator(check_discrete_action(action, len(OPERATOR_ACTIONS)))
-        np.logical_not(self._commanded, out=self._timed)
+            changed = op.apply(check_discrete_action(action, len(OPERATOR_ACTIONS)), *self._sensed(), self.np_random)
+        if changed:
+            self._replanned()
+        np.logical_not(op.commanded, out=self._timed)
         self._actuated(self._timed)
         switches = int(core.si[K.SI_SWITCHES])
         core.advance_second()
@@ -523,4 +424,4 @@ class NetworkEnv(TrafficEnv):
     # ------------------------------------------------------------ render
 
 
-__all__ = ["OPERATOR_ACTIONS", "NetworkEnv"]
+__all__ = ["KEEP_PLAN", "OPERATOR_ACTIONS", "NetworkEnv"]

@@ -373,7 +373,9 @@ def build_network(spec: NetworkSpec) -> Network:
             loc_m = movement[ids] - movement_start[j]
             for x in normal:
                 for y in normal:
-                    if local[x, y]:
+                    # two lanes of one movement merging (a dropped lane) take turns in the box, as the kernel
+                    # does for any merging paths: no conflict between movements
+                    if local[x, y] and loc_m[x] != loc_m[y]:
                         mov_conflict[loc_m[x], loc_m[y]] = True
             shapes[key] = (local, starts, mov_conflict)
         local, starts, mov_conflict = shapes[key]

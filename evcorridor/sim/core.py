@@ -23,8 +23,10 @@ from evcorridor.network.lane_graph import KIND_APPROACH, LaneGraph
 from evcorridor.scenario.config import TrafficConfig
 from evcorridor.sim import binding as B
 from evcorridor.sim import kernel as K
+from evcorridor.sim.actuated import actuated_requests
 from evcorridor.sim.demand import ArrivalSchedule
 from evcorridor.sim.params import DriverParams
+from evcorridor.sim.routing import reroute_away
 
 
 @dataclass(frozen=True)
@@ -249,6 +251,30 @@ class TrafficCore:
         """Ask every junction ``j`` to show ``phases[j]`` next."""
         self.sig_i[:, K.G_REQ] = phases
 
+    def request_actuated(
+        self,
+        zone: np.ndarray,
+        serve_ptr: np.ndarray,
+        serve_idx: np.ndarray,
+        mask: np.ndarray,
+        min_green_s: float,
+        max_green_s: float,
+    ) -> None:
+        """Request gap-out/max-out actuated phases (:func:`evcorridor.sim.actuated.actuated_requests`) at the
+        junctions in ``mask``: ``zone`` [rows] vehicles in each detector's zone, ``serve_ptr``/``serve_idx`` the
+        rows serving each (junction, phase)."""
+        actuated_requests(
+            self.sig_i,
+            self.sig_f,
+            zone,
+            serve_ptr,
+            serve_idx,
+            self.graph.n_phases,
+            mask,
+            min_green_s,
+            max_green_s,
+        )
+
     def current_phase(self, junction: int) -> int:
         """Return the phase junction ``junction`` shows (or clears towards the next, during yellow and all-red)."""
         return int(self.sig_i[junction, K.G_PHASE])
@@ -301,6 +327,41 @@ class TrafficCore:
         lane = self.vi[K.I_LANE, s]
         g = self.graph
         return bool(g.kind[lane] == KIND_APPROACH and g.length[lane] - self.vf[K.F_POS, s] < K.WIDE_LOCK_M)
+
+    def ev_done(self) -> bool:
+        """Return whether the ambulance has finished its trip (left the network or reached its incident)."""
+        return bool(self.si[K.SI_EV_STATE] == K.EV_DONE)
+
+    def reroute_traffic(
+        self,
+        avoid_turn: np.ndarray,
+        ahead_of_m: np.ndarray,
+        min_dist_m: float,
+        turn_cdf: np.ndarray,
+        uniforms: np.ndarray,
+    ) -> int:
+        """Give ordinary vehicles on approach ``a`` planning turn ``avoid_turn[a]`` (>= 0) another turn and a
+        redrawn route (:func:`evcorridor.sim.routing.reroute_away`); returns how many were rerouted."""
+        g = self.graph
+        return int(
+            reroute_away(
+                self.vf,
+                self.vi,
+                self.vr,
+                self.order,
+                self.si,
+                g.kind,
+                g.length,
+                g.approach,
+                g.next_approach,
+                g.approach_movement >= 0,
+                turn_cdf,
+                avoid_turn,
+                min_dist_m,
+                ahead_of_m,
+                uniforms,
+            )
+        )
 
     def ev_junctions_passed(self) -> int:
         """Return how many junctions the ambulance has entered (its index along its route)."""

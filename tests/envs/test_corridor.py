@@ -101,7 +101,7 @@ def test_spillback_blocks_the_upstream_junction_and_clears():
     u = env.unwrapped
     env.reset(seed=0)
     core, g, jf = u.core, u.network.graph, u.core.jf
-    n_em = len(u._em_site_ids)
+    n_em = len(u.emergency_lane_sites)
     link = g.approach_lanes[2 * 4 + ARM_W]  # junction 1 -> 2
     upstream = g.approach_lanes[1 * 4 + ARM_W]  # junction 0 -> 1
     through = link[1:]  # lane 0 is the exclusive left lane: empty with through traffic only
@@ -173,7 +173,7 @@ def fixed_time(u, obs, k) -> np.ndarray:  # noqa: ARG001
     """Raw-mode fixed-time plan, same cycle and zero offset everywhere, lanes closed."""
     t = (k + u.scenario.warmup_s) % sum(FIXED_SLOTS_S)
     phase = int(np.searchsorted(np.cumsum(FIXED_SLOTS_S), t, side="right"))
-    return np.array([phase] * u.n_junctions + [0] * len(u._em_site_ids))
+    return np.array([phase] * u.n_junctions + [0] * len(u.emergency_lane_sites))
 
 
 COORD_SEEDS = range(6)
@@ -215,7 +215,7 @@ def lane_then_green_wave(u, obs, k) -> int:  # noqa: ARG001
     """Open the emergency lane where the planned path still has it closed, else green wave."""
     d = u.decode(obs)
     closed_on_route = (d["ev_route"] > 0.5) & (d["emergency_lane"] < 0.5)
-    closed_on_route[np.setdiff1d(np.arange(closed_on_route.size), u._em_site_ids)] = False
+    closed_on_route[np.setdiff1d(np.arange(closed_on_route.size), u.emergency_lane_sites)] = False
     return OPEN_LANE if closed_on_route.any() else GREEN_WAVE
 
 

@@ -68,11 +68,11 @@ def run_raw(seed: int, divert: bool) -> dict:
     u = env.unwrapped
     env.reset(seed=seed)
     block_link(u)
-    em = np.zeros(len(u._em_site_ids), dtype=np.int64)
+    em = np.zeros(len(u.emergency_lane_sites), dtype=np.int64)
     while True:
         phases = actuated_phases(u)
         turn = u.ev_planned_turn()  # what "stay" sends
-        idx = u._ev_route_index()
+        idx = u.core.ev_junctions_passed()
         if divert and idx < len(u.ev_plan) and u.ev_plan[idx][0] == ENTRY:
             turn = RIGHT  # at junction 0: away from the blocked link
         if idx < len(u.ev_plan):
@@ -170,7 +170,7 @@ def test_reroute_traffic_turns_vehicles_ahead_off_the_path():
         env.reset(seed=seed)
         for _ in range(120):
             truth_site, truth_dist = int(u._ev_truth[0]), float(u._ev_truth[1])
-            hops = u._next_hops(2)
+            hops = u.ev_next_hops(2)
             if truth_site < 0 or not hops or hops[0][0] != truth_site:
                 env.step(0)
                 continue

@@ -251,11 +251,11 @@ def _empty_arterial(env_id: str, config: dict, seed: int) -> dict:
     env.reset(seed=seed)
     u = env.unwrapped
     ew = next(i for i, p in enumerate(u.network.phases) if "ET" in p)
-    action = np.zeros(len(u._raw_nvec), dtype=np.int64)
+    action = np.zeros(len(u.raw_action_nvec), dtype=np.int64)
     action[: u.n_junctions] = ew
     info: dict = {}
     while "metrics" not in info:
-        if u._routable:
+        if u.routable:
             action[-2] = u.ev_planned_turn()
         _, _, _, _, info = env.step(action)
     return info["metrics"]

@@ -134,3 +134,17 @@ def test_default_plans_of_the_arterial_differ_by_junction() -> None:
     net = build_network(spec)
     kinds = net.graph.kind
     assert (kinds == KIND_CONNECTOR).sum() > 0 and net.box_half_m.tolist() == [15.0, 19.0, 19.0, 15.0, 15.0]
+
+
+def test_two_lanes_of_one_movement_merging_take_turns_but_share_a_phase() -> None:
+    # a T (stem S): the W approach has through and right only, 3 lanes, into a 2-lane road E; its lanes 0
+    # and 1 both go through into lane 0 there (a dropped lane)
+    arms = (None, _boundary(2, 2), _boundary(2), _boundary(3, 3))
+    net = build_network(_spec(JunctionSpec(0.0, 0.0, arms)))
+    g = net.graph
+    west = g.approach_at(0, W)
+    lanes = g.approach_lanes[west, : g.approach_n[west]]
+    assert permitted_lanes(3, 1, (1, 2)) == (0, 1, 2)
+    c0, c1 = g.conn[lanes[0], 1], g.conn[lanes[1], 1]
+    assert g.next[c0] == g.next[c1] and g.conflict[c0, c1]  # the kernel lets one at a time into the box
+    assert any("WT" in phase for phase in net.phase_plans[0])  # not a conflict between movements

@@ -53,13 +53,34 @@ SIZES = [
     ("EVCorridor/Grid-v1", {"rows": 1, "cols": 2}),
     ("EVCorridor/Grid-v1", {"rows": 2, "cols": 3}),
     ("EVCorridor/Grid-v1", {"rows": 5, "cols": 5}),
+    # two T-junctions facing each other; eight mixed junctions with lanes changing at every one
+    (
+        "EVCorridor/Arterial-v1",
+        {"side_streets": ("S", "N"), "arterial_lanes": (2, 3, 2), "side_lanes": (2,), "spacing_m": (200.0,)},
+    ),
+    (
+        "EVCorridor/Arterial-v1",
+        {
+            "side_streets": ("NS", "N", "S", "NS", "S", "N", "NS", "S"),
+            "arterial_lanes": (3, 4, 3, 2, 3, 4, 3, 2, 3),
+            "side_lanes": (2, 3, 2, 2, 3, 2, 2, 3),
+            "spacing_m": (250.0,),
+        },
+    ),
+]
+SIZE_IDS = [
+    "Corridor-2",
+    "Corridor-8",
+    "Grid-1x2",
+    "Grid-2x3",
+    "Grid-5x5",
+    "Arterial-2-tees",
+    "Arterial-8-mixed",
 ]
 
 
 @pytest.mark.parametrize("action_mode", ["operator", "raw"])
-@pytest.mark.parametrize(
-    ("env_id", "size"), SIZES, ids=[f"{e.split('/')[1]}-{'x'.join(map(str, s.values()))}" for e, s in SIZES]
-)
+@pytest.mark.parametrize(("env_id", "size"), SIZES, ids=SIZE_IDS)
 def test_other_network_sizes_find_nothing(env_id: str, size: dict, action_mode: str) -> None:
     # the episode's variant fixes lanes and which actions; size and action mode come from here
     index = 0 if action_mode == "operator" else 2  # variants 0 and 2: 2 lanes, all actions
