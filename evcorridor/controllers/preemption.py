@@ -340,9 +340,9 @@ class OperatorPreemptionController:
         decode,
         obs_size: int,
         actions: dict[str, int],
+        approach_junction: np.ndarray,
         record: bool = False,
         route_costs=None,
-        approach_junction: np.ndarray | None = None,
     ) -> None:
         self._decode = decode
         self._approach_junction = approach_junction  # junction of each approach (for the reasons given)
@@ -370,7 +370,7 @@ class OperatorPreemptionController:
             g = base.network.graph
             costs = (g.next_approach, hop_table(g), cost_to_go(g, base.ev_destination_exit))
         junction = base.network.graph.approach_junction
-        return cls(base.decode, base.observation_space.shape[0], actions, record, costs, junction)
+        return cls(base.decode, base.observation_space.shape[0], actions, junction, record, costs)
 
     def _reroute(self, d) -> str:
         """Return why the ambulance should take another next link, or "" to keep its plan."""
@@ -412,8 +412,7 @@ class OperatorPreemptionController:
         if worst >= LANE_QUEUE_VEH and not d.emergency_lane[on_path].any():
             why = f"{worst:.0f} halted on a lane of its path ahead: emergency lanes open ahead of it"
             return Decision(act["open_lane"], "open-lane", why), True
-        junction = self._approach_junction
-        junctions = sorted({int(junction[a]) if junction is not None else int(a) for a in np.flatnonzero(on_path)})
+        junctions = sorted({int(self._approach_junction[a]) for a in np.flatnonzero(on_path)})
         return Decision(act["green_wave"], "green-wave", f"green wave over junctions {junctions} of its path"), True
 
     def predict(

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from evcorridor.envs.corridor import arterial_demand
 from evcorridor.envs.network_env import NetworkEnv
-from evcorridor.network.arterial import ARM_E, ARM_W, arterial_spec
-from evcorridor.network.spec import NetworkSpec
+from evcorridor.network.arterial import arterial_spec
+from evcorridor.network.spec import ARM_E, ARM_W, NetworkSpec
 from evcorridor.scenario.config import ArterialConfig
 
 
@@ -66,29 +67,15 @@ class ArterialEnv(NetworkEnv):
         return arterial_spec(self.scenario, speed_limit_mps)
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
-        cfg, g = self.scenario, self.network.graph
-        n_side = sum(len(s) for s in cfg.side_streets)
-        side = list(cfg.side_demand_vph) * (n_side if len(cfg.side_demand_vph) == 1 else 1)
-        demand, k_side = [], 0
-        for a in g.entry_approach:
-            arm = g.approach_arm[a]
-            if arm == ARM_W:
-                demand.append(cfg.arterial_demand_vph[0])
-            elif arm == ARM_E:
-                demand.append(cfg.arterial_demand_vph[1])
-            else:
-                demand.append(side[k_side])
-                k_side += 1
-        base = np.array(
-            [cfg.arterial_turn_ratios if arm in (ARM_E, ARM_W) else cfg.side_turn_ratios for arm in g.approach_arm]
-        )
+        g = self.network.graph
+        demand, base = arterial_demand(g, self.scenario)
         # a turn the approach does not have gets no traffic; the others keep their proportions (or share
         # evenly when all of them are 0: a stem under side_turn_ratios (0, 1, 0))
         exists = g.approach_movement >= 0
         ratios = np.where(exists, base, 0.0)
         ratios = np.where(ratios.sum(axis=1, keepdims=True) > 0, ratios, exists.astype(np.float64))
         ratios /= ratios.sum(axis=1, keepdims=True)
-        return np.array(demand, dtype=np.float64), ratios
+        return demand, ratios
 
     def _ev_trip(self) -> tuple[int, int, int, float]:
         cfg, g = self.scenario, self.network.graph

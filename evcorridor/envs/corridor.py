@@ -5,10 +5,30 @@ from __future__ import annotations
 import numpy as np
 
 from evcorridor.envs.network_env import NetworkEnv
-from evcorridor.network.spec import NetworkSpec
-from evcorridor.scenario.config import CorridorConfig
+from evcorridor.network.lane_graph import LaneGraph
+from evcorridor.network.spec import ARM_E, ARM_W, NetworkSpec
+from evcorridor.scenario.config import ArterialConfig, CorridorConfig
 
-ARM_N, ARM_E, ARM_S, ARM_W = range(4)
+
+def arterial_demand(g: LaneGraph, cfg: CorridorConfig | ArterialConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Return (veh/h per entry, turn ratios [A, 3]) of a W-E arterial with side streets: the W and E entries
+    get ``arterial_demand_vph``, the side entries (in entry order) ``side_demand_vph`` (one value for all, or
+    one each); arterial approaches turn by ``arterial_turn_ratios``, side streets by ``side_turn_ratios``."""
+    arterial = np.isin(g.approach_arm, (ARM_E, ARM_W))
+    n_side = int((~arterial[g.entry_approach]).sum())
+    side = list(cfg.side_demand_vph) * (n_side if len(cfg.side_demand_vph) == 1 else 1)
+    demand, k_side = [], 0
+    for a in g.entry_approach:
+        arm = g.approach_arm[a]
+        if arm == ARM_W:
+            demand.append(cfg.arterial_demand_vph[0])
+        elif arm == ARM_E:
+            demand.append(cfg.arterial_demand_vph[1])
+        else:
+            demand.append(side[k_side])
+            k_side += 1
+    ratios = np.array([cfg.arterial_turn_ratios if art else cfg.side_turn_ratios for art in arterial])
+    return np.array(demand, dtype=np.float64), ratios
 
 
 class CorridorEnv(NetworkEnv):
@@ -83,22 +103,7 @@ class CorridorEnv(NetworkEnv):
         return self._lattice(1, k, tuple(spacing), (), (side, art, side, art), speed_limit_mps)
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
-        cfg, g = self.scenario, self.network.graph
-        side = list(cfg.side_demand_vph) * (2 * cfg.junctions if len(cfg.side_demand_vph) == 1 else 1)
-        demand, k_side = [], 0
-        for a in g.entry_approach:
-            arm = g.approach_arm[a]
-            if arm == ARM_W:
-                demand.append(cfg.arterial_demand_vph[0])
-            elif arm == ARM_E:
-                demand.append(cfg.arterial_demand_vph[1])
-            else:
-                demand.append(side[k_side])
-                k_side += 1
-        ratios = np.array(
-            [cfg.arterial_turn_ratios if arm in (ARM_E, ARM_W) else cfg.side_turn_ratios for arm in g.approach_arm]
-        )
-        return np.array(demand, dtype=np.float64), ratios
+        return arterial_demand(self.network.graph, self.scenario)
 
     def _ev_trip(self) -> tuple[int, int, int, float]:
         cfg, g = self.scenario, self.network.graph

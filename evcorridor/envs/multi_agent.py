@@ -148,7 +148,7 @@ class SignalsParallelEnv(ParallelEnv):
             for j, agent in enumerate(self.possible_agents)
         }
         self.state_space = base.observation_space
-        self._approach_junction = g.approach_junction
+        self._own_approaches = [g.junction_approaches(j) for j in range(nj)]
 
     def observation_space(self, agent: str) -> gym.spaces.Box:
         """Return the agent's observation space (the same object on every call)."""
@@ -198,7 +198,7 @@ class SignalsParallelEnv(ParallelEnv):
             own = {
                 "ev_delay": comps["ev_delay"],
                 "others_delay": comps["others_delay"] / nj,
-                "queue": float(queues[self._approach_junction == j].sum()),
+                "queue": float(queues[self._own_approaches[j]].sum()),
                 "switch": float(switched[j]),
             }
             rewards[agent] = weighted_reward(own, w)

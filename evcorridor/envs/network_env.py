@@ -283,18 +283,14 @@ class NetworkEnv(TrafficEnv):
         )
 
     def _sensed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Return what the operator senses: the ambulance detections (flags, distances) and halted vehicles per
-        approach (the detectors' last reading)."""
+        """Return what the operator senses: the ambulance detections (flags, distances) and the halted vehicles
+        per detector row (the detectors' last reading; buffers, not copies)."""
         det = self._last_det
-        return det.detected, det.distance_m, self._approach_sums(self._last_reading.queue)
+        return det.detected, det.distance_m, self._last_reading.queue
 
     def _replanned(self) -> None:
         """The ambulance's plan changed: its free-flow time follows."""
         self._ev_free_flow_s = self._route.free_flow_s(self._ref_graph)
-
-    def _approach_sums(self, rows: np.ndarray) -> np.ndarray:
-        """Return [A] the sum of a per-detector-row quantity over each approach's lanes."""
-        return np.add.reduceat(rows[: self._n_rows], self.network.graph.approach_row_start()[:-1])
 
     def expected_flows_vph(self) -> np.ndarray:
         """Return [A, 3] the expected hourly flow per approach and turn (0 L, 1 T, 2 R): the configured

@@ -49,6 +49,8 @@ class Operator:
         green_wave_junctions: int,
     ) -> None:
         self.core, self.graph = core, graph
+        rows = graph.approach_row_start()
+        self._row_start, self._n_rows = rows[:-1], int(rows[-1])  # each approach's first detector row; all of them
         self.em_sites = np.asarray(em_sites, dtype=np.int64)
         self.reserved = reserved
         self.turn_cdf = turn_cdf
@@ -70,10 +72,10 @@ class Operator:
         self.core.set_emergency_lanes(self.em_open | self.reserved)
 
     # ------------------------------------------------------------ the two action spaces
-    def apply(self, a: int, detected: np.ndarray, distance_m: np.ndarray, halted: np.ndarray, rng) -> bool:
+    def apply(self, a: int, detected: np.ndarray, distance_m: np.ndarray, halted_rows: np.ndarray, rng) -> bool:
         """Apply operator action ``a`` (an index of ``OPERATOR_ACTIONS``) relative to the ambulance's plan as far
-        as the detections put it; ``halted`` [A] are the sensed halted vehicles per approach. Returns whether the
-        ambulance's plan changed."""
+        as the detections put it; ``halted_rows`` are the sensed halted vehicles per detector row (approach lanes
+        first). Returns whether the ambulance's plan changed."""
         name = OPERATOR_ACTIONS[a]
         core, plan = self.core, self.plan
         assert plan is not None, "start() the operator first"
@@ -92,13 +94,13 @@ class Operator:
         elif name == "close_lanes":
             self.set_emergency_lanes(np.zeros_like(self.em_open))
         elif name == "reroute_ev":
-            return self.reroute_ev(-1, halted)
+            return self.reroute_ev(-1, halted_rows)
         elif name == "reroute_traffic":
             self.reroute_traffic(detected, distance_m, rng)
         return False
 
     def apply_raw(
-        self, action: np.ndarray, detected: np.ndarray, distance_m: np.ndarray, halted: np.ndarray, rng
+        self, action: np.ndarray, detected: np.ndarray, distance_m: np.ndarray, halted_rows: np.ndarray, rng
     ) -> bool:
         """Apply a checked raw action: every junction's phase, every emergency-lane site, then (routable) the
         ambulance's next turn (``KEEP_PLAN``: as planned) and a reroute-traffic flag. Returns whether the
@@ -113,7 +115,7 @@ class Operator:
         if self.routable:
             turn, reroute = int(action[-2]), int(action[-1])
             if turn != KEEP_PLAN and turn != self.planned_turn():
-                changed = self.reroute_ev(turn, halted)
+                changed = self.reroute_ev(turn, halted_rows)
             if reroute:
                 self.reroute_traffic(detected, distance_m, rng)
         return changed
@@ -137,9 +139,10 @@ class Operator:
         idx, hops = self.route_index(), self.plan.hops
         return hops[idx][1] if idx < len(hops) else 1
 
-    def reroute_ev(self, turn: int, halted: np.ndarray) -> bool:
+    def reroute_ev(self, turn: int, halted_rows: np.ndarray) -> bool:
         """Re-plan the ambulance from its next junction: ``turn`` there (-1: the best alternative by free-flow
-        cost-to-go plus the sensed ``halted`` vehicles on the next link). Returns whether the plan changed."""
+        cost-to-go plus the sensed halted vehicles on the next link, ``halted_rows`` per detector row). Returns
+        whether the plan changed."""
         core, plan = self.core, self.plan
         if not self.routable or plan is None or core.ev_done():
             return False
@@ -151,6 +154,7 @@ class Operator:
         if idx >= len(plan.hops):
             return False
         if turn < 0:
+            halted = np.add.reduceat(halted_rows[: self._n_rows], self._row_start)
             turn = plan.best_alternative(idx, halted)
             if turn < 0:
                 return False

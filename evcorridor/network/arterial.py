@@ -10,10 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec
+from evcorridor.network.spec import ARM_E, ARM_N, ARM_S, ARM_W, ArmSpec, JunctionSpec, NetworkSpec
 from evcorridor.scenario.config import ArterialConfig
-
-ARM_N, ARM_E, ARM_S, ARM_W = range(4)
 
 
 def arterial_spec(cfg: ArterialConfig, speed_limit_mps: float) -> NetworkSpec:

@@ -58,8 +58,10 @@ def permitted_lanes(n: int, turn: int, turns: tuple[int, ...] = (0, 1, 2)) -> tu
     if turn not in turns:
         return ()
     if 1 not in turns:  # a stem: left and right only
-        k = max(n // 2, 1) if 0 in turns and 2 in turns else n
-        return tuple(range(k)) if turn == 0 and 2 in turns else tuple(range(n - k, n)) if turn == 2 else tuple(range(n))
+        if 0 not in turns or 2 not in turns:
+            return tuple(range(n))
+        k = max(n // 2, 1)  # left from the median lanes, right from the rest
+        return tuple(range(k)) if turn == 0 else tuple(range(k, n))
     if turn == 0:
         return (0,)
     if turn == 2:
@@ -197,6 +199,18 @@ def build_network(spec: NetworkSpec) -> Network:
     def lines(i: int, n: int) -> tuple[LineType, LineType]:
         return (solid if i == 0 else striped, solid if i == n - 1 else none)
 
+    def road(a_node: str, b_node: str, j: int, u: np.ndarray, n: int, d0: float, d1: float, **row) -> list[int]:
+        # n straight lanes along arm direction u of junction j, from d0 to d1 metres out from its centre,
+        # driving towards the centre (an approach) or away (an exit); lane 0 on the driver's left
+        heading = u if d1 > d0 else -u
+        ids = []
+        for i in range(n):
+            off = (i + 0.5) * w * _right(heading)
+            start, end = centres[j] + d0 * u + off, centres[j] + d1 * u + off
+            lane = StraightLane(start, end, line_types=lines(i, n), speed_limit=vmax)
+            ids.append(add(a_node, b_node, lane, **row, speed=vmax, speed_ev=vmax * spec.ev_speed_factor))
+        return ids
+
     # Approach lanes: every junction, every arm (from a neighbour's box or the boundary).
     approach_of: dict[tuple[int, int], int] = {}
     app_lanes: list[list[int]] = []
@@ -217,22 +231,18 @@ def build_network(spec: NetworkSpec) -> Network:
             app_rows.append((j, arm))
             if nb < 0:
                 entries.append(a_id)
-            ids = []
-            for i in range(n):
-                off = (i + 0.5) * w * _right(-u)
-                start, end = centres[j] + start_dist * u + off, centres[j] + half[j] * u + off
-                ids.append(
-                    add(
-                        f"s{j}_{arm}",
-                        f"ir{j}_{arm}",
-                        StraightLane(start, end, line_types=lines(i, n), speed_limit=vmax),
-                        kind=KIND_APPROACH,
-                        approach=a_id,
-                        junction=j,
-                        speed=vmax,
-                        speed_ev=vmax * spec.ev_speed_factor,
-                    )
-                )
+            ids = road(
+                f"s{j}_{arm}",
+                f"ir{j}_{arm}",
+                j,
+                u,
+                n,
+                start_dist,
+                half[j],
+                kind=KIND_APPROACH,
+                approach=a_id,
+                junction=j,
+            )
             app_lanes.append(ids)
     # Boundary exits.
     exit_rows: list[tuple[int, int]] = []
@@ -245,22 +255,8 @@ def build_network(spec: NetworkSpec) -> Network:
             if spec_arm.to >= 0:
                 continue
             u = np.array(ARM_DIRECTION[arm])
-            n = spec_arm.lanes_out
-            ids = []
-            for i in range(n):
-                off = (i + 0.5) * w * _right(u)
-                start = centres[j] + half[j] * u + off
-                end = centres[j] + (half[j] + spec_arm.exit_length_m) * u + off
-                ids.append(
-                    add(
-                        f"il{j}_{arm}",
-                        f"x{j}_{arm}",
-                        StraightLane(start, end, line_types=lines(i, n), speed_limit=vmax),
-                        kind=KIND_EXIT,
-                        speed=vmax,
-                        speed_ev=vmax * spec.ev_speed_factor,
-                    )
-                )
+            end_m = half[j] + spec_arm.exit_length_m
+            ids = road(f"il{j}_{arm}", f"x{j}_{arm}", j, u, spec_arm.lanes_out, half[j], end_m, kind=KIND_EXIT)
             exit_of_arm[(j, arm)] = len(exit_rows)
             exit_rows.append((j, arm))
             exit_lanes_list.append(ids)

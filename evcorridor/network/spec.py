@@ -20,11 +20,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from evcorridor.errors import ConfigError
+from evcorridor.scenario.config import APPROACHES as ARMS
+from evcorridor.scenario.config import TURNS
 
-ARMS: tuple[str, ...] = ("N", "E", "S", "W")
-"""Arm names, index = compass arm (clockwise, pointing away from the centre)."""
-TURNS: tuple[str, ...] = ("L", "T", "R")
-"""Turn names; index = turn code in the core."""
+ARM_N, ARM_E, ARM_S, ARM_W = range(4)  # compass arms, the index into ARMS (clockwise)
 ARM_DIRECTION: dict[int, tuple[float, float]] = {0: (0.0, -1.0), 1: (1.0, 0.0), 2: (0.0, 1.0), 3: (-1.0, 0.0)}
 """Outward unit vector of each arm (screen coordinates)."""
 TURN_TARGET: tuple[int, ...] = (1, 2, 3)

@@ -369,9 +369,9 @@ def _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank):
 
 @njit(cache=True, error_model="numpy")
 def _ev_lane_score(
-    lane, x, v_free, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_conn, g_movement, mov_state
+    lane, x, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_speed_ev, g_conn, g_movement, mov_state
 ):
-    """How good ``lane`` is for the ambulance at x [m] (desired speed v_free [m/s]): its free run ahead, plus
+    """How good ``lane`` is for the ambulance at x [m]: its free run ahead, plus
     EV_PREFER_M if it is one of its preferred lanes (its open emergency lane, else the lanes serving
     its turn).
 
@@ -394,7 +394,7 @@ def _ev_lane_score(
         ahead = 0
         for i in range(rank[lead], lane_start[lane] + lane_n[lane]):
             ahead += 1 - vi[I_ASIDE, order[i]]
-        gone = (g_length[lane] - x) / v_free / EV_DISCHARGE_HEADWAY_S
+        gone = (g_length[lane] - x) / g_speed_ev[lane] / EV_DISCHARGE_HEADWAY_S
         return g_length[lane] - x - max(ahead - gone, 0.0) * EV_DISCHARGE_M + bonus
     return vf[F_POS, lead] - vf[F_LEN, lead] - x + bonus
 
@@ -1018,35 +1018,15 @@ def _lane_changes(
             # near the line, a lane whose path into the box is blocked now counts as blocked
             near = g_length[ln] - x < EV_PATH_LOOK_M
             em_open = em_approach_open[g_approach[ln]]
-            pref = em_lane[ln] if em_open else g_perm[g_conn[ln, turn]] == PERM_NORMAL
-            best = EV_LANE_HYST_M + _ev_lane_score(
-                ln,
-                x,
-                g_speed_ev[ln],
-                pref,
-                order,
-                lane_start,
-                lane_n,
-                vf,
-                vi,
-                rank,
-                g_length,
-                g_conn,
-                g_movement,
-                mov_state,
-            )
-            c = g_conn[ln, turn]
-            if near and _ev_path_blocked(c, g_next[c], occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
-                best -= EV_BLOCKED_PATH_M
-            for dirn in (-1, 1):
-                q = lft if dirn < 0 else rgt
+            best = -BIG
+            for dirn in (0, -1, 1):  # its own lane first: another must beat it by EV_LANE_HYST_M
+                q = ln if dirn == 0 else (lft if dirn < 0 else rgt)
                 steps = 0
                 while q >= 0:
                     pref = em_lane[q] if em_open else g_perm[g_conn[q, turn]] == PERM_NORMAL
                     sc = _ev_lane_score(
                         q,
                         x,
-                        g_speed_ev[q],
                         pref,
                         order,
                         lane_start,
@@ -1055,14 +1035,20 @@ def _lane_changes(
                         vi,
                         rank,
                         g_length,
+                        g_speed_ev,
                         g_conn,
                         g_movement,
                         mov_state,
                     )
                     sc -= steps * EV_LANE_STEP_M
+                    if dirn == 0:
+                        sc = EV_LANE_HYST_M + sc
                     c = g_conn[q, turn]
                     if near and _ev_path_blocked(c, g_next[c], occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
                         sc -= EV_BLOCKED_PATH_M
+                    if dirn == 0:
+                        best = sc
+                        break
                     if sc > best:
                         best, target_dir, mandatory = sc, dirn, True
                     q = g_left[q] if dirn < 0 else g_right[q]

@@ -66,6 +66,7 @@ def test_a_t_junction_has_its_six_movements_and_no_others() -> None:
 def test_permitted_lanes_follow_the_turns_an_approach_has() -> None:
     assert permitted_lanes(3, 1) == (1, 2) and permitted_lanes(2, 1) == (0, 1)  # a four-arm approach, as ever
     assert permitted_lanes(2, 0, (0, 2)) == (0,) and permitted_lanes(2, 2, (0, 2)) == (1,)  # a stem splits
+    assert permitted_lanes(3, 0, (0, 2)) == (0,) and permitted_lanes(3, 2, (0, 2)) == (1, 2)  # every lane serves
     assert permitted_lanes(3, 1, (1, 2)) == (0, 1, 2)  # no left turn: every lane carries through traffic
     assert permitted_lanes(3, 0, (1, 2)) == ()
 
