@@ -188,10 +188,14 @@ def entries() -> tuple[list[ControllerEntry], list[str]]:
 
 def baseline_name(env: gym.Env | str) -> str:
     """Return the name of the non-learning baseline of ``env`` (an env or an env id): Webster fixed
-    time for the intersection, the actuated timing for the multi-junction envs."""
+    time for the intersection, the actuated timing for the multi-junction envs, giving way (nothing to
+    command) for the roundabout."""
     from evcorridor.envs.intersection import IntersectionEnv
+    from evcorridor.envs.roundabout import RoundaboutEnv
 
     cls = env_class(env) if isinstance(env, str) else type(env.unwrapped)
+    if issubclass(cls, RoundaboutEnv):
+        return "give-way"
     return "fixed-time" if issubclass(cls, IntersectionEnv) else "actuated"
 
 
@@ -271,5 +275,13 @@ register(
         envs=("EVCorridor/Grid-v1",),
         action_modes=("operator",),
         parameters={"reroute": True},
+    )
+)
+register(
+    ControllerEntry(
+        "give-way",
+        "evcorridor.controllers.give_way:GiveWayController.for_env",
+        "nothing to command: drivers give way at every entry (the roundabout's only policy)",
+        envs=("EVCorridor/Roundabout-v1",),
     )
 )

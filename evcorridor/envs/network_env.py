@@ -33,7 +33,7 @@ from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import serving_rows
 from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
-from evcorridor.sim.demand import poisson_arrivals
+from evcorridor.sim.demand import ArrivalSchedule, poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
 from evcorridor.sim.params import PRESETS
 from evcorridor.sim.routing import AmbulancePlan
@@ -92,6 +92,28 @@ class NetworkEnv(TrafficEnv):
         """Return the approach ids whose emergency lane the controller may open."""
         raise NotImplementedError
 
+    def _arrivals(self, rng: np.random.Generator, duration_s: float, profile: tuple) -> ArrivalSchedule:
+        """Return the episode's arrivals: Poisson per entry, routes by the turn ratios of every approach reached."""
+        g = self.network.graph
+        return poisson_arrivals(
+            rng,
+            self._demand_vph,
+            self._ratios,
+            duration_s,
+            entry_approach=g.entry_approach,
+            next_approach=g.next_approach,
+            route_len=self.core.route_len,
+            profile=profile,
+        )
+
+    def _draw_ev_trip(self, rng: np.random.Generator) -> tuple[int, int, int, float]:  # noqa: ARG002 (a hook)
+        """Return this episode's ambulance trip (as ``_ev_trip``; a layout may draw it with ``rng``)."""
+        return self._ev_trip()
+
+    def _settings(self) -> dict[str, float]:
+        """Return the layout's own core settings (:class:`~evcorridor.sim.core.CoreSettings` fields)."""
+        return {}
+
     def _arterial_approaches(self) -> np.ndarray:
         """Return the approach ids of the arterial (reserved lane, curb parking)."""
         return self._em_sites()
@@ -121,7 +143,7 @@ class NetworkEnv(TrafficEnv):
             min_green = max(min_green, 3.2 + crossing_m / 1.2)
             ped_block = 3.2 + 0.5 * crossing_m / 1.2
         self._min_green = min_green
-        settings = CoreSettings.from_config(cfg, min_green_s=min_green, ped_block_s=ped_block)
+        settings = CoreSettings.from_config(cfg, min_green_s=min_green, ped_block_s=ped_block, **self._settings())
         route_len = self.network.spec.max_route_junctions
         emis = HBEFA3_PC_G_EU4 if cfg.emissions else None
         self.core = TrafficCore(
@@ -222,18 +244,9 @@ class NetworkEnv(TrafficEnv):
         if cfg.demand_profile == "am_peak":
             w, h = cfg.warmup_s, cfg.horizon_s
             profile = ((0.0, 0.6), (w, 0.8), (w + 0.5 * h, 1.5), (w + h, 0.8))
-        arrivals = poisson_arrivals(
-            rng,
-            self._demand_vph,
-            self._ratios,
-            total,
-            entry_approach=g.entry_approach,
-            next_approach=g.next_approach,
-            route_len=core.route_len,
-            profile=profile,
-        )
+        arrivals = self._arrivals(rng, total, profile)
         ev_time = cfg.warmup_s + float(rng.uniform(*cfg.ev_entry_time_s))
-        entry, dest_exit, dest_approach, dest_pos = self._ev_trip()
+        entry, dest_exit, dest_approach, dest_pos = self._draw_ev_trip(rng)
         self._route = AmbulancePlan.from_entry(g, entry, dest_exit, (dest_approach, dest_pos))
         core.reset(
             arrivals,
@@ -329,7 +342,8 @@ class NetworkEnv(TrafficEnv):
                 check_multidiscrete_action(action, self._raw_nvec, self._raw_names), *self._sensed(), self.np_random
             )
         else:
-            changed = op.apply(check_discrete_action(action, len(OPERATOR_ACTIONS)), *self._sensed(), self.np_random)
+            n = int(self.action_space.n)  # type: ignore[attr-defined]
+            changed = op.apply(check_discrete_action(action, n), *self._sensed(), self.np_random)
         if changed:
             self._replanned()
         np.logical_not(op.commanded, out=self._timed)

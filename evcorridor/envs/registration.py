@@ -14,6 +14,7 @@ _ENTRY_POINTS = {
     "EVCorridor/Corridor-v1": "evcorridor.envs.corridor:CorridorEnv",
     "EVCorridor/Grid-v1": "evcorridor.envs.grid:GridEnv",
     "EVCorridor/Arterial-v1": "evcorridor.envs.arterial:ArterialEnv",
+    "EVCorridor/Roundabout-v1": "evcorridor.envs.roundabout:RoundaboutEnv",
 }
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
 

@@ -37,6 +37,7 @@ from evcorridor.network.spec import (
 
 LANE_WIDTH = AbstractLane.DEFAULT_WIDTH  # 4 m, highway-env's default
 CURB_RADIUS = 3.0  # extra box half-size beyond the lanes, room for right turns [m]
+GIVE_WAY_CURB_M = 8.0  # ... at a give-way junction (a roundabout's entries and exits are wider curves) [m]
 CONFLICT_DISTANCE = 3.0  # two paths closer than this (centre lines) conflict [m]
 VEHICLE_WIDTH_M = 2.0  # two paths from one lane share the road until their centre lines are this far apart [m]
 
@@ -173,12 +174,13 @@ def build_network(spec: NetworkSpec) -> Network:
     w, vmax = LANE_WIDTH, spec.speed_limit_mps
     juncs = spec.junctions
     n_j = len(juncs)
-    half = np.array([jn.max_lanes * w + CURB_RADIUS for jn in juncs])
+    half = np.array([jn.max_lanes * w + (GIVE_WAY_CURB_M if jn.give_way else CURB_RADIUS) for jn in juncs])
     centres = np.array([[jn.x_m, jn.y_m] for jn in juncs], dtype=np.float64).reshape(-1, 2)
     for j, jn in enumerate(juncs):
         for a in jn.arm_ids:
             to = jn.arms[a].to  # type: ignore[union-attr]
-            d = float(np.linalg.norm(centres[to] - centres[j])) if to >= 0 else np.inf
+            straight = to >= 0 and jn.far_arm(a) == (a + 2) % 4
+            d = float(np.linalg.norm(centres[to] - centres[j])) if straight else np.inf
             if d < half[j] + half[to] + MIN_LINK_M:
                 raise ConfigError(
                     f"junction spacing {d} m is too short: needs at least {half[j] + half[to] + MIN_LINK_M:.0f} m"
@@ -211,6 +213,25 @@ def build_network(spec: NetworkSpec) -> Network:
             ids.append(add(a_node, b_node, lane, **row, speed=vmax, speed_ev=vmax * spec.ev_speed_factor))
         return ids
 
+    def arc(a_node: str, b_node: str, j: int, arm: int, nb: int, nb_arm: int, n: int, **row) -> list[int]:
+        # n lanes from junction nb's box edge along its arm nb_arm to junction j's along arm (a roundabout's ring):
+        # an arc joining the two headings, lane 0 on the driver's left; its speed follows its radius
+        d0, d1 = np.array(ARM_DIRECTION[nb_arm]), -np.array(ARM_DIRECTION[arm])
+        turn = 2 if np.allclose(d1, _right(d0)) else 0
+        ids = []
+        for i in range(n):
+            p0 = centres[nb] + half[nb] * d0 + (i + 0.5) * w * _right(d0)
+            p1 = centres[j] - half[j] * d1 + (i + 0.5) * w * _right(d1)
+            lane, radius = _turn_path(p0, d0, p1, d1, turn, lines(i, n))
+            if lane.length < MIN_LINK_M:
+                raise ConfigError(
+                    f"junction {nb} arm {nb_arm} to junction {j}: the road is {lane.length:.0f} m long, "
+                    f"needs at least {MIN_LINK_M:.0f} m"
+                )
+            speed = min(vmax, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
+            ids.append(add(a_node, b_node, lane, **row, speed=speed, speed_ev=speed))
+        return ids
+
     # Approach lanes: every junction, every arm (from a neighbour's box or the boundary).
     approach_of: dict[tuple[int, int], int] = {}
     app_lanes: list[list[int]] = []
@@ -222,27 +243,23 @@ def build_network(spec: NetworkSpec) -> Network:
             assert spec_arm is not None
             u = np.array(ARM_DIRECTION[arm])
             nb, n = spec_arm.to, spec_arm.lanes_in
-            if nb >= 0:
-                start_dist = np.linalg.norm(centres[nb] - centres[j]) - half[nb]
-            else:
-                start_dist = half[j] + spec_arm.entry_length_m
+            if n < 1:
+                continue  # one-way, leaving only
             a_id = len(app_rows)
             approach_of[(j, arm)] = a_id
             app_rows.append((j, arm))
             if nb < 0:
                 entries.append(a_id)
-            ids = road(
-                f"s{j}_{arm}",
-                f"ir{j}_{arm}",
-                j,
-                u,
-                n,
-                start_dist,
-                half[j],
-                kind=KIND_APPROACH,
-                approach=a_id,
-                junction=j,
-            )
+            nodes = (f"s{j}_{arm}", f"ir{j}_{arm}")
+            if nb >= 0 and jn.far_arm(arm) != (arm + 2) % 4:
+                ids = arc(*nodes, j, arm, nb, jn.far_arm(arm), n, kind=KIND_APPROACH, approach=a_id, junction=j)
+            else:
+                start_dist = (
+                    np.linalg.norm(centres[nb] - centres[j]) - half[nb]
+                    if nb >= 0
+                    else half[j] + spec_arm.entry_length_m
+                )
+                ids = road(*nodes, j, u, n, start_dist, half[j], kind=KIND_APPROACH, approach=a_id, junction=j)
             app_lanes.append(ids)
     # Boundary exits.
     exit_rows: list[tuple[int, int]] = []
@@ -280,14 +297,15 @@ def build_network(spec: NetworkSpec) -> Network:
             d1 = np.array(ARM_DIRECTION[b])
             nb = jn.arms[b].to  # type: ignore[union-attr]
             if nb >= 0:
-                nxt = approach_of[(nb, (b + 2) % 4)]
+                nxt = approach_of[(nb, jn.far_arm(b))]
                 target = app_lanes[nxt]
                 next_approach[a_id, turn] = nxt
             else:
                 target = exit_lanes_list[exit_of_arm[(j, b)]]
                 exit_index[a_id, turn] = exit_of_arm[(j, b)]
             n, m = len(app_lanes[a_id]), len(target)
-            normal = permitted_lanes(n, turn, jn.turns(arm))
+            # at a give-way junction (a roundabout) every lane serves every turn, lane to lane
+            normal = tuple(range(n)) if jn.give_way else permitted_lanes(n, turn, jn.turns(arm))
             # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
             # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
             shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
@@ -299,11 +317,14 @@ def build_network(spec: NetworkSpec) -> Network:
                 # the regular path into lane i, and a wider one into lane i + 1 that
                 # cars take when lane i of the road they enter is an emergency lane
                 for k, tgt in enumerate((base, base + 1)):
-                    if tgt >= m:
+                    if tgt >= m or (k == 1 and jn.give_way):  # (no emergency lanes at a give-way junction)
                         continue
                     p1 = hw[target[tgt]].position(0, 0)
                     lane, radius = _turn_path(p0, d0, p1, d1, turn)
                     speed = vmax if turn == 1 else min(vmax, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
+                    if jn.give_way and turn == 1:
+                        # a roundabout's ring between its arcs: no faster than the arcs either side
+                        speed = min(speed, rows_data[src]["speed"], rows_data[target[tgt]]["speed"])
                     cid = add(
                         f"ir{j}_{arm}",
                         f"c{j}_{b}",
@@ -353,13 +374,15 @@ def build_network(spec: NetworkSpec) -> Network:
     wide = col("wide", 0, np.int64)
     conflict = np.zeros((n_total, n_total), dtype=bool)
     shared = np.zeros(n_total)
+    give_way = np.zeros(n_total, dtype=bool)
+    yields: dict[int, list[tuple[int, float]]] = {}
     # one measurement per junction shape, in the junction's own creation order of connectors
     shapes: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     plans: list[tuple[tuple[str, ...], ...]] = []
     local_mov: list[np.ndarray] = []
     for j, jn in enumerate(juncs):
         ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))
-        key = tuple((a, arm.lanes_in, arm.lanes_out) if arm else None for a, arm in enumerate(jn.arms))
+        key = (jn.control, *((a, arm.lanes_in, arm.lanes_out) if arm else None for a, arm in enumerate(jn.arms)))
         if key not in shapes:
             local = _path_conflicts(hw, ids, source)
             starts = _shared_starts(hw, ids, source)
@@ -378,6 +401,8 @@ def build_network(spec: NetworkSpec) -> Network:
         conflict[np.ix_(ids, ids)] = local
         shared[ids] = starts
         plans.append(_check_phases(j, jn, mov_conflict))
+        if jn.give_way:
+            _give_way(hw, jn, ids, movement - movement_start[j], mov_conflict, give_way, yields)
         local_mov.append(mov_conflict)
 
     p_max = max(len(p) for p in plans)
@@ -394,7 +419,7 @@ def build_network(spec: NetworkSpec) -> Network:
         # pedestrians cross the arm a turn enters while that arm's traffic is red (its through movement,
         # or on a T's stem its first movement); a phase walks when it has through traffic or serves a stem
         for k, (arm, turn) in enumerate(movements):
-            if turn == 1:
+            if turn == 1 or jn.give_way:  # (no signals, no pedestrian phases)
                 continue
             b = turn_target(arm, turn)
             guard = (b, 1) if (b, 1) in index else next((mv for mv in movements if mv[0] == b), None)
@@ -402,9 +427,22 @@ def build_network(spec: NetworkSpec) -> Network:
         stems = [a for a in jn.arm_ids if 1 not in jn.turns(a)]
         for p in range(len(plans[j])):
             on = [movements[k] for k in np.flatnonzero(phase_mov[j, p, : len(movements)])]
-            phase_walk[j, p] = any(t == 1 or a in stems for a, t in on)
+            phase_walk[j, p] = not jn.give_way and any(t == 1 or a in stems for a, t in on)
 
     approach_lanes = padded(app_lanes)
+    next_lane = col("next", -1, np.int64)
+    pairs = [yields.get(c, []) for c in range(n_total)]
+    yield_ptr, yield_idx = _csr([[o for o, _ in p] for p in pairs])
+    yield_at = np.array([m for p in pairs for _, m in p], dtype=np.float64)
+    # merging at a give-way junction is settled by car following (ordered by the way left to the merge), both ways
+    merges: list[list[int]] = [[] for _ in range(n_total)]
+    for c, p in enumerate(pairs):
+        for o, _ in p:
+            if next_lane[o] == next_lane[c]:
+                merges[c].append(o)
+                merges[o].append(c)
+    merge_ptr, merge_idx = _csr(merges)
+    feed_ptr, feed_idx = _csr([[] for _ in range(n_total)], next_lane, kind == KIND_CONNECTOR)
     graph = LaneGraph(
         length=np.array([ln.length for ln in hw], dtype=np.float64),
         speed=col("speed", vmax, np.float64),
@@ -414,7 +452,7 @@ def build_network(spec: NetworkSpec) -> Network:
         right=right,
         approach=col("approach", -1, np.int64),
         junction=junction,
-        next=col("next", -1, np.int64),
+        next=next_lane,
         conn=conn,
         conn_wide=conn_wide,
         perm=perm,
@@ -438,6 +476,15 @@ def build_network(spec: NetworkSpec) -> Network:
         next_approach=next_approach,
         exit_index=exit_index,
         exit_junction_arm=np.array(exit_rows, dtype=np.int64).reshape(-1, 2),
+        junction_give_way=np.array([jn.give_way for jn in juncs], dtype=bool),
+        give_way=give_way,
+        yield_ptr=yield_ptr,
+        yield_idx=yield_idx,
+        yield_at_m=yield_at,
+        merge_ptr=merge_ptr,
+        merge_idx=merge_idx,
+        feed_ptr=feed_ptr,
+        feed_idx=feed_idx,
     )
     return Network(graph, net, hw, spec, tuple(plans), half, centres)
 
@@ -445,8 +492,12 @@ def build_network(spec: NetworkSpec) -> Network:
 def _check_phases(j: int, jn: JunctionSpec, mov_conflict: np.ndarray) -> tuple[tuple[str, ...], ...]:
     """Return junction ``j``'s phase plan (its own or the default); raises ConfigError on a movement it does not
     have or two conflicting movements in one phase."""
-    phases = jn.phases or default_phases(jn)
     index = {mv: k for k, mv in enumerate(jn.movements())}
+    if jn.give_way:
+        if jn.phases:
+            raise ConfigError(f"config field 'phases': junction {j} gives way (no signals) and takes no phase plan")
+        return (tuple(movement_name(*mv) for mv in index),)  # one "phase": everyone may go, giving way
+    phases = jn.phases or default_phases(jn)
     for p, phase in enumerate(phases):
         ids = []
         for name in phase:
@@ -465,13 +516,19 @@ def _check_phases(j: int, jn: JunctionSpec, mov_conflict: np.ndarray) -> tuple[t
     return tuple(tuple(p) for p in phases)
 
 
-def _turn_path(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, turn: int) -> tuple[AbstractLane, float]:
+def _turn_path(
+    p0: np.ndarray,
+    d0: np.ndarray,
+    p1: np.ndarray,
+    d1: np.ndarray,
+    turn: int,
+    line_types: tuple[LineType, LineType] = (LineType.NONE, LineType.NONE),
+) -> tuple[AbstractLane, float]:
     """Return the path from p0 (heading d0) to p1 (heading d1) and its smallest radius [m]:
     straight for through, a circular arc when the two offsets match, else a quadratic
     Bezier through the tangents' intersection."""
-    none = LineType.NONE
     if turn == 1:
-        return StraightLane(p0, p1, line_types=(none, none)), np.inf
+        return StraightLane(p0, p1, line_types=line_types), np.inf
     n0 = _right(d0) if turn == 2 else -_right(d0)
     n1 = _right(d1) if turn == 2 else -_right(d1)
     t, u = np.linalg.solve(np.column_stack([n0, -n1]), p1 - p0)
@@ -480,12 +537,12 @@ def _turn_path(p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, t
         phi0 = float(np.arctan2(*(p0 - centre)[::-1]))
         clockwise = turn == 2  # right turns sweep clockwise on screen
         phi1 = phi0 + (np.pi / 2 if clockwise else -np.pi / 2)
-        return CircularLane(centre, radius, phi0, phi1, clockwise=clockwise, line_types=(none, none)), radius
+        return CircularLane(centre, radius, phi0, phi1, clockwise=clockwise, line_types=line_types), radius
     a, _ = np.linalg.solve(np.column_stack([d0, -d1]), p1 - p0)
     corner = p0 + a * d0
     s = np.linspace(0.0, 1.0, 16)[:, None]
     pts = (1 - s) ** 2 * p0 + 2 * (1 - s) * s * corner + s**2 * p1
-    return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=(none, none)), min(abs(t), abs(u))
+    return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=line_types), min(abs(t), abs(u))
 
 
 def _path_conflicts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarray) -> np.ndarray:
@@ -518,3 +575,50 @@ def _shared_starts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarra
             apart = np.flatnonzero(np.linalg.norm(pts[int(x)][:n] - pts[int(y)][:n], axis=1) >= VEHICLE_WIDTH_M)
             local[a] = max(local[a], (apart[0] if apart.size else n) * step)
     return local
+
+
+def _give_way(
+    lanes: list[AbstractLane],
+    jn: JunctionSpec,
+    ids: np.ndarray,
+    local_movement: np.ndarray,
+    mov_conflict: np.ndarray,
+    give_way: np.ndarray,
+    yields: dict[int, list[tuple[int, float]]],
+) -> None:
+    """Mark the connectors ``ids`` of give-way junction ``jn`` that give way (movements from arms without
+    priority) and list, for each, the priority connectors it yields to, with the distance along each to where
+    the paths first meet (closer than ``CONFLICT_DISTANCE``): every path of a priority movement that crosses or
+    merges with its movement (HCM's circulating flow: all its lanes). Returns None."""
+    movements = jn.movements()
+    major = np.array([jn.arms[a].priority for a, _ in movements], dtype=bool)  # type: ignore[union-attr]
+    step = 0.5
+    pts = {
+        int(c): np.array([lanes[c].position(x, 0) for x in np.arange(0.0, lanes[c].length + step, step)]) for c in ids
+    }
+    for c in ids:
+        m = local_movement[c]
+        if major[m]:
+            continue
+        own = np.concatenate([pts[int(x)] for x in ids if local_movement[x] == m])
+        out = []
+        for o in ids:
+            if major[local_movement[o]] and mov_conflict[m, local_movement[o]]:
+                near = (
+                    np.linalg.norm(pts[int(o)][:, None, :] - own[None, :, :], axis=-1).min(axis=1) < CONFLICT_DISTANCE
+                )
+                out.append((int(o), float(np.argmax(near) * step) if near.any() else 0.0))
+        give_way[c] = True
+        yields[int(c)] = out
+
+
+def _csr(groups: list[list[int]], parent: np.ndarray | None = None, mask: np.ndarray | None = None):
+    """Return (ptr [L + 1], idx) of per-lane lists: ``groups``, or with ``parent``, the lanes ``i`` (where
+    ``mask``) listed under ``parent[i]``."""
+    if parent is not None:
+        for i in np.flatnonzero(mask):
+            groups[int(parent[i])].append(int(i))
+    ptr = np.zeros(len(groups) + 1, dtype=np.int64)
+    ptr[1:] = np.cumsum([len(g) for g in groups])
+    idx = np.array([i for g in groups for i in g], dtype=np.int64)
+    return ptr, idx

@@ -67,6 +67,15 @@ class LaneGraph:
     next_approach: np.ndarray  # int64 [A, 3] approach reached by a turn, -1 if it leaves the network or is none
     exit_index: np.ndarray  # int64 [A, 3] exit reached by a turn, -1 if it stays in the network or is none
     exit_junction_arm: np.ndarray  # int64 [X, 2] junction and arm of each exit
+    junction_give_way: np.ndarray  # bool [J] give-way junction (no signals; its one "phase" lets everyone go)
+    give_way: np.ndarray  # bool [L] connectors that give way (from an arm without priority at a give-way junction)
+    yield_ptr: np.ndarray  # int64 [L + 1] connector c gives way to connectors yield_idx[yield_ptr[c]:yield_ptr[c + 1]]
+    yield_idx: np.ndarray  # int64 the priority connectors crossing or merging with its movement
+    yield_at_m: np.ndarray  # float64 (as yield_idx) how far along that connector the two movements meet [m]
+    merge_ptr: np.ndarray  # int64 [L + 1] give-way junctions: connectors of the other priority merging into the
+    merge_idx: np.ndarray  # int64 same next lane as connector c (merge_idx[merge_ptr[c]:merge_ptr[c + 1]])
+    feed_ptr: np.ndarray  # int64 [L + 1] lane q is entered from connectors feed_idx[feed_ptr[q]:feed_ptr[q + 1]]
+    feed_idx: np.ndarray  # int64
 
     @property
     def n_lanes(self) -> int:

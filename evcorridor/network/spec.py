@@ -8,8 +8,15 @@ Arms are the compass directions N, E, S, W (clockwise, screen coordinates: x rig
 each pointing away from the junction centre; a junction has three or four of them. An arm
 is a two-way road: ``lanes_in`` lanes arrive at the junction along it (its approach),
 ``lanes_out`` lanes leave (its exit). It leads either to another junction (``to``, whose
-opposite arm leads back) or out of the network (a boundary entry and exit). Lane 0 of every
-road is the median lane (the emergency lane), the last one the curb lane.
+opposite arm, or ``to_arm``, leads back) or out of the network (a boundary entry and exit). A
+one-way road has 0 lanes in one direction. Lane 0 of every road is the median lane (the
+emergency lane; on a one-way road the leftmost), the last one the curb lane. A road between two
+arms that do not face each other along one straight line (``to_arm`` set, e.g. a roundabout's
+ring) is drawn as an arc.
+
+A junction is signalized (``control="signal"``: its phase plan says who may go) or a give-way
+junction (``control="yield"``: no signals; movements from its ``priority`` arms go first,
+the others enter only into a gap in every priority movement they cross or merge with).
 
 A movement is an approach and a turn (0 left, 1 through, 2 right): it exists where the arm it
 turns into exists. Its name is the arm letter and the turn letter, ``"NT"``, ``"WL"``.
@@ -29,6 +36,7 @@ ARM_DIRECTION: dict[int, tuple[float, float]] = {0: (0.0, -1.0), 1: (1.0, 0.0), 
 TURN_TARGET: tuple[int, ...] = (1, 2, 3)
 """Turn -> arm offset: from arm ``a`` a left turn leaves by arm ``a + 1``, through ``a + 2``, right ``a + 3`` (mod 4)."""
 MIN_LINK_M = 20.0  # shortest road between two junction boxes [m]
+CONTROL_SIGNAL, CONTROL_YIELD = "signal", "yield"
 
 
 def turn_target(arm: int, turn: int) -> int:
@@ -52,21 +60,29 @@ def movement_code(name: str) -> tuple[int, int]:
 class ArmSpec:
     """One arm of a junction: a two-way road (units in the names)."""
 
-    lanes_in: int  # lanes arriving at the junction (its approach)
-    lanes_out: int  # lanes leaving it (its exit)
+    lanes_in: int  # lanes arriving at the junction (its approach); 0: one-way, leaving only
+    lanes_out: int  # lanes leaving it (its exit); 0: one-way, arriving only
     to: int = -1  # junction at the far end; -1: the network boundary
     entry_length_m: float = 0.0  # boundary arms: length of the entry approach
     exit_length_m: float = 0.0  # boundary arms: length of the exit
+    to_arm: int = -1  # the arm of junction ``to`` this road ends at; -1: the opposite arm (a straight road)
+    priority: bool = False  # give-way junctions: traffic arriving along this arm has the right of way
 
 
 @dataclass(frozen=True)
 class JunctionSpec:
-    """A signalized junction: centre, arms by compass direction (None: no arm), phase plan."""
+    """A junction: centre, arms by compass direction (None: no arm), how it is controlled, phase plan."""
 
     x_m: float
     y_m: float
     arms: tuple[ArmSpec | None, ArmSpec | None, ArmSpec | None, ArmSpec | None]
     phases: tuple[tuple[str, ...], ...] = ()  # movement names green in each phase; (): the default plan
+    control: str = "signal"  # "signal" or "yield" (give way, see the module docstring)
+
+    @property
+    def give_way(self) -> bool:
+        """Whether this is a give-way (unsignalized) junction."""
+        return self.control == CONTROL_YIELD
 
     @property
     def arm_ids(self) -> tuple[int, ...]:
@@ -74,12 +90,23 @@ class JunctionSpec:
         return tuple(a for a in range(4) if self.arms[a] is not None)
 
     def turns(self, arm: int) -> tuple[int, ...]:
-        """Return the turns that exist from ``arm`` (the arm they lead into exists)."""
-        return tuple(t for t in range(3) if self.arms[turn_target(arm, t)] is not None)
+        """Return the turns that exist from ``arm`` (traffic arrives along it and the arm they lead into
+        has lanes leaving)."""
+        spec = self.arms[arm]
+        if spec is None or spec.lanes_in < 1:
+            return ()
+        out = (self.arms[turn_target(arm, t)] for t in range(3))
+        return tuple(t for t, o in enumerate(out) if o is not None and o.lanes_out >= 1)
 
     def movements(self) -> tuple[tuple[int, int], ...]:
         """Return every movement (arm, turn), arm-major: the junction's local movement order."""
         return tuple((a, t) for a in self.arm_ids for t in self.turns(a))
+
+    def far_arm(self, arm: int) -> int:
+        """Return the arm of junction ``arms[arm].to`` that the road along ``arm`` ends at."""
+        spec = self.arms[arm]
+        assert spec is not None
+        return (arm + 2) % 4 if spec.to_arm < 0 else spec.to_arm
 
     @property
     def max_lanes(self) -> int:
@@ -104,31 +131,42 @@ class NetworkSpec:
         return len(self.junctions)
 
     def validate(self) -> None:
-        """Raise ConfigError naming the first inconsistency: a junction with fewer than three arms, a lane count
-        below one, a link whose two ends disagree (lanes, geometry) or a boundary arm without lengths."""
+        """Raise ConfigError naming the first inconsistency: a junction with fewer than three arms or an unknown
+        control, a road with no lanes or a boundary road one-way, a link whose two ends disagree (lanes,
+        geometry), a boundary arm without lengths, a give-way junction without priority arms."""
         for j, jn in enumerate(self.junctions):
             if len(jn.arm_ids) < 3:
                 raise ConfigError(f"junction {j} has {len(jn.arm_ids)} arms: a junction needs three or four")
+            if jn.control not in (CONTROL_SIGNAL, CONTROL_YIELD):
+                raise ConfigError(f"junction {j}: control {jn.control!r} is not 'signal' or 'yield'")
+            if jn.give_way and not any(jn.arms[a].priority and jn.turns(a) for a in jn.arm_ids):  # type: ignore[union-attr]
+                raise ConfigError(f"junction {j}: a give-way junction needs an arm with priority traffic")
             for a in jn.arm_ids:
                 arm = jn.arms[a]
                 assert arm is not None
                 where = f"junction {j} arm {ARMS[a]}"
-                if arm.lanes_in < 1 or arm.lanes_out < 1:
-                    raise ConfigError(f"{where}: lanes_in and lanes_out must be at least 1")
+                if arm.lanes_in < 0 or arm.lanes_out < 0 or arm.lanes_in + arm.lanes_out < 1:
+                    raise ConfigError(f"{where}: a road needs at least one lane (lanes_in, lanes_out >= 0)")
                 if arm.to < 0:
+                    if arm.lanes_in < 1 or arm.lanes_out < 1:
+                        raise ConfigError(f"{where}: a boundary arm needs lanes in both directions")
                     if arm.entry_length_m <= 0 or arm.exit_length_m <= 0:
                         raise ConfigError(f"{where}: a boundary arm needs positive entry and exit lengths")
                     continue
                 if not 0 <= arm.to < len(self.junctions) or arm.to == j:
                     raise ConfigError(f"{where}: leads to junction {arm.to}, which does not exist")
-                other = self.junctions[arm.to].arms[(a + 2) % 4]
-                if other is None or other.to != j:
-                    raise ConfigError(f"{where}: junction {arm.to} has no arm {ARMS[(a + 2) % 4]} leading back")
+                b = jn.far_arm(a)
+                other = self.junctions[arm.to].arms[b] if 0 <= b < 4 else None
+                if other is None or other.to != j or self.junctions[arm.to].far_arm(b) != a:
+                    raise ConfigError(f"{where}: junction {arm.to} has no arm {ARMS[b % 4]} leading back")
                 if other.lanes_in != arm.lanes_out or other.lanes_out != arm.lanes_in:
                     raise ConfigError(f"{where}: lane counts disagree with junction {arm.to}'s end of the road")
                 nb = self.junctions[arm.to]
                 dx, dy = ARM_DIRECTION[a]
                 along = (nb.x_m - jn.x_m) * dx + (nb.y_m - jn.y_m) * dy
-                across = (nb.x_m - jn.x_m) * dy - (nb.y_m - jn.y_m) * dx
-                if along <= 0 or abs(across) > 1e-9:
-                    raise ConfigError(f"{where}: junction {arm.to} does not lie straight along that arm")
+                if b == (a + 2) % 4:
+                    across = (nb.x_m - jn.x_m) * dy - (nb.y_m - jn.y_m) * dx
+                    if along <= 0 or abs(across) > 1e-9:
+                        raise ConfigError(f"{where}: junction {arm.to} does not lie straight along that arm")
+                elif b == a or along <= 0:
+                    raise ConfigError(f"{where}: an arc to junction {arm.to}'s arm {ARMS[b]} must turn, outwards")

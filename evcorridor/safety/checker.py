@@ -22,7 +22,14 @@ called around every substep and records, as readable strings:
   was already committed to that path when the lane opened (inside the junction box, or
   within ``WIDE_LOCK_M`` of its stop line, where drivers keep the path they chose);
 - ``box_conflicts``: two vehicles inside one junction box on paths that cross or merge
-  (the onset of each such pair is recorded once);
+  (the onset of each such pair is recorded once); at a give-way junction a path merging into
+  the ring is ordered by car following instead: measured back from the lane both paths run
+  into, one vehicle's front must stay behind the other's rear (an ``overlaps`` finding otherwise);
+- ``failed_to_give_way``: a vehicle crossed a give-way line although a priority vehicle bound
+  for a path it yields to could reach the point where the paths meet sooner than
+  ``GIVE_WAY_MARGIN_S`` less than the critical headway (accelerating as hard as its driver
+  would, to its speed on that path): the margin allows for a driver who committed while still
+  rolling up to the line;
 - ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
   taken from the backlogs + the ambulance;
 - ``bad_state``: a non-finite or negative speed, a position off its lane;
@@ -44,7 +51,7 @@ import numpy as np
 
 from evcorridor.network.lane_graph import KIND_APPROACH, KIND_CONNECTOR, PERM_EV, SIG_RED, LaneGraph
 from evcorridor.sim import kernel as K
-from evcorridor.sim.params import P_B
+from evcorridor.sim.params import P_A, P_B
 
 TOL_M = 1e-6  # positions closer than this are not an overlap [m]
 MAX_EXAMPLES = 5  # violations quoted per category
@@ -55,6 +62,7 @@ CHECKS: tuple[str, ...] = (
     "ev_only_connector",
     "emergency_lane_entries",
     "box_conflicts",
+    "failed_to_give_way",
     "conservation",
     "bad_state",
     "ev_stranded",
@@ -63,6 +71,7 @@ EV_STRANDED_S = 5  # the ambulance standing this long, the last WAY_ON_S with a 
 WAY_ON_S = 2  # seconds a way on must have been open for the ambulance to have missed it [s]
 YIELD_MOVING_MPS = 0.5  # a vehicle faster than this that cannot stop before its line is about to enter [m/s]
 FREE_BEHIND_M = 30.0  # a lane is free this far behind a position (and nobody moves this close to a line) [m]
+GIVE_WAY_MARGIN_S = 1.5  # a give-way entry may leave the critical headway minus this to a priority vehicle [s]
 KERNEL_COUNTERS: dict[str, int] = {
     "collisions": K.SI_COLLISIONS,
     "red_violations": K.SI_RED_VIOLATIONS,
@@ -120,6 +129,7 @@ class SafetyMonitor:
 
     def __init__(self, graph: LaneGraph) -> None:
         self.graph = graph
+        self.critical_gap_s: float | None = None  # give-way entries are judged by this (None: the core's own)
         self.report = SafetyReport()
         self._pairs: set[tuple[int, int]] = set()  # conflicting pairs in the box at the last substep
         self._lane0 = np.zeros(0, dtype=np.int64)
@@ -206,6 +216,8 @@ class SafetyMonitor:
                 rep.ev_crossings += 1
                 continue
             rep.crossings += 1
+            if g.give_way[c]:
+                self._check_give_way(core, t, int(s), int(c))
             m = g.movement[c]
             if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
                 if self._making_way(s):
@@ -238,6 +250,9 @@ class SafetyMonitor:
             cl = lane1[on_conn]
             for i, j in np.argwhere(np.triu(g.conflict[np.ix_(cl, cl)])):
                 a, b = int(on_conn[i]), int(on_conn[j])
+                if self._merging(int(cl[i]), int(cl[j])):
+                    self._merge_order(t, a, b, int(cl[i]), int(cl[j]), vf)
+                    continue
                 pairs.add((a, b))
                 if (a, b) not in self._pairs:
                     rep.add(
@@ -252,6 +267,53 @@ class SafetyMonitor:
             rep.add("bad_state", f"t={t:.1f} non-finite or negative position/speed")
         if ((x < -TOL_M) | (x > g.length[ln] + TOL_M)).any():
             rep.add("bad_state", f"t={t:.1f} a vehicle is off its lane")
+
+    def _merging(self, c: int, q: int) -> bool:
+        """Whether connectors c and q merge at a give-way junction (ordered by car following, not the box)."""
+        g = self.graph
+        return bool(q in g.merge_idx[g.merge_ptr[c] : g.merge_ptr[c + 1]])
+
+    def _merge_order(self, t: float, a: int, b: int, ca: int, cb: int, vf: np.ndarray) -> None:
+        """Record an overlap of vehicles a (on ca) and b (on cb) merging into one lane: measured back from the
+        paths' common end, neither front may be past the other's rear."""
+        g = self.graph
+        pa, pb = vf[K.F_POS, a] - g.length[ca], vf[K.F_POS, b] - g.length[cb]
+        lead, foll, p_lead, p_foll = (a, b, pa, pb) if pa >= pb else (b, a, pb, pa)
+        if p_foll > p_lead - vf[K.F_LEN, lead] + TOL_M:
+            self.report.add(
+                "overlaps",
+                f"t={t:.1f} slots {foll} and {lead} merging: front {p_foll:.2f} past rear {p_lead - vf[K.F_LEN, lead]:.2f} "
+                f"(metres before the end of connectors {ca if foll == a else cb} / {cb if foll == a else ca})",
+            )
+
+    def _check_give_way(self, core, t: float, s: int, c: int) -> None:
+        """Record ``failed_to_give_way`` if vehicle s took give-way connector c in front of a priority vehicle that
+        could reach the meeting point within the critical headway less ``GIVE_WAY_MARGIN_S``."""
+        g = self.graph
+        vi, vf = core.vi, core.vf
+        gap = self.critical_gap_s if self.critical_gap_s is not None else float(core.sf[K.SF_CRITICAL_GAP])
+        need = gap - GIVE_WAY_MARGIN_S
+        a_max = float(core.params[P_A])  # the driver model's acceleration [m/s2]
+        alive = np.flatnonzero(vi[K.I_ALIVE] == 1)
+        for k in range(g.yield_ptr[c], g.yield_ptr[c + 1]):
+            cm, at = int(g.yield_idx[k]), float(g.yield_at_m[k])
+            src = int(g.source[cm])
+            v_max = float(g.speed[cm])
+            on_path = alive[(vi[K.I_LANE, alive] == cm) & (vf[K.F_POS, alive] < at)]
+            on_src = alive[vi[K.I_LANE, alive] == src]
+            on_src = on_src[g.conn[src, vi[K.I_TURN, on_src]] == cm]
+            dist = np.concatenate([at - vf[K.F_POS, on_path], g.length[src] - vf[K.F_POS, on_src] + at])
+            who = np.concatenate([on_path, on_src])
+            for o, d in zip(who, dist, strict=True):
+                v = float(vf[K.F_SPEED, o])
+                t_arr = _soonest(float(d), v, a_max, max(v_max, v))
+                if t_arr < need:
+                    self.report.add(
+                        "failed_to_give_way",
+                        f"t={t:.1f} slot {s} entered connector {c} with slot {o} (bound for connector {cm}, {d:.1f} m "
+                        f"from where they meet at {v:.1f} m/s) able to get there in {t_arr:.1f} s",
+                    )
+                    return
 
     def _check_stranded(self, core) -> None:
         ev = int(core.si[K.SI_EV_SLOT])
@@ -444,3 +506,12 @@ class SafetyMonitor:
                         f"t={t:.1f} slots {al[a]} (connector {ln[a]}, front {x[a]:.2f}) and {al[b]} (connector "
                         f"{ln[b]}, rear {rear_b:.2f}) overlap where their paths share the road",
                     )
+
+
+def _soonest(d: float, v: float, a: float, v_max: float) -> float:
+    """Return the soonest [s] a vehicle at ``v`` covers ``d`` metres accelerating at ``a`` up to ``v_max``."""
+    t_full = (v_max - v) / a
+    d_full = v * t_full + 0.5 * a * t_full**2
+    if d <= d_full:
+        return (np.sqrt(v * v + 2.0 * a * d) - v) / a
+    return t_full + (d - d_full) / v_max

@@ -23,6 +23,7 @@ MAX_DEMAND: dict[str, dict[str, Any]] = {
     "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
     "EVCorridor/Grid-v1": {"demand_vph": (2000.0,)},
     "EVCorridor/Arterial-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
+    "EVCorridor/Roundabout-v1": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
 }
 LANES = (2, 3, 4)
 ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
@@ -41,6 +42,11 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
         for lanes, m, a in itertools.product(
             ({}, {"arterial_lanes": (2,) * 6, "side_lanes": (2,)}), ("operator", "raw"), ACTIONS
         )
+    ],
+    # nothing to command: the smallest and a large island, both action modes
+    "EVCorridor/Roundabout-v1": [
+        {"island_radius_m": r, "action_mode": m, "actions": "all"}
+        for r, m in itertools.product((24.0, 40.0), ("operator", "raw"))
     ],
 }
 SIGNAL_OPERATOR_ACTIONS = 4  # operator actions 0-3 (none, hold, preempt, green wave) only touch signals

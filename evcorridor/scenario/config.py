@@ -711,6 +711,40 @@ class ArterialConfig(NetworkConfig):
         return self
 
 
+class RoundaboutConfig(NetworkConfig):
+    """Configuration of ``EVCorridor/Roundabout-v1``: a four-arm single-lane roundabout, the intersection's demand."""
+
+    island_radius_m: float = Field(
+        24.0, ge=24.0, le=60.0, description="central island radius where the arms meet the ring [m]"
+    )
+    approach_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="entry yield line to network entry [m]")
+    exit_length_m: float = Field(150.0, ge=30.0, le=1000.0, description="ring to network exit [m]")
+    demand_vph: tuple[Vph3000, Vph3000, Vph3000, Vph3000] = Field(
+        (900.0, 600.0, 900.0, 600.0), description="demand per approach N, E, S, W [veh/h]"
+    )
+    turn_ratios: tuple[Ratio, Ratio, Ratio] = Field(
+        (0.15, 0.70, 0.15), description="left (3/4 round), through (1/2), right (1/4); sum 1"
+    )
+    ev_approaches: tuple[Approach, ...] = Field(
+        APPROACHES, min_length=1, description="approaches the ambulance may come from (seeded choice)"
+    )
+    ev_turn: Literal["L", "T", "R", "random"] = Field("T", description="ambulance turn; 'random': by turn_ratios")
+    critical_headway_s: float = Field(
+        4.98,
+        ge=1.0,
+        le=10.0,
+        description="an entering driver needs this long before the next circulating "
+        "vehicle reaches the entry (HCM 6th ed. single-lane model: 4.98) [s]",
+    )
+
+    @model_validator(mode="after")
+    def _roundabout_rules(self) -> RoundaboutConfig:
+        _check_ratios("turn_ratios", self.turn_ratios)
+        if self.phases:
+            _fail("config field 'phases' does not apply to Roundabout-v1: a roundabout has no signals")
+        return self
+
+
 def _reachable(rows: int, cols: int, j0: int, arm0: int, j1: int, arm1: int) -> bool:
     """Return whether a vehicle entering junction ``j0`` by boundary arm ``arm0`` can leave ``j1`` by ``arm1``.
 

@@ -42,6 +42,7 @@ class CoreSettings:
     halt_speed_mps: float = 0.1
     vehicle_length_m: float = 5.0
     ped_block_s: float = 0.0  # turning traffic yields to a walk interval this long at green start; 0: off
+    critical_gap_s: float = 4.98  # give-way junctions: lag an entering driver needs to the next priority vehicle [s]
 
     @classmethod
     def from_config(cls, cfg: TrafficConfig, **overrides: float) -> CoreSettings:
@@ -216,6 +217,7 @@ class TrafficCore:
         self.si[K.SI_EV_DEST_APPROACH] = ev_dest_approach
         self.sf[K.SF_EV_DEST_POS] = ev_dest_pos_m
         self.sf[K.SF_PED_BLOCK] = s.ped_block_s
+        self.sf[K.SF_CRITICAL_GAP] = s.critical_gap_s
         self.jf[:] = 0.0
         self.ev_path[:] = -1
         self.vr[:] = 1
@@ -417,6 +419,15 @@ class TrafficCore:
             "g_source": g.source,
             "g_conflict": g.conflict,
             "g_shared": g.shared_m,
+            "g_give_way": g.give_way,
+            "g_junction_give_way": g.junction_give_way,
+            "yield_ptr": g.yield_ptr,
+            "yield_idx": g.yield_idx,
+            "yield_at_m": g.yield_at_m,
+            "merge_ptr": g.merge_ptr,
+            "merge_idx": g.merge_idx,
+            "feed_ptr": g.feed_ptr,
+            "feed_idx": g.feed_idx,
             "conf_ptr": self.conf_ptr,
             "conf_idx": self.conf_idx,
             "g_entry": g.entry_lanes,

@@ -75,7 +75,8 @@ COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 SF_TIME, SF_EV_SPAWN, SF_EV_EXIT, SF_EV_LOSS, SF_DT, SF_MIN_GREEN, SF_YELLOW, SF_ALL_RED = range(8)
 SF_CRAWL, SF_YIELD_DIST, SF_HALT, SF_LOSS_STEP, SF_EV_LOSS_STEP, SF_VLEN = range(8, 14)
 SF_EV_DEST_POS, SF_PED_BLOCK, SF_FUEL, SF_CO2 = range(14, 18)
-NSF = SF_CO2 + 1
+SF_CRITICAL_GAP = 18  # give-way junctions: the lag an entering driver needs to the next priority vehicle [s]
+NSF = SF_CRITICAL_GAP + 1
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
@@ -128,6 +129,7 @@ BRAKE_CURVE_SHARE = 0.5  # braking to a slower turn starts once it needs this sh
 BRAKE_CURVE_MIN_M = 0.5  # ... its distance to the line counted as at least this [m]
 YIELD_MOVING_SPEED = 0.5  # a yielding vehicle gives way to a crossing one faster than this ... [m/s]
 YIELD_MARGIN_M = 1.0  # ... that could not stop (v^2/2b plus this) before its line [m]
+WAITING_AT_LINE_M = 2.0  # ... and one slow at the front of its lane this close to its line waits to go first [m]
 INSERT_ROOM_M = 0.5  # an entrant needs s0 plus this behind the lane's last vehicle [m]
 TIME_EPS = 1e-9  # clock comparisons tolerate this rounding [s]
 LINE_EPS_M = 1e-3  # a vehicle held at its line stands this far before it [m]
@@ -513,6 +515,15 @@ def advance(
     g_source,
     g_conflict,
     g_shared,
+    g_give_way,
+    g_junction_give_way,
+    yield_ptr,
+    yield_idx,
+    yield_at_m,
+    merge_ptr,
+    merge_idx,
+    feed_ptr,
+    feed_idx,
     conf_ptr,
     conf_idx,
     g_entry,
@@ -672,6 +683,15 @@ def advance(
             g_source,
             g_conflict,
             g_shared,
+            g_give_way,
+            g_junction_give_way,
+            yield_ptr,
+            yield_idx,
+            yield_at_m,
+            merge_ptr,
+            merge_idx,
+            feed_ptr,
+            feed_idx,
             conf_ptr,
             conf_idx,
             sig_f,
@@ -1245,6 +1265,15 @@ def _accelerations(
     g_source,
     g_conflict,
     g_shared,
+    g_give_way,
+    g_junction_give_way,
+    yield_ptr,
+    yield_idx,
+    yield_at_m,
+    merge_ptr,
+    merge_idx,
+    feed_ptr,
+    feed_idx,
     conf_ptr,
     conf_idx,
     sig_f,
@@ -1410,6 +1439,31 @@ def _accelerations(
                         ln,
                         g_length,
                     )
+                if not stop and g_give_way[c] and not (committed and not can_stop):
+                    # a give-way junction (a roundabout's entry): only into a gap in the priority stream (looked
+                    # at again by a committed driver held up so that it could stop after all)
+                    stop = not _gap_accepted(
+                        c,
+                        sf[SF_CRITICAL_GAP],
+                        order,
+                        vi,
+                        vf,
+                        vr,
+                        lane_start,
+                        lane_n,
+                        g_length,
+                        g_speed,
+                        g_conn,
+                        g_source,
+                        g_give_way,
+                        yield_ptr,
+                        yield_idx,
+                        yield_at_m,
+                        feed_ptr,
+                        feed_idx,
+                        p[P_A],
+                        p[P_B],
+                    )
                 if cls == CLASS_EV:
                     vi[I_COMMIT, s] = COMMIT_RED_CRAWL if (crawl and not stop) else COMMIT_NONE
                 elif make_way:
@@ -1417,22 +1471,29 @@ def _accelerations(
                 elif vi[I_COMMIT, s] == COMMIT_MAKE_WAY:
                     vi[I_COMMIT, s] = COMMIT_NONE
                 if not stop and not committed:
-                    # box conflicts: wait while a crossing path is occupied (or reserved)
+                    # box conflicts: wait while a crossing path is occupied (or reserved); at a give-way junction
+                    # a path merging into the same lane is no box conflict: the gap taken decides who goes first,
+                    # car following keeps the order (below)
                     for ci in range(conf_ptr[c], conf_ptr[c + 1]):
-                        if occ[conf_idx[ci]] > 0:
+                        q = conf_idx[ci]
+                        if occ[q] > 0 and not _merges(c, q, merge_ptr, merge_idx):
                             stop = True
                             break
                 if not stop and not committed:
                     # do not block the box: the exit lane must have room
                     el = g_next[c]
                     room = g_length[el]
+                    standing = False
                     if lane_n[el] > 0:
                         tail = order[lane_start[el]]
                         # a moving tail makes room as fast as we follow it; only a
                         # standing one can leave us stuck in the box
                         if vf[F_SPEED, tail] < JAM_SPEED:
                             room = vf[F_POS, tail] - vf[F_LEN, tail]
-                    room -= pend[el] * (vf[F_LEN, s] + p[P_S0])
+                            standing = True
+                    if standing or not g_junction_give_way[j]:
+                        # (a roundabout's ring is short and moves: who is in the box follows a moving tail)
+                        room -= pend[el] * (vf[F_LEN, s] + p[P_S0])
                     if room < vf[F_LEN, s] + p[P_S0] and not (lane_n[el] == 0 and room >= 0):
                         stop = True
                         if mov_state[g_movement[c]] == SIG_GREEN:
@@ -1483,6 +1544,11 @@ def _accelerations(
             gs, vs = _sibling_gap(
                 -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
             )
+        if g_kind[ln] == KIND_CONNECTOR and merge_ptr[ln + 1] > merge_ptr[ln]:
+            # merging at a give-way junction: keep behind whoever is nearer the merge on the other path
+            gm, vm = _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_idx, p)
+            if gm < gs:
+                gs, vs = gm, vm
         acc = idm(v, v0, gap, v_lead, has_lead, p)
         if gs < BIG:
             acc = min(acc, idm(v, v0, gs, vs, True, p))
@@ -1877,6 +1943,166 @@ def _yield_clear(
         # a standing vehicle can always stay put; a moving one may be past stopping
         if v > YIELD_MOVING_SPEED and v * v / (2.0 * p[P_B]) + YIELD_MARGIN_M > dist:
             return False
+    return True
+
+
+@njit(cache=True, error_model="numpy")
+def _merges(c, q, merge_ptr, merge_idx):
+    """Do connectors c and q merge at a give-way junction (the order settled by car following, not the box)?"""
+    for mi in range(merge_ptr[c], merge_ptr[c + 1]):
+        if merge_idx[mi] == q:
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_idx, p):
+    """Return (gap, leader speed) to the nearest vehicle ahead on a path merging with connector ``ln`` into the
+    same lane, positions measured back from the two paths' common end; (BIG, 0) if none."""
+    best, v_best = BIG, 0.0
+    own = x - g_length[ln]
+    for mi in range(merge_ptr[ln], merge_ptr[ln + 1]):
+        q = merge_idx[mi]
+        for k in range(lane_start[q], lane_start[q] + lane_n[q]):
+            o = order[k]
+            proj = vf[F_POS, o] - g_length[q]
+            if proj > own or (proj == own and q < ln):  # (level: the lower lane id goes first)
+                gap = _eff_gap(proj, vf[F_LEN, o], own, p)
+                if gap < best:
+                    best, v_best = gap, vf[F_SPEED, o]
+    return best, v_best
+
+
+@njit(cache=True, error_model="numpy")
+def _cannot_stop(d, v, b):
+    """Could a vehicle at speed ``v`` not stop within ``d`` metres braking at ``b`` (plus a margin)?"""
+    return v > YIELD_MOVING_SPEED and v * v / (2.0 * b) + YIELD_MARGIN_M > d
+
+
+@njit(cache=True, error_model="numpy")
+def earliest_arrival_s(d, v, a, v_max):
+    """Return the soonest a vehicle at speed ``v`` can cover ``d`` metres, accelerating at ``a`` up to ``v_max`` [s]."""
+    if v >= v_max:
+        return d / max(v, 1e-9)
+    t1 = (v_max - v) / a
+    d1 = v * t1 + 0.5 * a * t1 * t1
+    if d <= d1:
+        return (np.sqrt(v * v + 2.0 * a * d) - v) / a
+    return t1 + (d - d1) / v_max
+
+
+@njit(cache=True, error_model="numpy")
+def _too_close(lane, via, ahead_m, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b):
+    """Could a vehicle on ``lane`` bound for priority connector ``cm`` from lane ``src`` be ``ahead_m`` metres past
+    the end of ``lane`` within ``need`` seconds (accelerating at ``a`` up to ``v_max``), or not stop before that
+    (braking at ``b``)? ``via`` >= 0: only vehicles taking that connector from ``lane`` (then their turn at cm's
+    junction is the next on their route)."""
+    for k in range(lane_start[lane], lane_start[lane] + lane_n[lane]):
+        o = order[k]
+        turn = vi[I_TURN, o]
+        if via >= 0:
+            r = vi[I_RIDX, o] + 1
+            if g_conn[lane, turn] != via or r >= vr.shape[0]:
+                continue
+            turn = vr[r, o]
+        if g_conn[src, turn] != cm:
+            continue
+        d = ahead_m + g_length[lane] - vf[F_POS, o]
+        if earliest_arrival_s(d, vf[F_SPEED, o], a, v_max) < need or _cannot_stop(d, vf[F_SPEED, o], b):
+            return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _gap_accepted(
+    c,
+    need,
+    order,
+    vi,
+    vf,
+    vr,
+    lane_start,
+    lane_n,
+    g_length,
+    g_speed,
+    g_conn,
+    g_source,
+    g_give_way,
+    yield_ptr,
+    yield_idx,
+    yield_at_m,
+    feed_ptr,
+    feed_idx,
+    a,
+    b,
+):
+    """May a vehicle giving way enter connector c? Only if no priority vehicle bound for a path it yields to
+    (``yield_idx``) reaches the point where the two paths meet (``yield_at_m``) within ``need`` seconds (the
+    critical headway; the soonest each could get there, accelerating at ``a``): looked for on that path, on its
+    lane, on the paths into that lane and on the priority lanes before them (who still has to give way before
+    them has no priority yet). Whatever the critical headway, never in front of one that could not stop
+    comfortably (braking at ``b``) before that point."""
+    for ci in range(yield_ptr[c], yield_ptr[c + 1]):
+        cm = yield_idx[ci]
+        src = g_source[cm]
+        at = yield_at_m[ci]  # the lag counts to where the paths meet
+        v_max = g_speed[cm]  # (the earliest a priority vehicle could get there: at its top speed on the way)
+        if lane_n[src] > 0:
+            f = order[lane_start[src] + lane_n[src] - 1]  # waiting at its line for that path: it goes first
+            waiting = g_length[src] - vf[F_POS, f] < WAITING_AT_LINE_M and vf[F_SPEED, f] < STUCK_SPEED
+            if waiting and g_conn[src, vi[I_TURN, f]] == cm:
+                return False
+        for k in range(lane_start[cm], lane_start[cm] + lane_n[cm]):
+            o = order[k]  # already on the path, not yet where they meet
+            d = at - vf[F_POS, o]
+            if d > 0.0 and (
+                earliest_arrival_s(d, vf[F_SPEED, o], a, v_max) < need or _cannot_stop(d, vf[F_SPEED, o], b)
+            ):
+                return False
+        if _too_close(src, -1, at, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b):
+            return False
+        for fi in range(feed_ptr[src], feed_ptr[src + 1]):
+            f = feed_idx[fi]  # on a path into the priority lane, the turn at cm's junction is the current one
+            if _too_close(
+                f,
+                -1,
+                at + g_length[src],
+                need,
+                src,
+                cm,
+                order,
+                vi,
+                vf,
+                vr,
+                lane_start,
+                lane_n,
+                g_length,
+                g_conn,
+                v_max,
+                a,
+                b,
+            ):
+                return False
+            if not g_give_way[f] and _too_close(
+                g_source[f],
+                f,
+                at + g_length[f] + g_length[src],
+                need,
+                src,
+                cm,
+                order,
+                vi,
+                vf,
+                vr,
+                lane_start,
+                lane_n,
+                g_length,
+                g_conn,
+                v_max,
+                a,
+                b,
+            ):
+                return False
     return True
 
 

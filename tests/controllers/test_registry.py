@@ -15,7 +15,7 @@ from evcorridor.controllers import baseline_for, registry
 from evcorridor.controllers.actuated import ActuatedController
 from evcorridor.controllers.fixed_time import FixedTimeController
 
-INTERSECTION, CORRIDOR, GRID, ARTERIAL = evcorridor.ENV_IDS
+INTERSECTION, CORRIDOR, GRID, ARTERIAL, ROUNDABOUT = evcorridor.ENV_IDS
 PLUGIN = '''
 from evcorridor.controllers.actuated import OperatorRuleController
 from evcorridor.controllers.registry import ControllerEntry
@@ -100,7 +100,12 @@ def test_module_factory_names_a_factory_or_an_entry(plugin) -> None:
     assert entry.envs is None and entry.make(gym.make(GRID)).action == 2
     declared = registry.get(f"{plugin}:ENTRY")
     assert declared.name == f"{plugin}:ENTRY" and declared.supports(GRID, "operator")
-    assert declared.env_names() == [CORRIDOR, GRID, ARTERIAL]  # a class is shown as the ids registered for it
+    assert declared.env_names() == [
+        CORRIDOR,
+        GRID,
+        ARTERIAL,
+        ROUNDABOUT,
+    ]  # a class is shown as the ids registered for it
 
 
 def test_entry_points_are_listed_and_resolved(plugin, monkeypatch) -> None:

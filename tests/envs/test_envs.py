@@ -72,7 +72,7 @@ def test_pickle_mid_episode(env_id: str) -> None:
     env = _make(env_id).unwrapped
     env.reset(seed=5)
     for _ in range(10):
-        env.step(1)
+        env.step(1 % env.action_space.n)
     clone = pickle.loads(pickle.dumps(env))
     for k in range(20):
         o1, r1, *_ = env.step(k % env.action_space.n)
@@ -89,7 +89,7 @@ def _spawn_rollout(env_id: str, queue) -> None:
     env = gym.make(env_id, config=dict(SHORT))
     obs, _ = env.reset(seed=7)
     for _ in range(15):
-        obs, *_ = env.step(2)
+        obs, *_ = env.step(2 % env.action_space.n)
     queue.put(obs)
 
 
@@ -105,7 +105,7 @@ def test_make_in_spawn_subprocess(env_id: str) -> None:
     env = _make(env_id)
     obs, _ = env.reset(seed=7)
     for _ in range(15):
-        obs, *_ = env.step(2)
+        obs, *_ = env.step(2 % env.action_space.n)
     np.testing.assert_array_equal(remote, obs)
 
 

@@ -13,6 +13,7 @@ HEAVY = {
     "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
     "EVCorridor/Grid-v1": {"demand_vph": (1500.0,)},
     "EVCorridor/Arterial-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
+    "EVCorridor/Roundabout-v1": {"demand_vph": (2400.0,) * 4},
 }
 
 
@@ -25,7 +26,9 @@ def test_approach_queues_are_the_halted_vehicles_plus_the_backlogs(env_id: str) 
     rows = g.approach_row_start()  # detector rows of each approach's lanes
     backlogged = 0
     for t in range(150):
-        _, _, _, _, info = env.step(t // 20 % 2 * 2)  # intersection: NS / EW through; network: none / preempt
+        _, _, _, _, info = env.step(
+            t // 20 % 2 * 2 % env.action_space.n
+        )  # intersection: NS / EW through; network: none / preempt
         core, a = u.core, u.core.arrivals
         backlog = (a.time <= core.time + 1e-9).sum(axis=1) - core.arr_ptr  # every arrival not yet entered
         np.testing.assert_array_equal(core.backlog(), backlog)

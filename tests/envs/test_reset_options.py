@@ -16,12 +16,14 @@ SAME_SPACES = {
     "EVCorridor/Corridor-v1": {"arterial_demand_vph": (100.0, 100.0)},
     "EVCorridor/Grid-v1": {"demand_vph": (100.0,)},
     "EVCorridor/Arterial-v1": {"arterial_demand_vph": (100.0, 100.0)},
+    "EVCorridor/Roundabout-v1": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
 }
 NEW_SPACES = {
     "EVCorridor/Intersection-v1": {"lanes": 2},
     "EVCorridor/Corridor-v1": {"junctions": 3},
     "EVCorridor/Grid-v1": {"rows": 2},
     "EVCorridor/Arterial-v1": {"side_lanes": (3,)},
+    "EVCorridor/Roundabout-v1": {"action_mode": "raw"},
 }
 
 

@@ -25,6 +25,7 @@ from evcorridor.scenario.config import ConfigError, json_schema
 
 CONFIGS = {env_id: env_class(env_id).config_class for env_id in evcorridor.ENV_IDS}
 ARTERIAL = "EVCorridor/Arterial-v1"
+ROUNDABOUT = "EVCorridor/Roundabout-v1"
 PLAIN_TYPES = (bool, int, float, str, tuple, dict)
 # Valid boundary values of some fields need other fields set (cross-field rules).
 CONTEXT: dict[str, dict[str, Any]] = {
@@ -192,7 +193,7 @@ def _cases_for(env_id: str) -> Iterator[Case]:
             bad = [3, "x", None, [1.0], {"bogus": 1.0}]
         else:  # pragma: no cover - a new kind of field needs cases here
             raise AssertionError(f"no fuzz cases for {path}: {s}")
-        if name == "phases" and env_id == ARTERIAL:  # its junctions differ: one plan per junction instead
+        if name == "phases" and env_id in (ARTERIAL, ROUNDABOUT):  # one plan per junction instead / no signals
             bad += VALID_EXTRA["phases"]
         elif kind == "array" or name not in ("ev_origin", "ev_destination"):  # Corridor's ev_origin is a choice
             valid += VALID_EXTRA.get(name, [])
@@ -204,7 +205,7 @@ def _cases_for(env_id: str) -> Iterator[Case]:
 
 def _cross_field_cases() -> Iterator[Case]:
     """Values each fine alone but inconsistent with another field: the message names both."""
-    i, c, g, a = evcorridor.ENV_IDS
+    i, c, g, a, r = evcorridor.ENV_IDS
     both = ("ev_entry_time_s", "horizon_s")
     yield Case(i, "ev_entry_time_s", (0.0, 400.0), False, names=both)
     yield Case(c, "ev_entry_time_s", (30.0, 90.0), False, {"horizon_s": 60.0}, names=both)
@@ -217,7 +218,8 @@ def _cross_field_cases() -> Iterator[Case]:
     yield Case(g, "ev_destination", (0, "S"), False, {"rows": 2}, names=("ev_destination", "rows"))
     trip = ("ev_origin", "ev_destination")
     yield Case(g, "ev_destination", (0, "W"), False, {"rows": 1, "cols": 2}, names=trip)  # would need a U-turn
-    for env_id, name in ((i, "turn_ratios"), (c, "side_turn_ratios"), (g, "turn_ratios")):
+    yield Case(r, "phases", (("NT",),), False)  # a roundabout has no signals
+    for env_id, name in ((i, "turn_ratios"), (c, "side_turn_ratios"), (g, "turn_ratios"), (r, "turn_ratios")):
         yield Case(env_id, name, (0.5, 0.5, 0.5), False)
     yield Case(c, "parking_zone_m", 20.0, False)
     yield Case(c, "ev_detection_precision", 0.05, False)

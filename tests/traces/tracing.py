@@ -55,6 +55,8 @@ CASES: list[tuple[str, str, dict[str, Any], tuple[int, ...]]] = [
     ("arterial-operator", "EVCorridor/Arterial-v1", {}, (0, 1)),
     ("arterial-raw", "EVCorridor/Arterial-v1", {"action_mode": "raw"}, (0, 1)),
     ("arterial-pedestrians-raw", "EVCorridor/Arterial-v1", {"pedestrian_phases": True, "action_mode": "raw"}, (5,)),
+    ("roundabout", "EVCorridor/Roundabout-v1", {}, (0, 1)),
+    ("roundabout-busy-raw", "EVCorridor/Roundabout-v1", {"demand_vph": (1200.0,) * 4, "action_mode": "raw"}, (2,)),
 ]
 
 

@@ -1,0 +1,51 @@
+"""Generator: a four-arm single-lane roundabout, a ring of four give-way junctions.
+
+Each arm meets the ring at a junction of its own (node ``a`` for arm ``a``, at the island's edge
+in that direction): traffic on the ring arrives from the next node clockwise and has priority;
+traffic from the arm gives way and enters to the right. Vehicles circulate anticlockwise (driving on
+the right), so node ``a``'s ring arrives along arm ``a + 1`` and leaves along arm ``a + 3`` (mod 4);
+the ring between two nodes is a quarter arc. A vehicle leaves the ring at the first node whose exit
+its route takes (routes are built per origin and destination, :func:`roundabout_routes`).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from evcorridor.network.lane_graph import LaneGraph
+from evcorridor.network.spec import ARM_DIRECTION, ArmSpec, JunctionSpec, NetworkSpec
+from evcorridor.scenario.config import RoundaboutConfig
+
+ENTER, CIRCULATE, LEAVE = 2, 1, 2  # the turns: into the ring (right), along it (through), out (right)
+QUARTERS = {0: 3, 1: 2, 2: 1}  # the intersection's turn (left, through, right) -> quarter arcs driven
+
+
+def roundabout_spec(cfg: RoundaboutConfig, speed_limit_mps: float) -> NetworkSpec:
+    """Return the network spec of the roundabout ``cfg`` describes, at ``speed_limit_mps``."""
+    n, r = 1, cfg.island_radius_m  # one lane: ring, entries, exits
+    junctions = []
+    for a in range(4):
+        arms: list[ArmSpec | None] = [None] * 4
+        arms[a] = ArmSpec(n, n, -1, cfg.approach_length_m, cfg.exit_length_m)
+        arms[(a + 1) % 4] = ArmSpec(n, 0, (a + 1) % 4, to_arm=a, priority=True)  # the ring arriving
+        arms[(a + 3) % 4] = ArmSpec(0, n, (a + 3) % 4, to_arm=a)  # the ring leaving
+        dx, dy = ARM_DIRECTION[a]
+        junctions.append(JunctionSpec(r * dx, r * dy, tuple(arms), control="yield"))  # type: ignore[arg-type]
+    return NetworkSpec(
+        junctions=tuple(junctions),
+        speed_limit_mps=speed_limit_mps,
+        turn_lateral_accel_mps2=cfg.turn_lateral_accel_mps2,
+        ev_speed_factor=cfg.ev_speed_factor,
+        max_route_junctions=4,
+        name="single-lane roundabout",
+    )
+
+
+def roundabout_routes(g: LaneGraph) -> np.ndarray:
+    """Return [E, 3, 4] the turns at every node of the route from each entry (``g.entry_approach`` order) for
+    each of the intersection's turns (left, through, right): enter, circulate, leave (padding: circulate)."""
+    table = np.full((len(g.entry_approach), 3, 4), CIRCULATE, dtype=np.int64)
+    for turn, quarters in QUARTERS.items():
+        table[:, turn, 0] = ENTER
+        table[:, turn, quarters] = LEAVE
+    return table
