@@ -1444,7 +1444,8 @@ def _accelerations(
                     # at again by a committed driver held up so that it could stop after all)
                     stop = not _gap_accepted(
                         c,
-                        sf[SF_CRITICAL_GAP],
+                        # (the lag it will have at its line: its own soonest arrival there added)
+                        sf[SF_CRITICAL_GAP] + earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)),
                         order,
                         vi,
                         vf,
