@@ -13,14 +13,18 @@ from evcorridor.sim.demand import ArrivalSchedule, poisson_arrivals
 
 
 class RoundaboutEnv(NetworkEnv):
-    """A single-lane roundabout fed exactly like Intersection-v1: the give-way alternative to signals.
+    """A roundabout of one or two lanes fed exactly like Intersection-v1: the give-way alternative to signals.
 
     ## Description
-    Four arms N, E, S, W meet a one-lane ring that traffic drives anticlockwise. Each arm joins the
-    ring at a give-way junction: circulating traffic has priority; an entering driver waits for a lag
-    of at least ``critical_headway_s`` before the next circulating vehicle reaches the point where
-    its path meets the ring, and merges in front of it (who is behind keeps its distance by car
-    following). No one follows a signal; the follow-up headway comes out of the car-following model.
+    Four arms N, E, S, W meet a ring that traffic drives anticlockwise. Each arm joins the ring at a
+    give-way junction: circulating traffic has priority; an entering driver waits for a lag of at
+    least ``critical_headway_s`` (at the moment it will be at its line) before the next circulating
+    vehicle could reach the point where its path meets the ring, never goes in front of one that
+    could not stop, and merges in front of it (who is behind keeps its distance by car following).
+    No one follows a signal; the follow-up headway comes out of the car-following model. With
+    ``lanes=2`` entries, ring and exits have two lanes, lane to lane, and the ring's outer lane always
+    leaves at the next arm (a spiral: nobody crosses another lane); who goes on round enters in the
+    inner lane (lane choice looks one junction ahead), and both entry lanes give way to it.
     The ambulance gives way like everyone else (a roundabout has nothing to preempt). Demand is the
     intersection's: ``demand_vph`` per arm and ``turn_ratios`` (left: three quarters round, through:
     half, right: a quarter), and with the same seed the arrival times, turns and drivers are exactly
@@ -54,7 +58,7 @@ class RoundaboutEnv(NetworkEnv):
     - v1: initial release (0.3.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Roundabout-v1", config={"horizon_s": 60})
+    >>> env = gym.make("EVCorridor/Roundabout-v1", config={"horizon_s": 60, "lanes": 2})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(0)  # nothing to command
     """

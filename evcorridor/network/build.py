@@ -304,8 +304,7 @@ def build_network(spec: NetworkSpec) -> Network:
                 target = exit_lanes_list[exit_of_arm[(j, b)]]
                 exit_index[a_id, turn] = exit_of_arm[(j, b)]
             n, m = len(app_lanes[a_id]), len(target)
-            # at a give-way junction (a roundabout) every lane serves every turn, lane to lane
-            normal = tuple(range(n)) if jn.give_way else permitted_lanes(n, turn, jn.turns(arm))
+            normal = _give_way_lanes(jn, arm, turn, n) if jn.give_way else permitted_lanes(n, turn, jn.turns(arm))
             # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
             # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
             shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
@@ -443,6 +442,14 @@ def build_network(spec: NetworkSpec) -> Network:
                 merges[o].append(c)
     merge_ptr, merge_idx = _csr(merges)
     feed_ptr, feed_idx = _csr([[] for _ in range(n_total)], next_lane, kind == KIND_CONNECTOR)
+    # lane choice looks one junction ahead where the lane a path leads to limits the turns there (a give-way
+    # junction's spiral lanes): whether connector c's next lane serves each turn
+    next_serves = np.ones((n_total, 3), dtype=bool)
+    for c in np.flatnonzero(kind == KIND_CONNECTOR):
+        nl = next_lane[c]
+        if nl >= 0 and kind[nl] == KIND_APPROACH and juncs[junction[nl]].give_way:
+            nc = conn[nl]
+            next_serves[c] = (nc >= 0) & (perm[np.maximum(nc, 0)] == PERM_NORMAL)
     graph = LaneGraph(
         length=np.array([ln.length for ln in hw], dtype=np.float64),
         speed=col("speed", vmax, np.float64),
@@ -485,6 +492,7 @@ def build_network(spec: NetworkSpec) -> Network:
         merge_idx=merge_idx,
         feed_ptr=feed_ptr,
         feed_idx=feed_idx,
+        next_serves=next_serves,
     )
     return Network(graph, net, hw, spec, tuple(plans), half, centres)
 
@@ -575,6 +583,15 @@ def _shared_starts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarra
             apart = np.flatnonzero(np.linalg.norm(pts[int(x)][:n] - pts[int(y)][:n], axis=1) >= VEHICLE_WIDTH_M)
             local[a] = max(local[a], (apart[0] if apart.size else n) * step)
     return local
+
+
+def _give_way_lanes(jn: JunctionSpec, arm: int, turn: int, n: int) -> tuple[int, ...]:
+    """Return the lanes (of ``n``) of a give-way junction's ``arm`` that serve ``turn``: every lane, lane to lane,
+    but on a priority approach of two or more lanes the curb lane only leaves (a spiral, as on a two-lane
+    roundabout: no path crosses another lane's)."""
+    if jn.arms[arm].priority and turn == 1 and n >= 2:  # type: ignore[union-attr]
+        return tuple(range(n - 1))
+    return tuple(range(n))
 
 
 def _give_way(

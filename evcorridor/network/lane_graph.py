@@ -76,6 +76,8 @@ class LaneGraph:
     merge_idx: np.ndarray  # int64 same next lane as connector c (merge_idx[merge_ptr[c]:merge_ptr[c + 1]])
     feed_ptr: np.ndarray  # int64 [L + 1] lane q is entered from connectors feed_idx[feed_ptr[q]:feed_ptr[q + 1]]
     feed_idx: np.ndarray  # int64
+    next_serves: np.ndarray  # bool [L, 3] connector c's next lane serves turn t there (False only where a give-way
+    # junction's lane limits its turns: lane choice looks one junction ahead there)
 
     @property
     def n_lanes(self) -> int:

@@ -1,4 +1,4 @@
-"""Generator: a four-arm single-lane roundabout, a ring of four give-way junctions.
+"""Generator: a four-arm roundabout of one or two lanes, a ring of four give-way junctions.
 
 Each arm meets the ring at a junction of its own (node ``a`` for arm ``a``, at the island's edge
 in that direction): traffic on the ring arrives from the next node clockwise and has priority;
@@ -6,6 +6,12 @@ traffic from the arm gives way and enters to the right. Vehicles circulate antic
 the right), so node ``a``'s ring arrives along arm ``a + 1`` and leaves along arm ``a + 3`` (mod 4);
 the ring between two nodes is a quarter arc. A vehicle leaves the ring at the first node whose exit
 its route takes (routes are built per origin and destination, :func:`roundabout_routes`).
+
+With two lanes, lane goes to lane (entry, ring, exit) and the ring's outer lane always leaves at the
+next arm (a spiral): nobody crosses another lane's path. Who goes on round enters in the inner lane
+(lane choice looks one junction ahead, ``LaneGraph.next_serves``); who leaves at the next arm may take
+either. The entry's two lanes both give way to the inner lane's traffic (HCM's "two-lane entry, one
+circulating lane").
 """
 
 from __future__ import annotations
@@ -22,7 +28,7 @@ QUARTERS = {0: 3, 1: 2, 2: 1}  # the intersection's turn (left, through, right) 
 
 def roundabout_spec(cfg: RoundaboutConfig, speed_limit_mps: float) -> NetworkSpec:
     """Return the network spec of the roundabout ``cfg`` describes, at ``speed_limit_mps``."""
-    n, r = 1, cfg.island_radius_m  # one lane: ring, entries, exits
+    n, r = cfg.lanes, cfg.ring_radius_m
     junctions = []
     for a in range(4):
         arms: list[ArmSpec | None] = [None] * 4
@@ -37,7 +43,7 @@ def roundabout_spec(cfg: RoundaboutConfig, speed_limit_mps: float) -> NetworkSpe
         turn_lateral_accel_mps2=cfg.turn_lateral_accel_mps2,
         ev_speed_factor=cfg.ev_speed_factor,
         max_route_junctions=4,
-        name="single-lane roundabout",
+        name=f"{n}-lane roundabout",
     )
 
 

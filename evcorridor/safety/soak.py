@@ -43,10 +43,10 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
             ({}, {"arterial_lanes": (2,) * 6, "side_lanes": (2,)}), ("operator", "raw"), ACTIONS
         )
     ],
-    # nothing to command: the smallest and a large island, both action modes
+    # nothing to command: one and two lanes, the smallest and a large island, both action modes
     "EVCorridor/Roundabout-v1": [
-        {"island_radius_m": r, "action_mode": m, "actions": "all"}
-        for r, m in itertools.product((24.0, 40.0), ("operator", "raw"))
+        {"lanes": n, "island_radius_m": r, "action_mode": m, "actions": "all"}
+        for n, r, m in itertools.product((1, 2), (0.0, 40.0), ("operator", "raw"))
     ],
 }
 SIGNAL_OPERATOR_ACTIONS = 4  # operator actions 0-3 (none, hold, preempt, green wave) only touch signals

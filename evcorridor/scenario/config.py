@@ -712,10 +712,14 @@ class ArterialConfig(NetworkConfig):
 
 
 class RoundaboutConfig(NetworkConfig):
-    """Configuration of ``EVCorridor/Roundabout-v1``: a four-arm single-lane roundabout, the intersection's demand."""
+    """Configuration of ``EVCorridor/Roundabout-v1``: a four-arm roundabout, the intersection's demand interface."""
 
+    lanes: int = Field(1, ge=1, le=2, description="lanes of the ring, of every entry and of every exit")
     island_radius_m: float = Field(
-        24.0, ge=24.0, le=60.0, description="central island radius where the arms meet the ring [m]"
+        0.0,
+        ge=0.0,
+        le=60.0,
+        description="central island radius where the arms meet the ring; 0: 24 m (one lane) or 28 m (two) [m]",
     )
     approach_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="entry yield line to network entry [m]")
     exit_length_m: float = Field(150.0, ge=30.0, le=1000.0, description="ring to network exit [m]")
@@ -742,7 +746,22 @@ class RoundaboutConfig(NetworkConfig):
         _check_ratios("turn_ratios", self.turn_ratios)
         if self.phases:
             _fail("config field 'phases' does not apply to Roundabout-v1: a roundabout has no signals")
+        if 0.0 < self.island_radius_m < self.smallest_island_m:
+            _fail(
+                f"config field 'island_radius_m' = {self.island_radius_m}: a {self.lanes}-lane ring needs at least "
+                f"{self.smallest_island_m} m (or 0 for the default)"
+            )
         return self
+
+    @property
+    def smallest_island_m(self) -> float:
+        """Return the smallest island radius whose ring arcs are long enough for ``lanes`` [m]."""
+        return 24.0 if self.lanes == 1 else 28.0
+
+    @property
+    def ring_radius_m(self) -> float:
+        """Return the central island radius at the arms [m] (``island_radius_m``, 0: the smallest for ``lanes``)."""
+        return self.island_radius_m or self.smallest_island_m
 
 
 def _reachable(rows: int, cols: int, j0: int, arm0: int, j1: int, arm1: int) -> bool:

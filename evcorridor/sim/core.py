@@ -428,6 +428,7 @@ class TrafficCore:
             "merge_idx": g.merge_idx,
             "feed_ptr": g.feed_ptr,
             "feed_idx": g.feed_idx,
+            "g_next_serves": g.next_serves,
             "conf_ptr": self.conf_ptr,
             "conf_idx": self.conf_idx,
             "g_entry": g.entry_lanes,

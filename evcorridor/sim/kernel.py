@@ -244,6 +244,15 @@ def _turn_allowed(lane, turn, vclass, conn, perm, em_lane, lane_approach, em_app
 
 
 @njit(cache=True, error_model="numpy")
+def _lane_serves(lane, turn, next_turn, vclass, conn, perm, em_lane, lane_approach, em_approach_open, next_serves):
+    """``_turn_allowed``, and where its path leads to a lane limiting the turns at the next junction (a give-way
+    junction's spiral lanes), that lane serves ``next_turn`` there (-1: no next turn)."""
+    if not _turn_allowed(lane, turn, vclass, conn, perm, em_lane, lane_approach, em_approach_open):
+        return False
+    return next_turn < 0 or next_serves[conn[lane, turn], next_turn]
+
+
+@njit(cache=True, error_model="numpy")
 def _conn_for(ln, turn, vclass, conn, conn_wide, nxt, em_lane, wide_choice):
     """Return the connector a vehicle takes from approach lane ``ln`` for ``turn``: a car
     whose regular path ends in an emergency lane takes the wider one into the next lane.
@@ -524,6 +533,7 @@ def advance(
     merge_idx,
     feed_ptr,
     feed_idx,
+    g_next_serves,
     conf_ptr,
     conf_idx,
     g_entry,
@@ -641,6 +651,7 @@ def advance(
             g_next,
             g_conn,
             g_conn_wide,
+            g_next_serves,
             g_perm,
             g_movement,
             conf_ptr,
@@ -760,6 +771,7 @@ def advance(
             g_approach,
             g_conn,
             g_perm,
+            g_next_serves,
             g_entry,
             em_lane,
             em_approach_open,
@@ -976,6 +988,7 @@ def _lane_changes(
     g_next,
     g_conn,
     g_conn_wide,
+    g_next_serves,
     g_perm,
     g_movement,
     conf_ptr,
@@ -1014,6 +1027,8 @@ def _lane_changes(
             continue
         vf[F_LC_TIMER, s] += dt * (LC_STRIDE if cls == CLASS_CAR else 1)
         turn = vi[I_TURN, s]
+        r_next = vi[I_RIDX, s] + 1
+        nxt_turn = vr[r_next, s] if r_next < vr.shape[0] else -1  # its turn at the junction after
         x = vf[F_POS, s]
         v = vf[F_SPEED, s]
         if vi[I_LASTCONN, s] >= 0 and x < vf[F_LEN, s]:
@@ -1077,8 +1092,8 @@ def _lane_changes(
                 continue
         elif parked_ahead:
             target_dir, mandatory = (-1 if lft >= 0 else 1), True
-        elif not keeps_em_lane and not _turn_allowed(
-            ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open
+        elif not keeps_em_lane and not _lane_serves(
+            ln, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
         ):
             if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
                 # stuck at the line in a lane that does not serve its turn (no gap
@@ -1094,13 +1109,17 @@ def _lane_changes(
             dl, dr = 99, 99
             q, d = lft, 1
             while q >= 0:
-                if _turn_allowed(q, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                if _lane_serves(
+                    q, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
+                ):
                     dl = d
                     break
                 q, d = g_left[q], d + 1
             q, d = rgt, 1
             while q >= 0:
-                if _turn_allowed(q, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                if _lane_serves(
+                    q, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
+                ):
                     dr = d
                     break
                 q, d = g_right[q], d + 1
@@ -1138,8 +1157,8 @@ def _lane_changes(
             tl = lft if dirn < 0 else rgt
             if tl < 0 or lc_into[tl] == LC_CLOSED:
                 continue
-            if not mandatory and not _turn_allowed(
-                tl, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open
+            if not mandatory and not _lane_serves(
+                tl, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
             ):
                 continue  # discretionary changes only between lanes serving the turn
             if cls == CLASS_CAR:
@@ -1795,6 +1814,7 @@ def _arrivals(
     g_approach,
     g_conn,
     g_perm,
+    g_next_serves,
     g_entry,
     em_lane,
     em_approach_open,
@@ -1854,6 +1874,7 @@ def _arrivals(
                 g_speed_ev,
                 g_conn,
                 g_perm,
+                g_next_serves,
                 em_lane,
                 g_approach,
                 em_approach_open,
@@ -2126,6 +2147,7 @@ def _insert(
     g_speed_ev,
     g_conn,
     g_perm,
+    g_next_serves,
     em_lane,
     g_approach,
     em_approach_open,
@@ -2147,8 +2169,9 @@ def _insert(
             break  # past the entry's lanes (rows are padded to the widest road)
         if lc_into[ln] != LC_NONE:
             continue  # one entrant per lane and substep
-        if not _turn_allowed(ln, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
-            continue  # ambulance: its open emergency lane, else a lane serving its turn
+        nxt = route[1] if route.shape[0] > 1 else -1
+        if not _lane_serves(ln, turn, nxt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves):
+            continue  # ambulance: its open emergency lane, else a lane serving its turn (and the next one's)
         room = BIG
         v_lead = 0.0
         if lane_n[ln] > 0:

@@ -6,10 +6,12 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
+from gymnasium.utils.env_checker import check_env
 
 import evcorridor  # noqa: F401 (registers the ids)
 from evcorridor.errors import ConfigError
 from evcorridor.network.build import build_network
+from evcorridor.network.lane_graph import PERM_NORMAL
 from evcorridor.network.roundabout import roundabout_routes, roundabout_spec
 from evcorridor.safety.checker import SafetyMonitor
 from evcorridor.scenario.config import APPROACHES, RoundaboutConfig
@@ -78,6 +80,32 @@ def test_same_seed_same_arrivals_and_ambulance_as_intersection():
         assert APPROACHES[entry] == APPROACHES[int(inter.core.si[K.SI_EV_APPROACH])]
 
 
+def test_two_lanes_spiral_and_lane_choice_by_route():
+    g = _graph(lanes=2)
+    for j in range(4):
+        ring = g.approach_at(j, (j + 1) % 4)
+        inner, outer = g.approach_lanes[ring, :2]
+        assert g.perm[g.conn[inner, 1]] == PERM_NORMAL and g.perm[g.conn[outer, 1]] != PERM_NORMAL  # outer leaves
+        assert g.perm[g.conn[outer, 2]] == PERM_NORMAL and g.perm[g.conn[inner, 2]] == PERM_NORMAL
+        entry = g.approach_at(j, j)
+        inner_in, outer_in = (int(g.conn[ln, 2]) for ln in g.approach_lanes[entry, :2])
+        assert g.next_serves[inner_in, 1] and not g.next_serves[outer_in, 1]  # going on round: the inner lane
+    env = gym.make(ROUNDABOUT, config={"lanes": 2, "horizon_s": 300, "demand_vph": (800.0, 600.0, 800.0, 600.0)})
+    env.reset(seed=3)
+    core = env.unwrapped.core
+    outer_ring = [int(g.approach_lanes[g.approach_at(j, (j + 1) % 4), 1]) for j in range(4)]
+    seen = 0
+    for _ in range(300):
+        env.step(0)
+        cars = (core.vi[K.I_ALIVE] == 1) & (core.vi[K.I_CLASS] == K.CLASS_CAR)
+        on = np.flatnonzero(cars & np.isin(core.vi[K.I_LANE], outer_ring))
+        seen += on.size
+        # every car in the outer lane leaves at the next arm (the ambulance may go on round there, on its own path)
+        assert (core.vi[K.I_TURN, on] == 2).all()
+    assert seen > 100
+    check_env(gym.make(ROUNDABOUT, config={"lanes": 2, "horizon_s": 30}).unwrapped, skip_render_check=True)
+
+
 def test_nothing_to_command():
     env = gym.make(ROUNDABOUT, config={"horizon_s": 30})
     assert env.action_space == gym.spaces.Discrete(1)
@@ -109,7 +137,7 @@ def test_checker_catches_an_entry_inside_the_critical_headway():
 HCM_TOLERANCE = 0.25
 
 
-def _entry_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:
+def _entry_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:  # one lane
     """Return (vehicles/h entering from N, circulating vehicles/h passing N's entry) with the N entry saturated
     and ``q_vph`` on each other arm; from the trip records of trips finished in the window."""
     env = gym.make(
@@ -137,18 +165,55 @@ def _entry_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple
     return entered * 3600.0 / horizon_s, circulated * 3600.0 / horizon_s
 
 
-@pytest.mark.slow
-def test_entry_capacity_against_hcm():
-    # Agreement within the tolerance holds up to a circulating flow of about 200 veh/h only. Above it the
-    # model enters fewer than HCM: 0.71 of it at 300 veh/h, 0.61 at 450 (5 seeds; circulating traffic arrives
-    # in platoons behind the vehicles that merged upstream, and entrants judge the lag they will have at
-    # their line). That gap is stated in README and CHANGELOG; this test keeps the range that agrees from
-    # regressing and the curve's shape honest.
+def _lane_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:
+    """Two lanes: return (vehicles/h entering from N's inner lane, saturated; vehicles/h going on round in the
+    inner ring lane past N's entry), counted from lane changes sampled every second."""
+    env = gym.make(
+        ROUNDABOUT,
+        config={"lanes": 2, "demand_vph": (3000.0, q_vph, q_vph, q_vph), "horizon_s": horizon_s, "sensing": "perfect"},
+    ).unwrapped
+    env.reset(seed=seed)
+    g, core = env.network.graph, env.core
+    inner_in = int(g.approach_lanes[g.approach_at(0, 0), 0])
+    ring_inner = int(g.approach_lanes[g.approach_at(0, 1), 0])
+    round_path = int(g.conn[ring_inner, 1])
+    entered = circulated = 0
+    prev = core.vi[K.I_LANE].copy()
+    for _ in range(int(horizon_s)):
+        env.step(0)
+        lane, alive = core.vi[K.I_LANE], core.vi[K.I_ALIVE] == 1
+        entered += int((alive & (prev == inner_in) & (lane != inner_in)).sum())
+        circulated += int((alive & (prev != round_path) & (lane == round_path)).sum())
+        prev = lane.copy()
+    return entered * 3600.0 / horizon_s, circulated * 3600.0 / horizon_s
+
+
+def _check_against_hcm(measure, a_vph: float, b_per_vph: float) -> None:
+    """Assert ``measure(q, seed) -> (entry veh/h, circulating veh/h)`` against HCM's c = A exp(-B v_c): within the
+    tolerance at no and low circulating flow, capacity falling as it grows, faster than HCM's by a bounded share."""
     points = []
     for q_vph in (0.0, 150.0, 300.0, 450.0):
-        entry, circulating = np.mean([_entry_capacity(q_vph, seed) for seed in (0, 1)], axis=0)
-        points.append((circulating, entry, entry / (1380.0 * np.exp(-1.02e-3 * circulating))))
+        entry, circulating = np.mean([measure(q_vph, seed) for seed in (0, 1)], axis=0)
+        points.append((circulating, entry, entry / (a_vph * np.exp(-b_per_vph * circulating))))
     (_, c0, r0), (v1, c1, r1), (v2, c2, r2), (v3, c3, r3) = points
     assert abs(r0 - 1.0) < HCM_TOLERANCE and abs(r1 - 1.0) < HCM_TOLERANCE, points
-    assert c0 > c1 > c2 > c3 and 0.0 < v1 < v2 < v3, points  # capacity falls as the circulating flow grows
-    assert 0.5 < r3 < r2 < r1 <= r0, points  # ... faster than HCM's, and by how much (see above)
+    assert c0 > c1 > c2 > c3 and 0.0 < v1 < v2 < v3, points
+    assert 0.5 < r3 < r2 < r1 <= r0, points
+
+
+@pytest.mark.slow
+def test_entry_capacity_against_hcm():
+    # HCM 6th ed. single lane: c = 1380 exp(-1.02e-3 v_c). Agreement within the tolerance holds up to a
+    # circulating flow of about 200 veh/h only; above it the model enters fewer than HCM: 0.71 of it at 300
+    # veh/h, 0.61 at 450 (5 seeds; circulating traffic arrives in platoons behind the vehicles that merged
+    # upstream, and entrants want the critical headway at the moment they will be at their line). README and
+    # CHANGELOG state the gap; this test keeps the range that agrees and the curve's shape from regressing.
+    _check_against_hcm(_entry_capacity, 1380.0, 1.02e-3)
+
+
+@pytest.mark.slow
+def test_two_lane_entry_capacity_against_hcm():
+    # HCM 6th ed. two-lane entry, one circulating lane (the spiral: the outer ring lane leaves before the entry):
+    # c = 1420 exp(-0.91e-3 v_c) veh/h per entry lane. As one lane: within the tolerance to about 200 veh/h
+    # circulating, below HCM beyond (0.73 at 270 veh/h, 0.64 at 420; 3 seeds of 1,800 s)
+    _check_against_hcm(_lane_capacity, 1420.0, 0.91e-3)

@@ -57,6 +57,7 @@ CASES: list[tuple[str, str, dict[str, Any], tuple[int, ...]]] = [
     ("arterial-pedestrians-raw", "EVCorridor/Arterial-v1", {"pedestrian_phases": True, "action_mode": "raw"}, (5,)),
     ("roundabout", "EVCorridor/Roundabout-v1", {}, (0, 1)),
     ("roundabout-busy-raw", "EVCorridor/Roundabout-v1", {"demand_vph": (1200.0,) * 4, "action_mode": "raw"}, (2,)),
+    ("roundabout-2lanes", "EVCorridor/Roundabout-v1", {"lanes": 2, "demand_vph": (1000.0, 700.0, 1000.0, 700.0)}, (3,)),
 ]
 
 
