@@ -286,4 +286,19 @@ class ArterialParallelEnv(SignalsParallelEnv):
         super().__init__("EVCorridor/Arterial-v1", config=config, render_mode=render_mode)
 
 
-__all__ = ["ArterialParallelEnv", "CorridorParallelEnv", "GridParallelEnv", "SignalsParallelEnv"]
+class RoundaboutParallelEnv(SignalsParallelEnv):
+    """``EVCorridor/Roundabout-v1`` with one agent per give-way junction (where an arm meets the ring), each
+    with ``Discrete(1)``: nothing to command, so that a multi-agent benchmark runs it beside the signals; see
+    :class:`SignalsParallelEnv`."""
+
+    def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
+        super().__init__("EVCorridor/Roundabout-v1", config=config, render_mode=render_mode)
+
+
+__all__ = [
+    "ArterialParallelEnv",
+    "CorridorParallelEnv",
+    "GridParallelEnv",
+    "RoundaboutParallelEnv",
+    "SignalsParallelEnv",
+]

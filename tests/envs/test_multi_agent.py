@@ -12,7 +12,12 @@ with warnings.catch_warnings():  # pettingzoo.test imports its own deprecated en
     warnings.simplefilter("ignore", DeprecationWarning)
     from pettingzoo.test import parallel_api_test
 
-from evcorridor.envs.multi_agent import ArterialParallelEnv, CorridorParallelEnv, GridParallelEnv  # noqa: E402
+from evcorridor.envs.multi_agent import (  # noqa: E402
+    ArterialParallelEnv,
+    CorridorParallelEnv,
+    GridParallelEnv,
+    RoundaboutParallelEnv,
+)
 from evcorridor.envs.network_env import KEEP_PLAN  # noqa: E402
 from evcorridor.scenario.config import ConfigError  # noqa: E402
 from evcorridor.sim import kernel as K  # noqa: E402
@@ -33,7 +38,11 @@ def _arterial(**extra):
     return ArterialParallelEnv(config={**SHORT, **extra})
 
 
-MAKERS = {"corridor": _corridor, "grid": _grid, "arterial": _arterial}
+def _roundabout(**extra):
+    return RoundaboutParallelEnv(config={**SHORT, "lanes": 2, **extra})
+
+
+MAKERS = {"corridor": _corridor, "grid": _grid, "arterial": _arterial, "roundabout": _roundabout}
 
 
 def _api_test(env, num_cycles: int) -> None:
@@ -186,7 +195,7 @@ def test_rewards_add_up(kind: str) -> None:
         switches += g["switch"]
         done = all(truncs.values())
         assert not any(terms.values())
-    assert switches > 0  # random phases do switch
+    assert switches > 0 or kind == "roundabout"  # random phases do switch (a roundabout has none)
     assert all("metrics" in i for i in infos.values())
     assert infos["junction_0"]["metrics"]["collisions"] == 0
 
