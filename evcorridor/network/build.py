@@ -450,6 +450,11 @@ def build_network(spec: NetworkSpec) -> Network:
         if nl >= 0 and kind[nl] == KIND_APPROACH and juncs[junction[nl]].give_way:
             nc = conn[nl]
             next_serves[c] = (nc >= 0) & (perm[np.maximum(nc, 0)] == PERM_NORMAL)
+    # the approach lanes where that matters: every lane of an approach one of whose paths leads to such a lane
+    looks_ahead = np.zeros(n_total, dtype=bool)
+    limited = np.flatnonzero((kind == KIND_CONNECTOR) & ~next_serves.all(axis=1))
+    for a_id in set(col("approach", -1, np.int64)[limited].tolist()):
+        looks_ahead[app_lanes[a_id]] = True
     graph = LaneGraph(
         length=np.array([ln.length for ln in hw], dtype=np.float64),
         speed=col("speed", vmax, np.float64),
@@ -493,6 +498,7 @@ def build_network(spec: NetworkSpec) -> Network:
         feed_ptr=feed_ptr,
         feed_idx=feed_idx,
         next_serves=next_serves,
+        looks_ahead=looks_ahead,
     )
     return Network(graph, net, hw, spec, tuple(plans), half, centres)
 

@@ -78,6 +78,7 @@ class LaneGraph:
     feed_idx: np.ndarray  # int64
     next_serves: np.ndarray  # bool [L, 3] connector c's next lane serves turn t there (False only where a give-way
     # junction's lane limits its turns: lane choice looks one junction ahead there)
+    looks_ahead: np.ndarray  # bool [L] approach lanes whose approach has such a path (the only ones that look ahead)
 
     @property
     def n_lanes(self) -> int:

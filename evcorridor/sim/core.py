@@ -429,6 +429,7 @@ class TrafficCore:
             "feed_ptr": g.feed_ptr,
             "feed_idx": g.feed_idx,
             "g_next_serves": g.next_serves,
+            "g_looks_ahead": g.looks_ahead,
             "conf_ptr": self.conf_ptr,
             "conf_idx": self.conf_idx,
             "g_entry": g.entry_lanes,

@@ -534,6 +534,7 @@ def advance(
     feed_ptr,
     feed_idx,
     g_next_serves,
+    g_looks_ahead,
     conf_ptr,
     conf_idx,
     g_entry,
@@ -652,6 +653,7 @@ def advance(
             g_conn,
             g_conn_wide,
             g_next_serves,
+            g_looks_ahead,
             g_perm,
             g_movement,
             conf_ptr,
@@ -989,6 +991,7 @@ def _lane_changes(
     g_conn,
     g_conn_wide,
     g_next_serves,
+    g_looks_ahead,
     g_perm,
     g_movement,
     conf_ptr,
@@ -1027,8 +1030,9 @@ def _lane_changes(
             continue
         vf[F_LC_TIMER, s] += dt * (LC_STRIDE if cls == CLASS_CAR else 1)
         turn = vi[I_TURN, s]
-        r_next = vi[I_RIDX, s] + 1
-        nxt_turn = vr[r_next, s] if r_next < vr.shape[0] else -1  # its turn at the junction after
+        nxt_turn = -1  # its turn at the junction after, where a lane there limits the turns (read only then)
+        if g_looks_ahead[ln] and vi[I_RIDX, s] + 1 < vr.shape[0]:
+            nxt_turn = vr[vi[I_RIDX, s] + 1, s]
         x = vf[F_POS, s]
         v = vf[F_SPEED, s]
         if vi[I_LASTCONN, s] >= 0 and x < vf[F_LEN, s]:
