@@ -306,7 +306,7 @@ class SafetyMonitor:
             who = np.concatenate([on_path, on_src])
             for o, d in zip(who, dist, strict=True):
                 v = float(vf[K.F_SPEED, o])
-                t_arr = _soonest(float(d), v, a_max, max(v_max, v))
+                t_arr = float(K.earliest_arrival_s(float(d), v, a_max, max(v_max, v)))  # (kinematics, no kernel rule)
                 if t_arr < need:
                     self.report.add(
                         "failed_to_give_way",
@@ -506,12 +506,3 @@ class SafetyMonitor:
                         f"t={t:.1f} slots {al[a]} (connector {ln[a]}, front {x[a]:.2f}) and {al[b]} (connector "
                         f"{ln[b]}, rear {rear_b:.2f}) overlap where their paths share the road",
                     )
-
-
-def _soonest(d: float, v: float, a: float, v_max: float) -> float:
-    """Return the soonest [s] a vehicle at ``v`` covers ``d`` metres accelerating at ``a`` up to ``v_max``."""
-    t_full = (v_max - v) / a
-    d_full = v * t_full + 0.5 * a * t_full**2
-    if d <= d_full:
-        return (np.sqrt(v * v + 2.0 * a * d) - v) / a
-    return t_full + (d - d_full) / v_max

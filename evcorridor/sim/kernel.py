@@ -1967,7 +1967,7 @@ def _yield_clear(
         v = vf[F_SPEED, f]
         dist = g_length[ln] - vf[F_POS, f]
         # a standing vehicle can always stay put; a moving one may be past stopping
-        if v > YIELD_MOVING_SPEED and v * v / (2.0 * p[P_B]) + YIELD_MARGIN_M > dist:
+        if _cannot_stop(dist, v, p[P_B]):
             return False
     return True
 
