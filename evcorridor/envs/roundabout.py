@@ -19,8 +19,9 @@ class RoundaboutEnv(NetworkEnv):
     Four arms N, E, S, W meet a ring that traffic drives anticlockwise. Each arm joins the ring at a
     give-way junction: circulating traffic has priority; an entering driver waits for a lag of at
     least ``critical_headway_s`` (at the moment it will be at its line) before the next circulating
-    vehicle could reach the point where its path meets the ring, never goes in front of one that
-    could not stop, and merges in front of it (who is behind keeps its distance by car following).
+    vehicle reaches the point where its path meets the ring, judged at that vehicle's speed (and
+    1 s less should it speed up), never goes in front of one that could not stop, and merges in
+    front of it (who is behind keeps its distance by car following).
     No one follows a signal; the follow-up headway comes out of the car-following model. With
     ``lanes=2`` entries, ring and exits have two lanes, lane to lane, and the ring's outer lane always
     leaves at the next arm (a spiral: nobody crosses another lane); who goes on round enters in the

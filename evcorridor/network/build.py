@@ -308,8 +308,10 @@ def build_network(spec: NetworkSpec) -> Network:
             # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
             # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
             shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
+            # (a lane shared while the median one is an emergency lane; a give-way junction has none)
+            shared = normal == (0,) and not jn.give_way
             for i in range(n):
-                perm = PERM_NORMAL if i in normal else PERM_SHARED if normal == (0,) and i == 1 else PERM_EV
+                perm = PERM_NORMAL if i in normal else PERM_SHARED if shared and i == 1 else PERM_EV
                 src = app_lanes[a_id][i]
                 p0 = hw[src].position(hw[src].length, 0)
                 base = min(max(i - shift, 0), m - 1)

@@ -130,6 +130,8 @@ BRAKE_CURVE_MIN_M = 0.5  # ... its distance to the line counted as at least this
 YIELD_MOVING_SPEED = 0.5  # a yielding vehicle gives way to a crossing one faster than this ... [m/s]
 YIELD_MARGIN_M = 1.0  # ... that could not stop (v^2/2b plus this) before its line [m]
 WAITING_AT_LINE_M = 2.0  # ... and one slow at the front of its lane this close to its line waits to go first [m]
+SPEED_UP_ALLOWANCE_S = 1.0  # a gap judged at the priority vehicle's speed is taken only if, speeding up as hard as
+# it can, it would still leave the critical headway less this [s]
 INSERT_ROOM_M = 0.5  # an entrant needs s0 plus this behind the lane's last vehicle [m]
 TIME_EPS = 1e-9  # clock comparisons tolerate this rounding [s]
 LINE_EPS_M = 1e-3  # a vehicle held at its line stands this far before it [m]
@@ -222,7 +224,7 @@ def _segments(order, n, vi, lane_start, lane_n, rank):
         rank[s] = k
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _turn_allowed(lane, turn, vclass, conn, perm, em_lane, lane_approach, em_approach_open):
     """May this vehicle reach its turn from ``lane``?"""
     c = conn[lane, turn]
@@ -243,7 +245,7 @@ def _turn_allowed(lane, turn, vclass, conn, perm, em_lane, lane_approach, em_app
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _lane_serves(lane, turn, next_turn, vclass, conn, perm, em_lane, lane_approach, em_approach_open, next_serves):
     """``_turn_allowed``, and where its path leads to a lane limiting the turns at the next junction (a give-way
     junction's spiral lanes), that lane serves ``next_turn`` there (-1: no next turn)."""
@@ -774,6 +776,7 @@ def advance(
             g_conn,
             g_perm,
             g_next_serves,
+            g_looks_ahead,
             g_entry,
             em_lane,
             em_approach_open,
@@ -1134,9 +1137,13 @@ def _lane_changes(
                 # yield to the ambulance behind: prefer a side that still serves the turn
                 ok_l = lft >= 0 and not em_lane[lft]
                 ok_r = rgt >= 0 and not em_lane[rgt]
-                if ok_r and _turn_allowed(rgt, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                if ok_r and _lane_serves(
+                    rgt, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
+                ):
                     target_dir = 1
-                elif ok_l and _turn_allowed(lft, turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                elif ok_l and _lane_serves(
+                    lft, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
+                ):
                     target_dir = -1
                 elif ok_r:
                     target_dir = 1
@@ -1156,11 +1163,18 @@ def _lane_changes(
                 continue
         best_gain = -BIG
         best_lane = -1
+        best_x = x
         for ci in range(n_cand):
             dirn = target_dir if mandatory else (2 * ci - 1)
             tl = lft if dirn < 0 else rgt
             if tl < 0 or lc_into[tl] == LC_CLOSED:
                 continue
+            xt = x  # its position in lane tl
+            if g_length[tl] != g_length[ln]:
+                # side by side but of other lengths (a ring's arcs): as far along in share of the way
+                xt = x * g_length[tl] / g_length[ln]
+                if _past_stop_point(v, g_length[tl] - xt, dt, p):
+                    continue
             if not mandatory and not _lane_serves(
                 tl, turn, nxt_turn, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves
             ):
@@ -1169,14 +1183,14 @@ def _lane_changes(
                 if em_lane[tl]:
                     continue
                 # never cut in ahead of the ambulance
-                if ev >= 0 and ev_lane == tl and vf[F_POS, ev] < x and x - vf[F_POS, ev] < sf[SF_YIELD_DIST]:
+                if ev >= 0 and ev_lane == tl and vf[F_POS, ev] < xt and xt - vf[F_POS, ev] < sf[SF_YIELD_DIST]:
                     continue
-            if pend[tl] > 0 and x < LC_ENTRY_GUARD:
+            if pend[tl] > 0 and xt < LC_ENTRY_GUARD:
                 continue  # a vehicle in the junction box is about to enter that lane behind us
             if cls == CLASS_EV:
-                lead, foll = _ev_neighbours_at(tl, x, order, lane_start, lane_n, vf, vi, rank)
+                lead, foll = _ev_neighbours_at(tl, xt, order, lane_start, lane_n, vf, vi, rank)
             else:
-                lead, foll = _neighbours_at(tl, x, order, lane_start, lane_n, vf)
+                lead, foll = _neighbours_at(tl, xt, order, lane_start, lane_n, vf)
                 if _near_pass(tl, lead, foll, order, lane_start, lane_n, vi, rank):
                     continue
             e = lc_into[tl]
@@ -1184,7 +1198,7 @@ def _lane_changes(
                 # a vehicle changed into this lane this substep: in the same gap it is now a neighbour
                 ex = vf[F_POS, e]
                 if (foll < 0 or vf[F_POS, foll] < ex) and (lead < 0 or ex < vf[F_POS, lead]):
-                    if ex >= x:
+                    if ex >= xt:
                         lead = e
                     else:
                         foll = e
@@ -1210,12 +1224,12 @@ def _lane_changes(
                     xo = g_length[tl] + g_length[ct] + vf[F_POS, o]
                     if xo < lead_x:
                         lead_x, lead_len, lead_v = xo, vf[F_LEN, o], vf[F_SPEED, o]
-            if lead_x - lead_len - x < MIN_LC_GAP:
+            if lead_x - lead_len - xt < MIN_LC_GAP:
                 continue
-            if foll >= 0 and x - length - vf[F_POS, foll] < MIN_LC_GAP:
+            if foll >= 0 and xt - length - vf[F_POS, foll] < MIN_LC_GAP:
                 continue
             if lead_x < BIG:
-                a_new = idm(v, v0t, _eff_gap(lead_x, lead_len, x, p), lead_v, True, p)
+                a_new = idm(v, v0t, _eff_gap(lead_x, lead_len, xt, p), lead_v, True, p)
             else:
                 a_new = idm(v, v0t, BIG, 0.0, False, p)
             # MOBIL's own advantage against the acceleration it has now; the polite
@@ -1227,14 +1241,14 @@ def _lane_changes(
             a_foll_old = 0.0
             if foll >= 0:
                 v0f = _v0(foll, tl, vi, vf, g_speed, g_speed_ev)
-                gap = _eff_gap(x, length, vf[F_POS, foll], p)
+                gap = _eff_gap(xt, length, vf[F_POS, foll], p)
                 a_foll_new = idm(vf[F_SPEED, foll], v0f, gap, v, True, p)
                 a_foll_old = _acc_behind(foll, lead, vf, p, v0f)
             limit = MANDATORY_BRAKE if mandatory else p[P_LC_BRAKE]
             if a_foll_new < -limit or a_new < -limit:
                 continue
             if mandatory:
-                best_lane = tl
+                best_lane, best_x = tl, xt
                 break
             # MOBIL incentive
             own_lead = order[rank[s] + 1] if rank[s] + 1 < n and vi[I_LANE, order[rank[s] + 1]] == ln else -1
@@ -1246,9 +1260,10 @@ def _lane_changes(
                 a_of_new = _acc_behind(own_foll, own_lead, vf, p, v0o)
                 gain += p[P_POLITE] * (a_of_new - a_of_old)
             if gain > p[P_LC_GAIN] and gain > best_gain:
-                best_gain, best_lane = gain, tl
+                best_gain, best_lane, best_x = gain, tl, xt
         if best_lane >= 0:
             vi[I_LANE, s] = best_lane
+            vf[F_POS, s] = best_x
             vi[I_WIDE, s] = -1  # the path from the new lane is chosen afresh (locked again near the line)
             # at most two entrants per lane and substep: the second is checked against the first
             lc_into[best_lane] = s if lc_into[best_lane] == LC_NONE else LC_CLOSED
@@ -1819,6 +1834,7 @@ def _arrivals(
     g_conn,
     g_perm,
     g_next_serves,
+    g_looks_ahead,
     g_entry,
     em_lane,
     em_approach_open,
@@ -1879,6 +1895,7 @@ def _arrivals(
                 g_conn,
                 g_perm,
                 g_next_serves,
+                g_looks_ahead,
                 em_lane,
                 g_approach,
                 em_approach_open,
@@ -1972,7 +1989,7 @@ def _yield_clear(
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _merges(c, q, merge_ptr, merge_idx):
     """Do connectors c and q merge at a give-way junction (the order settled by car following, not the box)?"""
     for mi in range(merge_ptr[c], merge_ptr[c + 1]):
@@ -1999,7 +2016,7 @@ def _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_
     return best, v_best
 
 
-@njit(cache=True, error_model="numpy")
+@njit(cache=True, error_model="numpy", inline="always")
 def _cannot_stop(d, v, b):
     """Could a vehicle at speed ``v`` not stop within ``d`` metres braking at ``b`` (plus a margin)?"""
     return v > YIELD_MOVING_SPEED and v * v / (2.0 * b) + YIELD_MARGIN_M > d
@@ -2015,6 +2032,15 @@ def earliest_arrival_s(d, v, a, v_max):
     if d <= d1:
         return (np.sqrt(v * v + 2.0 * a * d) - v) / a
     return t1 + (d - d1) / v_max
+
+
+@njit(cache=True, error_model="numpy", inline="always")
+def _lag_short(d, v, need, a, v_max, b):
+    """Is a priority vehicle ``d`` metres before where the paths meet, at speed ``v``, too close for a lag of ``need``
+    seconds? Judged as drivers judge it, at its speed (HCM's critical headway is measured on vehicles passing);
+    but also too close if speeding up (at ``a`` to ``v_max``) it would be there ``SPEED_UP_ALLOWANCE_S`` sooner,
+    or if it could not stop comfortably (braking at ``b``) before that point."""
+    return d < v * need or earliest_arrival_s(d, v, a, v_max) < need - SPEED_UP_ALLOWANCE_S or _cannot_stop(d, v, b)
 
 
 @njit(cache=True, error_model="numpy")
@@ -2034,7 +2060,7 @@ def _too_close(lane, via, ahead_m, need, src, cm, order, vi, vf, vr, lane_start,
         if g_conn[src, turn] != cm:
             continue
         d = ahead_m + g_length[lane] - vf[F_POS, o]
-        if earliest_arrival_s(d, vf[F_SPEED, o], a, v_max) < need or _cannot_stop(d, vf[F_SPEED, o], b):
+        if _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
             return True
     return False
 
@@ -2063,16 +2089,16 @@ def _gap_accepted(
     b,
 ):
     """May a vehicle giving way enter connector c? Only if no priority vehicle bound for a path it yields to
-    (``yield_idx``) reaches the point where the two paths meet (``yield_at_m``) within ``need`` seconds (the
-    critical headway; the soonest each could get there, accelerating at ``a``): looked for on that path, on its
-    lane, on the paths into that lane and on the priority lanes before them (who still has to give way before
-    them has no priority yet). Whatever the critical headway, never in front of one that could not stop
-    comfortably (braking at ``b``) before that point."""
+    (``yield_idx``) is too close (``_lag_short``) to the point where the two paths meet (``yield_at_m``) for a
+    lag of ``need`` seconds (the critical headway, judged at its speed, with ``SPEED_UP_ALLOWANCE_S`` should it
+    speed up at ``a``): looked for on that path, on its lane, on the paths into that lane and on the priority
+    lanes before them (who still has to give way before them has no priority yet). Whatever the critical
+    headway, never in front of one that could not stop comfortably (braking at ``b``) before that point."""
     for ci in range(yield_ptr[c], yield_ptr[c + 1]):
         cm = yield_idx[ci]
         src = g_source[cm]
         at = yield_at_m[ci]  # the lag counts to where the paths meet
-        v_max = g_speed[cm]  # (the earliest a priority vehicle could get there: at its top speed on the way)
+        v_max = g_speed[cm]  # (the soonest a priority vehicle could get there: at its top speed on the way)
         if lane_n[src] > 0:
             f = order[lane_start[src] + lane_n[src] - 1]  # waiting at its line for that path: it goes first
             waiting = g_length[src] - vf[F_POS, f] < WAITING_AT_LINE_M and vf[F_SPEED, f] < STUCK_SPEED
@@ -2081,9 +2107,7 @@ def _gap_accepted(
         for k in range(lane_start[cm], lane_start[cm] + lane_n[cm]):
             o = order[k]  # already on the path, not yet where they meet
             d = at - vf[F_POS, o]
-            if d > 0.0 and (
-                earliest_arrival_s(d, vf[F_SPEED, o], a, v_max) < need or _cannot_stop(d, vf[F_SPEED, o], b)
-            ):
+            if d > 0.0 and _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
                 return False
         if _too_close(src, -1, at, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b):
             return False
@@ -2152,6 +2176,7 @@ def _insert(
     g_conn,
     g_perm,
     g_next_serves,
+    g_looks_ahead,
     em_lane,
     g_approach,
     em_approach_open,
@@ -2173,7 +2198,7 @@ def _insert(
             break  # past the entry's lanes (rows are padded to the widest road)
         if lc_into[ln] != LC_NONE:
             continue  # one entrant per lane and substep
-        nxt = route[1] if route.shape[0] > 1 else -1
+        nxt = route[1] if g_looks_ahead[ln] and route.shape[0] > 1 else -1  # (its next turn: read where it matters)
         if not _lane_serves(ln, turn, nxt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves):
             continue  # ambulance: its open emergency lane, else a lane serving its turn (and the next one's)
         room = BIG

@@ -94,16 +94,57 @@ def test_two_lanes_spiral_and_lane_choice_by_route():
     env.reset(seed=3)
     core = env.unwrapped.core
     outer_ring = [int(g.approach_lanes[g.approach_at(j, (j + 1) % 4), 1]) for j in range(4)]
-    seen = 0
+    outer_round = [int(g.conn[ln, 1]) for ln in outer_ring]  # the ambulance's own path
+    entered = leaving = 0
+    prev = core.vi[K.I_LANE].copy()
     for _ in range(300):
         env.step(0)
         cars = (core.vi[K.I_ALIVE] == 1) & (core.vi[K.I_CLASS] == K.CLASS_CAR)
-        on = np.flatnonzero(cars & np.isin(core.vi[K.I_LANE], outer_ring))
-        seen += on.size
-        # every car in the outer lane leaves at the next arm (the ambulance may go on round there, on its own path)
-        assert (core.vi[K.I_TURN, on] == 2).all()
-    assert seen > 100
+        assert not (cars & np.isin(core.vi[K.I_LANE], outer_round)).any()  # no car goes on round from the outer lane
+        came = np.flatnonzero(cars & np.isin(core.vi[K.I_LANE], outer_ring) & ~np.isin(prev, outer_ring))
+        entered += came.size
+        leaving += int((core.vi[K.I_TURN, came] == 2).sum())
+        prev = core.vi[K.I_LANE].copy()
+    # the cars coming into the outer lane leave at the next arm, but for the odd one that made way for the
+    # ambulance into the outer entry lane and found no gap back (it changes lanes on the ring, or leaves there)
+    assert entered > 50 and leaving >= 0.95 * entered, (leaving, entered)
     check_env(gym.make(ROUNDABOUT, config={"lanes": 2, "horizon_s": 30}).unwrapped, skip_render_check=True)
+
+
+def test_lane_change_on_the_ring_keeps_the_share_of_the_way():
+    # the ring's two lanes are arcs of different lengths: a lane change keeps the share of the arc driven (it
+    # once kept the metres, which put a car from the outer lane past the shorter inner lane's line)
+    env = gym.make(ROUNDABOUT, config={"lanes": 2, "horizon_s": 300, "demand_vph": (900.0, 700.0, 900.0, 700.0)})
+    env.reset(seed=53)
+    g, core = env.unwrapped.network.graph, env.unwrapped.core
+    ring = [g.approach_lanes[g.approach_at(j, (j + 1) % 4), :2] for j in range(4)]
+    pairs = {(int(a), int(b)) for a, b in ring} | {(int(b), int(a)) for a, b in ring}
+    assert all(g.length[a] != g.length[b] for a, b in pairs)
+
+    class Changes:
+        n = 0
+
+        def before_substep(self, c):
+            self.lane, self.pos = c.vi[K.I_LANE].copy(), c.vf[K.F_POS].copy()
+
+        def after_substep(self, c):
+            alive = c.vi[K.I_ALIVE] == 1
+            for s in np.flatnonzero(alive & (c.vi[K.I_LANE] != self.lane)):
+                a, b = int(self.lane[s]), int(c.vi[K.I_LANE, s])
+                if (a, b) in pairs:
+                    self.n += 1
+                    moved = c.vf[K.F_SPEED, s] * env.unwrapped.core.settings.dt + 1e-9
+                    assert abs(c.vf[K.F_POS, s] - self.pos[s] * g.length[b] / g.length[a]) <= moved
+                    assert c.vf[K.F_POS, s] < g.length[b]
+
+        def after_second(self, c):
+            pass
+
+    changes = Changes()
+    core.attach_monitor(changes)
+    for _ in range(300):
+        env.step(0)
+    assert changes.n > 5
 
 
 def test_nothing_to_command():
@@ -131,46 +172,25 @@ def test_checker_catches_an_entry_inside_the_critical_headway():
     assert report.counts["failed_to_give_way"] > 0, report.summary()
 
 
-# HCM 6th ed. single-lane entry capacity: c = 1380 exp(-1.02e-3 v_c) [veh/h], v_c the circulating flow in front
-# of the entry. The tolerance: the field measurements that curve was fitted to scatter by about this much around
-# it, and HCM asks for local calibration of its two constants.
+# HCM 6th ed. roundabout entry capacity: c = A exp(-B v_c) [veh/h per entry lane], v_c the circulating flow in front
+# of the entry. The tolerance: the field measurements those curves were fitted to scatter by about this much around
+# them, and HCM asks for local calibration of A and B.
 HCM_TOLERANCE = 0.25
 
 
-def _entry_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:  # one lane
-    """Return (vehicles/h entering from N, circulating vehicles/h passing N's entry) with the N entry saturated
-    and ``q_vph`` on each other arm; from the trip records of trips finished in the window."""
+def _yield_line_flows(lanes: int, q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:
+    """Return (vehicles/h crossing N's inner entry lane's yield line, that entry saturated; vehicles/h going on
+    round in the ring's inner lane past N's entry) with ``q_vph`` on each other arm, after a 300 s warm-up;
+    counted from the lane each vehicle is on, sampled every second."""
     env = gym.make(
         ROUNDABOUT,
         config={
-            "demand_vph": (2600.0, q_vph, q_vph, q_vph),
+            "lanes": lanes,
+            "demand_vph": (3000.0, q_vph, q_vph, q_vph),
             "horizon_s": horizon_s,
             "warmup_s": 300.0,
-            "trip_records": True,
             "sensing": "perfect",
         },
-    ).unwrapped
-    env.reset(seed=seed)
-    for _ in range(int(horizon_s)):
-        env.step(0)
-    g = env.network.graph
-    n_entry, n_ring = g.approach_at(0, 0), g.approach_at(0, 1)
-    entered = circulated = 0
-    for trip in env.trip_records():
-        if not trip["completed"] or trip["vclass"] != "car":
-            continue
-        route = trip["route"]
-        entered += route[0] == n_entry
-        circulated += n_ring in route[:-1]  # crossed N's ring line and went on round, past the entry
-    return entered * 3600.0 / horizon_s, circulated * 3600.0 / horizon_s
-
-
-def _lane_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:
-    """Two lanes: return (vehicles/h entering from N's inner lane, saturated; vehicles/h going on round in the
-    inner ring lane past N's entry), counted from lane changes sampled every second."""
-    env = gym.make(
-        ROUNDABOUT,
-        config={"lanes": 2, "demand_vph": (3000.0, q_vph, q_vph, q_vph), "horizon_s": horizon_s, "sensing": "perfect"},
     ).unwrapped
     env.reset(seed=seed)
     g, core = env.network.graph, env.core
@@ -188,32 +208,29 @@ def _lane_capacity(q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[
     return entered * 3600.0 / horizon_s, circulated * 3600.0 / horizon_s
 
 
-def _check_against_hcm(measure, a_vph: float, b_per_vph: float) -> None:
-    """Assert ``measure(q, seed) -> (entry veh/h, circulating veh/h)`` against HCM's c = A exp(-B v_c): within the
-    tolerance at no and low circulating flow, capacity falling as it grows, faster than HCM's by a bounded share."""
+def _check_against_hcm(lanes: int, a_vph: float, b_per_vph: float, agreeing: int) -> None:
+    """Assert the entry capacity of a ``lanes``-lane ring against HCM's c = A exp(-B v_c) at 0, 150, 300 and 450
+    veh/h on the other arms (3 seeds each): within the tolerance at the first ``agreeing`` of them, never below
+    0.65 of HCM, and falling as the circulating flow grows."""
     points = []
     for q_vph in (0.0, 150.0, 300.0, 450.0):
-        entry, circulating = np.mean([measure(q_vph, seed) for seed in (0, 1)], axis=0)
+        entry, circulating = np.mean([_yield_line_flows(lanes, q_vph, seed) for seed in (0, 1, 2)], axis=0)
         points.append((circulating, entry, entry / (a_vph * np.exp(-b_per_vph * circulating))))
-    (_, c0, r0), (v1, c1, r1), (v2, c2, r2), (v3, c3, r3) = points
-    assert abs(r0 - 1.0) < HCM_TOLERANCE and abs(r1 - 1.0) < HCM_TOLERANCE, points
-    assert c0 > c1 > c2 > c3 and 0.0 < v1 < v2 < v3, points
-    assert 0.5 < r3 < r2 < r1 <= r0, points
+    circulating, entry, ratio = np.array(points).T
+    assert (np.abs(ratio[:agreeing] - 1.0) < HCM_TOLERANCE).all() and (ratio > 0.65).all(), points
+    assert (np.diff(circulating) > 0).all() and (np.diff(entry) < 0).all() and circulating[-1] > 350.0, points
 
 
 @pytest.mark.slow
 def test_entry_capacity_against_hcm():
-    # HCM 6th ed. single lane: c = 1380 exp(-1.02e-3 v_c). Agreement within the tolerance holds up to a
-    # circulating flow of about 200 veh/h only; above it the model enters fewer than HCM: 0.71 of it at 300
-    # veh/h, 0.61 at 450 (5 seeds; circulating traffic arrives in platoons behind the vehicles that merged
-    # upstream, and entrants want the critical headway at the moment they will be at their line). README and
-    # CHANGELOG state the gap; this test keeps the range that agrees and the curve's shape from regressing.
-    _check_against_hcm(_entry_capacity, 1380.0, 1.02e-3)
+    # single lane: A = 1380, B = 1.02e-3. Measured (3 seeds): v_c 2/135/267/401 veh/h -> 0.90/0.86/0.82/0.76 of
+    # HCM, all within the tolerance; beyond, the gap widens (0.78 at 491, 0.62 at 583), stated in README
+    _check_against_hcm(1, 1380.0, 1.02e-3, agreeing=4)
 
 
 @pytest.mark.slow
 def test_two_lane_entry_capacity_against_hcm():
-    # HCM 6th ed. two-lane entry, one circulating lane (the spiral: the outer ring lane leaves before the entry):
-    # c = 1420 exp(-0.91e-3 v_c) veh/h per entry lane. As one lane: within the tolerance to about 200 veh/h
-    # circulating, below HCM beyond (0.73 at 270 veh/h, 0.64 at 420; 3 seeds of 1,800 s)
-    _check_against_hcm(_lane_capacity, 1420.0, 0.91e-3)
+    # two-lane entry, one circulating lane (the spiral: the outer ring lane leaves before the entry), per entry
+    # lane: A = 1420, B = 0.91e-3. Measured on the inner entry lane (3 seeds): v_c 2/134/267/396 veh/h ->
+    # 0.90/0.86/0.81/0.73 of HCM: within the tolerance to about 300 veh/h circulating; 0.66 at 535, 0.63 at 591
+    _check_against_hcm(2, 1420.0, 0.91e-3, agreeing=3)
