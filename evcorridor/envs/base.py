@@ -9,7 +9,7 @@ ground truth); rendering through :mod:`evcorridor.envs.viewer`.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, ClassVar
+from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -19,8 +19,36 @@ from evcorridor.envs.metrics import trip_records
 from evcorridor.envs.network_observation import SENSE_LANES_SCALARS, lane_truth, sense_lanes
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import ConfigError, TrafficConfig
-from evcorridor.sensing import DetectorReading, EVDetections, EVDetector, LaneDetectors, sensing_configs
+from evcorridor.sensing import (
+    DetectorConfig,
+    DetectorReading,
+    EVDetectionConfig,
+    EVDetectionCounts,
+    EVDetections,
+    EVDetector,
+    LaneDetectors,
+    sensing_configs,
+)
 from evcorridor.sim.binding import Bound, bind
+
+
+class DetectorRows(NamedTuple):
+    """The lane detectors' rows: every approach lane, approach by approach (lane 0 first), then any extra lanes
+    (the exits of Intersection-v0/-v1)."""
+
+    lane: np.ndarray  # int64 [R] the graph lane of each row
+    length_m: np.ndarray  # float64 [R] its length [m]
+    capacity: np.ndarray  # float64 [R] vehicles it holds standing (at least 1) [veh]
+
+
+class RowTruth(NamedTuple):
+    """Ground truth per detector row as of the last observation (what the detectors measure, before their
+    errors)."""
+
+    count: np.ndarray  # float64 [R] vehicles on the lane [veh]
+    halted: np.ndarray  # float64 [R] of them halted [veh]
+    occupied_m: np.ndarray  # float64 [R] lane length they occupy [m]
+    in_zone: np.ndarray  # float64 [R] vehicles in the actuated detection zone [veh]
 
 
 class TrafficEnv(AbstractEnv):
@@ -269,6 +297,33 @@ class TrafficEnv(AbstractEnv):
         """Return [4J] true halted vehicles per approach, entry backlogs included (the reward's queue), as of the
         last observation (a copy)."""
         return self._queues.copy()
+
+    @property
+    def detector_rows(self) -> DetectorRows:
+        """Return the lane detectors' rows, in the order of the observation's lane blocks (copies)."""
+        lanes = np.flatnonzero(self._lane_row >= 0)
+        lanes = lanes[np.argsort(self._lane_row[lanes])]
+        return DetectorRows(lanes, self._row_len.copy(), self._row_cap.copy())
+
+    def row_truth(self) -> RowTruth:
+        """Return the ground truth per detector row as of the last observation (copies)."""
+        return RowTruth(*(row.copy() for row in self._truth))
+
+    @property
+    def ev_distance_scale_m(self) -> float:
+        """Return the distance that 1.0 encodes in the observation's ambulance distances [m]: the ambulance
+        detectors' range, or the longest approach if shorter (exact under perfect sensing)."""
+        return self._ev_scale_m
+
+    @property
+    def sensor_configs(self) -> tuple[DetectorConfig, EVDetectionConfig]:
+        """Return the running episode's (lane detector, ambulance detector) configurations."""
+        return self._det_cfg, self._ev_cfg
+
+    @property
+    def ev_detection_counts(self) -> EVDetectionCounts:
+        """Return this episode's ambulance detection counts so far (hits, misses, false alarms)."""
+        return self._ev_detector.counts
 
     def trip_records(self) -> list[dict[str, Any]]:
         """Return this episode's trip records so far: trips completed since the first decision, then

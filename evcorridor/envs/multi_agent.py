@@ -180,7 +180,7 @@ class SignalsParallelEnv(ParallelEnv):
         """Apply every live agent's action for one simulated second."""
         if not self.agents:
             raise RuntimeError("step() called after the episode ended; call reset()")
-        raw = self._raw_action(actions)
+        raw = self.raw_action(actions)
         base = self.network_env
         state_before = base.core.signal_states()
         obs, _reward, terminated, truncated, info = self.env.step(raw)
@@ -214,7 +214,8 @@ class SignalsParallelEnv(ParallelEnv):
             self.agents = []
         return observations, rewards, terminations, truncations, infos
 
-    def _raw_action(self, actions: dict[str, Any]) -> np.ndarray:
+    def raw_action(self, actions: dict[str, Any]) -> np.ndarray:
+        """Return the base env's raw action for ``actions`` (one per live agent, checked), the plan kept."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict keyed by agent, got {type(actions).__name__}")
         unknown = sorted(set(actions) - set(self.agents), key=str)

@@ -114,7 +114,7 @@ class NetworkEnv(TrafficEnv):
         """Return the layout's own core settings (:class:`~evcorridor.sim.core.CoreSettings` fields)."""
         return {}
 
-    def _arterial_approaches(self) -> np.ndarray:
+    def arterial_approaches(self) -> np.ndarray:
         """Return the approach ids of the arterial (reserved lane, curb parking)."""
         return self._em_sites()
 
@@ -171,7 +171,7 @@ class NetworkEnv(TrafficEnv):
         self._em_site_ids = np.asarray(self._em_sites(), dtype=np.int64)
         self._reserved = np.zeros(n_app, dtype=bool)
         if cfg.reserved_lane:
-            self._reserved[self._arterial_approaches()] = True
+            self._reserved[self.arterial_approaches()] = True
         self._weights = cfg.reward_weights
         self._horizon_steps = int(round(cfg.horizon_s))
         demand, ratios = self._demand()
@@ -258,7 +258,7 @@ class NetworkEnv(TrafficEnv):
         )
         self._ev_free_flow_s = self._route.free_flow_s(self._ref_graph)
         if cfg.parking_zone_m > 0:
-            for a in self._arterial_approaches():
+            for a in self.arterial_approaches():
                 lane = int(g.approach_lanes[a, -1])
                 end = g.length[lane] - CURB_CLEAR_M
                 start = max(g.length[lane] - cfg.parking_zone_m, cfg.vehicle_length_m)
@@ -272,7 +272,7 @@ class NetworkEnv(TrafficEnv):
         self._timed = np.ones(self.n_junctions, dtype=bool)  # junctions on actuated timing this step
         for _ in range(int(round(cfg.warmup_s))):
             self._truth_pass()
-            self._actuated(self._timed)
+            self.request_actuated_timing(self._timed)
             core.advance_second()
         self._acc = EpisodeAccumulator.start(core)
         self._approach_queue_sum = np.zeros(g.n_approaches)  # per junction at the end (integers: exact)
@@ -289,8 +289,9 @@ class NetworkEnv(TrafficEnv):
         return obs, info
 
     # ------------------------------------------------------------ per step
-    def _actuated(self, mask: np.ndarray) -> None:
-        """Actuated default timing (:mod:`evcorridor.sim.actuated`) for the junctions in ``mask``."""
+    def request_actuated_timing(self, mask: np.ndarray) -> None:
+        """Request the actuated default timing's phases (:mod:`evcorridor.sim.actuated`) at the junctions in
+        ``mask``, from the detection zones' ground truth as of the last observation."""
         self.core.request_actuated(
             self._truth[3], self._serve_ptr, self._serve_idx, mask, self._min_green, self.scenario.max_green_s
         )
@@ -327,6 +328,16 @@ class NetworkEnv(TrafficEnv):
         return tuple(self._route.hops)
 
     @property
+    def min_green_s(self) -> float:
+        """Return the minimum green the signals keep: the config's, raised for pedestrian phases [s]."""
+        return self._min_green
+
+    def ev_route_ahead(self) -> list[int]:
+        """Return the approaches the ambulance's plan still leads through, from the one it is known to be on
+        (the observation's ``ev_route`` flags)."""
+        return self._route.remaining_approaches()
+
+    @property
     def ev_destination_exit(self) -> int:
         """The network exit the ambulance's plan leads to (its incident lies on the way when it has one);
         before the first reset, the configured one."""
@@ -347,7 +358,7 @@ class NetworkEnv(TrafficEnv):
         if changed:
             self._replanned()
         np.logical_not(op.commanded, out=self._timed)
-        self._actuated(self._timed)
+        self.request_actuated_timing(self._timed)
         switches = int(core.si[K.SI_SWITCHES])
         core.advance_second()
         obs = self._observe()

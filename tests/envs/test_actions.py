@@ -47,11 +47,11 @@ def test_step_after_end_raises(env) -> None:
 
 def test_emergency_lane_action_opens_the_lane(env) -> None:
     p = env.n_phases
-    env.step(0 + p * 3)  # open on S (emergency 3 -> approach 2)
-    assert env.decode(env._obs).emergency_lane == 2
+    obs, *_ = env.step(0 + p * 3)  # open on S (emergency 3 -> approach 2)
+    assert env.decode(obs).emergency_lane == 2
     assert env.core.em_lane[env.network.graph.entry_lanes[2, 0]]
-    env.step(0)
-    assert env.decode(env._obs).emergency_lane == -1
+    obs, *_ = env.step(0)
+    assert env.decode(obs).emergency_lane == -1
     assert not env.core.em_lane.any()
 
 

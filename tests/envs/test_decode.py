@@ -51,28 +51,29 @@ def test_network_decode_is_the_ground_truth_under_perfect_sensing(env_id: str) -
     u = env.unwrapped
     core, n = u.core, u.network.n
     obs, info = env.reset(seed=2)
-    cap = u._row_cap.reshape(-1, n)
+    rows = u.detector_rows
+    cap = rows.capacity.reshape(-1, n)
     on_approach = 0
     for k in range(120):
         d = u.decode(obs)
         assert isinstance(d, NetworkObservation)
-        count, queue, occ_m, _zone = (a.reshape(-1, n) for a in u._truth)
+        count, queue, occ_m, _zone = (a.reshape(-1, n) for a in u.row_truth())
         _close(d.lane_count, count, cap)
         _close(d.lane_queue, queue, cap)
-        np.testing.assert_allclose(d.lane_occupancy, np.minimum(occ_m / u._row_len.reshape(-1, n), 1.0), atol=1e-6)
+        np.testing.assert_allclose(d.lane_occupancy, np.minimum(occ_m / rows.length_m.reshape(-1, n), 1.0), atol=1e-6)
         np.testing.assert_array_equal(d.phase, core.sig_i[:, K.G_PHASE])
         assert d.signal_state == tuple(SIGNAL_STATES[s] for s in core.sig_i[:, K.G_STATE])
         _close(d.time_in_state_s, core.sig_f[:, 0], TIME_SCALE_S)
-        np.testing.assert_array_equal(d.emergency_lane, u._em_open)
+        np.testing.assert_array_equal(d.emergency_lane, core.em_approach_open)
         on_approach += _check_ambulance(d.ev_detected, d.ev_distance_m, info["truth"])
         assert d.ev_dispatched == (core.si[K.SI_EV_STATE] in (K.EV_WAITING, K.EV_IN_NETWORK))
-        np.testing.assert_array_equal(d.ev_route, u._on_route > 0.5)
+        np.testing.assert_array_equal(d.ev_route, np.isin(np.arange(d.ev_route.size), u.ev_route_ahead()))
         assert d["ev_detected"] is d.ev_detected  # fields also by name, as the earlier dict
         obs, _, _, truncated, info = env.step(3 if k % 20 < 10 else 4)  # green wave, then open the lane
         if truncated:
             break
     assert on_approach >= 20, "the ambulance was on an approach too briefly to check the detections"
-    assert 300.0 < u._ev_scale_m == 600.0  # the longest approach: exact beyond the default range
+    assert 300.0 < u.ev_distance_scale_m == 600.0  # the longest approach: exact beyond the default range
 
 
 def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None:
@@ -81,12 +82,12 @@ def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None
     core, n, p = u.core, u.network.n, u.n_phases
     obs, info = env.reset(seed=1)
     n4 = 4 * n
-    cap, length = u._row_cap, u._row_len
+    _, length, cap = u.detector_rows
     on_approach = 0
     for k in range(120):
         d = u.decode(obs)
         assert isinstance(d, IntersectionObservation)
-        count, queue, occ_m, _zone = u._truth
+        count, queue, occ_m, _zone = u.row_truth()
         # the flat observation is exactly what ground truth gives, block by block
         b = u.layout.blocks(obs)
         np.testing.assert_array_equal(b["lane_count"], np.float32(np.minimum(count[:n4] / cap[:n4], 1.0)))
@@ -100,7 +101,9 @@ def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None
         assert d.phase == core.sig_i[0, K.G_PHASE]
         assert d.signal_state == SIGNAL_STATES[core.sig_i[0, K.G_STATE]]
         _close(np.array([d.time_in_state_s]), core.sig_f[0, :1], TIME_SCALE_S)
-        assert d.emergency_lane == u._em - 1
+        assert d.emergency_lane == (
+            int(np.flatnonzero(core.em_approach_open)[0]) if core.em_approach_open.any() else -1
+        )
         state = core.si[K.SI_EV_STATE]
         dispatched = state in (K.EV_WAITING, K.EV_IN_NETWORK)
         assert d.ev_dispatched == dispatched
@@ -114,7 +117,7 @@ def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None
         if truncated:
             break
     assert on_approach >= 15, "the ambulance was on an approach too briefly to check the detections"
-    assert u._ev_scale_m == 400.0
+    assert u.ev_distance_scale_m == 400.0
     m = info["metrics"]
     assert m["ev_completed"] and (m["ev_detection_precision"], m["ev_detection_recall"]) == (1.0, 1.0)
 

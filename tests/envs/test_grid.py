@@ -36,7 +36,7 @@ def make(**config):
 
 def actuated_phases(u) -> np.ndarray:
     """What the default actuated timing would request now at every junction."""
-    u._actuated(np.ones(u.n_junctions, dtype=bool))
+    u.request_actuated_timing(np.ones(u.n_junctions, dtype=bool))
     return u.core.sig_i[:, K.G_REQ].copy()
 
 
@@ -167,12 +167,12 @@ def test_reroute_traffic_turns_vehicles_ahead_off_the_path():
     for seed in range(15):
         env = make(sensing="perfect", demand_vph=(450.0,), ev_entry_time_s=(5.0, 10.0), horizon_s=120.0)
         u = env.unwrapped
-        env.reset(seed=seed)
+        _, info = env.reset(seed=seed)
         for _ in range(120):
-            truth_site, truth_dist = int(u._ev_truth[0]), float(u._ev_truth[1])
+            truth_site, truth_dist = info["truth"]["ev_approach"], info["truth"]["ev_distance_m"]
             hops = u.ev_next_hops(2)
             if truth_site < 0 or not hops or hops[0][0] != truth_site:
-                env.step(0)
+                *_, info = env.step(0)
                 continue
             avoid = dict(hops)
             before = _path_vehicles(u, avoid)
@@ -183,7 +183,7 @@ def test_reroute_traffic_turns_vehicles_ahead_off_the_path():
             want = {s for s, (a, _, t, d) in before.items() if eligible(a, d, t)}
             near = {s for s, (a, _, t, d) in before.items() if t == avoid[a] and d < min_dist}
             if not want or not near:
-                env.step(0)
+                *_, info = env.step(0)
                 continue
             route_before = {s: u.core.vr[:, s].copy() for s in before}
             n_rerouted += len(want)

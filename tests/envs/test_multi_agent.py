@@ -146,12 +146,12 @@ def test_agent_action_sets_only_its_junction() -> None:
         np.testing.assert_array_equal(core.sig_i[:, K.G_REQ], target)
     np.testing.assert_array_equal(core.sig_i[:, K.G_PHASE], target)
     assert (core.sig_i[:, K.G_STATE] == K.GS_GREEN).all()
-    open_ = env.network_env._em_open
+    open_ = env.network_env.core.em_approach_open
     assert set(np.flatnonzero(open_).tolist()) == {4 + 1, 4 + 3}  # junction 1's E and W approaches
     # and closing them again
     actions["junction_1"] = 2
     env.step(actions)
-    assert not env.network_env._em_open.any()
+    assert not env.network_env.core.em_approach_open.any()
 
 
 def test_grid_agents_leave_the_ambulance_route_alone() -> None:
@@ -163,7 +163,7 @@ def test_grid_agents_leave_the_ambulance_route_alone() -> None:
     done = False
     while not done:
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
-        raw = env._raw_action(actions)
+        raw = env.raw_action(actions)
         assert raw[-2] == KEEP_PLAN and raw[-1] == 0  # the plan stands, no rerouting
         _, _, _, trunc, _ = env.step(actions)
         done = all(trunc.values())
@@ -174,7 +174,7 @@ def test_grid_agents_leave_the_ambulance_route_alone() -> None:
 def test_rewards_add_up(kind: str) -> None:
     env = MAKERS[kind]()
     env.reset(seed=4)
-    w = env.network_env._weights
+    w = env.network_env.scenario.reward_weights
     nj = env.n_junctions
     rng = np.random.default_rng(4)
     switches = 0.0

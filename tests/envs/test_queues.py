@@ -32,7 +32,7 @@ def test_approach_queues_are_the_halted_vehicles_plus_the_backlogs(env_id: str) 
         core, a = u.core, u.core.arrivals
         backlog = (a.time <= core.time + 1e-9).sum(axis=1) - core.arr_ptr  # every arrival not yet entered
         np.testing.assert_array_equal(core.backlog(), backlog)
-        expected = np.add.reduceat(u._truth[1][: rows[-1]], rows[:-1])
+        expected = np.add.reduceat(u.row_truth().halted[: rows[-1]], rows[:-1])
         expected[g.entry_approach] += backlog
         queues = u.approach_queues()
         np.testing.assert_array_equal(queues, expected)

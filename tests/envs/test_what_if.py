@@ -37,7 +37,7 @@ def _mean(episodes: list[dict], key: str) -> float:
 def test_reserved_lane_keeps_ordinary_traffic_out_and_speeds_the_ambulance() -> None:
     def no_car_in_lane0(env) -> None:
         core, g = env.core, env.network.graph
-        lane0 = g.approach_lanes[env._arterial_approaches(), 0]
+        lane0 = g.approach_lanes[env.arterial_approaches(), 0]
         cars = (core.vi[K.I_ALIVE] == 1) & (core.vi[K.I_CLASS] == K.CLASS_CAR)
         assert not np.isin(core.vi[K.I_LANE, cars], lane0).any()
 
@@ -66,7 +66,7 @@ def test_pedestrian_phases_delay_turning_traffic() -> None:
     without = _episodes({"pedestrian_phases": False})
     env = gym.make(ENV, config={**BASE, "pedestrian_phases": True}).unwrapped
     env.reset(seed=0)
-    assert env.core.sf[K.SF_PED_BLOCK] > 0 and env._min_green > BASE.get("min_green_s", 5.0)
+    assert env.core.sf[K.SF_PED_BLOCK] > 0 and env.min_green_s > BASE.get("min_green_s", 5.0)
     assert _mean(with_peds, "mean_delay_s") > _mean(without, "mean_delay_s")
 
 

@@ -96,7 +96,7 @@ def test_detection_precision_and_recall_match_the_configuration(kind, override, 
     recalls = []
     for seed in range(episodes):
         info = _run(env, seed, setup.policy)
-        m, counts = info["metrics"], u._ev_detector.counts
+        m, counts = info["metrics"], u.ev_detection_counts
         assert m["ev_completed"]
         assert counts.true_events == setup.events, "one event per approach of the path"
         assert m["ev_detection_recall"] == counts.recall
@@ -122,7 +122,7 @@ def test_detection_precision_and_recall_match_the_configuration(kind, override, 
 
 def _true_lane_count(u, width: int) -> np.ndarray:
     """Return the observation's lane_count block as ground truth would fill it (approach lanes first)."""
-    return np.minimum(u._truth[0][:width] / u._row_cap[:width], 1.0).astype(np.float32)
+    return np.minimum(u.row_truth().count[:width] / u.detector_rows.capacity[:width], 1.0).astype(np.float32)
 
 
 @pytest.mark.parametrize("kind", SETUPS)
@@ -135,8 +135,9 @@ def test_observation_shows_sensor_readings_not_ground_truth(kind, sensing):
     u = env.unwrapped
     obs, info = env.reset(seed=setup.far_seed)
     assert info["truth"] == {"ev_approach": -1, "ev_distance_m": 0.0}
-    ev_range = u._ev_scale_m  # the observation's distance scale
-    assert ev_range == (800.0 if sensing == "perfect" else u._ev_cfg.range_m)  # the longest approach, or the range
+    ev_range = u.ev_distance_scale_m  # the observation's distance scale
+    ev_cfg = u.sensor_configs[1]
+    assert ev_range == (800.0 if sensing == "perfect" else ev_cfg.range_m)  # the longest approach, or the range
     lane_diff, far_steps, seen, errors = [], 0, False, []
     for _ in range(120):
         obs, _, _, truncated, info = env.step(setup.policy(u, obs))
@@ -144,8 +145,7 @@ def test_observation_shows_sensor_readings_not_ground_truth(kind, sensing):
         truth = _true_lane_count(u, b["lane_count"].size)
         lane_diff.append(np.mean(np.abs(b["lane_count"] - truth) > 1e-6))
         site, dist = info["truth"]["ev_approach"], info["truth"]["ev_distance_m"]
-        assert (site, dist) == (int(u._ev_truth[0]), pytest.approx(float(u._ev_truth[1])))
-        if not seen and (site < 0 or dist > u._ev_cfg.range_m):
+        if not seen and (site < 0 or dist > ev_cfg.range_m):
             # not yet in range anywhere: nothing reported, no false alarm yet either
             assert not b["ev_detected"].any() and not b["ev_distance"].any()
             far_steps += site >= 0
@@ -183,7 +183,7 @@ def test_lane_count_noise_has_the_configured_size(kind):
     for _ in range(60):
         obs, *_ = env.step(0)
         reported = u.decode(obs).lane_count.reshape(-1)  # the detectors' float readings [veh]
-        true, cap = u._truth[0][: reported.size], u._row_cap[: reported.size]
+        true, cap = u.row_truth().count[: reported.size], u.detector_rows.capacity[: reported.size]
         ok = (true >= 3) & (true < 0.9 * cap)  # no clipping at 0 or at the lane capacity
         err.append(reported[ok] - true[ok])
     err = np.concatenate(err)
@@ -216,4 +216,4 @@ def test_sensing_configs_apply_the_overrides_to_the_preset():
     for env_id in evcorridor.ENV_IDS:
         u = gym.make(env_id, config=cfg.to_dict() if env_id.endswith("Intersection-v1") else {"sensing": "v2i"})
         u = u.unwrapped
-        assert (u._det_cfg, u._ev_cfg) == sensing_configs(u.scenario)
+        assert u.sensor_configs == sensing_configs(u.scenario)
