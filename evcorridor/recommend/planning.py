@@ -1,20 +1,25 @@
 """Planning recommendations: the source paper's design rules as what-if changes, each measured.
 
-A what-if is a config change to a scenario (Corridor-v1, Grid-v1). For each one that applies,
-the env's baseline controller (actuated timing) runs every seed with and without the change;
-the effect is the paired difference (with - without) of ambulance response time, mean delay and
-mean queue, with its 95% bootstrap CI. A change is *recommended* only when the interval of its
-primary metric lies below zero (it helps) and no other metric's interval lies above zero (it
-costs nobody measurably); otherwise the report says why not.
+A what-if is a change to a scenario: a config change (Corridor-v1, Grid-v1, Arterial-v1) or another
+layout fed the same demand (Intersection-v1). For each one that applies, the env's baseline controller runs
+every seed without the change, and the changed scenario's baseline with it; the effect is the
+paired difference (with - without) of ambulance response time, mean delay and mean queue, with
+its 95% bootstrap CI. A change is *recommended* only when the interval of its primary metric lies
+below zero (it helps) and no other metric's interval lies above zero (it costs nobody
+measurably); otherwise the report says why not.
 
 - ``reserved-lane`` (rule 2): lane 0 of the arterial reserved for buses and emergency vehicles;
   primary metric: ambulance response time.
 - ``no-parking-zone`` (rule 4), when the scenario has curb parking: no parking near the stop
   lines (``parking_zone_m`` = 0); primary metric: mean delay.
+- ``roundabout-1-lane`` and ``roundabout-2-lanes`` (rule 3): Roundabout-v1 of one or two lanes in
+  place of the signals, with every field the two configs share (demand, turns, ambulance, timing
+  of the episode); with the same seed its arrivals and ambulance are the intersection's. Primary
+  metric: mean delay.
 
-Not measured here: a roundabout instead of signals (rule 3; there is no roundabout layout yet)
-and pedestrian intervals synchronized with the vehicle phases (rule 5; walk intervals are
-always concurrent with their vehicle phase, so there is no unsynchronized variant to compare).
+Not measured here: pedestrian intervals synchronized with the vehicle phases (rule 5; walk
+intervals are always concurrent with their vehicle phase, so there is no unsynchronized variant
+to compare).
 """
 
 from __future__ import annotations
@@ -28,9 +33,11 @@ import numpy as np
 from evcorridor.controllers import registry
 from evcorridor.evaluation.runner import evaluate
 from evcorridor.evaluation.statistics import summarize
-from evcorridor.scenario.config import NetworkConfig
+from evcorridor.scenario.config import NetworkConfig, TrafficConfig
 
 EFFECT_METRICS: tuple[str, ...] = ("ev_response_time_s", "mean_delay_s", "mean_queue_veh")
+INTERSECTION, ROUNDABOUT = "EVCorridor/Intersection-v1", "EVCorridor/Roundabout-v1"
+ARTERIALS = ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1", "EVCorridor/Arterial-v1")  # (with an arterial road)
 
 
 @dataclass(frozen=True)
@@ -42,22 +49,47 @@ class WhatIf:
     description: str
     change: dict[str, Any]
     primary: str
+    envs: tuple[str, ...]  # the env ids it is a change of
+    layout: str | None = None  # the env id of the layout in place of the scenario's (None: the same)
 
-    def applies(self, config: NetworkConfig) -> bool:
-        """Return whether the change changes anything in ``config``."""
+    def applies(self, env_id: str, config: TrafficConfig) -> bool:
+        """Return whether the change applies to scenario ``config`` of ``env_id`` and changes anything in it."""
+        if env_id not in self.envs:
+            return False
+        if self.layout is not None:
+            return True
         return any(getattr(config, k) != v for k, v in self.change.items()) and (
-            self.name != "no-parking-zone" or config.parking_zone_m > 0.0
+            self.name != "no-parking-zone" or (isinstance(config, NetworkConfig) and config.parking_zone_m > 0.0)
         )
+
+    def changed(self, env_id: str, config: dict[str, Any]) -> tuple[str, dict[str, Any]]:
+        """Return the env id and config of the scenario ``config`` of ``env_id`` with the change: the config
+        changed, or the other layout with the fields its config shares with ``config`` (lanes aside)."""
+        if self.layout is None:
+            return env_id, {**config, **self.change}
+        from evcorridor.envs.registration import env_class
+
+        fields = env_class(self.layout).config_class.model_fields
+        shared = {k: v for k, v in config.items() if k in fields and k not in ("lanes", "phases")}
+        return self.layout, {**shared, **self.change}
 
 
 WHAT_IFS: tuple[WhatIf, ...] = (
     WhatIf(
         "reserved-lane", "rule 2", "reserve the arterial's median lane for buses and emergency vehicles",
-        {"reserved_lane": True}, "ev_response_time_s",
+        {"reserved_lane": True}, "ev_response_time_s", ARTERIALS,
     ),
     WhatIf(
         "no-parking-zone", "rule 4", "no curb parking near the stop lines",
-        {"parking_zone_m": 0.0}, "mean_delay_s",
+        {"parking_zone_m": 0.0}, "mean_delay_s", ARTERIALS,
+    ),
+    WhatIf(
+        "roundabout-1-lane", "rule 3", "a single-lane roundabout instead of the signals",
+        {"lanes": 1}, "mean_delay_s", (INTERSECTION,), ROUNDABOUT,
+    ),
+    WhatIf(
+        "roundabout-2-lanes", "rule 3", "a two-lane roundabout instead of the signals",
+        {"lanes": 2}, "mean_delay_s", (INTERSECTION,), ROUNDABOUT,
     ),
 )  # fmt: skip
 
@@ -76,7 +108,7 @@ def planning_report(
 
     config = dict(config or {})
     config_class = getattr(env_class(env_id), "config_class", None)
-    if config_class is None or not issubclass(config_class, NetworkConfig):
+    if config_class is None:
         return []
     scenario = config_class.from_dict(config)
     seeds = [int(s) for s in seeds]
@@ -87,11 +119,15 @@ def planning_report(
             on_episode()
 
     out = []
+    without: list[dict[str, Any]] | None = None
     for what in WHAT_IFS:
-        if not what.applies(scenario):
+        if not what.applies(env_id, scenario):
             continue
-        without = evaluate(env_id, entry.make, seeds, config=config, on_episode=tick)
-        with_ = evaluate(env_id, entry.make, seeds, config={**config, **what.change}, on_episode=tick)
+        if without is None:  # (the same runs for every what-if)
+            without = evaluate(env_id, entry.make, seeds, config=config, on_episode=tick)
+        changed_id, changed = what.changed(env_id, config)
+        changed_entry = registry.get(registry.baseline_name(changed_id))
+        with_ = evaluate(changed_id, changed_entry.make, seeds, config=changed, on_episode=tick)
         effects = {}
         for key in EFFECT_METRICS:
             a = np.array([float(r[key]) for r in with_])
@@ -105,8 +141,8 @@ def planning_report(
                 "ci_high": s.high if s.has_ci else None,
             }
         out.append({**_verdict(what, effects), "name": what.name, "rule": what.rule,
-                    "description": what.description, "change": what.change, "primary": what.primary,
-                    "effects": effects})  # fmt: skip
+                    "description": what.description, "env_id": changed_id, "change": what.change,
+                    "primary": what.primary, "effects": effects})  # fmt: skip
     return out
 
 

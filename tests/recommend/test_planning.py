@@ -6,8 +6,11 @@ from __future__ import annotations
 import numpy as np
 
 from evcorridor.controllers.actuated import ActuatedController
+from evcorridor.controllers.fixed_time import FixedTimeController
+from evcorridor.controllers.give_way import GiveWayController
 from evcorridor.evaluation.runner import evaluate
 from evcorridor.recommend import planning as P
+from evcorridor.scenario.config import IntersectionConfig, NetworkConfig
 
 ENV = "EVCorridor/Corridor-v1"
 CONFIG = {"parking_zone_m": 60.0, "horizon_s": 150.0, "ev_entry_time_s": (10.0, 40.0)}
@@ -25,10 +28,35 @@ def test_the_reported_effect_is_the_paired_difference_with_and_without_the_chang
             assert w["effects"][key]["paired_difference"] == expected, (w["name"], key)
 
 
+def test_a_roundabout_instead_of_the_signals_is_measured_on_the_same_demand() -> None:
+    config = {"lanes": 2, "demand_vph": (500.0, 350.0, 500.0, 350.0), "horizon_s": 150.0, "warmup_s": 60.0}
+    seeds = [0, 1, 2]
+    report = P.planning_report(P.INTERSECTION, seeds, config=config)
+    assert [(w["name"], w["env_id"], w["rule"]) for w in report] == [
+        ("roundabout-1-lane", P.ROUNDABOUT, "rule 3"),
+        ("roundabout-2-lanes", P.ROUNDABOUT, "rule 3"),
+    ]
+    without = evaluate(P.INTERSECTION, FixedTimeController.for_env, seeds, config=config)
+    shared = {k: v for k, v in config.items() if k != "lanes"}  # the demand and the episode, not the lanes
+    for w, lanes in zip(report, (1, 2), strict=True):
+        with_ = evaluate(P.ROUNDABOUT, GiveWayController.for_env, seeds, config={**shared, "lanes": lanes})
+        assert [r["seed"] for r in with_] == seeds
+        for key in P.EFFECT_METRICS:
+            expected = np.mean([a[key] - b[key] for a, b in zip(with_, without, strict=True)])
+            assert w["effects"][key]["paired_difference"] == expected, (w["name"], key)
+        # a roundabout cuts everyone's delay here
+        assert w["effects"]["mean_delay_s"]["ci_high"] < 0.0
+
+
 def test_only_the_what_ifs_that_change_the_scenario_are_measured() -> None:
-    assert P.planning_report("EVCorridor/Intersection-v1", [0]) == []  # no design what-ifs there
-    names = [w.name for w in P.WHAT_IFS if w.applies(P.NetworkConfig.from_dict({"reserved_lane": True}))]
-    assert names == []  # reserved already, and no parking to remove
+    assert P.planning_report("EVCorridor/Roundabout-v1", [0]) == []  # no design what-ifs there
+    reserved = NetworkConfig.from_dict({"reserved_lane": True})
+    assert [w.name for w in P.WHAT_IFS if w.applies(ENV, reserved)] == []  # reserved already, no parking to remove
+    intersection = IntersectionConfig()
+    assert [w.name for w in P.WHAT_IFS if w.applies(P.INTERSECTION, intersection)] == [
+        "roundabout-1-lane",
+        "roundabout-2-lanes",
+    ]
 
 
 def _effects(primary: tuple[float, float], other: tuple[float, float]) -> dict:
