@@ -173,9 +173,9 @@ def recommend(
     Operational (Intersection-v1): per seed the baseline (fixed-time) and the follower of the
     recommendations run from the same seed; how often each rule fired with an example reason, and
     the paired difference per metric with its 95% bootstrap CI. Planning (Corridor-v1, Grid-v1,
-    Arterial-v1, Intersection-v1): each design what-if that applies, run with and without on the same seeds, each
-    side under its env's baseline (a roundabout in place of the signals: give-way); recommended only
-    when its interval supports it.
+    Arterial-v1, Intersection-v1): each design what-if that applies, run with and without on the
+    same seeds, each side under its env's baseline (a roundabout in place of the signals: give-way);
+    recommended only when its interval supports it.
     """
     import json
 

@@ -1,8 +1,8 @@
 """Planning recommendations: the source paper's design rules as what-if changes, each measured.
 
 A what-if is a change to a scenario: a config change (Corridor-v1, Grid-v1, Arterial-v1) or another
-layout fed the same demand (Intersection-v1). For each one that applies, the env's baseline controller runs
-every seed without the change, and the changed scenario's baseline with it; the effect is the
+layout fed the same demand (Intersection-v1). For each one that applies, the env's baseline
+controller runs every seed without the change, and the changed scenario's baseline with it; the effect is the
 paired difference (with - without) of ambulance response time, mean delay and mean queue, with
 its 95% bootstrap CI. A change is *recommended* only when the interval of its primary metric lies
 below zero (it helps) and no other metric's interval lies above zero (it costs nobody
@@ -33,7 +33,7 @@ import numpy as np
 from evcorridor.controllers import registry
 from evcorridor.evaluation.runner import evaluate
 from evcorridor.evaluation.statistics import summarize
-from evcorridor.scenario.config import NetworkConfig, TrafficConfig
+from evcorridor.scenario.config import TrafficConfig
 
 EFFECT_METRICS: tuple[str, ...] = ("ev_response_time_s", "mean_delay_s", "mean_queue_veh")
 INTERSECTION, ROUNDABOUT = "EVCorridor/Intersection-v1", "EVCorridor/Roundabout-v1"
@@ -59,7 +59,7 @@ class WhatIf:
         if self.layout is not None:
             return True
         return any(getattr(config, k) != v for k, v in self.change.items()) and (
-            self.name != "no-parking-zone" or (isinstance(config, NetworkConfig) and config.parking_zone_m > 0.0)
+            self.name != "no-parking-zone" or getattr(config, "parking_zone_m", 0.0) > 0.0
         )
 
     def changed(self, env_id: str, config: dict[str, Any]) -> tuple[str, dict[str, Any]]:
