@@ -170,8 +170,8 @@ def recommend(
 ) -> None:
     """Print a scenario's traffic-sense recommendations and their measured effect.
 
-    Operational (Intersection-v1): per seed the baseline (fixed-time) and the follower of the
-    recommendations run from the same seed; how often each rule fired with an example reason, and
+    Operational (every env with signals; the networks in the raw action mode): per seed fixed-time
+    and the follower of the recommendations run from the same seed; how often each rule fired with an example reason, and
     the paired difference per metric with its 95% bootstrap CI. Planning (Corridor-v1, Grid-v1,
     Arterial-v1, Intersection-v1): each design what-if that applies, run with and without on the
     same seeds, each side under its env's baseline (a roundabout in place of the signals: give-way);
@@ -179,16 +179,13 @@ def recommend(
     """
     import json
 
-    from evcorridor.envs.intersection import IntersectionEnv
-    from evcorridor.envs.registration import env_class
-    from evcorridor.errors import ConfigError
     from evcorridor.recommend.planning import planning_report
-    from evcorridor.recommend.report import recommendation_report
+    from evcorridor.recommend.report import has_operational, recommendation_report
 
     if env_id not in evcorridor.ENV_IDS:
         raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
     cfg = _load_config_file(config) if config is not None else {}
-    operational = issubclass(env_class(env_id), IntersectionEnv)
+    operational = has_operational(env_id)
     seed_list = list(range(first_seed, first_seed + seeds))
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
@@ -206,13 +203,13 @@ def recommend(
                 else None,
                 "planning": planning_report(env_id, seed_list, config=cfg, on_episode=tick),
             }
-        except ConfigError as exc:
+        except ValueError as exc:  # a ConfigError too
             raise _fail(str(exc)) from exc
     if as_json:
         console.print_json(json.dumps(report))
         return
     if report["operational"] is None:
-        console.print(f"operational recommendations: Intersection-v1 only so far, not {env_id}")
+        console.print(f"operational recommendations: none on {env_id}: drivers give way, there is nothing to command")
     else:
         _print_operational(report["operational"])
     if not report["planning"]:

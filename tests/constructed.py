@@ -49,3 +49,38 @@ def movement_id(name: str) -> int:
     from evcorridor.scenario.config import IntersectionConfig
 
     return build_intersection(IntersectionConfig()).movement_id(0, name)
+
+
+def network_observation(
+    u,
+    *,
+    queue: np.ndarray | None = None,
+    phases: np.ndarray | None = None,
+    t_state_s: float = 30.0,
+    ev: tuple[int, float] | None = None,
+) -> np.ndarray:
+    """Return an observation of network env ``u`` (the unwrapped NetworkEnv): ``queue`` halted vehicles per
+    approach lane [A, n_max] (counted on the lanes too), every junction green on ``phases`` (default 0) for
+    ``t_state_s``, and ``ev`` = (approach, distance to the line [m]): the ambulance dispatched, detected
+    there, its planned path the rest of ``u.ev_plan`` from that approach."""
+    lay = u.layout
+    obs = np.zeros(lay.size)  # float64: the blocks are views of it
+    b = lay.blocks(obs)
+    n_j, p = lay.n_junctions, lay.n_phases
+    rows = np.arange(lay.n_max)[None, :] < lay.approach_n[:, None]
+    if queue is not None:
+        q = np.asarray(queue, dtype=float)[rows] / lay.lane_capacity
+        b["lane_queue"][:] = q
+        b["lane_count"][:] = q
+    shown = np.zeros(n_j, dtype=int) if phases is None else np.asarray(phases)
+    b["phase"].reshape(n_j, p)[np.arange(n_j), shown] = 1.0
+    b["signal_state"].reshape(n_j, 3)[:, 0] = 1.0  # green
+    b["time_in_state"][:] = min(t_state_s / TIME_SCALE_S, 1.0)
+    if ev is not None:
+        approach, distance_m = ev
+        path = [a for a, _ in u.ev_plan]
+        b["ev_dispatched"][0] = 1.0
+        b["ev_route"][path[path.index(approach) :]] = 1.0
+        b["ev_detected"][approach] = 1.0
+        b["ev_distance"][approach] = distance_m / lay.ev_distance_scale_m
+    return obs

@@ -19,11 +19,13 @@ from evcorridor.network.spec import movement_code
 @dataclass(frozen=True)
 class Decision:
     """One decision of a rule-based controller: the action (a junction's phase, or the env action),
-    the rule that made it, and why, naming the quantities."""
+    the rule that made it, why, naming the quantities, and the junction whose phase it sets (-1: the
+    decision is the env action)."""
 
     action: int
     rule: str
     reason: str
+    junction: int = -1
 
 
 class Controller(Protocol):

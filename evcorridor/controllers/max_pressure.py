@@ -195,7 +195,7 @@ class MaxPressureController:
                     why = (
                         f"junction {j}: phase {p} (pressure {pressure[j, p]:.1f} veh; highest {pressure[j].max():.1f})"
                     )
-                    self.decisions.append(Decision(p, rule, why))
+                    self.decisions.append(Decision(p, rule, why, j))
             actions.append(self._encode(target[e]))
         self._target = target
         out = np.asarray(actions, dtype=np.int64)

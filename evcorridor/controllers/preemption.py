@@ -1,6 +1,10 @@
-"""Ambulance preemption as signal controllers deploy it, on Intersection-v1.
+"""Ambulance preemption as signal controllers deploy it.
 
-Normal operation is the Webster fixed-time plan (:class:`FixedTimeController`). When the
+On the networks, :class:`CorridorPreemptionController` (raw action mode: a green wave timed to the
+ambulance's detected speed over max-pressure) and :class:`OperatorPreemptionController` (the
+operator's levers, with rerouting on a grid) apply the timing below junction by junction.
+
+On Intersection-v1, normal operation is the Webster fixed-time plan (:class:`FixedTimeController`). When the
 ambulance is detected on the approach its dispatch data name, the controller computes when
 its phase must turn green to flush the queue ahead of it by the time it arrives:
 
@@ -27,6 +31,7 @@ import numpy as np
 
 from evcorridor.controllers.base import Decision, as_batch, lanes_serving, per_env_state
 from evcorridor.controllers.fixed_time import FixedTimeController
+from evcorridor.envs.operator import KEEP_PLAN
 from evcorridor.network.spec import ARMS, movement_name
 from evcorridor.sim.routing import next_link_costs
 
@@ -145,7 +150,8 @@ def lead_time(queue: float, clearance_s: float) -> float:
 class CorridorPreemptionController:
     """Max-pressure at every junction, with timed preemption along the ambulance's path; SB3's ``predict``.
 
-    For Corridor-v1 with ``action_mode="raw"``. The path is the observation's ``ev_route``
+    For Corridor-v1, Grid-v1 and Arterial-v1 with ``action_mode="raw"`` (on a grid the ambulance's
+    plan stands: rerouting is the operator controller's and the recommendations'). The path is the observation's ``ev_route``
     (approaches still on its plan, chained by the lane graph); the ambulance's position is its
     detection on the first of them (kept while it crosses a box undetected), its speed the running
     mean of the change of the detected distance (its desired speed until two detections; within
@@ -189,15 +195,18 @@ class CorridorPreemptionController:
                     metres += float(g.length[lane])
                     lane = int(g.next[lane])
                 self._hop_m[a, turn] = metres + (float(g.length[g.approach_lanes[nxt, 0]]) if nxt >= 0 else 0.0)
+        # on a grid the ambulance's plan stands and nobody is rerouted
+        self._tail = np.array([KEEP_PLAN, 0] if base.routable else [], dtype=np.int64)
         self._memory: dict[str, object] = {}
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> CorridorPreemptionController:
-        """Return the controller for ``env`` (Corridor-v1, ``action_mode="raw"``)."""
+        """Return the controller for ``env`` (Corridor-v1, Grid-v1 or Arterial-v1, ``action_mode="raw"``)."""
         return cls(env, record)
 
-    def _path(self, on_route: np.ndarray) -> list[tuple[int, int]]:
-        """Return the path as (approach, turn) in driving order; the last turn is through (not observed)."""
+    def path(self, on_route: np.ndarray) -> list[tuple[int, int]]:
+        """Return the ambulance's path as (approach, turn) in driving order from the observation's ``ev_route``
+        flags (``on_route``); the last turn is through (not observed)."""
         g = self._graph
         nodes = set(np.flatnonzero(on_route).tolist())
         fed = {int(g.next_approach[a, t]) for a in nodes for t in range(3)}
@@ -213,13 +222,13 @@ class CorridorPreemptionController:
         """Return (the raw action, the decisions behind it) for one observation; ``phases`` are the
         max-pressure phases, ``memory`` carries the ambulance's last detection and the open lanes."""
         d = self._decode(observation)
-        path = self._path(d.ev_route)
+        path = self.path(d.ev_route)
         phases = phases.copy()
         em = np.zeros(len(self._sites), dtype=np.int64)
         decisions: list[Decision] = []
         if not d.ev_dispatched or not path:
             memory.clear()
-            return np.concatenate([phases, em]), decisions
+            return np.concatenate([phases, em, self._tail]), decisions
         a0 = path[0][0]
         if d.ev_detected[a0]:
             dist = float(d.ev_distance_m[a0])
@@ -232,7 +241,7 @@ class CorridorPreemptionController:
             memory["seen"] = (a0, dist)
         seen = memory.get("seen")
         if seen is None or seen[0] != a0:
-            return np.concatenate([phases, em]), decisions  # not seen on its path yet
+            return np.concatenate([phases, em, self._tail]), decisions  # not seen on its path yet
         speed = float(memory.get("speed", self._speed))
         ahead = seen[1]
         on_path = {a for a, _ in path}
@@ -260,11 +269,11 @@ class CorridorPreemptionController:
                 if lane:
                     opened.add(a)
                 why = f"{where}; {queued} need {lead:.1f} s: phase {phase}" + (", lane open" if lane else "")
-                decisions.append(Decision(phase, "preempt+lane" if lane else "preempt", why))
+                decisions.append(Decision(phase, "preempt+lane" if lane else "preempt", why, j))
             ahead += self._hop_m[a, turn]
         for a in opened:
             em[self._sites[a]] = 1
-        return np.concatenate([phases, em]), decisions
+        return np.concatenate([phases, em, self._tail]), decisions
 
     def predict(
         self,
@@ -302,7 +311,7 @@ class CorridorPreemptionController:
 
 def for_env(env, record: bool = False) -> PreemptionController | CorridorPreemptionController:
     """Return the preemption controller for ``env``: fixed-time based on Intersection-v1, max-pressure
-    based on Corridor-v1 (``action_mode="raw"``)."""
+    based on Corridor-v1, Grid-v1 and Arterial-v1 (``action_mode="raw"``)."""
     from evcorridor.envs.intersection import IntersectionEnv
 
     if isinstance(env.unwrapped, IntersectionEnv):
@@ -313,6 +322,36 @@ def for_env(env, record: bool = False) -> PreemptionController | CorridorPreempt
 LANE_QUEUE_VEH = 3.0  # operator preemption: open the emergency lanes ahead when a lane on its path has this many halted
 REROUTE_MARGIN_S = 10.0  # ... reroute (grid) when an alternative next link is estimated this much faster [s]
 TURN_LOCK_M = 40.0  # ... not within this of its line: its turn there is fixed (the kernel's WIDE_LOCK_M) [m]
+
+
+def better_next_turn(d, route_costs: tuple[np.ndarray, np.ndarray, np.ndarray]) -> tuple[int, str]:
+    """Return (a turn at the ambulance's next junction clearly faster than its plan's, why), or (-1, "").
+
+    ``d`` is a decoded network observation, ``route_costs`` (next_approach [A, 3], hop_s [A, 3],
+    cost_to_go_s [A]). With the ambulance detected on one approach of its path more than
+    ``TURN_LOCK_M`` before the line, each next link's estimate is its free-flow time plus
+    ``HALT_PENALTY_S`` per halted vehicle sensed on it; an alternative must beat the planned link
+    by ``REROUTE_MARGIN_S``."""
+    nxt, hop, ctg = route_costs
+    here = np.flatnonzero(d.ev_detected & d.ev_route)
+    if here.size != 1 or d.ev_distance_m[here[0]] < TURN_LOCK_M:
+        return -1, ""
+    a = int(here[0])
+    halted = d.lane_queue.sum(axis=1)
+    cost = next_link_costs(nxt, hop, ctg, a, halted)
+    planned = [t for t in range(3) if nxt[a, t] >= 0 and d.ev_route[nxt[a, t]]]
+    if len(planned) != 1 or not np.isfinite(cost[planned[0]]):
+        return -1, ""
+    p = planned[0]
+    alt = min((t for t in range(3) if t != p), key=lambda t: cost[t])
+    if cost[alt] + REROUTE_MARGIN_S >= cost[p]:
+        return -1, ""
+    b, b_alt = int(nxt[a, p]), int(nxt[a, alt])
+    why = (
+        f"its next link (approach {b}): {halted[b]:.0f} halted, est. {cost[p]:.0f} s to go; "
+        f"via approach {b_alt}: {halted[b_alt]:.0f} halted, est. {cost[alt]:.0f} s"
+    )
+    return alt, why
 
 
 class OperatorPreemptionController:
@@ -372,28 +411,6 @@ class OperatorPreemptionController:
         junction = base.network.graph.approach_junction
         return cls(base.decode, base.observation_space.shape[0], actions, junction, record, costs)
 
-    def _reroute(self, d) -> str:
-        """Return why the ambulance should take another next link, or "" to keep its plan."""
-        nxt, hop, ctg = self._route_costs
-        here = np.flatnonzero(d.ev_detected & d.ev_route)
-        if here.size != 1 or d.ev_distance_m[here[0]] < TURN_LOCK_M:
-            return ""
-        a = int(here[0])
-        halted = d.lane_queue.sum(axis=1)
-        cost = next_link_costs(nxt, hop, ctg, a, halted)
-        planned = [t for t in range(3) if nxt[a, t] >= 0 and d.ev_route[nxt[a, t]]]
-        if len(planned) != 1 or not np.isfinite(cost[planned[0]]):
-            return ""
-        p = planned[0]
-        alt = min((t for t in range(3) if t != p), key=lambda t: cost[t])
-        if cost[alt] + REROUTE_MARGIN_S >= cost[p]:
-            return ""
-        b, b_alt = int(nxt[a, p]), int(nxt[a, alt])
-        return (
-            f"its next link (approach {b}): {halted[b]:.0f} halted, est. {cost[p]:.0f} s to go; "
-            f"via approach {b_alt}: {halted[b_alt]:.0f} halted, est. {cost[alt]:.0f} s"
-        )
-
     def decide(self, observation: np.ndarray, active: bool) -> tuple[Decision, bool]:
         """Return (the decision for one observation, whether preemption is on afterwards)."""
         d = self._decode(observation)
@@ -405,7 +422,7 @@ class OperatorPreemptionController:
                 return Decision(act["close_lanes"], "recover", "the ambulance has left its path: lanes close"), False
             return Decision(act["none"], "none", "no ambulance on its path: actuated timing"), False
         if self._route_costs is not None:
-            why = self._reroute(d)
+            _, why = better_next_turn(d, self._route_costs)
             if why:
                 return Decision(act["reroute_ev"], "reroute", why), True
         worst = float(d.lane_queue[on_path].max(initial=0.0))

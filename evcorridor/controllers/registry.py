@@ -244,7 +244,7 @@ register(
         "evcorridor.controllers.preemption:for_env",
         "ambulance's phase early enough to flush its queue (a green wave timed to its speed on a "
         "corridor), its lane opened if that cannot clear in time; fixed-time / max-pressure otherwise",
-        envs=("EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1", "EVCorridor/Arterial-v1"),
+        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
         action_modes=("raw",),
     )
 )
@@ -252,8 +252,10 @@ register(
     ControllerEntry(
         "recommendations",
         "evcorridor.recommend.operational:RecommendationController.for_env",
-        "follows the traffic-sense recommendations: preemption, emergency lane, adaptive green split",
-        envs=("EVCorridor/Intersection-v1",),
+        "follows the traffic-sense recommendations: preemption, emergency lane, adaptive green split "
+        "(and rerouting the ambulance on a grid)",
+        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        action_modes=("raw",),
     )
 )
 register(

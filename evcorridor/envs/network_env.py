@@ -224,6 +224,12 @@ class NetworkEnv(TrafficEnv):
         return self._raw_nvec.copy()
 
     @property
+    def raw_action_names(self) -> tuple[str, ...]:
+        """Return the name of every raw action entry, in order (``phase[j0]``, ...,
+        ``emergency_lane[approach 5]``, ..., on a grid ``ev_next_turn`` and ``reroute_traffic``)."""
+        return tuple(self._raw_names)
+
+    @property
     def emergency_lane_sites(self) -> np.ndarray:
         """Return the approaches (ids of ``network.graph``; ``approach_junction``, ``approach_arm`` say where they
         are) with an emergency lane to open, in raw-action order."""

@@ -1,6 +1,7 @@
-"""Operational recommendations for Intersection-v1, from the sensed state of one step.
+"""Operational recommendations, from the sensed state of one step.
 
-Three rules, in priority order (the first that fires decides what a follower does):
+On Intersection-v1 (:class:`Recommender`) three rules, in priority order (the first that fires
+decides what a follower does):
 
 1. *Preemption* (the ambulance is detected on the approach its dispatch data name): switch to
    the phase serving it once the queue ahead of it needs the green now, with the emergency lane
@@ -12,30 +13,53 @@ Three rules, in priority order (the first that fires decides what a follower doe
    and another phase has at least ``SPLIT_RATIO`` times as many vehicles queued on its lanes (and
    ``SPLIT_MIN_VEH`` or more): switch to it.
 
-Each :class:`Recommendation` carries the action (``phase + P * emergency`` of the env), the
-rule's name, a reason with the quantities, and the expected effect as the rule's own estimate
-(vehicles served, seconds of green needed); measured effects are the evaluation's job.
+On Corridor-v1, Grid-v1 and Arterial-v1 in ``action_mode="raw"`` (:class:`NetworkRecommender`) the
+same rules junction by junction along the ambulance's path, and a fourth:
+
+1. *Preemption*: the timing of
+   :class:`~evcorridor.controllers.preemption.CorridorPreemptionController` at every junction of
+   its path (a green wave timed to its detected speed, lanes opened where a queue cannot clear).
+2. *Emergency lane*: the next ``LANE_AHEAD_APPROACHES`` approaches of its path that have an
+   emergency lane and vehicles queued.
+3. *Adaptive green split* at every junction not preempted.
+4. *Reroute* (grid): its next link is so queued that another is estimated ``REROUTE_MARGIN_S``
+   faster (:func:`~evcorridor.controllers.preemption.better_next_turn`).
+
+Each :class:`Recommendation` carries the action (Intersection-v1: the env action
+``phase + P * emergency``; networks: the raw-action entries it sets, by the env's
+``raw_action_names``), the rule's name, a reason with the quantities, and the expected effect as
+the rule's own estimate (vehicles served, seconds of green needed); measured effects are the
+evaluation's job.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 
+import gymnasium as gym
 import numpy as np
 
 from evcorridor.controllers.base import as_batch, phase_lanes
-from evcorridor.controllers.preemption import HEADWAY_S, PreemptionController
+from evcorridor.controllers.preemption import (
+    HEADWAY_S,
+    REROUTE_MARGIN_S,
+    CorridorPreemptionController,
+    PreemptionController,
+    better_next_turn,
+)
 
 SPLIT_RATIO = 2.0  # another phase's queue at least this many times the shown one's switches the green
 SPLIT_MIN_VEH = 6.0  # ... and at least this many vehicles [veh]
+LANE_AHEAD_APPROACHES = 2  # networks: emergency lanes recommended on the ambulance's approach and the next one
 
 
 @dataclass(frozen=True)
 class Recommendation:
     """One recommendation: an env action, the rule that made it, why, and its expected effect."""
 
-    action: int
-    rule: str  # "preemption", "emergency-lane" or "green-split"
+    action: int | Mapping[str, int]  # Intersection-v1: the env action; networks: raw-action entry -> value
+    rule: str  # "preemption", "emergency-lane", "green-split" or "reroute"
     reason: str
     effect: str
 
@@ -80,12 +104,13 @@ class Recommender:
         a = d.ev_approach
         if d.ev_dispatched and a >= 0:
             queued = float(d.lane_queue[a].sum())
-            if queued >= 1.0 and d.emergency_lane != a:
+            if queued >= 1.0:
+                verb = "keep it open" if d.emergency_lane == a else "open its emergency lane"
                 out.append(
                     Recommendation(
                         shown + p * (a + 1),
                         "emergency-lane",
-                        f"ambulance dispatched towards {'NESW'[a]}, {queued:.0f} vehicles queued there",
+                        f"ambulance dispatched towards {'NESW'[a]}, {queued:.0f} vehicles queued there: {verb}",
                         f"the {float(d.lane_queue[a, 0]):.0f} cars in its median lane pull aside as it comes",
                     )
                 )
@@ -106,39 +131,200 @@ class Recommender:
                 )
         return out
 
+    def follow(self, observation: np.ndarray, recs: list[Recommendation]) -> int:
+        """Return the env action following ``recs``: the first phase they set (preemption, else a green
+        split; else the phase shown), and the first emergency lane they open (all closed otherwise)."""
+        p = self.n_phases
+        phase = next((int(r.action) % p for r in recs if r.rule != "emergency-lane"), None)
+        lane = next((int(r.action) // p for r in recs if int(r.action) // p), 0)
+        return (self.phase_shown(observation) if phase is None else phase) + p * lane
+
+
+class NetworkRecommender:
+    """Recommendations for one Corridor-v1, Grid-v1 or Arterial-v1 env in ``action_mode="raw"``
+    (built from the env's structure; reads only observations).
+
+    Preemption times itself from the ambulance's detections over the episode (its last position and
+    running speed), kept per episode in a ``memory`` dict: pass one per env, or leave it to the
+    recommender's own (``reset()`` at a new episode)."""
+
+    def __init__(self, env) -> None:
+        from evcorridor.controllers.max_pressure import phase_mask, pressure_weights
+        from evcorridor.envs.network_env import NetworkEnv
+        from evcorridor.sim.routing import cost_to_go, hop_table
+
+        base = env.unwrapped
+        signals = isinstance(base, NetworkEnv) and isinstance(base.action_space, gym.spaces.MultiDiscrete)
+        if not signals or base.scenario.action_mode != "raw":
+            raise ValueError("network recommendations set the signals' raw actions: they need a network env "
+                             "with signals and action_mode='raw'")  # fmt: skip
+        self._preemption = CorridorPreemptionController.for_env(env)
+        self._decode = base.decode
+        self.obs_size = int(base.observation_space.shape[0])
+        self.action_names = base.raw_action_names
+        g = base.network.graph
+        self._site_name = {int(a): f"emergency_lane[approach {int(a)}]" for a in base.emergency_lane_sites}
+        self._junction = g.approach_junction
+        self._n_junctions = int(base.n_junctions)
+        w_in, _ = pressure_weights(g, g.approach_lanes)
+        n_app, n_max = g.approach_lanes.shape
+        self._phase_lanes = w_in.reshape(w_in.shape[0], w_in.shape[1], n_app, n_max) > 0  # [J, P, A, n_max]
+        self._has_phase = phase_mask(g)
+        self._min_green = base.min_green_s
+        self._routes = (
+            (g.next_approach, hop_table(g), cost_to_go(g, base.ev_destination_exit)) if base.routable else None
+        )
+        self._memory: dict = {}
+
+    def reset(self) -> None:
+        """Forget the episode kept in the recommender's own memory (the ambulance's last detection)."""
+        self._memory.clear()
+
+    def phase_lanes(self, junction: int, phase: int) -> np.ndarray:
+        """Return bool [A, n_max]: the approach lanes ``phase`` of ``junction`` serves."""
+        return self._phase_lanes[junction, phase].copy()
+
+    def recommend(self, observation: np.ndarray, memory: dict | None = None) -> list[Recommendation]:
+        """Return the recommendations for one observation, the highest priority first (may be empty)."""
+        observation = np.asarray(observation)
+        memory = self._memory if memory is None else memory
+        d = self._decode(observation)
+        out: list[Recommendation] = []
+        action, decisions = self._preemption.decide(observation, d.phase.astype(np.int64), memory)
+        preempted: set[int] = set()
+        opened = {a for a, name in self._site_name.items() if action[self.action_names.index(name)] == 1}
+        for dec in decisions:
+            j = dec.junction
+            preempted.add(j)
+            change = {f"phase[j{j}]": int(dec.action)}
+            for a in opened:
+                if int(self._junction[a]) == j:
+                    change[self._site_name[a]] = 1
+            out.append(Recommendation(change, "preemption", dec.reason, "its queue discharges before it arrives"))
+        ahead = [a for a, _ in self._preemption.path(d.ev_route)][:LANE_AHEAD_APPROACHES] if d.ev_dispatched else []
+        for a in ahead:
+            queued = float(d.lane_queue[a].sum())
+            if a in self._site_name and queued >= 1.0:
+                verb = "keep it open" if d.emergency_lane[a] else "open its emergency lane"
+                out.append(
+                    Recommendation(
+                        {self._site_name[a]: 1},
+                        "emergency-lane",
+                        f"ambulance on its way through approach {a} (junction {int(self._junction[a])}), "
+                        f"{queued:.0f} vehicles queued there: {verb}",
+                        f"the {float(d.lane_queue[a, 0]):.0f} cars in its median lane pull aside as it comes",
+                    )
+                )
+        for j in range(self._n_junctions):
+            if j in preempted or d.signal_state[j] != "green" or d.time_in_state_s[j] < self._min_green:
+                continue
+            lanes = self._phase_lanes[j]
+            per_phase = np.where(self._has_phase[j], (lanes * d.lane_queue[None]).sum(axis=(1, 2)), -np.inf)
+            best, shown = int(np.argmax(per_phase)), int(d.phase[j])
+            here = float(per_phase[shown])
+            if best != shown and per_phase[best] >= max(SPLIT_RATIO * here, SPLIT_MIN_VEH):
+                served = int(lanes[best].sum())
+                out.append(
+                    Recommendation(
+                        {f"phase[j{j}]": best},
+                        "green-split",
+                        f"junction {j}: give phase {best} the green: {per_phase[best]:.0f} vehicles queued on its "
+                        f"lanes vs {here:.0f} on phase {shown}'s",
+                        f"about {per_phase[best] * HEADWAY_S / max(served, 1):.0f} s of green serves that queue",
+                    )
+                )
+        if self._routes is not None and d.ev_dispatched:
+            turn, why = better_next_turn(d, self._routes)
+            if turn >= 0:
+                out.append(
+                    Recommendation(
+                        {"ev_next_turn": turn},
+                        "reroute",
+                        why,
+                        f"the ambulance saves an estimated {REROUTE_MARGIN_S:.0f} s or more",
+                    )
+                )
+        return out
+
+    def follow(self, observation: np.ndarray, recs: list[Recommendation]) -> np.ndarray:
+        """Return the raw action following ``recs``: each entry as the first recommendation setting it
+        sets it; else every junction keeps the phase shown, every emergency lane closes, the
+        ambulance's plan stands and nobody is rerouted."""
+        from evcorridor.envs.operator import KEEP_PLAN
+
+        d = self._decode(np.asarray(observation))
+        action = np.zeros(len(self.action_names), dtype=np.int64)
+        action[: self._n_junctions] = d.phase
+        if self._routes is not None:
+            action[self.action_names.index("ev_next_turn")] = KEEP_PLAN
+        done: set[str] = set()
+        for rec in recs:
+            assert isinstance(rec.action, Mapping)
+            for name, value in rec.action.items():
+                if name not in done:
+                    action[self.action_names.index(name)] = value
+                    done.add(name)
+        return action
+
+
+def recommender_for(env) -> Recommender | NetworkRecommender:
+    """Return the recommender for ``env``: Intersection-v1, or a network env in ``action_mode="raw"``."""
+    from evcorridor.envs.intersection import IntersectionEnv
+
+    if isinstance(env.unwrapped, IntersectionEnv):
+        return Recommender(env)
+    return NetworkRecommender(env)
+
 
 class RecommendationController:
-    """Follows the recommendations; SB3's ``predict``. The phase is the first recommendation's that
-    sets one (preemption, else a green split), else the phase shown; the emergency lane is the first
-    recommendation's that opens one (all closed otherwise)."""
+    """Follows the recommendations; SB3's ``predict``. Intersection-v1: the phase is the first
+    recommendation's that sets one (preemption, else a green split), else the phase shown; the
+    emergency lane is the first recommendation's that opens one (all closed otherwise). Networks
+    (raw action mode): every raw-action entry as the first recommendation setting it sets it, else
+    the phase shown, lanes closed, the ambulance's plan kept."""
 
-    def __init__(self, recommender: Recommender, record: bool = False) -> None:
+    def __init__(self, recommender: Recommender | NetworkRecommender, record: bool = False) -> None:
         self.recommender = recommender
         self.obs_size = recommender.obs_size
         self.record = record
         self.log: list[list[Recommendation]] = []
+        self._memories: list[dict] = []  # per env of the batch (network preemption's detections)
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> RecommendationController:
-        """Return the controller for ``env`` (Intersection-v1); ``record`` keeps every step's recommendations."""
-        return cls(Recommender(env), record)
+        """Return the controller for ``env`` (Intersection-v1, or Corridor-v1 / Grid-v1 / Arterial-v1 with
+        ``action_mode="raw"``); ``record`` keeps every step's recommendations."""
+        return cls(recommender_for(env), record)
 
     def predict(
         self,
         observation: np.ndarray,
         state: tuple[np.ndarray, ...] | None = None,  # noqa: ARG002
-        episode_start: np.ndarray | None = None,  # noqa: ARG002
+        episode_start: np.ndarray | None = None,
         deterministic: bool = True,  # noqa: ARG002
     ) -> tuple[np.ndarray, None]:
-        """Return the actions: each observation's first recommendation, or its phase shown."""
+        """Return the actions: per observation, what following its recommendations does."""
         obs, single = as_batch(observation, self.obs_size)
-        p = self.recommender.n_phases
-        actions = np.empty(obs.shape[0], dtype=np.int64)
-        for e in range(obs.shape[0]):
-            recs = self.recommender.recommend(obs[e])
-            phase = next((r.action % p for r in recs if r.rule != "emergency-lane"), None)
-            lane = next((r.action // p for r in recs if r.action // p), 0)
-            actions[e] = (self.recommender.phase_shown(obs[e]) if phase is None else phase) + p * lane
+        n = obs.shape[0]
+        if len(self._memories) != n:
+            self._memories = [{} for _ in range(n)]
+        if episode_start is not None:
+            for e in np.flatnonzero(np.asarray(episode_start, dtype=bool).reshape(n)):
+                self._memories[e].clear()
+        rec = self.recommender
+        actions = []
+        for e in range(n):
+            if isinstance(rec, NetworkRecommender):
+                recs = rec.recommend(obs[e], self._memories[e])
+            else:
+                recs = rec.recommend(obs[e])
+            actions.append(rec.follow(obs[e], recs))
             if self.record:
                 self.log.append(recs)
-        return (actions[0] if single else actions), None
+        out = np.asarray(actions, dtype=np.int64)
+        return (out[0] if single else out), None
+
+    def reset(self) -> None:
+        """Forget the episode (the ambulance's detections) and the recorded recommendations."""
+        self._memories = []
+        self.log = []

@@ -1,7 +1,8 @@
 """A scenario's operational recommendations and their measured effect, as ``evcorridor recommend`` prints it.
 
-For every seed, the env's baseline (fixed-time) runs one episode and the follower of the
-recommendations (:class:`RecommendationController`) another from the same seed; the report
+For every seed, fixed-time (Webster; coordinated on the networks) runs one episode and the
+follower of the recommendations (:class:`RecommendationController`) another from the same seed,
+both in the raw action mode on the networks; the report
 counts the steps each rule fired, keeps an example reason per rule, and gives the paired
 difference (follower minus baseline) of ambulance response time, mean delay and mean queue
 with its 95% bootstrap CI: the measured effect of following them.
@@ -15,12 +16,25 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from evcorridor.controllers import registry
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.evaluation.runner import duplicate_seeds, run_episode
 from evcorridor.evaluation.statistics import METRIC_DEFINITIONS, summarize
 from evcorridor.recommend.operational import RecommendationController
 
 EFFECT_METRICS: tuple[str, ...] = ("ev_response_time_s", "mean_delay_s", "mean_queue_veh")
+
+
+def has_operational(env_id: str) -> bool:
+    """Return whether ``env_id`` has operational recommendations (every env with signals to command;
+    not the roundabout, where drivers give way and nothing is commanded)."""
+    from evcorridor.envs.intersection import IntersectionEnv
+    from evcorridor.envs.network_env import NetworkEnv
+    from evcorridor.envs.registration import env_class
+    from evcorridor.envs.roundabout import RoundaboutEnv
+
+    cls = env_class(env_id)
+    return issubclass(cls, (IntersectionEnv, NetworkEnv)) and not issubclass(cls, RoundaboutEnv)
 
 
 def recommendation_report(
@@ -36,7 +50,14 @@ def recommendation_report(
     seeds = [int(s) for s in seeds]
     if duplicate_seeds(seeds):
         raise ValueError(f"seeds repeat {duplicate_seeds(seeds)}: each seed must be a distinct episode")
-    env = gym.make(env_id, config=config or {})
+    config = dict(config or {})
+    if has_operational(env_id):
+        if config.get("action_mode", "raw") != "raw":
+            raise ValueError(f"operational recommendations set raw actions; {env_id} was given "
+                             f"action_mode={config['action_mode']!r}")  # fmt: skip
+        if registry.action_mode(env_id) is not None:
+            config["action_mode"] = "raw"
+    env = gym.make(env_id, config=config)
     rules: dict[str, dict[str, Any]] = {}
     base_runs, follow_runs = [], []
     try:

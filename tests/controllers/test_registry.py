@@ -145,28 +145,24 @@ def test_every_rule_based_controller_records_its_decisions(env_id: str, config: 
     assert controller.decisions and all(d.rule and d.reason for d in controller.decisions)
 
 
-@pytest.mark.parametrize(
-    ("name", "env_id", "config"),
-    [
-        ("fixed-time", INTERSECTION, {}),
-        ("actuated", INTERSECTION, {}),
-        ("max-pressure", INTERSECTION, {}),
-        ("preemption", INTERSECTION, {}),
-        ("recommendations", INTERSECTION, {}),
-        ("max-pressure", CORRIDOR, {"action_mode": "raw"}),
-        ("preemption", CORRIDOR, {"action_mode": "raw"}),
-        ("operator-preemption", GRID, {}),
-    ],
-)
-def test_every_builtin_drives_a_vector_env_through_sb3_evaluate_policy(name: str, env_id: str, config: dict) -> None:
+DECLARED = [(e.name, env_id) for e in registry.entries()[0] for env_id in (e.envs or ()) if isinstance(env_id, str)]
+
+
+@pytest.mark.parametrize(("name", "env_id"), DECLARED)
+def test_every_builtin_drives_every_env_it_declares_through_sb3_evaluate_policy(name: str, env_id: str) -> None:
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    short = {**config, "horizon_s": 40.0, "ev_entry_time_s": (5.0, 10.0)}
-    venv = DummyVecEnv([lambda: gym.make(env_id, config=short)] * 2)
-    controller = registry.get(name).make(venv.envs[0])
-    mean, _ = evaluate_policy(controller, venv, n_eval_episodes=2, deterministic=True, warn=False)
-    assert np.isfinite(mean)
+    entry = registry.get(name)
+    config = {"horizon_s": 40.0, "ev_entry_time_s": (0.0, 5.0)}
+    if registry.action_mode(env_id) is not None:  # the env has action modes: the controller's first
+        config["action_mode"] = (entry.action_modes or ("operator",))[0]
+    venv = DummyVecEnv([lambda: gym.make(env_id, config=config)] * 2)
+    controller = entry.make(venv.envs[0])
+    rewards, lengths = evaluate_policy(
+        controller, venv, n_eval_episodes=2, deterministic=True, warn=False, return_episode_rewards=True
+    )
+    assert lengths == [40, 40] and np.isfinite(rewards).all()
 
 
 def test_support_text_names_the_action_modes_only_for_envs_that_have_them() -> None:
@@ -177,21 +173,8 @@ def test_support_text_names_the_action_modes_only_for_envs_that_have_them() -> N
     )
 
 
-BUILTIN_ON_ARTERIAL = [e.name for e in registry.entries()[0] if e.envs and ARTERIAL in e.envs]
-
-
-@pytest.mark.parametrize("name", BUILTIN_ON_ARTERIAL)
-def test_every_controller_listing_the_arterial_drives_it(name: str) -> None:
-    # T-junctions, 2-4 lanes and a phase count per junction: the controllers read the network's lookups
-    entry = registry.get(name)
-    mode = (entry.action_modes or ("operator",))[0]
-    env = gym.make(ARTERIAL, config={"action_mode": mode, "horizon_s": 60.0, "ev_entry_time_s": (0.0, 5.0)})
-    controller = entry.make(env)
-    obs, _ = env.reset(seed=3)
-    done, steps = False, 0
-    while not done:
-        action, _ = controller.predict(obs)
-        obs, _, terminated, truncated, info = env.step(action)
-        done, steps = terminated or truncated, steps + 1
-    assert steps == 60 and np.isfinite(info["metrics"]["mean_delay_s"])
-    assert set(BUILTIN_ON_ARTERIAL) >= {"fixed-time", "actuated", "max-pressure", "preemption", "operator-preemption"}
+def test_every_env_and_action_mode_has_its_rule_based_controllers() -> None:
+    on = {env_id: {n for n, e in DECLARED if e == env_id} for _, env_id in DECLARED}
+    rules = {"fixed-time", "actuated", "max-pressure", "preemption", "recommendations"}
+    assert all(on[env_id] >= rules for env_id in (INTERSECTION, CORRIDOR, GRID, ARTERIAL)), on
+    assert {"operator-preemption", "green-wave"} <= on[GRID] and on["EVCorridor/Roundabout-v1"] == {"give-way"}

@@ -6,7 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 import numpy as np
 import pytest
-from constructed import intersection_observation
+from constructed import intersection_observation, network_observation
 
 import evcorridor  # noqa: F401  (registers the ids)
 from evcorridor.recommend import RecommendationController, Recommender
@@ -81,3 +81,87 @@ def test_the_follower_runs_an_episode_from_the_registry() -> None:
         assert env.action_space.contains(action)
         obs, _, _, _, info = env.step(action)
     assert info["metrics"]["ev_completed"]
+
+
+# ------------------------------------------------------------------ the networks (raw action mode)
+@pytest.fixture(params=["EVCorridor/Corridor-v1", "EVCorridor/Grid-v1", "EVCorridor/Arterial-v1"])
+def net(request):
+    env = gym.make(request.param, config={"action_mode": "raw", "sensing": "perfect"})
+    env.reset(seed=0)
+    return env
+
+
+def test_a_quiet_network_gets_no_recommendation(net) -> None:
+    rec = O.NetworkRecommender(net)
+    assert rec.recommend(network_observation(net.unwrapped)) == []
+
+
+def test_green_split_fires_at_the_junction_with_the_longer_queue_after_min_green_only(net) -> None:
+    u = net.unwrapped
+    rec = O.NetworkRecommender(net)
+    j = u.n_junctions - 1
+    lanes = rec.phase_lanes(j, 1) & ~rec.phase_lanes(j, 0)
+    queue = np.where(lanes, 4.0, 0.0)
+    recs = rec.recommend(network_observation(u, queue=queue))
+    assert _rules(recs) == ["green-split"] and dict(recs[0].action) == {f"phase[j{j}]": 1}
+    assert f"junction {j}: give phase 1" in recs[0].reason
+    assert f"{4.0 * lanes.sum():.0f} vehicles queued" in recs[0].reason
+    assert rec.recommend(network_observation(u, queue=queue, t_state_s=u.min_green_s - 1.0)) == []
+    small = np.where(lanes, O.SPLIT_MIN_VEH / (2 * lanes.sum()), 0.0)
+    assert rec.recommend(network_observation(u, queue=small)) == []
+
+
+def test_the_ambulance_brings_lanes_ahead_and_then_preemption(net) -> None:
+    u = net.unwrapped
+    first, turn = u.ev_plan[0]
+    j = int(u.network.graph.approach_junction[first])
+    phase = int(u.network.graph.serving_phase(first, turn))
+    path = [a for a, _ in u.ev_plan]
+    sites = [int(a) for a in u.emergency_lane_sites if int(a) in path[: O.LANE_AHEAD_APPROACHES]]
+    queue = np.zeros((u.layout.n_approaches, u.layout.n_max))
+    queue[first, : u.layout.approach_n[first]] = 1.0  # one halted per lane: its green can wait while it is far
+    far = O.NetworkRecommender(net).recommend(network_observation(u, queue=queue, ev=(first, 400.0)))
+    lanes = [r for r in far if r.rule == "emergency-lane"]
+    assert "preemption" not in _rules(far)
+    assert [next(iter(r.action)) for r in lanes] == [f"emergency_lane[approach {a}]" for a in sites if a == first]
+    near = O.NetworkRecommender(net).recommend(network_observation(u, queue=queue, ev=(first, 40.0)))
+    assert _rules(near)[0] == "preemption" and near[0].action[f"phase[j{j}]"] == phase
+    assert f"junction {j}: ambulance 40 m out" in near[0].reason
+
+
+def test_the_network_follower_keeps_what_nobody_recommends(net) -> None:
+    from evcorridor.envs.operator import KEEP_PLAN
+
+    u = net.unwrapped
+    controller = RecommendationController.for_env(net, record=True)
+    shown = np.arange(u.n_junctions) % 2
+    action, _ = controller.predict(network_observation(u, phases=shown))
+    assert controller.log[-1] == [] and net.action_space.contains(action)
+    assert action[: u.n_junctions].tolist() == shown.tolist()
+    assert not action[u.n_junctions : u.n_junctions + len(u.emergency_lane_sites)].any()  # lanes closed
+    if u.routable:
+        assert action[-2:].tolist() == [KEEP_PLAN, 0]
+
+
+def test_on_a_grid_a_queued_next_link_brings_a_reroute_and_the_follower_takes_it() -> None:
+    from evcorridor.controllers.preemption import TURN_LOCK_M
+
+    env = gym.make("EVCorridor/Grid-v1", config={"action_mode": "raw"})
+    env.reset(seed=0)
+    u = env.unwrapped
+    g = u.network.graph
+    a, turn = u.ev_plan[0]
+    b = int(g.next_approach[a, turn])
+    full = np.zeros((u.layout.n_approaches, u.layout.n_max))
+    full[b, : u.layout.approach_n[b]] = u.layout.lane_capacity.max()  # every lane of its next link halted
+    recs = O.NetworkRecommender(env).recommend(network_observation(u, queue=full, ev=(a, 300.0)))
+    reroute = [r for r in recs if r.rule == "reroute"]
+    assert len(reroute) == 1 and f"approach {b}" in reroute[0].reason
+    alt = reroute[0].action["ev_next_turn"]
+    assert alt != turn and g.next_approach[a, alt] >= 0
+    assert "reroute" not in _rules(O.NetworkRecommender(env).recommend(network_observation(u, ev=(a, 300.0))))
+    near = network_observation(u, queue=full, ev=(a, TURN_LOCK_M - 5.0))
+    assert "reroute" not in _rules(O.NetworkRecommender(env).recommend(near))  # its turn is fixed by then
+    controller = RecommendationController.for_env(env)
+    action, _ = controller.predict(network_observation(u, queue=full, ev=(a, 300.0)))
+    assert action[u.raw_action_names.index("ev_next_turn")] == alt
