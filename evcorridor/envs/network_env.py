@@ -137,13 +137,21 @@ class NetworkEnv(TrafficEnv):
         crossing_m = 2 * widest * LANE_WIDTH  # both directions of the widest crossed road
         min_green = cfg.min_green_s
         ped_block = 0.0
-        if cfg.pedestrian_phases:
+        exclusive = cfg.pedestrian_phases and cfg.pedestrian_interval == "exclusive"
+        if exclusive:
+            # the whole crossing (HCM's 3.2 s start-up + crossing / 1.2 m/s) with every movement
+            # red, then the vehicles' own minimum green
+            ped_block = 3.2 + crossing_m / 1.2
+            min_green = ped_block + min_green
+        elif cfg.pedestrian_phases:
             # HCM pedestrian minimum green 3.2 s + crossing / 1.2 m/s; turning traffic
             # yields while pedestrians occupy the first half of the crosswalk
             min_green = max(min_green, 3.2 + crossing_m / 1.2)
             ped_block = 3.2 + 0.5 * crossing_m / 1.2
         self._min_green = min_green
-        settings = CoreSettings.from_config(cfg, min_green_s=min_green, ped_block_s=ped_block, **self._settings())
+        settings = CoreSettings.from_config(
+            cfg, min_green_s=min_green, ped_block_s=ped_block, ped_exclusive=exclusive, **self._settings()
+        )
         route_len = self.network.spec.max_route_junctions
         emis = HBEFA3_PC_G_EU4 if cfg.emissions else None
         self.core = TrafficCore(

@@ -10,8 +10,8 @@ decides what a follower does):
 2. *Emergency lane* (the source paper's rule 2): the ambulance is dispatched towards an approach
    with vehicles queued on it: open that approach's emergency lane, so the cars in it pull aside.
 3. *Adaptive green split* (the source paper's rule 1): the phase shown has had its minimum green
-   and another phase has at least ``SPLIT_RATIO`` times as many vehicles queued on its lanes (and
-   ``SPLIT_MIN_VEH`` or more): switch to it.
+   and another phase has at least ``SPLIT_RATIO`` times as many vehicles queued per lane it serves
+   (and ``SPLIT_MIN_PER_LANE`` or more): switch to it (:func:`green_split`).
 
 On Corridor-v1, Grid-v1 and Arterial-v1 in ``action_mode="raw"`` (:class:`NetworkRecommender`) the
 same rules junction by junction along the ambulance's path, and a fourth:
@@ -49,8 +49,36 @@ from evcorridor.controllers.preemption import (
     better_next_turn,
 )
 
-SPLIT_RATIO = 2.0  # another phase's queue at least this many times the shown one's switches the green
-SPLIT_MIN_VEH = 6.0  # ... and at least this many vehicles [veh]
+# The green split: another phase's queue per lane it serves at least SPLIT_RATIO times the shown
+# one's, and at least SPLIT_MIN_PER_LANE, moves the green. Chosen on tuning seeds 100-109 (never the
+# evaluation seeds), the follower's mean delay against fixed-time at the default demand, per lane
+# 0.5 / 1.0 / 1.5 / 2.5 veh: Intersection-v1 +9.5 / +9.5 / +9.1 / +8.1 s, Grid-v1 -12.3 / -5.6 /
+# +5.9 / +28.9 s, Arterial-v1 -6.4 / -6.8 / -5.9 / -2.0 s (the ratio, 1.5-5, changed little).
+# Counting all the phase's vehicles instead (at least 6, the first version) gave +5.0, +15.7, -2.7 s:
+# the lattice's 2-phase junctions held a green for minutes. No threshold suits every demand: the
+# busy single junction wants long greens (+3.1 s at 3 veh per lane, ratio 5), the networks short ones.
+SPLIT_RATIO = 2.0
+SPLIT_MIN_PER_LANE = 0.5  # [veh per lane]
+
+
+def green_split(queued: np.ndarray, lanes: np.ndarray, shown: int) -> int:
+    """Return the phase the green should move to, or -1 to keep ``shown``: ``queued`` [P] vehicles queued on
+    the lanes each phase serves, ``lanes`` [P] how many lanes that is (-inf queued: no such phase)."""
+    per_lane = queued / np.maximum(lanes, 1)
+    best = int(np.argmax(per_lane))
+    keep = best == shown or per_lane[best] < max(SPLIT_RATIO * per_lane[shown], SPLIT_MIN_PER_LANE)
+    return -1 if keep else best
+
+
+def split_reason(queued: np.ndarray, lanes: np.ndarray, best: int, shown: int) -> tuple[str, str]:
+    """Return (reason, expected effect) of moving the green from phase ``shown`` to ``best``."""
+    reason = (
+        f"give phase {best} the green: {queued[best]:.0f} vehicles queued on its {lanes[best]:.0f} lanes vs "
+        f"{queued[shown]:.0f} on phase {shown}'s {lanes[shown]:.0f}"
+    )
+    return reason, f"about {queued[best] * HEADWAY_S / max(lanes[best], 1):.0f} s of green serves that queue"
+
+
 LANE_AHEAD_APPROACHES = 2  # networks: emergency lanes recommended on the ambulance's approach and the next one
 
 
@@ -115,20 +143,11 @@ class Recommender:
                     )
                 )
         if d.signal_state == "green" and d.time_in_state_s >= self._min_green and d.phase >= 0:
-            per_phase = np.array([d.lane_queue[self._phase_lanes[q]].sum() for q in range(p)])
-            best = int(np.argmax(per_phase))
-            here = float(per_phase[d.phase])
-            if best != d.phase and per_phase[best] >= max(SPLIT_RATIO * here, SPLIT_MIN_VEH):
-                lanes = int(self._phase_lanes[best].sum())
-                out.append(
-                    Recommendation(
-                        best,
-                        "green-split",
-                        f"give phase {best} the green: {per_phase[best]:.0f} vehicles queued on its lanes vs "
-                        f"{here:.0f} on phase {d.phase}'s",
-                        f"about {per_phase[best] * HEADWAY_S / max(lanes, 1):.0f} s of green serves that queue",
-                    )
-                )
+            queued = np.array([d.lane_queue[self._phase_lanes[q]].sum() for q in range(p)])
+            lanes = self._phase_lanes.sum(axis=(1, 2))
+            best = green_split(queued, lanes, d.phase)
+            if best >= 0:
+                out.append(Recommendation(best, "green-split", *split_reason(queued, lanes, best, d.phase)))
         return out
 
     def follow(self, observation: np.ndarray, recs: list[Recommendation]) -> int:
@@ -219,20 +238,12 @@ class NetworkRecommender:
             if j in preempted or d.signal_state[j] != "green" or d.time_in_state_s[j] < self._min_green:
                 continue
             lanes = self._phase_lanes[j]
-            per_phase = np.where(self._has_phase[j], (lanes * d.lane_queue[None]).sum(axis=(1, 2)), -np.inf)
-            best, shown = int(np.argmax(per_phase)), int(d.phase[j])
-            here = float(per_phase[shown])
-            if best != shown and per_phase[best] >= max(SPLIT_RATIO * here, SPLIT_MIN_VEH):
-                served = int(lanes[best].sum())
-                out.append(
-                    Recommendation(
-                        {f"phase[j{j}]": best},
-                        "green-split",
-                        f"junction {j}: give phase {best} the green: {per_phase[best]:.0f} vehicles queued on its "
-                        f"lanes vs {here:.0f} on phase {shown}'s",
-                        f"about {per_phase[best] * HEADWAY_S / max(served, 1):.0f} s of green serves that queue",
-                    )
-                )
+            queued = np.where(self._has_phase[j], (lanes * d.lane_queue[None]).sum(axis=(1, 2)), -np.inf)
+            shown = int(d.phase[j])
+            best = green_split(queued, lanes.sum(axis=(1, 2)), shown)
+            if best >= 0:
+                reason, effect = split_reason(queued, lanes.sum(axis=(1, 2)), best, shown)
+                out.append(Recommendation({f"phase[j{j}]": best}, "green-split", f"junction {j}: {reason}", effect))
         if self._routes is not None and d.ev_dispatched:
             turn, why = better_next_turn(d, self._routes)
             if turn >= 0:

@@ -12,20 +12,20 @@ measurably); otherwise the report says why not.
   primary metric: ambulance response time.
 - ``no-parking-zone`` (rule 4), when the scenario has curb parking: no parking near the stop
   lines (``parking_zone_m`` = 0); primary metric: mean delay.
+- ``synchronized-pedestrian-intervals`` (rule 5), when the scenario's pedestrians cross in an
+  exclusive interval (``pedestrian_interval="exclusive"``: every movement red while they cross, at
+  the start of each green with crossings): they walk with the parallel vehicle phase instead,
+  turning traffic yielding to them (``"concurrent"``); primary metric: mean delay.
 - ``roundabout-1-lane`` and ``roundabout-2-lanes`` (rule 3): Roundabout-v1 of one or two lanes in
   place of the signals, with every field the two configs share (demand, turns, ambulance, timing
   of the episode); with the same seed its arrivals and ambulance are the intersection's. Primary
   metric: mean delay.
-
-Not measured here: pedestrian intervals synchronized with the vehicle phases (rule 5; walk
-intervals are always concurrent with their vehicle phase, so there is no unsynchronized variant
-to compare).
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -51,6 +51,7 @@ class WhatIf:
     primary: str
     envs: tuple[str, ...]  # the env ids it is a change of
     layout: str | None = None  # the env id of the layout in place of the scenario's (None: the same)
+    requires: dict[str, Any] = field(default_factory=dict)  # config values the scenario must have for it to apply
 
     def applies(self, env_id: str, config: TrafficConfig) -> bool:
         """Return whether the change applies to scenario ``config`` of ``env_id`` and changes anything in it."""
@@ -58,8 +59,8 @@ class WhatIf:
             return False
         if self.layout is not None:
             return True
-        return any(getattr(config, k) != v for k, v in self.change.items()) and (
-            self.name != "no-parking-zone" or getattr(config, "parking_zone_m", 0.0) > 0.0
+        return any(getattr(config, k) != v for k, v in self.change.items()) and all(
+            getattr(config, k) == v for k, v in self.requires.items()
         )
 
     def changed(self, env_id: str, config: dict[str, Any]) -> tuple[str, dict[str, Any]]:
@@ -82,6 +83,11 @@ WHAT_IFS: tuple[WhatIf, ...] = (
     WhatIf(
         "no-parking-zone", "rule 4", "no curb parking near the stop lines",
         {"parking_zone_m": 0.0}, "mean_delay_s", ARTERIALS,
+    ),
+    WhatIf(
+        "synchronized-pedestrian-intervals", "rule 5",
+        "pedestrians walk with the parallel vehicle phase instead of in an exclusive interval",
+        {"pedestrian_interval": "concurrent"}, "mean_delay_s", ARTERIALS, requires={"pedestrian_phases": True},
     ),
     WhatIf(
         "roundabout-1-lane", "rule 3", "a single-lane roundabout instead of the signals",

@@ -57,6 +57,7 @@ IdmPreset = Literal["urban", "highway-env"]
 ActionMode = Literal["operator", "raw"]
 DemandProfile = Literal["flat", "am_peak"]
 WeatherName = Literal["clear", "rain", "snow"]
+PedestrianInterval = Literal["concurrent", "exclusive"]
 SensingPreset = Literal["perfect", "default", "camera", "siren", "v2i"]
 """Names of :data:`evcorridor.sensing.presets.SENSING_PRESETS` (a test keeps them equal)."""
 
@@ -525,6 +526,11 @@ class NetworkConfig(TrafficConfig):
     pedestrian_phases: bool = Field(
         False, description="walk intervals at green start; turning traffic yields to pedestrians"
     )
+    pedestrian_interval: PedestrianInterval = Field(
+        "concurrent",
+        description="with pedestrian_phases: 'concurrent' (synchronized: pedestrians walk with the parallel "
+        "vehicle phase, turning traffic yields) or 'exclusive' (every movement red while they cross)",
+    )
     demand_profile: DemandProfile = Field(
         "flat", description="'flat' or 'am_peak' (ramps up to 1.5x and back within the episode)"
     )
@@ -537,6 +543,11 @@ class NetworkConfig(TrafficConfig):
             _fail(
                 f"config fields 'max_green_s' = {self.max_green_s} and 'min_green_s' = {self.min_green_s}: "
                 "max_green_s must be >= min_green_s; raise max_green_s or lower min_green_s"
+            )
+        if self.pedestrian_interval == "exclusive" and not self.pedestrian_phases:
+            _fail(
+                "config field 'pedestrian_interval' = 'exclusive' needs pedestrian_phases = true "
+                "(there is no walk interval without pedestrian phases)"
             )
         if 0.0 < self.parking_zone_m < 40.0:
             _fail(

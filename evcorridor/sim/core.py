@@ -43,9 +43,10 @@ class CoreSettings:
     vehicle_length_m: float = 5.0
     ped_block_s: float = 0.0  # turning traffic yields to a walk interval this long at green start; 0: off
     critical_gap_s: float = 4.98  # give-way junctions: lag an entering driver needs to the next priority vehicle [s]
+    ped_exclusive: bool = False  # the walk interval holds every movement of the junction (not only turning traffic)
 
     @classmethod
-    def from_config(cls, cfg: TrafficConfig, **overrides: float) -> CoreSettings:
+    def from_config(cls, cfg: TrafficConfig, **overrides: float | bool) -> CoreSettings:
         """Return the settings an env config implies (``overrides`` win)."""
         values = {
             "dt": cfg.dt,
@@ -218,6 +219,7 @@ class TrafficCore:
         self.sf[K.SF_EV_DEST_POS] = ev_dest_pos_m
         self.sf[K.SF_PED_BLOCK] = s.ped_block_s
         self.sf[K.SF_CRITICAL_GAP] = s.critical_gap_s
+        self.sf[K.SF_PED_EXCLUSIVE] = float(s.ped_exclusive)
         self.jf[:] = 0.0
         self.ev_path[:] = -1
         self.vr[:] = 1
@@ -284,6 +286,10 @@ class TrafficCore:
     def signal_states(self) -> np.ndarray:
         """Return each junction's signal state (a copy): ``K.GS_GREEN``, ``K.GS_YELLOW`` or ``K.GS_ALL_RED``."""
         return self.sig_i[:, K.G_STATE].copy()
+
+    def time_in_state_s(self) -> np.ndarray:
+        """Return the seconds each junction has been in its signal state (a copy) [s]."""
+        return self.sig_f[:, 0].copy()
 
     def set_emergency_lane(self, approach: int) -> None:
         """Open the emergency lane of ``approach`` only (-1: close all)."""

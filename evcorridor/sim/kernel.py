@@ -76,7 +76,8 @@ SF_TIME, SF_EV_SPAWN, SF_EV_EXIT, SF_EV_LOSS, SF_DT, SF_MIN_GREEN, SF_YELLOW, SF
 SF_CRAWL, SF_YIELD_DIST, SF_HALT, SF_LOSS_STEP, SF_EV_LOSS_STEP, SF_VLEN = range(8, 14)
 SF_EV_DEST_POS, SF_PED_BLOCK, SF_FUEL, SF_CO2 = range(14, 18)
 SF_CRITICAL_GAP = 18  # give-way junctions: the lag an entering driver needs to the next priority vehicle [s]
-NSF = SF_CRITICAL_GAP + 1
+SF_PED_EXCLUSIVE = 19  # 1: during a walk interval every movement of the junction has red (0: turning traffic only)
+NSF = SF_PED_EXCLUSIVE + 1
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
@@ -883,10 +884,13 @@ def _signals(
             if st == GS_GREEN:
                 mov_state[g] = SIG_GREEN if a_cur else SIG_RED
                 b = g_ped_guard[g]
-                if walk and a_cur and b >= 0 and not phase_mov[j, cur, b] and g_phase_walk[j, cur]:
-                    # pedestrians walk across the arm this turn enters while that arm's
-                    # traffic has red (in a phase with crossings); the turning traffic waits
-                    mov_state[g] = SIG_RED
+                if walk and a_cur and g_phase_walk[j, cur]:
+                    if sf[SF_PED_EXCLUSIVE] > 0.5:
+                        mov_state[g] = SIG_RED  # an exclusive walk interval: every movement waits
+                    elif b >= 0 and not phase_mov[j, cur, b]:
+                        # pedestrians walk across the arm this turn enters while that arm's
+                        # traffic has red (in a phase with crossings); the turning traffic waits
+                        mov_state[g] = SIG_RED
             else:
                 both = a_cur and phase_mov[j, nxt, m]
                 if both:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import importlib.metadata
+import os
+import subprocess
 import sys
 import textwrap
 
@@ -178,3 +180,20 @@ def test_every_env_and_action_mode_has_its_rule_based_controllers() -> None:
     rules = {"fixed-time", "actuated", "max-pressure", "preemption", "recommendations"}
     assert all(on[env_id] >= rules for env_id in (INTERSECTION, CORRIDOR, GRID, ARTERIAL)), on
     assert {"operator-preemption", "green-wave"} <= on[GRID] and on["EVCorridor/Roundabout-v1"] == {"give-way"}
+
+
+def test_an_installed_package_s_controller_is_listed_and_evaluated_by_name(tmp_path) -> None:
+    # an installed distribution as pip leaves it: the module, and a dist-info naming the entry point
+    (tmp_path / "evc_tiny_rules.py").write_text(textwrap.dedent(PLUGIN))
+    info = tmp_path / "evc_tiny_rules-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: evc-tiny-rules\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text(f"[{registry.ENTRY_POINT_GROUP}]\ntiny-preempt = evc_tiny_rules:ENTRY\n")
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")])}
+    cli = [sys.executable, "-m", "evcorridor.cli"]
+    listed = subprocess.run([*cli, "controllers"], env=env, capture_output=True, text=True, timeout=120)
+    assert listed.returncode == 0 and "tiny-preempt" in listed.stdout, listed.stdout + listed.stderr
+    run = [*cli, "evaluate", "--controller", "tiny-preempt", "--env", "EVCorridor/Corridor-v1", "--seeds", "1"]
+    evaluated = subprocess.run(run, env=env, capture_output=True, text=True, timeout=300)
+    assert evaluated.returncode == 0, evaluated.stdout + evaluated.stderr
+    assert "ev_response_time_s" in evaluated.stdout

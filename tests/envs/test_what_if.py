@@ -70,6 +70,33 @@ def test_pedestrian_phases_delay_turning_traffic() -> None:
     assert _mean(with_peds, "mean_delay_s") > _mean(without, "mean_delay_s")
 
 
+def test_an_exclusive_pedestrian_interval_holds_every_movement_and_costs_more_delay() -> None:
+    config = {**BASE, "pedestrian_phases": True, "pedestrian_interval": "exclusive"}
+    env = gym.make(ENV, config=config).unwrapped
+    env.reset(seed=0)
+    core, g = env.core, env.network.graph
+    walk_s = float(core.sf[K.SF_PED_BLOCK])
+    assert core.sf[K.SF_PED_EXCLUSIVE] == 1.0 and env.min_green_s >= walk_s + env.scenario.min_green_s
+    held = served = 0
+    for _ in range(120):
+        env.step(0)
+        green, t_state = core.signal_states() == K.GS_GREEN, core.time_in_state_s()
+        for j in np.flatnonzero(green):
+            if not g.phase_walk[j, core.current_phase(j)]:
+                continue  # (a protected left turn: no crossing runs with it)
+            states = core.mov_state[g.movement_start[j] : g.movement_start[j + 1]]
+            if t_state[j] < walk_s - 0.5:
+                held += 1
+                assert (states == K.SIG_RED).all(), (j, states)  # pedestrians cross: every movement waits
+            elif t_state[j] > walk_s + 0.5:
+                served += 1
+                assert (states == K.SIG_GREEN).any()
+    assert held and served
+    exclusive = _episodes(config)
+    concurrent = _episodes({**config, "pedestrian_interval": "concurrent"})
+    assert _mean(exclusive, "mean_delay_s") > _mean(concurrent, "mean_delay_s")
+
+
 def test_am_peak_profile_ramps_demand_up_and_down_within_the_episode() -> None:
     env = gym.make(ENV, config={**BASE, "demand_profile": "am_peak", "horizon_s": 600}).unwrapped
     env.reset(seed=1)

@@ -41,7 +41,7 @@ def test_green_split_fires_for_a_much_longer_queue_after_min_green_only(env) -> 
     assert f"{5.0 * lanes.sum():.0f} vehicles queued" in recs[0].reason and "vs 0" in recs[0].reason
     early = intersection_observation(u, queue=queue, phase=0, t_state_s=u.scenario.min_green_s - 1.0)
     assert rec.recommend(early) == []
-    small = np.where(lanes, O.SPLIT_MIN_VEH / (2 * lanes.sum()), 0.0)
+    small = np.where(lanes, O.SPLIT_MIN_PER_LANE / 2, 0.0)
     assert rec.recommend(intersection_observation(u, queue=small, phase=0)) == []
 
 
@@ -50,6 +50,7 @@ def test_the_ambulance_brings_the_lane_and_then_preemption(env) -> None:
     rec = Recommender(env)
     queue = np.zeros((4, u.layout.n))
     queue[1] = 1.0  # one halted on every lane of E: its green can wait while the ambulance is far
+    queue[rec.phase_lanes(0)] = 1.0  # as many on phase 0's lanes (N-S through): no green split
     far = intersection_observation(u, queue=queue, phase=0, ev=(1, 1, 230.0))
     recs = rec.recommend(far)
     assert _rules(recs) == ["emergency-lane"]
@@ -64,6 +65,7 @@ def test_the_follower_combines_the_phase_and_the_lane(env) -> None:
     controller = RecommendationController.for_env(env, record=True)
     queue = np.zeros((4, u.layout.n))
     queue[1] = 1.0
+    queue[controller.recommender.phase_lanes(0)] = 1.0  # as many on phase 0's lanes: no green split
     action, _ = controller.predict(intersection_observation(u, queue=queue, phase=0, ev=(1, 1, 230.0)))
     assert action == 0 + u.n_phases * 2  # phase kept, E's lane open
     assert _rules(controller.log[-1]) == ["emergency-lane"]
@@ -107,7 +109,7 @@ def test_green_split_fires_at_the_junction_with_the_longer_queue_after_min_green
     assert f"junction {j}: give phase 1" in recs[0].reason
     assert f"{4.0 * lanes.sum():.0f} vehicles queued" in recs[0].reason
     assert rec.recommend(network_observation(u, queue=queue, t_state_s=u.min_green_s - 1.0)) == []
-    small = np.where(lanes, O.SPLIT_MIN_VEH / (2 * lanes.sum()), 0.0)
+    small = np.where(lanes, O.SPLIT_MIN_PER_LANE / 2, 0.0)
     assert rec.recommend(network_observation(u, queue=small)) == []
 
 

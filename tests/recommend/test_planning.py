@@ -28,6 +28,23 @@ def test_the_reported_effect_is_the_paired_difference_with_and_without_the_chang
             assert w["effects"][key]["paired_difference"] == expected, (w["name"], key)
 
 
+def test_synchronized_pedestrian_intervals_are_measured_against_an_exclusive_interval() -> None:
+    config = {**CONFIG, "parking_zone_m": 0.0, "reserved_lane": True, "pedestrian_phases": True}
+    config["pedestrian_interval"] = "exclusive"
+    seeds = [0, 1, 2]
+    (w,) = P.planning_report(ENV, seeds, config=config)
+    assert (w["name"], w["rule"], w["change"]) == (
+        "synchronized-pedestrian-intervals",
+        "rule 5",
+        {"pedestrian_interval": "concurrent"},
+    )
+    without = evaluate(ENV, ActuatedController.for_env, seeds, config=config)
+    with_ = evaluate(ENV, ActuatedController.for_env, seeds, config={**config, "pedestrian_interval": "concurrent"})
+    for key in P.EFFECT_METRICS:
+        expected = np.mean([a[key] - b[key] for a, b in zip(with_, without, strict=True)])
+        assert w["effects"][key]["paired_difference"] == expected, key
+
+
 def test_a_roundabout_instead_of_the_signals_is_measured_on_the_same_demand() -> None:
     config = {"lanes": 2, "demand_vph": (500.0, 350.0, 500.0, 350.0), "horizon_s": 150.0, "warmup_s": 60.0}
     seeds = [0, 1, 2]
@@ -52,6 +69,13 @@ def test_only_the_what_ifs_that_change_the_scenario_are_measured() -> None:
     assert P.planning_report("EVCorridor/Roundabout-v1", [0]) == []  # no design what-ifs there
     reserved = NetworkConfig.from_dict({"reserved_lane": True})
     assert [w.name for w in P.WHAT_IFS if w.applies(ENV, reserved)] == []  # reserved already, no parking to remove
+    exclusive = NetworkConfig.from_dict({"pedestrian_phases": True, "pedestrian_interval": "exclusive"})
+    assert [w.name for w in P.WHAT_IFS if w.applies(ENV, exclusive)] == [
+        "reserved-lane",
+        "synchronized-pedestrian-intervals",
+    ]
+    concurrent = NetworkConfig.from_dict({"pedestrian_phases": True})  # synchronized already
+    assert "synchronized-pedestrian-intervals" not in [w.name for w in P.WHAT_IFS if w.applies(ENV, concurrent)]
     intersection = IntersectionConfig()
     assert [w.name for w in P.WHAT_IFS if w.applies(P.INTERSECTION, intersection)] == [
         "roundabout-1-lane",

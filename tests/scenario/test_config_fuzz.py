@@ -34,6 +34,7 @@ CONTEXT: dict[str, dict[str, Any]] = {
     "ev_incident_segment": {"junctions": 8},
     "ev_origin": {"rows": 5, "cols": 5},
     "ev_destination": {"rows": 5, "cols": 5},
+    "pedestrian_interval": {"pedestrian_phases": True},
 }
 VALID_EXTRA: dict[str, list[Any]] = {
     "phases": [
@@ -222,6 +223,7 @@ def _cross_field_cases() -> Iterator[Case]:
     for env_id, name in ((i, "turn_ratios"), (c, "side_turn_ratios"), (g, "turn_ratios"), (r, "turn_ratios")):
         yield Case(env_id, name, (0.5, 0.5, 0.5), False)
     yield Case(c, "parking_zone_m", 20.0, False)
+    yield Case(c, "pedestrian_interval", "exclusive", False)  # (without pedestrian phases)
     yield Case(c, "ev_detection_precision", 0.05, False)
     yield Case(g, "ev_detection_recall", -0.5, False)
     yield Case(i, "ev_entry_time_s", (90.0, 30.0), False)
