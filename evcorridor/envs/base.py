@@ -15,7 +15,14 @@ import gymnasium as gym
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
 
-from evcorridor.envs.metrics import trip_records
+from evcorridor.envs.metrics import (
+    EpisodeAccumulator,
+    episode_metrics,
+    step_rewards,
+    trip_records,
+    weighted_reward,
+    zero_rewards,
+)
 from evcorridor.envs.network_observation import SENSE_LANES_SCALARS, lane_truth, sense_lanes
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import ConfigError, TrafficConfig
@@ -29,6 +36,7 @@ from evcorridor.sensing import (
     LaneDetectors,
     sensing_configs,
 )
+from evcorridor.sim import kernel as K
 from evcorridor.sim.binding import Bound, bind
 
 
@@ -54,12 +62,15 @@ class RowTruth(NamedTuple):
 class TrafficEnv(AbstractEnv):
     """Base of the evcorridor envs.
 
-    Subclasses set ``config_class`` and implement ``_build`` (network, core and spaces from
-    ``self.scenario``; sensing with ``_build_sensing``), ``_new_episode`` (``_reset_sensors`` once
-    the observation buffers exist), ``_bind_observation`` and ``_step`` (``_sense`` for the
-    readings); ``reset`` and ``step`` here add the reset options and the API-order checks once for
-    every env. ``self.config`` is the env's own configuration (data); ``self.scenario`` is the
-    typed config of the running episode.
+    One episode loop over any network: an env is its network generator and episode draw, an
+    observation adapter and an action adapter. Subclasses set ``config_class`` and implement
+    ``_build`` (network, core and spaces from ``self.scenario``; sensing with ``_build_sensing``),
+    ``_start_episode`` (this episode's arrivals and ambulance in the core, ``_reset_sensors`` once
+    the observation buffers exist, the warm-up), ``_bind_observation`` / ``_observe`` / ``decode``
+    (what the controller sees) and ``_act`` (what it commands). ``reset`` and ``step`` here add the
+    reset options, the API-order checks, the second simulated per step, the rewards, ``info`` and
+    the metrics once for every env. ``self.config`` is the env's own configuration (data);
+    ``self.scenario`` is the typed config of the running episode.
     """
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
@@ -142,10 +153,68 @@ class TrafficEnv(AbstractEnv):
         return self._step(action)
 
     def _new_episode(self) -> tuple[np.ndarray, dict]:
-        raise NotImplementedError
+        """Return the first observation and info of a new episode (warm-up done)."""
+        self._start_episode()
+        self._acc = EpisodeAccumulator.start(self.core)
+        self.time = 0.0
+        self.steps = 0
+        self.done = False
+        obs = self._observe()
+        if self.render_mode == "human":
+            self.render()
+        return obs, {"rewards": zero_rewards(), "truth": self._truth_info()}
 
     def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
+        """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
+        self._act(action)
+        core = self.core
+        switches = int(core.si[K.SI_SWITCHES])
+        core.advance_second()
+        obs = self._observe()
+        total_q, max_q = float(self._queue_stats[0]), float(self._queue_stats[1])
+        self._record_step()
+        rewards = step_rewards(core, switches, total_q)
+        reward = weighted_reward(rewards, self._weights)
+        self._acc.add_step(total_q, max_q)
+        self.steps += 1
+        self.time = float(self.steps)
+        truncated = self.steps >= self._horizon_steps
+        info: dict[str, Any] = {"rewards": rewards, "truth": self._truth_info()}
+        if truncated:
+            self.done = True
+            info["metrics"] = self.metrics()
+            if self.scenario.trip_records:
+                info["trips"] = self.trip_records()
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, False, truncated, info
+
+    # ------------------------------------------------------------ what an env says
+    def _start_episode(self) -> None:
+        """Put this episode's arrivals and ambulance in the core (from ``self.np_random``), reset the sensors
+        and run the warm-up."""
         raise NotImplementedError
+
+    def _act(self, action: Any) -> None:
+        """Check ``action`` (a ValueError naming what is wrong) and command it for the coming second."""
+        raise NotImplementedError
+
+    def _observe(self) -> np.ndarray:
+        """Return this step's observation (a fresh array): sensed, then assembled."""
+        raise NotImplementedError
+
+    def _record_step(self) -> None:
+        """Account for the step just observed beyond the shared metrics (nothing by default)."""
+
+    def _extra_metrics(self) -> dict[str, Any]:
+        """Return the env's metrics beyond the shared ones (none by default)."""
+        return {}
+
+    def metrics(self) -> dict[str, Any]:
+        """Return the episode metrics so far (keys documented in :mod:`evcorridor.envs.metrics`), the env's own,
+        and the measured ambulance detection precision and recall."""
+        m = episode_metrics(self.core, self._acc, self._ev_free_flow_s)
+        return {**m, **self._extra_metrics(), **self._detection_metrics()}
 
     def _apply_reset_options(self, options: dict | None) -> None:
         """Use the env's own config, or ``options["config"]`` on top of it for this episode only.
@@ -250,7 +319,7 @@ class TrafficEnv(AbstractEnv):
         )
         self._sense_call = bind(sense_lanes, SENSE_LANES_SCALARS, arrays)
         self._observe_call = self._bind_observation()
-        self._sensed_core_args = c._args  # the core binds a new tuple on reset and unpickling
+        self._sensed_core_args = c.bound_arrays  # the core binds anew on reset and unpickling
 
     def _bind_observation(self) -> Bound:
         """Return the env's compiled observation assembly bound to its arrays (this episode's buffers)."""
@@ -276,12 +345,12 @@ class TrafficEnv(AbstractEnv):
     def _sense(self) -> tuple[DetectorReading, EVDetections]:
         """Return this step's lane reading and ambulance detections, the detectors' buffers (rewritten at every
         step): truth, readings and approach queues in one compiled call, then the ambulance detectors."""
-        if self._sensed_core_args is not self.core._args:
+        if self._sensed_core_args is not self.core.bound_arrays:
             self._bind_sensing()
-        row, first = self._detectors._next_draws()
+        row, first = self._detectors.next_draws()
         self._sense_call.call(row, first, self._zone_m)
         ev = self._ev_truth
-        self._ev_detector._advance(int(ev[0]), float(ev[1]))
+        self._ev_detector.advance(int(ev[0]), float(ev[1]))
         return self._last_reading, self._last_det
 
     def _truth_info(self) -> dict[str, Any]:

@@ -10,10 +10,8 @@ import numpy as np
 from evcorridor.envs import observation as O
 from evcorridor.envs.actions import check_discrete_action
 from evcorridor.envs.base import TrafficEnv
-from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward, zero_rewards
 from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import APPROACHES, TURNS, IntersectionConfig
-from evcorridor.sim import kernel as K
 from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import poisson_arrivals
@@ -119,8 +117,8 @@ class IntersectionEnv(TrafficEnv):
         self.observation_space = gym.spaces.Box(0.0, 1.0, shape=(self.layout.size,), dtype=np.float32)
 
     # ----------------------------------------------------------------- episode
-    def _new_episode(self) -> tuple[np.ndarray, dict]:
-        """Return the first observation and info of a new episode (warm-up done)."""
+    def _start_episode(self) -> None:
+        """Draw this episode's arrivals and ambulance, reset the sensors and warm up under the Webster plan."""
         cfg = self.scenario
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
@@ -137,14 +135,6 @@ class IntersectionEnv(TrafficEnv):
         for sec in range(int(round(cfg.warmup_s))):
             core.request_phase(0, self.plan.phase_at(float(sec)))
             core.advance_second()
-        self._acc = EpisodeAccumulator.start(core)
-        self.time = 0.0
-        self.steps = 0
-        self.done = False
-        obs = self._observe()
-        if self.render_mode == "human":
-            self.render()
-        return obs, {"rewards": zero_rewards(), "truth": self._truth_info()}
 
     def _bind_observation(self) -> Bound:
         """Return ``observation.assemble`` bound to this episode's buffers (scalars: phases, emergency lane, scale)."""
@@ -158,41 +148,16 @@ class IntersectionEnv(TrafficEnv):
         self._observe_call.call(self.n_phases, self._em, self._ev_scale_m)
         return self._obs.copy()
 
-    def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
+    def _act(self, action: Any) -> None:
+        """Command ``action`` (``phase + P * emergency``) for the coming second."""
         a = check_discrete_action(action, self.action_space.n)
-        core = self.core
         phase, em = a % self.n_phases, a // self.n_phases
-        core.request_phase(0, phase)
+        self.core.request_phase(0, phase)
         if em != self._em:
-            core.set_emergency_lane(em - 1)
+            self.core.set_emergency_lane(em - 1)
             self._em = em
-        switches = core.si[K.SI_SWITCHES]
-        core.advance_second()
-        obs = self._observe()
-        total_q, max_q = float(self._queue_stats[0]), float(self._queue_stats[1])
-        rewards = step_rewards(core, switches, total_q)
-        reward = weighted_reward(rewards, self._weights)
-        self._acc.add_step(total_q, max_q)
-        self.steps += 1
-        self.time = float(self.steps)
-        truncated = self.steps >= self._horizon_steps
-        info: dict[str, Any] = {"rewards": rewards, "truth": self._truth_info()}
-        if truncated:
-            self.done = True
-            info["metrics"] = self.metrics()
-            if self.scenario.trip_records:
-                info["trips"] = self.trip_records()
-        if self.render_mode == "human":
-            self.render()
-        return obs, reward, False, truncated, info
 
     # ----------------------------------------------------------------- results
-    def metrics(self) -> dict[str, Any]:
-        """Return the episode metrics so far (keys documented in :mod:`evcorridor.envs.metrics`) and the
-        measured ambulance detection precision and recall."""
-        return {**episode_metrics(self.core, self._acc, self._ev_free_flow_s), **self._detection_metrics()}
-
     def decode(self, obs: np.ndarray) -> O.IntersectionObservation:
         """Return the named, physical-unit view of an observation of this env."""
         return O.decode(obs, self.layout)

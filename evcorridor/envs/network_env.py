@@ -15,7 +15,6 @@ import numpy as np
 
 from evcorridor.envs.actions import check_discrete_action, check_multidiscrete_action
 from evcorridor.envs.base import TrafficEnv
-from evcorridor.envs.metrics import EpisodeAccumulator, episode_metrics, step_rewards, weighted_reward, zero_rewards
 from evcorridor.envs.network_observation import (
     ASSEMBLE_SCALARS,
     NetworkObservation,
@@ -249,8 +248,9 @@ class NetworkEnv(TrafficEnv):
         return self._routable
 
     # ------------------------------------------------------------ episode
-    def _new_episode(self) -> tuple[np.ndarray, dict]:
-        """Return the first observation and info of a new episode (warm-up done)."""
+    def _start_episode(self) -> None:
+        """Draw this episode's arrivals and ambulance trip, park the curb, start the operator and the sensors,
+        and warm up under the actuated timing."""
         cfg, g, core = self.scenario, self.network.graph, self.core
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
@@ -288,19 +288,7 @@ class NetworkEnv(TrafficEnv):
             self._truth_pass()
             self.request_actuated_timing(self._timed)
             core.advance_second()
-        self._acc = EpisodeAccumulator.start(core)
         self._approach_queue_sum = np.zeros(g.n_approaches)  # per junction at the end (integers: exact)
-        self.time = 0.0
-        self.steps = 0
-        self.done = False
-        obs = self._observe()
-        if self.render_mode == "human":
-            self.render()
-        info = {
-            "rewards": zero_rewards(),
-            "truth": self._truth_info(),
-        }
-        return obs, info
 
     # ------------------------------------------------------------ per step
     def request_actuated_timing(self, mask: np.ndarray) -> None:
@@ -358,9 +346,9 @@ class NetworkEnv(TrafficEnv):
         route = getattr(self, "_route", None)
         return route.dest_exit if route is not None else self._ev_trip()[1]
 
-    def _step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
-        """Apply ``action`` for one simulated second; return obs, reward, terminated, truncated, info."""
-        core = self.core
+    def _act(self, action: Any) -> None:
+        """Command ``action`` through the operator (raw or operator action mode) for the coming second; the
+        junctions it does not command run the actuated timing."""
         op = self._operator
         if self.scenario.action_mode == "raw":
             changed = op.apply_raw(
@@ -373,26 +361,10 @@ class NetworkEnv(TrafficEnv):
             self._replanned()
         np.logical_not(op.commanded, out=self._timed)
         self.request_actuated_timing(self._timed)
-        switches = int(core.si[K.SI_SWITCHES])
-        core.advance_second()
-        obs = self._observe()
-        total_q, max_q = float(self._queue_stats[0]), float(self._queue_stats[1])
+
+    def _record_step(self) -> None:
+        """Add this step's true halted vehicles per approach (the per-junction mean queue)."""
         self._approach_queue_sum += self._queues
-        rewards = step_rewards(core, switches, total_q)
-        reward = weighted_reward(rewards, self._weights)
-        self._acc.add_step(total_q, max_q)
-        self.steps += 1
-        self.time = float(self.steps)
-        truncated = self.steps >= self._horizon_steps
-        info: dict[str, Any] = {"rewards": rewards, "truth": self._truth_info()}
-        if truncated:
-            self.done = True
-            info["metrics"] = self.metrics()
-            if self.scenario.trip_records:
-                info["trips"] = self.trip_records()
-        if self.render_mode == "human":
-            self.render()
-        return obs, reward, False, truncated, info
 
     def _bind_observation(self) -> Bound:
         """Return ``network_observation.assemble`` bound to this episode's buffers (scalars: phases, scale)."""
@@ -430,31 +402,26 @@ class NetworkEnv(TrafficEnv):
         return decode_network(obs, self.layout)
 
     # ------------------------------------------------------------ results
-    def metrics(self) -> dict[str, Any]:
-        """Return the episode metrics: the shared ones plus per-junction and emission figures."""
+    def _extra_metrics(self) -> dict[str, Any]:
+        """Return the per-junction and emission figures."""
         core = self.core
-        m = episode_metrics(core, self._acc, self._ev_free_flow_s)
         junction_queue_sum = np.bincount(
             self.network.graph.approach_junction, self._approach_queue_sum, minlength=self.n_junctions
         )
         jf = self._acc.junction_stats(core)
         cross = np.maximum(jf[:, K.JF_CROSS], 1.0)
-        m.update(
-            {
-                "junction_delay_s": (jf[:, K.JF_LOSS] / cross).round(3).tolist(),
-                "junction_mean_queue_veh": (junction_queue_sum / max(self._acc.steps, 1)).round(3).tolist(),
-                "junction_spillback_events": jf[:, K.JF_SPILL_EVENTS].astype(int).tolist(),
-                "junction_spillback_s": jf[:, K.JF_SPILL_S].round(3).tolist(),
-                "spillback_events": int(jf[:, K.JF_SPILL_EVENTS].sum()),
-                "ev_junction_stops": jf[:, K.JF_EV_STOPS].astype(int).tolist(),
-                "ev_junction_time_lost_s": jf[:, K.JF_EV_LOSS].round(3).tolist(),
-                "ev_path": [int(j) for j in core.ev_path[: core.si[K.SI_EV_PATH_N]]],
-                "fuel_l": float(core.sf[K.SF_FUEL]) / 1e3 / PETROL_DENSITY_G_PER_L,  # mg -> g -> litres
-                "co2_kg": float(core.sf[K.SF_CO2]) / 1e6,
-                **self._detection_metrics(),
-            }
-        )
-        return m
+        return {
+            "junction_delay_s": (jf[:, K.JF_LOSS] / cross).round(3).tolist(),
+            "junction_mean_queue_veh": (junction_queue_sum / max(self._acc.steps, 1)).round(3).tolist(),
+            "junction_spillback_events": jf[:, K.JF_SPILL_EVENTS].astype(int).tolist(),
+            "junction_spillback_s": jf[:, K.JF_SPILL_S].round(3).tolist(),
+            "spillback_events": int(jf[:, K.JF_SPILL_EVENTS].sum()),
+            "ev_junction_stops": jf[:, K.JF_EV_STOPS].astype(int).tolist(),
+            "ev_junction_time_lost_s": jf[:, K.JF_EV_LOSS].round(3).tolist(),
+            "ev_path": [int(j) for j in core.ev_path[: core.si[K.SI_EV_PATH_N]]],
+            "fuel_l": float(core.sf[K.SF_FUEL]) / 1e3 / PETROL_DENSITY_G_PER_L,  # mg -> g -> litres
+            "co2_kg": float(core.sf[K.SF_CO2]) / 1e6,
+        }
 
     # ------------------------------------------------------------ render
 

@@ -108,8 +108,9 @@ class LaneDetectors:
         self._first = True
         self._row = 0 if self.noiseless else self.block.shape[0]  # next row of ``block``; a used-up block is redrawn
 
-    def _next_draws(self) -> tuple[int, bool]:
-        """Return (row, first): this measurement's random numbers are ``block[row]``; ``first``: the first
+    def next_draws(self) -> tuple[int, bool]:
+        """Return (row, first) for the next measurement, made by the caller's compiled pass (the env's
+        ``sense_lanes``) or by ``measure``: its random numbers are ``block[row]``; ``first``: the first
         measurement since the reset (nothing to repeat on dropout). Draws the next block when one is used up."""
         first = self._first
         self._first = False
@@ -136,7 +137,7 @@ class LaneDetectors:
         count_true = self._lane_array(true_count, "true_count")
         queue_true = self._lane_array(true_queue, "true_queue")
         occ_true = self._lane_array(true_occupancy, "true_occupancy")
-        row, first = self._next_draws()
+        row, first = self.next_draws()
         _noisy_reading(count_true, queue_true, occ_true, self.block, row, first, self.params, self.kept, self.dropped)
         # The kept reading is private: the caller gets copies it may modify.
         kept = self.kept

@@ -202,12 +202,12 @@ class EVDetector:
             raise ValueError(f"true_site must be in [-1, {self.n_sites - 1}], got {true_site!r}")
         if site >= 0 and math.isnan(true_distance_m):
             raise ValueError(f"true_distance_m must be a number when true_site >= 0, got {true_distance_m!r}")
-        self._advance(site, float(true_distance_m))
+        self.advance(site, float(true_distance_m))
         return EVDetections(detected=self._detected.copy(), distance_m=self._reported_m.copy())
 
-    def _advance(self, site: int, true_distance_m: float) -> None:
-        """Step with a valid true site (-1: none) and distance [m]; this step's detections are in ``last``
-        (rewritten in place: copy to keep). Returns None."""
+    def advance(self, site: int, true_distance_m: float) -> None:
+        """Step with a valid true site (-1: none) and distance [m], unchecked (``step`` checks and copies);
+        this step's detections are in ``last`` (rewritten in place: copy to keep). Returns None."""
         cfg = self.config
         distance_m = max(true_distance_m, 0.0) if site >= 0 else math.inf
         in_range = distance_m <= cfg.range_m  # inf when there is no site

@@ -475,6 +475,12 @@ class TrafficCore:
         self._kernel_call = B.bind(K.advance, (types.int64,), self._args)
         self.substeps_per_s = int(round(1.0 / self.settings.dt))
 
+    @property
+    def bound_arrays(self) -> dict:
+        """The arrays the kernel is bound to, a new mapping whenever they are re-created (reset,
+        unpickling): a caller binding them too compares identity to know when to bind again."""
+        return self._args
+
     def advance(self, seconds: float) -> None:
         """Simulate ``seconds`` (a whole number of substeps)."""
         self._run(int(round(seconds / self.settings.dt)))
