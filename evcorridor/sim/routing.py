@@ -1,7 +1,10 @@
 """Routes on the approach graph: the ambulance's plan, cost-to-go, rerouting traffic.
 
-Nodes are approaches (``j * 4 + arm``); a turn at an approach leads to the next
-approach (``graph.next_approach``) or out of the network (``graph.exit_index``).
+Nodes are approaches, the links into junctions (numbered as the network builder lists them:
+``graph.approach_junction``, ``approach_arm``); a turn at an approach leads to the next approach
+(``graph.next_approach``) or out of the network (``graph.exit_index``). A route is a sequence of
+links ending at an exit (:func:`turns_along`, :meth:`AmbulancePlan.from_links`); the kernel stores
+it as the turn taken at each junction, its compact form.
 """
 
 from __future__ import annotations
@@ -42,6 +45,28 @@ def ev_free_flow_time(graph: LaneGraph, entry: int, turns: list[int] | np.ndarra
             return total + float(graph.length[ex] / graph.speed_ev[ex])
         a = nxt
     return total
+
+
+def turns_along(graph: LaneGraph, links: list[int] | np.ndarray, exit_index: int) -> np.ndarray:
+    """Return the turns (0 L, 1 T, 2 R) that drive approach ``links[0]`` through ``links[1:]`` and out by
+    network exit ``exit_index``; ValueError naming the first link that does not lead to the next."""
+    links = [int(a) for a in links]
+    if not links:
+        raise ValueError("a route needs at least one link")
+    turns = []
+    for here, there in zip(links, [*links[1:], None], strict=True):
+        if not 0 <= here < graph.n_approaches:
+            raise ValueError(f"route link {here} is not an approach of this network (0..{graph.n_approaches - 1})")
+        if there is None:
+            ok = [t for t in range(3) if graph.next_approach[here, t] < 0 and graph.exit_index[here, t] == exit_index]
+            what = f"exit {exit_index}"
+        else:
+            ok = [t for t in range(3) if graph.next_approach[here, t] == there]
+            what = f"link {there}"
+        if not ok:
+            raise ValueError(f"route link {here} does not lead to {what}")
+        turns.append(ok[0])
+    return np.array(turns, dtype=np.int64)
 
 
 def hop_table(graph: LaneGraph) -> np.ndarray:
@@ -201,6 +226,20 @@ class AmbulancePlan:
         ctg = cost_to_go(graph, dest_exit)
         hops = plan_from(graph, int(graph.entry_approach[entry]), ctg, dest_exit)
         return cls(graph, dest_exit, dest, ctg, hops, hop_table(graph))
+
+    @classmethod
+    def from_links(
+        cls, graph: LaneGraph, links: list[int] | np.ndarray, dest_exit: int, dest: tuple[int, float] = (-1, 0.0)
+    ) -> AmbulancePlan:
+        """Return the plan along ``links`` (approach ids, from the network entry's approach on) out by
+        ``dest_exit``; ValueError when the links do not form such a route (see :func:`turns_along`)."""
+        turns = turns_along(graph, links, dest_exit)
+        hops = [(int(a), int(t)) for a, t in zip(links, turns, strict=True)]
+        return cls(graph, dest_exit, dest, cost_to_go(graph, dest_exit), hops, hop_table(graph))
+
+    def links(self) -> list[int]:
+        """Return the planned route as links: the approach ids it drives through, in order."""
+        return [a for a, _ in self.hops]
 
     def turns(self, start: int = 0) -> np.ndarray:
         """Return the planned turns from plan index ``start`` on."""

@@ -65,3 +65,22 @@ def test_detections_move_the_known_position_forward_only(graph) -> None:
     assert plan.known == 2  # never back
     plan.note_detections(detected, reporting=False, done=True)
     assert plan.known == len(plan.hops) - 1
+
+
+def test_a_route_given_as_links_is_the_plan_of_its_turns_and_a_broken_one_is_named(graph) -> None:
+    from evcorridor.sim.routing import turns_along
+
+    plan = _plan(graph)
+    links = plan.links()
+    assert turns_along(graph, links, plan.dest_exit).tolist() == plan.turns().tolist()
+    again = AmbulancePlan.from_links(graph, links, plan.dest_exit)
+    assert again.hops == plan.hops and again.free_flow_s(graph) == plan.free_flow_s(graph)
+    a, t = plan.hops[0]
+    stray = next(b for b in range(graph.n_approaches) if b not in graph.next_approach[a])
+    with pytest.raises(ValueError, match=f"route link {a} does not lead to link {stray}"):
+        turns_along(graph, [a, stray], plan.dest_exit)
+    other_exit = next(x for x in range(graph.exit_lanes.shape[0]) if x != plan.dest_exit)
+    with pytest.raises(ValueError, match=f"does not lead to exit {other_exit}"):
+        turns_along(graph, links, other_exit)
+    with pytest.raises(ValueError, match="not an approach"):
+        turns_along(graph, [graph.n_approaches], plan.dest_exit)
