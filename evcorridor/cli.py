@@ -62,8 +62,11 @@ def _print_summary(title: str, episodes: list[dict]) -> None:
 
 
 def _resolve_controller(name: str | None, env_id: str, configs: list[dict]) -> registry.ControllerEntry:
-    """Return the registry entry for ``name`` (default: the env's baseline) after checking that it
-    supports ``env_id`` under every config; a failure exits with one line."""
+    """Return the registry entry for ``name`` (default: the env's baseline; a ``.zip``: a model saved by
+    ``evcorridor train``) after checking that it supports ``env_id`` under every config; a failure exits
+    with one line."""
+    if name is not None and name.endswith(".zip"):
+        return _model_entry(Path(name))
     if name is not None and ":" in name and os.getcwd() not in sys.path:
         # as for any module:attr command-line target, a module in the current directory is importable
         sys.path.insert(0, os.getcwd())
@@ -74,6 +77,30 @@ def _resolve_controller(name: str | None, env_id: str, configs: list[dict]) -> r
     except (registry.ControllerLookupError, registry.ControllerSupportError) as exc:
         raise _fail(str(exc)) from exc
     return entry
+
+
+def _model_entry(path: Path) -> registry.ControllerEntry:
+    """Return a registry entry driving the SB3 model at ``path`` (needs the ``rl`` extra)."""
+    if not path.is_file():
+        raise _fail(f"no model file {path}")
+    try:
+        from evcorridor.learning.train import load_model
+    except ImportError as exc:
+        raise _fail(f"a model file needs stable-baselines3: pip install 'evcorridor[rl]' ({exc})") from exc
+    try:
+        model = load_model(path)
+    except ValueError as exc:
+        raise _fail(str(exc)) from exc
+
+    def factory(env):
+        if env.observation_space != model.observation_space or env.action_space != model.action_space:
+            raise registry.ControllerSupportError(
+                f"model {path} was trained on observation {model.observation_space} and action {model.action_space}; "
+                f"this env has {env.observation_space} and {env.action_space}"
+            )
+        return model
+
+    return registry.ControllerEntry(str(path), factory, f"SB3 model {path}")
 
 
 @app.command()
@@ -255,6 +282,64 @@ def _print_planning(env_id: str, seeds: list[int], entries: list[dict]) -> None:
         table.add_row(f"{w['name']}: {w['description']}", w["rule"], cell(eff["ev_response_time_s"]),
                       cell(eff["mean_delay_s"]), cell(eff["mean_queue_veh"]), escape(verdict))  # fmt: skip
     console.print(table)
+
+
+@app.command()
+def train(
+    algo: Annotated[str, typer.Argument(help="dqn (stable-baselines3 DQN) or ppo (the on-policy reference).")],
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
+    config: Annotated[
+        Path | None, typer.Option(help="A TOML or JSON file of env config fields.", show_default=False)
+    ] = None,
+    timesteps: Annotated[int, typer.Option(min=1, help="Env steps to train (one simulated second each).")] = 100_000,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the env's episodes and the agent.")] = 0,
+    out: Annotated[Path, typer.Option(help="Output directory: logs, checkpoints, models, model card.")] = Path(
+        "runs/train"
+    ),
+    eval_every: Annotated[int, typer.Option(min=1, help="Env steps between held-out evaluations.")] = 10_000,
+    checkpoint_every: Annotated[int, typer.Option(min=1, help="Env steps between checkpoints.")] = 10_000,
+    resume: Annotated[bool, typer.Option(help="Continue the run in --out from its last checkpoint.")] = False,
+) -> None:
+    """Train a learned controller with the package's hyperparameters for the env; evaluate it on held-out
+    seeds as it learns; keep checkpoints, CSV logs, the best model and a model card in --out.
+
+    The best model has the lowest mean ambulance response time among the held-out evaluations whose mean
+    delay is at most 1.1 times the env's rule baseline's. Needs the rl extra (stable-baselines3, torch).
+    """
+    try:
+        from evcorridor.learning.train import RunSpec, command_line
+        from evcorridor.learning.train import train as run_training
+    except ImportError as exc:
+        raise _fail(f"training needs stable-baselines3: pip install 'evcorridor[rl]' ({exc})") from exc
+    cfg = _load_config_file(config) if config is not None else {}
+    try:
+        spec = RunSpec(
+            algo, env_id, timesteps, seed, cfg, eval_every=eval_every, checkpoint_every=checkpoint_every,
+            command=command_line(),
+        )  # fmt: skip
+        if not resume:
+            import gymnasium as gym
+
+            gym.make(env_id, config=cfg).close()  # a bad config is refused before anything is written
+    except ValueError as exc:  # a ConfigError too
+        raise _fail(str(exc)) from exc
+    total = spec.timesteps if not resume else None
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=console, transient=True,
+    ) as progress:  # fmt: skip
+        task = progress.add_task(f"training {algo} on {env_id}", total=total)
+        try:
+            card = run_training(spec, out, resume=resume, on_progress=lambda n: progress.update(task, completed=n))
+        except (FileExistsError, FileNotFoundError, ValueError) as exc:
+            raise _fail(str(exc)) from exc
+    best, base = card["evaluation"]["best"], card["evaluation"]["baseline"]
+    console.print(
+        f"best model at {int(best['timesteps']):,} steps: ev_response_time_s {best['ev_response_time_s']:.1f} "
+        f"(baseline {base['controller']}: {base['ev_response_time_s']:.1f}), mean_delay_s {best['mean_delay_s']:.1f} "
+        f"({base['mean_delay_s']:.1f}); {card['steps_per_s']} steps/s; model card {out / 'MODEL_CARD.md'}",
+        soft_wrap=True,
+    )
 
 
 @app.command()

@@ -336,7 +336,13 @@ def _packed(cases: list[Case]) -> list[dict[str, Any]]:
     return [cfg for cfg, _ in packs]
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+# the two largest networks take 8-12 s each: they run with the slow tests
+BUILD_SLOW = ("EVCorridor/Grid-v1", "EVCorridor/Arterial-v1")
+
+
+@pytest.mark.parametrize(
+    "env_id", [pytest.param(e, marks=pytest.mark.slow) if e in BUILD_SLOW else e for e in evcorridor.ENV_IDS]
+)
 def test_valid_values_build_the_env(env_id: str) -> None:
     for cfg in _packed([c for c in VALID if c.env_id == env_id]):
         gym.make(env_id, config=cfg).close()

@@ -1,0 +1,88 @@
+"""Training: same seed, same run; a saved model acts in a fresh process; an interrupted run resumes."""
+
+from __future__ import annotations
+
+import csv
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import gymnasium as gym
+import pytest
+
+import evcorridor  # noqa: F401  (registers the ids)
+from evcorridor.learning.train import RunSpec, load_model, train
+
+ENV = "EVCorridor/Intersection-v1"
+SHORT = {"horizon_s": 120.0, "ev_entry_time_s": (5.0, 20.0)}
+
+
+def _spec(**kw) -> RunSpec:
+    base = {"eval_every": 700, "eval_seeds": (50_000, 50_001), "checkpoint_every": 500}
+    return RunSpec("dqn", ENV, 1400, 7, SHORT, **{**base, **kw})
+
+
+def _actions(model, seed: int = 11, steps: int = 60) -> list[int]:
+    env = gym.make(ENV, config=SHORT)
+    obs, _ = env.reset(seed=seed)
+    out = []
+    for _ in range(steps):
+        action, _ = model.predict(obs, deterministic=True)
+        out.append(int(action))
+        obs, *_ = env.step(action)
+    return out
+
+
+def _evaluations(out: Path) -> list[dict[str, str]]:
+    with (out / "logs" / "evaluations.csv").open() as f:
+        return list(csv.DictReader(f))
+
+
+def test_same_seed_same_run(tmp_path) -> None:
+    cards = [train(_spec(), tmp_path / name) for name in ("a", "b")]
+    assert cards[0]["evaluation"] == cards[1]["evaluation"]
+    assert _evaluations(tmp_path / "a") == _evaluations(tmp_path / "b") and len(_evaluations(tmp_path / "a")) == 2
+    assert _actions(load_model(tmp_path / "a" / "model.zip")) == _actions(load_model(tmp_path / "b" / "model.zip"))
+    card = json.loads((tmp_path / "a" / "model_card.json").read_text())
+    assert card["timesteps"] == 1400 and card["hyperparameters"]["version"] >= 1 and card["steps_per_s"] > 0
+    assert "best model" in (tmp_path / "a" / "MODEL_CARD.md").read_text()
+
+
+@pytest.mark.slow
+def test_a_saved_model_acts_in_a_fresh_process_and_is_refused_on_another_env(tmp_path) -> None:
+    train(_spec(), tmp_path / "a")
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
+    cli = [sys.executable, "-m", "evcorridor.cli", "evaluate", "--controller", str(tmp_path / "a" / "best_model.zip")]
+    ok = subprocess.run([*cli, "--seeds", "1"], env=env, capture_output=True, text=True, timeout=300)
+    assert ok.returncode == 0 and "ev_response_time_s" in ok.stdout, ok.stdout + ok.stderr
+    wrong = subprocess.run([*cli, "--env", "EVCorridor/Corridor-v1"], env=env, capture_output=True, text=True)
+    assert wrong.returncode == 2 and "was trained on observation" in wrong.stderr, wrong.stderr
+
+
+def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path) -> None:
+    out = tmp_path / "run"
+    first = train(_spec(), out)
+    for name in ("model_1000_steps.zip", "model_replay_buffer_1000_steps.pkl"):  # interrupted after step 500
+        (out / "checkpoints" / name).unlink(missing_ok=True)
+    with pytest.raises(FileExistsError, match="already holds a run"):
+        train(_spec(), out)
+    card = train(_spec(), out, resume=True)
+    assert card["resumed_at"] == 500 and card["timesteps"] == 1400 and card["seed"] == first["seed"]
+    assert [int(float(r["timesteps"])) for r in _evaluations(out)] == [700, 1400]
+
+
+def test_the_cli_refuses_an_unknown_algorithm_and_a_bad_config(tmp_path) -> None:
+    from typer.testing import CliRunner
+
+    from evcorridor.cli import app
+
+    runner = CliRunner()
+    unknown = runner.invoke(app, ["train", "a2c", "--out", str(tmp_path / "x")])
+    assert unknown.exit_code == 2 and "unknown algorithm 'a2c'" in unknown.output
+    bad = tmp_path / "bad.toml"
+    bad.write_text("horizon_s = 'long'\n")
+    refused = runner.invoke(app, ["train", "dqn", "--config", str(bad), "--out", str(tmp_path / "y")])
+    assert refused.exit_code == 2 and "horizon_s" in refused.output and not (tmp_path / "y").exists()
