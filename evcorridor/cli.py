@@ -291,13 +291,15 @@ def train(
     config: Annotated[
         Path | None, typer.Option(help="A TOML or JSON file of env config fields.", show_default=False)
     ] = None,
-    timesteps: Annotated[int, typer.Option(min=1, help="Env steps to train (one simulated second each).")] = 100_000,
+    timesteps: Annotated[
+        int, typer.Option(min=1, help="Agent steps to train: decisions, each held decision_s simulated seconds.")
+    ] = 100_000,
     seed: Annotated[int, typer.Option(min=0, help="Seed of the env's episodes and the agent.")] = 0,
     out: Annotated[Path, typer.Option(help="Output directory: logs, checkpoints, models, model card.")] = Path(
         "runs/train"
     ),
-    eval_every: Annotated[int, typer.Option(min=1, help="Env steps between held-out evaluations.")] = 10_000,
-    checkpoint_every: Annotated[int, typer.Option(min=1, help="Env steps between checkpoints.")] = 10_000,
+    eval_every: Annotated[int, typer.Option(min=1, help="Agent steps between held-out evaluations.")] = 10_000,
+    checkpoint_every: Annotated[int, typer.Option(min=1, help="Agent steps between checkpoints.")] = 10_000,
     resume: Annotated[bool, typer.Option(help="Continue the run in --out from its last checkpoint.")] = False,
 ) -> None:
     """Train a learned controller with the package's hyperparameters for the env; evaluate it on held-out

@@ -54,12 +54,12 @@ class RunSpec:
 
     algo: str  # "dqn" or "ppo"
     env_id: str
-    timesteps: int  # env steps (one simulated second each)
+    timesteps: int  # agent steps: decisions, each held ``decision_s`` simulated seconds (hyperparameters)
     seed: int
     config: dict[str, Any] = field(default_factory=dict)  # env config overrides
-    eval_every: int = 10_000  # env steps between held-out evaluations
+    eval_every: int = 10_000  # agent steps between held-out evaluations
     eval_seeds: tuple[int, ...] = EVAL_SEEDS
-    checkpoint_every: int = 10_000  # env steps between checkpoints
+    checkpoint_every: int = 10_000  # agent steps between checkpoints
     command: str = ""  # the command line that started the run (model card)
 
     def __post_init__(self) -> None:
@@ -87,19 +87,61 @@ def algo_class(algo: str) -> type:
     return {"dqn": DQN, "ppo": PPO}[algo]
 
 
+class HoldAction(gym.Wrapper):
+    """Hold each action for ``seconds`` env steps (the rewards summed): the agent decides every ``seconds``."""
+
+    def __init__(self, env: gym.Env, seconds: int) -> None:
+        super().__init__(env)
+        self.seconds = int(seconds)
+
+    def step(self, action):
+        total = 0.0
+        for _ in range(self.seconds):
+            obs, reward, terminated, truncated, info = self.env.step(action)
+            total += float(reward)
+            if terminated or truncated:
+                break
+        return obs, total, terminated, truncated, info
+
+
+class HeldController:
+    """A model deciding every ``seconds`` steps and holding its action in between; SB3's ``predict``
+    (one env at a time: the held action is per episode, restarted by ``episode_start``)."""
+
+    def __init__(self, model: Any, seconds: int) -> None:
+        self.model, self.seconds = model, int(seconds)
+        self.observation_space, self.action_space = model.observation_space, model.action_space
+        self._action: Any = None
+        self._age = 0
+
+    def predict(self, observation, state=None, episode_start=None, deterministic: bool = True):
+        """Return (the action, state): the model's every ``seconds`` steps, the held one in between."""
+        fresh = episode_start is not None and bool(np.asarray(episode_start).reshape(-1)[0])
+        if self._action is None or fresh or self._age >= self.seconds:
+            self._action, state = self.model.predict(observation, state, episode_start, deterministic)
+            self._age = 0
+        self._age += 1
+        return self._action, state
+
+
 def load_model(path: str | Path) -> Any:
-    """Return the SB3 model saved at ``path`` (a ``.zip`` written by ``train``), on the CPU; its
-    ``predict`` is the controller interface. The algorithm is read from the model card beside it,
-    else tried in turn."""
+    """Return the controller saved at ``path`` (a ``.zip`` written by ``train``), on the CPU: the SB3 model,
+    wrapped in :class:`HeldController` when it decides every few seconds; its ``predict`` is the
+    controller interface. The algorithm and the decision interval are read from the model card beside
+    it (without one: each algorithm tried in turn, every second)."""
     path = Path(path)
-    card = path.parent / "model_card.json"
-    algos = [json.loads(card.read_text())["algo"]] if card.exists() else list(hyperparams.ALGOS)
+    card_path = path.parent / "model_card.json"
+    card = json.loads(card_path.read_text()) if card_path.exists() else {}
+    algos = [card["algo"]] if "algo" in card else list(hyperparams.ALGOS)
     errors = []
     for algo in algos:
         try:
-            return algo_class(algo).load(path, device="cpu")
+            model = algo_class(algo).load(path, device="cpu")
         except Exception as exc:  # noqa: BLE001 (the wrong class fails in many ways; all are reported)
             errors.append(f"{algo}: {exc}")
+            continue
+        seconds = int(card.get("decision_s", 1))
+        return HeldController(model, seconds) if seconds > 1 else model
     raise ValueError(f"cannot load a model from {path}: {'; '.join(errors)}")
 
 
@@ -151,10 +193,17 @@ def train(
     (out / "logs").mkdir(exist_ok=True)
     if not resume:
         _write_json(out / "run.json", asdict(spec))
+    import torch
+
+    torch.set_num_threads(1)  # these small networks train faster on one thread, and deterministically
     params, version = hyperparams.load(spec.algo, spec.env_id)
-    env = Monitor(
-        gym.make(spec.env_id, config=spec.config), str(out / "logs" / "monitor"), override_existing=not resume
-    )
+    sb3_params = {k: v for k, v in params.items() if k not in hyperparams.RUN_KEYS}
+    decision_s = int(params.get("decision_s", 1))
+    train_config = {**params.get("env_config", {}), **spec.config}
+    env = gym.make(spec.env_id, config=train_config)
+    if decision_s > 1:
+        env = HoldAction(env, decision_s)
+    env = Monitor(env, str(out / "logs" / "monitor"), override_existing=not resume)
     formats = ["csv"]
     try:
         import tensorboard  # noqa: F401
@@ -172,7 +221,7 @@ def train(
         if buffer.exists() and hasattr(model, "load_replay_buffer"):
             model.load_replay_buffer(buffer)
     else:
-        model = cls("MlpPolicy", env, seed=spec.seed, device="cpu", verbose=0, **params)
+        model = cls("MlpPolicy", env, seed=spec.seed, device="cpu", verbose=0, **sb3_params)
     model.set_logger(logger)
 
     baseline_name = registry.baseline_name(spec.env_id)
@@ -204,12 +253,13 @@ def train(
             return True
 
         def evaluate_now(self) -> None:
-            n = self.num_timesteps
+            n = int(model.num_timesteps)
             if history and int(history[-1]["timesteps"]) == n:
                 return
+            agent = HeldController(model, decision_s) if decision_s > 1 else model
             row = {
                 "timesteps": float(n),
-                **_mean_metrics(spec.env_id, lambda _env: model, spec.eval_seeds, spec.config),
+                **_mean_metrics(spec.env_id, lambda _env: agent, spec.eval_seeds, spec.config),
             }
             row["qualifies"] = float(row["mean_delay_s"] <= DELAY_TOLERANCE * baseline["mean_delay_s"])
             best = next((h for h in reversed(history) if h.get("best") == 1.0), None)
@@ -263,6 +313,7 @@ def train(
         "steps_per_s": round(remaining / wall_s, 1) if remaining > 0 and wall_s > 0 else None,
         "command": spec.command,
         "evcorridor_version": evcorridor.__version__,
+        "decision_s": decision_s,
         "hyperparameters": {"file": f"{spec.algo}.toml", "version": version, **params},
         "evaluation": {
             "seeds": list(spec.eval_seeds),

@@ -86,3 +86,30 @@ def test_the_cli_refuses_an_unknown_algorithm_and_a_bad_config(tmp_path) -> None
     bad.write_text("horizon_s = 'long'\n")
     refused = runner.invoke(app, ["train", "dqn", "--config", str(bad), "--out", str(tmp_path / "y")])
     assert refused.exit_code == 2 and "horizon_s" in refused.output and not (tmp_path / "y").exists()
+
+
+def test_a_held_decision_lasts_its_seconds_in_training_and_in_evaluation() -> None:
+    import numpy as np
+
+    from evcorridor.learning.train import HeldController, HoldAction
+
+    class Counter:
+        observation_space = action_space = None
+        calls = 0
+
+        def predict(self, observation, state=None, episode_start=None, deterministic=True):  # noqa: ARG002
+            self.calls += 1
+            return self.calls, state
+
+    held = HeldController(Counter(), 5)
+    actions = [held.predict(None, episode_start=np.array([t == 0]))[0] for t in range(12)]
+    assert actions == [1] * 5 + [2] * 5 + [3] * 2
+    assert held.predict(None, episode_start=np.array([True]))[0] == 4  # a new episode decides at once
+    env = HoldAction(gym.make(ENV, config=SHORT), 5)
+    env.reset(seed=0)
+    rewards = []
+    inner = gym.make(ENV, config=SHORT)
+    inner.reset(seed=0)
+    for _ in range(5):
+        rewards.append(inner.step(0)[1])
+    assert env.step(0)[1] == pytest.approx(sum(rewards)) and env.unwrapped.steps == 5
