@@ -55,7 +55,8 @@ METRIC_DEFINITIONS: dict[str, str] = {
     "ev_response_time_s": "ambulance: scheduled entry to arrival at its destination (s)",
     "ev_delay_s": "ambulance: response time minus free-flow time (s)",
     "ev_stops": "ambulance: times its speed fell below the halt speed",
-    "mean_delay_s": "delay per completed trip: arrival - scheduled entry - free-flow time (s/veh)",
+    "mean_delay_s": "mean delay of the window's trips, completed and under way at its end: arrival (or the end) "
+    "- scheduled entry - free-flow time (so far) (s/veh)",
     "unfinished_delay_s": "delay so far of vehicles still in the network or a backlog (s/veh)",
     "mean_queue_veh": "total queue, all approaches and backlogs, mean over steps (veh)",
     "mean_queue_per_approach_veh": "total queue / number of approaches, mean over steps (veh)",
