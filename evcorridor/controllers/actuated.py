@@ -13,15 +13,21 @@ from evcorridor.controllers.base import Decision, as_batch, per_env_state, phase
 
 
 class OperatorRuleController:
-    """Always the same operator intervention; SB3's ``predict`` signature."""
+    """Always the same operator intervention; SB3's ``predict`` signature. With ``record`` each step's
+    decision is kept (:attr:`decisions`): the intervention, and that the junctions it does not command
+    run their actuated timing."""
 
-    def __init__(self, obs_size: int, action: int = 0) -> None:
+    def __init__(self, obs_size: int, action: int = 0, intervention: str = "none", record: bool = False) -> None:
         self.obs_size = obs_size
         self.action = action
+        self.intervention = intervention
+        self.record = record
+        self.decisions: list[Decision] = []
 
     @classmethod
-    def for_env(cls, env, intervention: str = "none") -> OperatorRuleController:
-        """Return the controller issuing ``intervention`` (a name of OPERATOR_ACTIONS) on ``env``."""
+    def for_env(cls, env, intervention: str = "none", record: bool = False) -> OperatorRuleController:
+        """Return the controller issuing ``intervention`` (a name of OPERATOR_ACTIONS) on ``env``; ``record``
+        keeps every step's decision."""
         from evcorridor.envs.network_env import OPERATOR_ACTIONS, NetworkEnv
 
         base = env.unwrapped
@@ -29,7 +35,7 @@ class OperatorRuleController:
             raise ValueError("this controller drives the operator action space of Corridor-v1 / Grid-v1")
         if intervention not in OPERATOR_ACTIONS:
             raise ValueError(f"unknown intervention {intervention!r}; valid: {', '.join(OPERATOR_ACTIONS)}")
-        return cls(base.observation_space.shape[0], OPERATOR_ACTIONS.index(intervention))
+        return cls(base.observation_space.shape[0], OPERATOR_ACTIONS.index(intervention), intervention, record)
 
     def predict(
         self,
@@ -41,16 +47,27 @@ class OperatorRuleController:
         """Return the fixed intervention for every observation."""
         obs, single = as_batch(observation, self.obs_size)
         actions = np.full(obs.shape[0], self.action, dtype=np.int64)
+        if self.record:
+            why = (
+                "no intervention: every junction runs its actuated timing (gap-out / max-out)"
+                if self.intervention == "none"
+                else f"{self.intervention} every step; the junctions it does not command run their actuated timing"
+            )
+            self.decisions.extend(Decision(self.action, self.intervention, why) for _ in range(obs.shape[0]))
         return (actions[0] if single else actions), None
+
+    def reset(self) -> None:
+        """Forget the recorded decisions."""
+        self.decisions = []
 
 
 class ActuatedController(OperatorRuleController):
     """Operator action 0 ("none") every step: the actuated default timing everywhere."""
 
     @classmethod
-    def for_env(cls, env, intervention: str = "none") -> ActuatedController:
+    def for_env(cls, env, intervention: str = "none", record: bool = False) -> ActuatedController:
         """Return the actuated baseline for ``env`` (operator action mode)."""
-        return super().for_env(env, intervention)
+        return super().for_env(env, intervention, record)
 
 
 DEMAND_QUEUE_VEH = 2.0  # a lane reports demand from this many halted vehicles (above the sensing noise) [veh]

@@ -135,6 +135,7 @@ def test_entry_points_are_listed_and_resolved(plugin, monkeypatch) -> None:
         (CORRIDOR, {"action_mode": "raw"}, "evcorridor.controllers.max_pressure:MaxPressureController.for_env"),
         (CORRIDOR, {"action_mode": "raw"}, "evcorridor.controllers.preemption:CorridorPreemptionController.for_env"),
         (GRID, {}, "evcorridor.controllers.preemption:OperatorPreemptionController.for_env"),
+        (CORRIDOR, {}, "evcorridor.controllers.actuated:ActuatedController.for_env"),
     ],
 )
 def test_every_rule_based_controller_records_its_decisions(env_id: str, config: dict, factory: str) -> None:
