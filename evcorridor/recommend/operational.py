@@ -70,6 +70,18 @@ def green_split(queued: np.ndarray, lanes: np.ndarray, shown: int) -> int:
     return -1 if keep else best
 
 
+def lane_recommendation(action, where: str, queued: float, median_queued: float, is_open: bool) -> Recommendation:
+    """Return the emergency-lane recommendation for the ambulance coming ``where`` ("towards E", "through
+    approach 7 (junction 1)") with ``queued`` vehicles there, ``median_queued`` of them in its median lane."""
+    verb = "keep it open" if is_open else "open its emergency lane"
+    return Recommendation(
+        action,
+        "emergency-lane",
+        f"ambulance {where}, {queued:.0f} vehicles queued there: {verb}",
+        f"the {median_queued:.0f} cars in its median lane pull aside as it comes",
+    )
+
+
 def split_reason(queued: np.ndarray, lanes: np.ndarray, best: int, shown: int) -> tuple[str, str]:
     """Return (reason, expected effect) of moving the green from phase ``shown`` to ``best``."""
     reason = (
@@ -133,15 +145,11 @@ class Recommender:
         if d.ev_dispatched and a >= 0:
             queued = float(d.lane_queue[a].sum())
             if queued >= 1.0:
-                verb = "keep it open" if d.emergency_lane == a else "open its emergency lane"
-                out.append(
-                    Recommendation(
-                        shown + p * (a + 1),
-                        "emergency-lane",
-                        f"ambulance dispatched towards {'NESW'[a]}, {queued:.0f} vehicles queued there: {verb}",
-                        f"the {float(d.lane_queue[a, 0]):.0f} cars in its median lane pull aside as it comes",
-                    )
+                where = f"dispatched towards {'NESW'[a]}"
+                lane = lane_recommendation(
+                    shown + p * (a + 1), where, queued, d.lane_queue[a, 0], d.emergency_lane == a
                 )
+                out.append(lane)
         if d.signal_state == "green" and d.time_in_state_s >= self._min_green and d.phase >= 0:
             queued = np.array([d.lane_queue[self._phase_lanes[q]].sum() for q in range(p)])
             lanes = self._phase_lanes.sum(axis=(1, 2))
@@ -188,6 +196,7 @@ class NetworkRecommender:
         w_in, _ = pressure_weights(g, g.approach_lanes)
         n_app, n_max = g.approach_lanes.shape
         self._phase_lanes = w_in.reshape(w_in.shape[0], w_in.shape[1], n_app, n_max) > 0  # [J, P, A, n_max]
+        self._phase_lane_n = self._phase_lanes.sum(axis=(2, 3))  # [J, P] lanes each phase serves
         self._has_phase = phase_mask(g)
         self._min_green = base.min_green_s
         self._routes = (
@@ -224,25 +233,18 @@ class NetworkRecommender:
         for a in ahead:
             queued = float(d.lane_queue[a].sum())
             if a in self._site_name and queued >= 1.0:
-                verb = "keep it open" if d.emergency_lane[a] else "open its emergency lane"
-                out.append(
-                    Recommendation(
-                        {self._site_name[a]: 1},
-                        "emergency-lane",
-                        f"ambulance on its way through approach {a} (junction {int(self._junction[a])}), "
-                        f"{queued:.0f} vehicles queued there: {verb}",
-                        f"the {float(d.lane_queue[a, 0]):.0f} cars in its median lane pull aside as it comes",
-                    )
-                )
+                where = f"on its way through approach {a} (junction {int(self._junction[a])})"
+                change = {self._site_name[a]: 1}
+                out.append(lane_recommendation(change, where, queued, d.lane_queue[a, 0], bool(d.emergency_lane[a])))
         for j in range(self._n_junctions):
             if j in preempted or d.signal_state[j] != "green" or d.time_in_state_s[j] < self._min_green:
                 continue
             lanes = self._phase_lanes[j]
             queued = np.where(self._has_phase[j], (lanes * d.lane_queue[None]).sum(axis=(1, 2)), -np.inf)
             shown = int(d.phase[j])
-            best = green_split(queued, lanes.sum(axis=(1, 2)), shown)
+            best = green_split(queued, self._phase_lane_n[j], shown)
             if best >= 0:
-                reason, effect = split_reason(queued, lanes.sum(axis=(1, 2)), best, shown)
+                reason, effect = split_reason(queued, self._phase_lane_n[j], best, shown)
                 out.append(Recommendation({f"phase[j{j}]": best}, "green-split", f"junction {j}: {reason}", effect))
         if self._routes is not None and d.ev_dispatched:
             turn, why = better_next_turn(d, self._routes)
