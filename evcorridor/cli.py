@@ -4,26 +4,44 @@ from __future__ import annotations
 
 import os
 import sys
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any
 
 import typer
 from rich.console import Console
 from rich.markup import escape
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 from rich.table import Table
 
 import evcorridor
 from evcorridor.controllers import registry
 
 app = typer.Typer(
-    help="evcorridor: ambulances through signalized traffic. Evaluate controllers, benchmark speed.",
+    help="evcorridor: ambulances through signalized traffic. Run the leaderboard, evaluate, train and submit "
+    "controllers, read recommendations, check safety, benchmark speed.",
     no_args_is_help=True,
     add_completion=False,
     rich_markup_mode="markdown",  # docstring paragraphs reflow to the terminal width
 )
 console = Console()
 err_console = Console(stderr=True)
+
+
+@app.callback()
+def _consoles() -> None:
+    # fresh consoles per invocation: a Console fixes its width from COLUMNS when it is made, and a
+    # program calling the app more than once (a test runner, a notebook) may change it in between
+    global console, err_console
+    console, err_console = Console(), Console(stderr=True)
 
 
 def _fail(message: str) -> typer.Exit:
@@ -65,13 +83,11 @@ def _resolve_controller(name: str | None, env_id: str, configs: list[dict]) -> r
     """Return the registry entry for ``name`` (default: the env's baseline; a ``.zip``: a model saved by
     ``evcorridor train``) after checking that it supports ``env_id`` under every config; a failure exits
     with one line."""
-    if name is not None and name.endswith(".zip"):
-        return _model_entry(Path(name))
     if name is not None and ":" in name and os.getcwd() not in sys.path:
         # as for any module:attr command-line target, a module in the current directory is importable
         sys.path.insert(0, os.getcwd())
     try:
-        entry = registry.get(name or registry.baseline_name(env_id))
+        entry = registry.resolve(name or registry.baseline_name(env_id))
         for cfg in configs:
             entry.check(env_id, registry.action_mode(env_id, cfg))
     except (registry.ControllerLookupError, registry.ControllerSupportError) as exc:
@@ -79,28 +95,7 @@ def _resolve_controller(name: str | None, env_id: str, configs: list[dict]) -> r
     return entry
 
 
-def _model_entry(path: Path) -> registry.ControllerEntry:
-    """Return a registry entry driving the SB3 model at ``path`` (needs the ``rl`` extra)."""
-    if not path.is_file():
-        raise _fail(f"no model file {path}")
-    try:
-        from evcorridor.learning.train import load_model
-    except ImportError as exc:
-        raise _fail(f"a model file needs stable-baselines3: pip install 'evcorridor[rl]' ({exc})") from exc
-    try:
-        model = load_model(path)
-    except ValueError as exc:
-        raise _fail(str(exc)) from exc
-
-    def factory(env):
-        if env.observation_space != model.observation_space or env.action_space != model.action_space:
-            raise registry.ControllerSupportError(
-                f"model {path} was trained on observation {model.observation_space} and action {model.action_space}; "
-                f"this env has {env.observation_space} and {env.action_space}"
-            )
-        return model
-
-    return registry.ControllerEntry(str(path), factory, f"SB3 model {path}")
+OUTPUTS = ("table", "json", "csv", "md")
 
 
 @app.command()
@@ -108,8 +103,8 @@ def evaluate(
     controller: Annotated[
         str | None,
         typer.Option(
-            help="Controller name from 'evcorridor controllers', or module:factory. "
-            "Default: the env's baseline, fixed-time on Intersection-v1, actuated on Corridor-v1 and Grid-v1.",
+            help="Controller name from 'evcorridor controllers', module:factory, or a model .zip from "
+            "'evcorridor train'. Default: the env's baseline (fixed-time on Intersection-v1, actuated on the networks).",
             show_default=False,
         ),
     ] = None,
@@ -117,48 +112,203 @@ def evaluate(
     seeds: Annotated[int, typer.Option(min=1, help="Number of seeds (first_seed .. first_seed + N - 1).")] = 5,
     first_seed: Annotated[int, typer.Option(min=0, help="First seed.")] = 0,
     suite: Annotated[
-        Path | None, typer.Option(help="A suite TOML (envs/*.toml): its env, scenarios and seeds replace the above.")
+        str | None,
+        typer.Option(
+            help="A suite: a shipped name (intersection, corridor, ...) or a TOML path; its env, scenarios "
+            "and seeds replace the above.",
+            show_default=False,
+        ),
     ] = None,
+    private_seeds: Annotated[
+        Path | None,
+        typer.Option(
+            help="With --suite: a file of seeds (JSON list or whitespace-separated) replacing the public ones."
+        ),
+    ] = None,
+    backend: Annotated[str, typer.Option(help="With --suite: serial, processes or ray.")] = "processes",
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
+    ] = None,
+    address: Annotated[
+        str | None, typer.Option(help="With --backend ray: an existing cluster's address.", show_default=False)
+    ] = None,
+    log: Annotated[
+        Path | None,
+        typer.Option(
+            help="With --suite: a JSONL file of per-episode results, appended as they finish; a rerun resumes."
+        ),
+    ] = None,
+    time_limit: Annotated[
+        float, typer.Option(min=1.0, help="With --suite: per-episode time limit in seconds.")
+    ] = 300.0,
+    output: Annotated[str, typer.Option(help="table, json (summary), csv (per episode) or md (summary).")] = "table",
 ) -> None:
-    """Evaluate a controller over seeded episodes; print mean and 95% bootstrap CI per metric."""
-    from evcorridor.evaluation.runner import evaluate as run
-    from evcorridor.evaluation.suite import SuiteError, load_suite
+    """Evaluate a controller over seeded episodes; print mean and 95% bootstrap CI per metric.
 
-    if suite is not None:
-        try:
-            s = load_suite(suite)
-        except SuiteError as exc:
-            raise _fail(str(exc)) from exc
-        env_id = s.env_id
-        scenarios = [(f" ({name})", cfg, list(s.seeds)) for name, cfg in s.scenarios.items()]
-    else:
+    With `--suite`, episodes run on the chosen backend; one that raises, gives an invalid action
+    or runs past `--time-limit` is recorded as failed and the rest go on (exit code 1 if any failed).
+    """
+    if output not in OUTPUTS:
+        raise _fail(f"unknown output {output!r}; one of {', '.join(OUTPUTS)}")
+    if suite is None:
         if env_id not in evcorridor.ENV_IDS:
             raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
-        scenarios = [("", {}, list(range(first_seed, first_seed + seeds)))]
-    # every mismatch is refused here, before an env is built
-    entry = _resolve_controller(controller, env_id, [cfg for _, cfg, _ in scenarios])
-    total = sum(len(seed_list) for _, _, seed_list in scenarios)
-    with Progress(
-        TextColumn("[bold]{task.description}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TimeElapsedColumn(),
-        console=console,
-        transient=True,
-    ) as progress:
-        task = progress.add_task("episodes", total=total)
+        results = _evaluate_seeds(controller, env_id, list(range(first_seed, first_seed + seeds)))
+    else:
+        results = _evaluate_suite(controller, suite, private_seeds, backend, workers, address, log, time_limit)
+    _write_results(results, output)
+    if any(r["status"] != "ok" for _, records in results for r in records):
+        raise typer.Exit(1)
+
+
+def _evaluate_seeds(controller: str | None, env_id: str, seeds: list[int]) -> list[tuple[str, list[dict]]]:
+    """Run ``controller`` on ``env_id`` over ``seeds`` in this process; return [(title, records)]."""
+    from evcorridor.evaluation.runner import evaluate as run
+
+    entry = _resolve_controller(controller, env_id, [{}])  # every mismatch is refused before an env is built
+    with _plain_progress(len(seeds)) as (progress, task):
         try:
-            results = [
-                (
-                    f"{entry.name} on {env_id}{suffix}",
-                    run(env_id, entry.make, seed_list, config=cfg, on_episode=lambda _: progress.advance(task)),
-                )
-                for suffix, cfg, seed_list in scenarios
-            ]
+            episodes = run(env_id, entry.make, seeds, on_episode=lambda _: progress.advance(task))
         except registry.ControllerSupportError as exc:  # a factory that declares no support refused the env
             raise _fail(str(exc)) from exc
-    for title, episodes in results:
-        _print_summary(title, episodes)
+    records = [{"seed": e.pop("seed"), "scenario": "", "status": "ok", "metrics": e} for e in episodes]
+    return [(f"{entry.name} on {env_id}", records)]
+
+
+def _evaluate_suite(
+    controller: str | None,
+    suite_name: str,
+    private_seeds: Path | None,
+    backend: str,
+    workers: int | None,
+    address: str | None,
+    log: Path | None,
+    time_limit: float,
+) -> list[tuple[str, list[dict]]]:
+    """Run ``controller`` on every scenario of a suite on ``backend``; return [(title, records)] per scenario."""
+    import gymnasium as gym
+
+    from evcorridor.evaluation.backends import BACKENDS
+    from evcorridor.evaluation.campaign import plan_tasks, run_plan
+    from evcorridor.evaluation.store import ResultsLogError
+    from evcorridor.evaluation.suite import SuiteError, load_suite
+
+    if backend not in BACKENDS:
+        raise _fail(f"unknown backend {backend!r}; one of {', '.join(BACKENDS)}")
+    try:
+        s = load_suite(suite_name)
+        if private_seeds is not None:
+            s = s.with_seeds(_read_seeds(private_seeds))
+    except SuiteError as exc:
+        raise _fail(str(exc)) from exc
+    entry = _resolve_controller(controller, s.env_id, [s.config(n) for n in s.scenarios])
+    try:
+        tasks = plan_tasks(entry.name, s, entry)
+        # a factory that refuses the env does so here, as one line, not once per episode
+        probe = gym.make(s.env_id, config=tasks[0].config)
+        entry.make(probe)
+        probe.close()
+    except registry.ControllerSupportError as exc:
+        raise _fail(str(exc)) from exc
+    progress, on_record = _episode_progress(len(tasks), reused_label="from the log")
+    with progress:
+        try:
+            records = run_plan(
+                tasks, log=log, backend=backend, workers=workers, time_limit_s=time_limit, on_record=on_record,
+                address=address,
+            )  # fmt: skip
+        except (ResultsLogError, RuntimeError) as exc:
+            raise _fail(str(exc)) from exc
+    return [
+        (f"{entry.name} on {s.env_id} ({name})", [r for r in records if r["scenario"] == name]) for name in s.scenarios
+    ]
+
+
+def _read_seeds(path: Path) -> list[int]:
+    """Return the seeds in ``path``: a JSON list or whitespace/comma-separated integers; exit on a bad file."""
+    import json
+
+    try:
+        text = path.read_text()
+    except OSError as exc:
+        raise _fail(f"cannot read seeds file {path}: {exc.strerror}") from exc
+    try:
+        data = json.loads(text) if text.lstrip().startswith("[") else [int(t) for t in text.replace(",", " ").split()]
+    except ValueError as exc:
+        raise _fail(f"seeds file {path}: not a JSON list or whitespace-separated integers ({exc})") from exc
+    if not isinstance(data, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in data):
+        raise _fail(f"seeds file {path}: expected a list of integers")
+    return data
+
+
+@contextmanager
+def _plain_progress(total: int) -> Iterator[tuple[Progress, Any]]:
+    """Yield (progress, task): a bar over ``total`` episodes run in this process."""
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+        console=console, transient=True,
+    ) as progress:  # fmt: skip
+        yield progress, progress.add_task("episodes", total=total)
+
+
+def _write_results(results: list[tuple[str, list[dict]]], output: str) -> None:
+    """Print ``results`` ([(title, records)]) as rich tables, or as JSON/Markdown summaries or per-episode CSV."""
+    import csv
+    import io
+    import json
+
+    from evcorridor.evaluation.statistics import METRIC_DEFINITIONS, summarize_episodes
+
+    if output == "table":
+        for title, records in results:
+            failed = [r for r in records if r["status"] != "ok"]
+            for r in failed:
+                err_console.print(f"[red]failed:[/red] {escape(title)}, seed {r['seed']}: {escape(str(r['error']))}")
+            if failed:
+                err_console.print(
+                    f"[red]{escape(title)}: incomplete, {len(failed)} of {len(records)} episodes failed; not averaged[/red]"
+                )
+            else:
+                _print_summary(title, [{"seed": r["seed"], **r["metrics"]} for r in records])
+        return
+    if output == "csv":
+        buf = io.StringIO()
+        keys = list(METRIC_DEFINITIONS) + ["ev_completed", "los"]
+        writer = csv.writer(buf)
+        writer.writerow(["scenario", "seed", "status", "error", *keys])
+        for _, records in results:
+            for r in records:
+                m = r["metrics"] or {}
+                writer.writerow(
+                    [r["scenario"], r["seed"], r["status"], r.get("error") or "", *(m.get(k, "") for k in keys)]
+                )
+        sys.stdout.write(buf.getvalue())
+        return
+    summary = []
+    for title, records in results:
+        ok = [r for r in records if r["status"] == "ok"]
+        entry: dict[str, Any] = {"title": title, "episodes": len(records), "failed": len(records) - len(ok)}
+        if len(ok) == len(records):
+            entry["metrics"] = {
+                k: {"mean": v.mean, "low": v.low if v.has_ci else None, "high": v.high if v.has_ci else None, "n": v.n}
+                for k, v in summarize_episodes([r["metrics"] for r in ok]).items()
+            }
+        summary.append(entry)
+    if output == "json":
+        sys.stdout.write(json.dumps({"definitions": METRIC_DEFINITIONS, "results": summary}, indent=2) + "\n")
+        return
+    lines = []
+    for entry in summary:
+        lines += [f"### {entry['title']}", ""]
+        if "metrics" not in entry:
+            lines += [f"incomplete: {entry['failed']} of {entry['episodes']} episodes failed", ""]
+            continue
+        lines += ["| metric | definition | mean | 95% CI |", "| --- | --- | --- | --- |"]
+        for k, v in entry["metrics"].items():
+            ci = f"[{v['low']:.2f}, {v['high']:.2f}]" if v["low"] is not None else "n/a"
+            lines.append(f"| {k} | {METRIC_DEFINITIONS[k]} | {v['mean']:.2f} | {ci} |")
+        lines.append("")
+    sys.stdout.write("\n".join(lines) + "\n")
 
 
 def _load_config_file(path: Path) -> dict:
@@ -342,6 +492,191 @@ def train(
         f"({base['mean_delay_s']:.1f}); {card['steps_per_s']} steps/s; model card {out / 'MODEL_CARD.md'}",
         soft_wrap=True,
     )
+
+
+def _episode_progress(total: int, reused_label: str = "reused") -> tuple[Progress, Any]:
+    """Return a progress bar over ``total`` episodes (with ETA) and the ``on_record`` callback that advances
+    it; until the first episode finishes it says the workers are starting (the first run compiles the core)."""
+    progress = Progress(
+        TextColumn("[bold]{task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[note]}"),
+        TimeElapsedColumn(),
+        TextColumn("eta"),
+        TimeRemainingColumn(),
+        console=console,
+        transient=True,
+    )
+    task = progress.add_task("starting workers (a first run compiles the traffic core)", total=total, note="")
+    counts = {"reused": 0, "failed": 0}
+
+    def on_record(record: dict, reused: bool) -> None:
+        counts["reused"] += reused
+        counts["failed"] += record["status"] != "ok"
+        note = f"{counts['reused']} {reused_label}" + (
+            f", [red]{counts['failed']} failed[/red]" if counts["failed"] else ""
+        )
+        progress.update(task, advance=1, description="episodes", note=note)
+
+    return progress, on_record
+
+
+@app.command()
+def leaderboard(
+    quick: Annotated[bool, typer.Option(help="Medium and high demand, 5 seeds: a preview in under 2 minutes.")] = False,
+    track: Annotated[
+        list[str] | None, typer.Option(help="A track (suite name, repeatable); default: every shipped suite.")
+    ] = None,
+    controller: Annotated[
+        list[str] | None, typer.Option(help="Only these controllers (repeatable; the reference always runs).")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Output folder for the tables (TRACK.md, TRACK.json) and figures/.")] = Path(
+        "leaderboards"
+    ),
+    backend: Annotated[str, typer.Option(help="serial, processes or ray.")] = "processes",
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
+    ] = None,
+    address: Annotated[
+        str | None, typer.Option(help="With --backend ray: an existing cluster's address.", show_default=False)
+    ] = None,
+    time_limit: Annotated[float, typer.Option(min=1.0, help="Per-episode time limit in seconds.")] = 300.0,
+) -> None:
+    """Score every available controller on every track and write the leaderboard.
+
+    Writes `<out>/<track>.md` (ranked tables with 95% CIs), `<out>/<track>.json` and
+    `<out>/figures/<track>-{bars,pareto,demand}.png`. Finished episodes are logged in
+    `<out>/.runs/episodes.jsonl`: an interrupted run resumes, and an unchanged one reuses them.
+    """
+    from evcorridor.evaluation.backends import BACKENDS
+    from evcorridor.evaluation.suite import SuiteError
+    from evcorridor.leaderboard.run import plan_leaderboard, run_leaderboard, verified_submissions
+
+    if backend not in BACKENDS:
+        raise _fail(f"unknown backend {backend!r}; one of {', '.join(BACKENDS)}")
+    try:
+        plans = plan_leaderboard(track, quick=quick, controllers=controller)
+    except (SuiteError, registry.ControllerLookupError, registry.ControllerSupportError) as exc:
+        raise _fail(str(exc)) from exc
+    submissions = []
+    if not quick and (out / "submissions").is_dir():
+        taken = [n for p in plans for n in p.tasks]
+        with console.status("verifying submissions (a sample of each one's episodes re-run)"):
+            submissions, rejected = verified_submissions(out / "submissions", workers=workers, taken=taken)
+        for name, error in rejected.items():
+            err_console.print(f"[red]rejected submission {escape(name)}:[/red] {escape(error)}", soft_wrap=True)
+    total = sum(len(ts) for p in plans for ts in p.tasks.values())
+    progress, on_record = _episode_progress(total)
+    with progress:
+        try:
+            written = run_leaderboard(
+                plans, out_dir=out, quick=quick, backend=backend, workers=workers, time_limit_s=time_limit,
+                on_record=on_record, address=address, submissions=submissions,
+            )  # fmt: skip
+        except RuntimeError as exc:  # the ray backend without Ray
+            raise _fail(str(exc)) from exc
+    summary = Table(title=f"Leaderboard{' (quick)' if quick else ''}: {total} episodes")
+    for col in ("track", "first", "score IQM [95% CI]", "written"):
+        summary.add_column(col)
+    for plan in plans:
+        paths = written[plan.suite.name]
+        import json
+
+        table = json.loads(paths["json"].read_text())
+        first = next((c for c in table["controllers"] if c.get("rank") == 1), None)
+        score = first["score"] if first else None
+        summary.add_row(
+            plan.suite.name,
+            first["name"] if first else "-",
+            f"{score['value']:.3f} [{score['low']:.3f}, {score['high']:.3f}]" if score else "-",
+            escape(str(paths["md"])),
+        )
+    console.print(summary)
+
+
+@app.command()
+def submit(
+    controller: Annotated[str, typer.Option(help="Registered name, module:factory, or a model .zip.")],
+    name: Annotated[str, typer.Option(help="The leaderboard row name (lowercase letters, digits, - _ .).")],
+    authors: Annotated[str, typer.Option(help="Comma-separated author names.")],
+    paper: Annotated[str | None, typer.Option(help="URL of the paper or code.", show_default=False)] = None,
+    track: Annotated[
+        list[str] | None, typer.Option(help="A track to submit on (repeatable); default: every one it can drive.")
+    ] = None,
+    out: Annotated[Path, typer.Option(help="Folder of the submission file.")] = Path("leaderboards/submissions"),
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
+    ] = None,
+    log: Annotated[Path | None, typer.Option(help="A JSONL episode log; a rerun resumes.", show_default=False)] = None,
+) -> None:
+    """Evaluate a controller on the tracks' public seeds and write `<out>/<name>.json` for the leaderboard.
+
+    The file holds every episode's metrics, the suites' versions and hashes, the package version,
+    the env configs and the machine; `evcorridor verify` checks it and re-runs a sample of it.
+    Open a pull request adding it (and a model file beside it) under `leaderboards/submissions/`.
+    """
+    from evcorridor.leaderboard.board import baselines_for
+    from evcorridor.leaderboard.submission import SubmissionError, make_submission, write_submission
+
+    if controller.endswith(".zip") and not Path(controller).is_file():
+        raise _fail(f"no model file {controller}")
+    try:
+        entry = registry.resolve(controller)
+    except registry.ControllerLookupError as exc:
+        raise _fail(str(exc)) from exc
+    from evcorridor.evaluation.suite import SuiteError, load_suite, suite_names
+
+    chosen = track or [t for t in suite_names() if entry.supports(load_suite(t).env_id, None)]
+    try:
+        suites = [load_suite(t) for t in chosen]
+    except SuiteError as exc:
+        raise _fail(str(exc)) from exc
+    taken = {n for s in suites for n in baselines_for(s.env_id)}
+    if name in taken:
+        raise _fail(f"name {name!r} is a built-in controller's; choose another")
+    total = sum(len(s.scenarios) * len(s.seeds) for s in suites)
+    progress, on_record = _episode_progress(total)
+    with progress:
+        try:
+            data = make_submission(
+                controller, name, [a.strip() for a in authors.split(",") if a.strip()], tracks=chosen, paper=paper,
+                workers=workers, log=log, on_record=on_record,
+            )  # fmt: skip
+        except (SubmissionError, registry.ControllerSupportError) as exc:
+            raise _fail(str(exc)) from exc
+    path = write_submission(data, out)
+    failed = sum(e["status"] != "ok" for t in data["tracks"] for e in t["episodes"])
+    console.print(
+        f"wrote {escape(str(path))}: {total} episodes on {', '.join(chosen)}"
+        + (f", [red]{failed} failed[/red]" if failed else ""),
+        soft_wrap=True,
+    )
+
+
+@app.command()
+def verify(
+    file: Annotated[Path, typer.Argument(help="A submission JSON file.")],
+    full: Annotated[bool, typer.Option(help="Re-run every episode, not a sample.")] = False,
+    sample: Annotated[int, typer.Option(min=1, help="Episodes re-run without --full.")] = 8,
+    workers: Annotated[
+        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
+    ] = None,
+) -> None:
+    """Check a submission against the published schema and the shipped suites and re-run a sample of its
+    episodes; exit 1 with the problem named if anything differs."""
+    from evcorridor.leaderboard.submission import SubmissionError
+    from evcorridor.leaderboard.submission import verify as check
+
+    try:
+        with console.status("verifying (re-running episodes)"):
+            sub, notes = check(file, full=full, sample=sample, workers=workers)
+    except SubmissionError as exc:
+        err_console.print(f"[red]rejected:[/red] {escape(str(exc))}", soft_wrap=True)
+        raise typer.Exit(1) from exc
+    for note in notes:
+        console.print(f"- {escape(note)}", soft_wrap=True)
+    console.print(f"[green]verified[/green] {escape(str(file))}: {sub.name} by {escape(', '.join(sub.authors))}")
 
 
 @app.command()

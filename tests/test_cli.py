@@ -22,7 +22,8 @@ def short_suite(tmp_path, env_id: str, extra: str = "", seeds: str = "[0]") -> s
     """Return the path of a one-scenario suite with a 60 s horizon."""
     path = tmp_path / "s.toml"
     path.write_text(
-        f'env_id = "{env_id}"\nseeds = {seeds}\n[scenarios.short]\nhorizon_s = 60\nwarmup_s = 30\n'
+        f'name = "short"\nversion = "1.0"\nenv_id = "{env_id}"\nseeds = {seeds}\n[scenarios.short]\n'
+        f"demand_level = 1.0\n[scenarios.short.config]\nhorizon_s = 60\nwarmup_s = 30\n"
         f"ev_entry_time_s = [5.0, 10.0]\n{extra}"
     )
     return str(path)
@@ -119,7 +120,7 @@ def _help_texts(command: typer.main.click.Command) -> list[str]:
     return [t for t in texts if t]
 
 
-@pytest.mark.parametrize("name", ["evaluate", "bench", "controllers"])
+@pytest.mark.parametrize("name", ["evaluate", "bench", "controllers", "leaderboard"])
 def test_help_shows_every_text_intact(name: str) -> None:
     command = typer.main.get_command(app).commands[name]
     result = runner.invoke(app, [name, "--help"], env=WIDE)

@@ -175,6 +175,36 @@ def get(name: str) -> ControllerEntry:
     )
 
 
+def resolve(spec: str) -> ControllerEntry:
+    """Return the entry of any controller spec: a registered or entry-point name, a ``"module:factory"``,
+    or the path of a model saved by ``evcorridor train`` (``.zip``; needs the ``rl`` extra). Every
+    failure raises ControllerLookupError with one line."""
+    if spec.endswith(".zip"):
+        try:
+            from evcorridor.learning.train import model_entry
+        except ImportError as exc:
+            raise ControllerLookupError(
+                f"a model file needs stable-baselines3: pip install 'evcorridor[rl]' ({exc})"
+            ) from exc
+        try:
+            return model_entry(spec)
+        except ValueError as exc:
+            raise ControllerLookupError(str(exc)) from exc
+    return get(spec)
+
+
+def config_for(entry: ControllerEntry, env_id: str, config: Mapping[str, Any] | None = None) -> dict[str, Any]:
+    """Return ``config`` with the action mode ``entry`` drives set (its first, unless ``config`` names one):
+    the traffic is the same in every mode, so each controller runs a scenario in its own. Raises
+    ControllerSupportError when ``entry`` cannot drive ``env_id`` so configured."""
+    config = dict(config or {})
+    has_modes = "action_mode" in env_class(env_id).config_class.model_fields
+    if has_modes and entry.action_modes is not None and "action_mode" not in config:
+        config["action_mode"] = entry.action_modes[0]
+    entry.check(env_id, action_mode(env_id, config))
+    return config
+
+
 def entries() -> tuple[list[ControllerEntry], list[str]]:
     """Return every available entry (registered first, then entry points) and the errors of those that failed."""
     found, errors = list(_REGISTRY.values()), []

@@ -8,7 +8,8 @@ ground truth); rendering through :mod:`evcorridor.envs.viewer`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import dataclasses
+from collections.abc import Callable, Mapping
 from typing import Any, ClassVar, NamedTuple
 
 import gymnasium as gym
@@ -24,6 +25,7 @@ from evcorridor.envs.metrics import (
     zero_rewards,
 )
 from evcorridor.envs.network_observation import SENSE_LANES_SCALARS, lane_truth, sense_lanes
+from evcorridor.network.build import Network
 from evcorridor.network.lane_graph import KIND_APPROACH
 from evcorridor.scenario.config import ConfigError, TrafficConfig
 from evcorridor.sensing import (
@@ -38,6 +40,8 @@ from evcorridor.sensing import (
 )
 from evcorridor.sim import kernel as K
 from evcorridor.sim.binding import Bound, bind
+from evcorridor.sim.params import PRESETS
+from evcorridor.sim.weather import WEATHER_PRESETS
 
 
 class DetectorRows(NamedTuple):
@@ -252,6 +256,20 @@ class TrafficEnv(AbstractEnv):
         if scenario == self._own:
             self._own_spaces = (self.observation_space, self.action_space)
 
+    def _build_in_weather(self, build: Callable[[float], Network]) -> Network:
+        """Return the network ``build(speed_limit_mps)`` makes at this weather's speed limit; set ``params``
+        (the weather's headways) and ``_ref_graph``, the graph with clear-weather speeds that delay is
+        measured against, so weather scenarios compare with clear ones."""
+        cfg = self.scenario
+        weather = WEATHER_PRESETS[cfg.weather]
+        network = build(cfg.speed_limit_mps * weather.speed_factor)
+        self._ref_graph = network.graph
+        if weather.speed_factor != 1.0:
+            clear = build(cfg.speed_limit_mps).graph
+            self._ref_graph = dataclasses.replace(network.graph, speed=clear.speed, speed_ev=clear.speed_ev)
+        self.params = weather.apply(PRESETS[cfg.idm_preset])
+        return network
+
     # ------------------------------------------------------------ sensing
     # A lane detector per approach lane (rows approach-major, lane 0 first; then any extra
     # lanes) and ambulance detectors at every approach (site = approach id j * 4 + arm). The
@@ -356,6 +374,18 @@ class TrafficEnv(AbstractEnv):
     def _truth_info(self) -> dict[str, Any]:
         """Return ``info["truth"]``: the ambulance's approach (-1: not on one) and distance to its stop line [m]."""
         return {"ev_approach": int(self._ev_truth[0]), "ev_distance_m": float(self._ev_truth[1])}
+
+    def ev_served(self) -> bool | None:
+        """Return whether the signal ahead of the ambulance shows green for its movement, as of the last
+        step; None when it is not on an approach (not yet entered, in a junction box, gone) or that
+        junction has no signal (a give-way entry). The decision-quality view reads this."""
+        a = int(self._ev_truth[0])
+        g = self.network.graph
+        if a < 0 or g.junction_give_way[int(g.approach_junction[a])]:
+            return None
+        j = int(g.approach_junction[a])
+        green = self.core.signal_states()[j] == K.GS_GREEN
+        return bool(green and self.core.current_phase(j) in g.serving_phases(a, self.core.ev_turn_ahead()))
 
     def _detection_metrics(self) -> dict[str, float]:
         """Return this episode's measured ambulance detection precision and recall (NaN when undefined)."""

@@ -14,8 +14,7 @@ from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import APPROACHES, TURNS, IntersectionConfig
 from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
-from evcorridor.sim.demand import poisson_arrivals
-from evcorridor.sim.params import PRESETS
+from evcorridor.sim.demand import demand_profile, poisson_arrivals
 from evcorridor.sim.routing import ev_free_flow_time
 from evcorridor.sim.signal_timing import FixedTimePlan, webster_plan
 
@@ -88,11 +87,15 @@ class IntersectionEnv(TrafficEnv):
 
     def _build(self) -> None:
         cfg = self.scenario
-        self.network = build_intersection(cfg)
-        params = PRESETS[cfg.idm_preset]
-        self.params = params
-        settings = CoreSettings.from_config(cfg)
-        self.core = TrafficCore(self.network.graph, params, settings, trip_records=cfg.trip_records)
+        self.network = self._build_in_weather(lambda v: build_intersection(cfg, v))
+        ref = self._ref_graph
+        self.core = TrafficCore(
+            self.network.graph,
+            self.params,
+            CoreSettings.from_config(cfg),
+            reference_speeds=(ref.speed, ref.speed_ev),
+            trip_records=cfg.trip_records,
+        )
         self.n_phases = len(self.network.phases)
         self.plan: FixedTimePlan = webster_plan(cfg, self.network.phases)
         g = self.network.graph
@@ -122,13 +125,14 @@ class IntersectionEnv(TrafficEnv):
         cfg = self.scenario
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
-        arrivals = poisson_arrivals(rng, np.array(cfg.demand_vph), np.array(cfg.turn_ratios), total)
+        profile = demand_profile(cfg.demand_profile, cfg.warmup_s, cfg.horizon_s)
+        arrivals = poisson_arrivals(rng, np.array(cfg.demand_vph), np.array(cfg.turn_ratios), total, profile=profile)
         ev_time = cfg.warmup_s + float(rng.uniform(*cfg.ev_entry_time_s))
         ev_approach = APPROACHES.index(cfg.ev_approaches[int(rng.integers(len(cfg.ev_approaches)))])
         ev_turn = int(rng.choice(3, p=cfg.turn_ratios)) if cfg.ev_turn == "random" else TURNS.index(cfg.ev_turn)
         core = self.core
         core.reset(arrivals, ev_time=ev_time, ev_approach=ev_approach, ev_turn=ev_turn)
-        self._ev_free_flow_s = ev_free_flow_time(self.network.graph, ev_approach, [ev_turn])
+        self._ev_free_flow_s = ev_free_flow_time(self._ref_graph, ev_approach, [ev_turn])
         self._em = 0
         self._reset_sensors()
         # Warm-up under the fixed-time plan: queues form before the first decision.

@@ -7,7 +7,6 @@ everything else is here.
 
 from __future__ import annotations
 
-import dataclasses
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -32,12 +31,10 @@ from evcorridor.sim import kernel as K
 from evcorridor.sim.actuated import serving_rows
 from evcorridor.sim.binding import Bound, bind
 from evcorridor.sim.core import CoreSettings, TrafficCore
-from evcorridor.sim.demand import ArrivalSchedule, poisson_arrivals
+from evcorridor.sim.demand import ArrivalSchedule, demand_profile, poisson_arrivals
 from evcorridor.sim.emissions import HBEFA3_PC_G_EU4, PETROL_DENSITY_G_PER_L
-from evcorridor.sim.params import PRESETS
 from evcorridor.sim.routing import AmbulancePlan
 from evcorridor.sim.signal_timing import approach_flows
-from evcorridor.sim.weather import WEATHER_PRESETS
 
 CURB_CLEAR_M = 25.0  # no parking this close to a stop line
 
@@ -120,18 +117,11 @@ class NetworkEnv(TrafficEnv):
     # ------------------------------------------------------------ construction
     def _build(self) -> None:
         cfg = self.scenario
-        weather = WEATHER_PRESETS[cfg.weather]
-        self.network: Network = build_network(self._network_spec(cfg.speed_limit_mps * weather.speed_factor))
+        self.network: Network = self._build_in_weather(lambda v: build_network(self._network_spec(v)))
         g = self.network.graph
-        # delay is measured against the clear-weather desired speeds, so weather scenarios compare
-        self._ref_graph = g
-        if weather.speed_factor != 1.0:
-            clear = build_network(self._network_spec(cfg.speed_limit_mps)).graph
-            self._ref_graph = dataclasses.replace(g, speed=clear.speed, speed_ev=clear.speed_ev)
         self.n_junctions = self.network.n_junctions
         self.junction_phases = g.n_phases.copy()  # phases of each junction
         self.n_phases = int(g.n_phases.max())  # the most any junction has (the observation's one-hot width)
-        self.params = weather.apply(PRESETS[cfg.idm_preset])
         widest = max(jn.max_lanes for jn in self.network.spec.junctions)
         crossing_m = 2 * widest * LANE_WIDTH  # both directions of the widest crossed road
         min_green = cfg.min_green_s
@@ -254,11 +244,7 @@ class NetworkEnv(TrafficEnv):
         cfg, g, core = self.scenario, self.network.graph, self.core
         rng = self.np_random
         total = cfg.warmup_s + cfg.horizon_s
-        profile = ()
-        if cfg.demand_profile == "am_peak":
-            w, h = cfg.warmup_s, cfg.horizon_s
-            profile = ((0.0, 0.6), (w, 0.8), (w + 0.5 * h, 1.5), (w + h, 0.8))
-        arrivals = self._arrivals(rng, total, profile)
+        arrivals = self._arrivals(rng, total, demand_profile(cfg.demand_profile, cfg.warmup_s, cfg.horizon_s))
         ev_time = cfg.warmup_s + float(rng.uniform(*cfg.ev_entry_time_s))
         entry, dest_exit, dest_approach, dest_pos = self._draw_ev_trip(rng)
         self._route = AmbulancePlan.from_entry(g, entry, dest_exit, (dest_approach, dest_pos))

@@ -24,8 +24,14 @@ def duplicate_seeds(seeds: Iterable[int]) -> list[int]:
     return sorted(s for s, n in counts.items() if n > 1)
 
 
-def run_episode(env: gym.Env, controller: Controller, seed: int) -> dict[str, Any]:
-    """Return the metrics of one episode of ``env`` driven by ``controller`` from ``seed``."""
+def run_episode(
+    env: gym.Env,
+    controller: Controller,
+    seed: int,
+    observe: Callable[[gym.Env, dict[str, Any]], None] | None = None,
+) -> dict[str, Any]:
+    """Return the metrics of one episode of ``env`` driven by ``controller`` from ``seed``; ``observe(env,
+    info)`` sees every step (e.g. to count decisions)."""
     obs, _ = env.reset(seed=seed)
     state = None
     episode_start = np.ones(1, dtype=bool)
@@ -41,6 +47,8 @@ def run_episode(env: gym.Env, controller: Controller, seed: int) -> dict[str, An
             raise ControllerError(
                 f"controller {type(controller).__name__} gave an invalid action on seed {seed}: {exc}"
             ) from exc
+        if observe is not None:
+            observe(env, info)
         if terminated or truncated:
             return {"seed": seed, **info["metrics"]}
 

@@ -28,6 +28,7 @@ the episodes after it differ from an uninterrupted run's, as the env's generator
 from __future__ import annotations
 
 import csv
+import io
 import json
 import shlex
 import sys
@@ -41,6 +42,7 @@ import gymnasium as gym
 import numpy as np
 
 import evcorridor
+from evcorridor.files import write_json_atomic, write_text_atomic
 from evcorridor.learning import hyperparams
 
 EVAL_SEEDS: tuple[int, ...] = tuple(range(50_000, 50_010))  # held out: not the evaluation, tuning or leaderboard seeds
@@ -145,6 +147,28 @@ def load_model(path: str | Path) -> Any:
     raise ValueError(f"cannot load a model from {path}: {'; '.join(errors)}")
 
 
+def model_entry(path: str | Path) -> Any:
+    """Return a controller registry entry driving the model saved at ``path``; building it for an env whose
+    spaces differ from the model's raises ControllerSupportError naming both."""
+    from evcorridor.controllers.registry import ControllerEntry, ControllerSupportError
+
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"no model file {path}")
+    model = load_model(path)
+
+    def factory(env: gym.Env) -> Any:
+        spaces = getattr(model, "model", model)
+        if env.observation_space != spaces.observation_space or env.action_space != spaces.action_space:
+            raise ControllerSupportError(
+                f"model {path} was trained on observation {spaces.observation_space} and action "
+                f"{spaces.action_space}; this env has {env.observation_space} and {env.action_space}"
+            )
+        return model
+
+    return ControllerEntry(str(path), factory, f"SB3 model {path}")
+
+
 def _mean_metrics(env_id: str, controller_factory, seeds, config) -> dict[str, float]:
     from evcorridor.evaluation.runner import evaluate
 
@@ -192,7 +216,7 @@ def train(
     out.mkdir(parents=True, exist_ok=True)
     (out / "logs").mkdir(exist_ok=True)
     if not resume:
-        _write_json(out / "run.json", asdict(spec))
+        write_json_atomic(out / "run.json", asdict(spec))
     import torch
 
     torch.set_num_threads(1)  # these small networks train faster on one thread, and deterministically
@@ -323,7 +347,7 @@ def train(
             "final": history[-1],
         },
     }
-    _write_json(out / "model_card.json", card)
+    write_json_atomic(out / "model_card.json", card)
     (out / "MODEL_CARD.md").write_text(model_card_markdown(card))
     return card
 
@@ -362,18 +386,10 @@ def command_line() -> str:
     return " ".join(shlex.quote(a) for a in ["evcorridor", *sys.argv[1:]])
 
 
-def _write_json(path: Path, data: Any) -> None:
-    """Write ``data`` as JSON atomically (a temporary file renamed over the target)."""
-    tmp = path.with_suffix(path.suffix + ".tmp")
-    tmp.write_text(json.dumps(data, indent=2, default=float) + "\n")
-    tmp.replace(path)
-
-
 def _write_csv(path: Path, rows: list[dict[str, float]]) -> None:
     """Write ``rows`` as CSV atomically."""
-    tmp = path.with_suffix(".tmp")
-    with tmp.open("w", newline="") as f:
-        writer = csv.DictWriter(f, fieldnames=list(rows[0]))
-        writer.writeheader()
-        writer.writerows(rows)
-    tmp.replace(path)
+    buf = io.StringIO(newline="")
+    writer = csv.DictWriter(buf, fieldnames=list(rows[0]))
+    writer.writeheader()
+    writer.writerows(rows)
+    write_text_atomic(path, buf.getvalue())

@@ -7,8 +7,9 @@ from evcorridor.network.lattice import GridSpec, build_grid
 from evcorridor.scenario.config import IntersectionConfig
 
 
-def build_intersection(cfg: IntersectionConfig) -> Network:
-    """Return the single-junction network for ``cfg``; raises ConfigError on a bad phase plan."""
+def build_intersection(cfg: IntersectionConfig, speed_limit_mps: float | None = None) -> Network:
+    """Return the single-junction network for ``cfg`` (at ``speed_limit_mps``, default the config's);
+    raises ConfigError on a bad phase plan."""
     return build_grid(
         GridSpec(
             rows=1,
@@ -18,7 +19,7 @@ def build_intersection(cfg: IntersectionConfig) -> Network:
             spacing_y_m=(),
             entry_length_m=(cfg.approach_length_m,) * 4,
             exit_length_m=(cfg.exit_length_m,) * 4,
-            speed_limit_mps=cfg.speed_limit_mps,
+            speed_limit_mps=cfg.speed_limit_mps if speed_limit_mps is None else speed_limit_mps,
             turn_lateral_accel_mps2=cfg.turn_lateral_accel_mps2,
             ev_speed_factor=cfg.ev_speed_factor,
             phases=cfg.phases,

@@ -28,7 +28,12 @@ MAX_DEMAND: dict[str, dict[str, Any]] = {
 LANES = (2, 3, 4)
 ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
 VARIANTS: dict[str, list[dict[str, Any]]] = {
-    "EVCorridor/Intersection-v1": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)],
+    # (then weather and the AM-peak profile, which change speeds, headways and arrival rates)
+    "EVCorridor/Intersection-v1": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)]
+    + [
+        {"lanes": 3, "actions": "all", "weather": "snow", "demand_profile": "am_peak"},
+        {"lanes": 2, "actions": "signals", "weather": "rain"},
+    ],
     **{
         env_id: [
             {"lanes": n, "action_mode": m, "actions": a}

@@ -416,6 +416,10 @@ class TrafficConfig(ConfigBase):
     ev_detection_latency_s: float = Field(
         -1.0, ge=-1.0, le=60.0, description="from entering range to the first report; -1: the preset's [s]"
     )
+    demand_profile: DemandProfile = Field(
+        "flat", description="'flat' or 'am_peak' (ramps up to 1.5x and back within the episode)"
+    )
+    weather: WeatherName = Field("clear", description="'clear', 'rain' or 'snow' (lower speeds, longer headways)")
     reward_weights: RewardWeights = Field(RewardWeights(), description="weights of the reward components")
     trip_records: bool = Field(
         False,
@@ -531,10 +535,6 @@ class NetworkConfig(TrafficConfig):
         description="with pedestrian_phases: 'concurrent' (synchronized: pedestrians walk with the parallel "
         "vehicle phase, turning traffic yields) or 'exclusive' (every movement red while they cross)",
     )
-    demand_profile: DemandProfile = Field(
-        "flat", description="'flat' or 'am_peak' (ramps up to 1.5x and back within the episode)"
-    )
-    weather: WeatherName = Field("clear", description="'clear', 'rain' or 'snow' (lower speeds, longer headways)")
     emissions: bool = Field(True, description="fuel and CO2 of ordinary traffic (SUMO's HBEFA3 PC_G_EU4)")
 
     @model_validator(mode="after")

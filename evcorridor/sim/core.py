@@ -326,6 +326,13 @@ class TrafficCore:
             self.ev_route[: turns.size] = turns
             self.si[K.SI_EV_TURN] = turns[0]
 
+    def ev_turn_ahead(self) -> int:
+        """Return the ambulance's turn (0 L, 1 T, 2 R) at the next junction it reaches: its current
+        path's once in the network, its route's first before it enters."""
+        if self.si[K.SI_EV_STATE] == K.EV_IN_NETWORK:
+            return int(self.vi[K.I_TURN, self.si[K.SI_EV_SLOT]])
+        return int(self.ev_route[0])
+
     def ev_turn_locked(self) -> bool:
         """Return whether the ambulance's turn at its next junction is fixed: it is on an approach
         lane within ``WIDE_LOCK_M`` of the stop line (drivers keep the path they chose there)."""

@@ -85,6 +85,18 @@ def sample_routes(
     raise RuntimeError(f"{todo.size} routes did not leave the network within {route_len} junctions")
 
 
+def demand_profile(name: str, warmup_s: float, horizon_s: float) -> tuple[tuple[float, float], ...]:
+    """Return the rate profile (time [s], factor) of a config's ``demand_profile`` over an episode of
+    ``warmup_s`` + ``horizon_s``: () for 'flat'; for 'am_peak' 0.6 at the start, 0.8 when decisions
+    begin, 1.5 at mid-horizon and 0.8 at the end (linear in between)."""
+    if name == "flat":
+        return ()
+    if name == "am_peak":
+        w, h = warmup_s, horizon_s
+        return ((0.0, 0.6), (w, 0.8), (w + 0.5 * h, 1.5), (w + h, 0.8))
+    raise ValueError(f"unknown demand profile {name!r}")
+
+
 def poisson_arrivals(
     rng: np.random.Generator,
     demand_vph: np.ndarray,

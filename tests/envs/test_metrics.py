@@ -280,14 +280,21 @@ def _episodes(env: str | gym.Env, seeds, **config) -> list[dict]:
     return out
 
 
-def test_rain_shows_more_delay_than_clear_weather():
+@pytest.mark.parametrize(
+    ("env_id", "demand"),
+    [
+        ("EVCorridor/Corridor-v1", {"arterial_demand_vph": (400.0, 400.0), "side_demand_vph": (100.0,)}),
+        ("EVCorridor/Intersection-v1", {"demand_vph": (400.0, 300.0, 400.0, 300.0)}),
+    ],
+)
+def test_rain_shows_more_delay_than_clear_weather(env_id: str, demand: dict):
     # Delay is measured against the clear-weather desired speeds: in rain everybody drives slower
     # (and keeps longer headways), so on the same seeds (the same vehicles) delay is larger. Below
     # capacity, where the slower speeds rather than the signals' reactions decide it, on every seed.
-    config = {"horizon_s": 200.0, "arterial_demand_vph": (400.0, 400.0), "side_demand_vph": (100.0,)}
+    config = {"horizon_s": 200.0, **demand}
     seeds = range(3)
-    clear = [i["metrics"] for i in _episodes("EVCorridor/Corridor-v1", seeds, weather="clear", **config)]
-    rain = [i["metrics"] for i in _episodes("EVCorridor/Corridor-v1", seeds, weather="rain", **config)]
+    clear = [i["metrics"] for i in _episodes(env_id, seeds, weather="clear", **config)]
+    rain = [i["metrics"] for i in _episodes(env_id, seeds, weather="rain", **config)]
     for c, r in zip(clear, rain, strict=True):
         assert r["mean_delay_s"] > c["mean_delay_s"] + 2.0, (c["mean_delay_s"], r["mean_delay_s"])
         assert r["ev_free_flow_s"] == pytest.approx(c["ev_free_flow_s"], abs=1e-9)  # one reference for both

@@ -97,14 +97,15 @@ def test_an_exclusive_pedestrian_interval_holds_every_movement_and_costs_more_de
     assert _mean(exclusive, "mean_delay_s") > _mean(concurrent, "mean_delay_s")
 
 
-def test_am_peak_profile_ramps_demand_up_and_down_within_the_episode() -> None:
-    env = gym.make(ENV, config={**BASE, "demand_profile": "am_peak", "horizon_s": 600}).unwrapped
+@pytest.mark.parametrize(("env_id", "base"), [(ENV, BASE), ("EVCorridor/Intersection-v1", {"warmup_s": 60})])
+def test_am_peak_profile_ramps_demand_up_and_down_within_the_episode(env_id: str, base: dict) -> None:
+    env = gym.make(env_id, config={**base, "demand_profile": "am_peak", "horizon_s": 600}).unwrapped
     env.reset(seed=1)
     t = env.core.arrivals.time
     t = t[np.isfinite(t)] - env.scenario.warmup_s
     thirds = np.histogram(t, bins=[0, 200, 400, 600])[0]
     assert thirds[1] > 1.2 * thirds[0] and thirds[1] > 1.2 * thirds[2]
-    flat = gym.make(ENV, config={**BASE, "horizon_s": 600}).unwrapped
+    flat = gym.make(env_id, config={**base, "horizon_s": 600}).unwrapped
     flat.reset(seed=1)
     tf = flat.core.arrivals.time
     tf = tf[np.isfinite(tf)] - flat.scenario.warmup_s

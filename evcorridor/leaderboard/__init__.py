@@ -1,0 +1,1 @@
+"""The leaderboard: every controller on every track, paired statistics, tables, figures, submissions."""
