@@ -211,7 +211,7 @@ def _evaluate_suite(
     except registry.ControllerSupportError as exc:
         raise _fail(str(exc)) from exc
     progress, on_record = _episode_progress(len(tasks), reused_label="from the log")
-    with progress:
+    with progress, _resumable(log):
         try:
             records = run_plan(
                 tasks, log=log, backend=backend, workers=workers, time_limit_s=time_limit, on_record=on_record,
@@ -239,6 +239,17 @@ def _read_seeds(path: Path) -> list[int]:
     if not isinstance(data, list) or not all(isinstance(x, int) and not isinstance(x, bool) for x in data):
         raise _fail(f"seeds file {path}: expected a list of integers")
     return data
+
+
+@contextmanager
+def _resumable(log: Path | None) -> Iterator[None]:
+    """Turn Ctrl-C into one line saying what was kept (exit 130) instead of a traceback."""
+    try:
+        yield
+    except KeyboardInterrupt:
+        kept = f"finished episodes are in {log}; run the same command again to resume" if log else "nothing was logged"
+        err_console.print(f"[yellow]interrupted:[/yellow] {escape(kept)}", soft_wrap=True)
+        raise typer.Exit(130) from None
 
 
 @contextmanager
@@ -551,7 +562,7 @@ def leaderboard(
     """
     from evcorridor.evaluation.backends import BACKENDS
     from evcorridor.evaluation.suite import SuiteError
-    from evcorridor.leaderboard.run import plan_leaderboard, run_leaderboard, verified_submissions
+    from evcorridor.leaderboard.run import RUNS_DIR, plan_leaderboard, run_leaderboard, verified_submissions
 
     if backend not in BACKENDS:
         raise _fail(f"unknown backend {backend!r}; one of {', '.join(BACKENDS)}")
@@ -568,7 +579,7 @@ def leaderboard(
             err_console.print(f"[red]rejected submission {escape(name)}:[/red] {escape(error)}", soft_wrap=True)
     total = sum(len(ts) for p in plans for ts in p.tasks.values())
     progress, on_record = _episode_progress(total)
-    with progress:
+    with progress, _resumable(out / RUNS_DIR / "episodes.jsonl"):
         try:
             written = run_leaderboard(
                 plans, out_dir=out, quick=quick, backend=backend, workers=workers, time_limit_s=time_limit,
