@@ -79,20 +79,17 @@ def _print_summary(title: str, episodes: list[dict]) -> None:
     console.print(table)
 
 
-def _resolve_controller(name: str | None, env_id: str, configs: list[dict]) -> registry.ControllerEntry:
+def _resolve_controller(name: str | None, env_id: str) -> registry.ControllerEntry:
     """Return the registry entry for ``name`` (default: the env's baseline; a ``.zip``: a model saved by
-    ``evcorridor train``) after checking that it supports ``env_id`` under every config; a failure exits
-    with one line."""
+    ``evcorridor train``); a failure exits with one line. Whether it drives ``env_id`` is checked by
+    :func:`registry.config_for`, which also picks its action mode."""
     if name is not None and ":" in name and os.getcwd() not in sys.path:
         # as for any module:attr command-line target, a module in the current directory is importable
         sys.path.insert(0, os.getcwd())
     try:
-        entry = registry.resolve(name or registry.baseline_name(env_id))
-        for cfg in configs:
-            entry.check(env_id, registry.action_mode(env_id, cfg))
-    except (registry.ControllerLookupError, registry.ControllerSupportError) as exc:
+        return registry.resolve(name or registry.baseline_name(env_id))
+    except registry.ControllerLookupError as exc:
         raise _fail(str(exc)) from exc
-    return entry
 
 
 OUTPUTS = ("table", "json", "csv", "md")
@@ -165,10 +162,14 @@ def _evaluate_seeds(controller: str | None, env_id: str, seeds: list[int]) -> li
     """Run ``controller`` on ``env_id`` over ``seeds`` in this process; return [(title, records)]."""
     from evcorridor.evaluation.runner import evaluate as run
 
-    entry = _resolve_controller(controller, env_id, [{}])  # every mismatch is refused before an env is built
+    entry = _resolve_controller(controller, env_id)
+    try:  # the controller's own action mode (the traffic is the same in every mode); a mismatch is refused here
+        config = registry.config_for(entry, env_id)
+    except registry.ControllerSupportError as exc:
+        raise _fail(str(exc)) from exc
     with _plain_progress(len(seeds)) as (progress, task):
         try:
-            episodes = run(env_id, entry.make, seeds, on_episode=lambda _: progress.advance(task))
+            episodes = run(env_id, entry.make, seeds, config=config, on_episode=lambda _: progress.advance(task))
         except registry.ControllerSupportError as exc:  # a factory that declares no support refused the env
             raise _fail(str(exc)) from exc
     records = [{"seed": e.pop("seed"), "scenario": "", "status": "ok", "metrics": e} for e in episodes]
@@ -201,7 +202,7 @@ def _evaluate_suite(
             s = s.with_seeds(_read_seeds(private_seeds))
     except SuiteError as exc:
         raise _fail(str(exc)) from exc
-    entry = _resolve_controller(controller, s.env_id, [s.config(n) for n in s.scenarios])
+    entry = _resolve_controller(controller, s.env_id)
     try:
         tasks = plan_tasks(entry.name, s, entry)
         # a factory that refuses the env does so here, as one line, not once per episode

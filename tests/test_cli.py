@@ -70,8 +70,8 @@ def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("args", "fragments"),
     [
-        (["--env", "EVCorridor/Corridor-v1", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v1"]),
-        (["--env", "EVCorridor/Grid-v1", "--controller", "fixed-time"], ["'fixed-time'", "Grid-v1"]),
+        (["--env", "EVCorridor/Roundabout-v1", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v1"]),
+        (["--env", "EVCorridor/Grid-v1", "--controller", "give-way"], ["'give-way'", "Roundabout-v1"]),
         (["--controller", "green-wave"], ["'green-wave'", "Intersection-v1", "Corridor-v1, EVCorridor/Grid-v1"]),
         (["--controller", "nope"], ["unknown controller 'nope'", "fixed-time, actuated, green-wave"]),
         (["--env", "Nope-v0"], ["unknown env 'Nope-v0'"]),
@@ -79,6 +79,17 @@ def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
 )
 def test_mismatches_are_refused_in_one_line(args, fragments) -> None:
     assert_refused(runner.invoke(app, ["evaluate", *args], env=WIDE), *fragments)
+
+
+@pytest.mark.parametrize("suite", [True, False])
+def test_each_controller_runs_in_its_own_action_mode(tmp_path, suite: bool) -> None:
+    # preemption drives the networks' raw actions; neither the suite nor the env default says so
+    where = (
+        ["--suite", short_suite(tmp_path, "EVCorridor/Corridor-v1")] if suite else ["--env", "EVCorridor/Corridor-v1"]
+    )
+    result = runner.invoke(app, ["evaluate", "--controller", "preemption", "--seeds", "1", *where], env=WIDE)
+    assert result.exit_code == 0, result.output
+    assert "preemption on EVCorridor/Corridor-v1" in result.output
 
 
 def test_suite_action_mode_and_duplicate_seeds_are_refused(tmp_path) -> None:
