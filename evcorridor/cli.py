@@ -97,6 +97,12 @@ OUTPUTS = ("table", "json", "csv", "md")
 
 @app.command()
 def evaluate(
+    controller_name: Annotated[
+        str | None,
+        typer.Argument(
+            metavar="[CONTROLLER]", help="The controller, as --controller (either form).", show_default=False
+        ),
+    ] = None,
     controller: Annotated[
         str | None,
         typer.Option(
@@ -147,6 +153,9 @@ def evaluate(
     """
     if output not in OUTPUTS:
         raise _fail(f"unknown output {output!r}; one of {', '.join(OUTPUTS)}")
+    if controller_name is not None and controller is not None and controller_name != controller:
+        raise _fail(f"two controllers given: {controller_name!r} and --controller {controller!r}")
+    controller = controller or controller_name
     if suite is None:
         if env_id not in evcorridor.ENV_IDS:
             raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")

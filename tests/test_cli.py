@@ -92,6 +92,15 @@ def test_each_controller_runs_in_its_own_action_mode(tmp_path, suite: bool) -> N
     assert "preemption on EVCorridor/Corridor-v1" in result.output
 
 
+def test_the_controller_may_be_named_by_position(tmp_path) -> None:
+    suite = short_suite(tmp_path, "EVCorridor/Grid-v1")
+    result = runner.invoke(app, ["evaluate", "green-wave", "--suite", suite], env=WIDE)
+    assert result.exit_code == 0, result.output
+    assert "green-wave on EVCorridor/Grid-v1 (short)" in result.output
+    both = runner.invoke(app, ["evaluate", "green-wave", "--controller", "actuated", "--suite", suite], env=WIDE)
+    assert_refused(both, "two controllers given: 'green-wave' and --controller 'actuated'")
+
+
 def test_suite_action_mode_and_duplicate_seeds_are_refused(tmp_path) -> None:
     raw = short_suite(tmp_path, "EVCorridor/Grid-v1", 'action_mode = "raw"\n')
     result = runner.invoke(app, ["evaluate", "--controller", "green-wave", "--suite", raw], env=WIDE)
