@@ -93,6 +93,11 @@ def _resolve_controller(name: str | None, env_id: str) -> registry.ControllerEnt
 
 
 OUTPUTS = ("table", "json", "csv", "md")
+# options shared by the commands that run episodes on a backend
+WorkersOption = Annotated[int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)]
+AddressOption = Annotated[
+    str | None, typer.Option(help="With --backend ray: an existing cluster's address.", show_default=False)
+]
 
 
 @app.command()
@@ -129,12 +134,8 @@ def evaluate(
         ),
     ] = None,
     backend: Annotated[str, typer.Option(help="With --suite: serial, processes or ray.")] = "processes",
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
-    ] = None,
-    address: Annotated[
-        str | None, typer.Option(help="With --backend ray: an existing cluster's address.", show_default=False)
-    ] = None,
+    workers: WorkersOption = None,
+    address: AddressOption = None,
     log: Annotated[
         Path | None,
         typer.Option(
@@ -556,12 +557,8 @@ def leaderboard(
         "leaderboards"
     ),
     backend: Annotated[str, typer.Option(help="serial, processes or ray.")] = "processes",
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
-    ] = None,
-    address: Annotated[
-        str | None, typer.Option(help="With --backend ray: an existing cluster's address.", show_default=False)
-    ] = None,
+    workers: WorkersOption = None,
+    address: AddressOption = None,
     time_limit: Annotated[float, typer.Option(min=1.0, help="Per-episode time limit in seconds.")] = 300.0,
 ) -> None:
     """Score every available controller on every track and write the leaderboard.
@@ -626,9 +623,7 @@ def submit(
         list[str] | None, typer.Option(help="A track to submit on (repeatable); default: every one it can drive.")
     ] = None,
     out: Annotated[Path, typer.Option(help="Folder of the submission file.")] = Path("leaderboards/submissions"),
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
-    ] = None,
+    workers: WorkersOption = None,
     log: Annotated[Path | None, typer.Option(help="A JSONL episode log; a rerun resumes.", show_default=False)] = None,
 ) -> None:
     """Evaluate a controller on the tracks' public seeds and write `<out>/<name>.json` for the leaderboard.
@@ -680,9 +675,7 @@ def verify(
     file: Annotated[Path, typer.Argument(help="A submission JSON file.")],
     full: Annotated[bool, typer.Option(help="Re-run every episode, not a sample.")] = False,
     sample: Annotated[int, typer.Option(min=1, help="Episodes re-run without --full.")] = 8,
-    workers: Annotated[
-        int | None, typer.Option(min=1, help="Workers (default: every core).", show_default=False)
-    ] = None,
+    workers: WorkersOption = None,
 ) -> None:
     """Check a submission against the published schema and the shipped suites and re-run a sample of its
     episodes; exit 1 with the problem named if anything differs."""
