@@ -8,6 +8,11 @@ from pathlib import Path
 from typing import Any
 
 
+def canonical_json(data: Any) -> str:
+    """Return ``data`` as compact JSON with sorted keys: one spelling per value (hashes, log lines, keys)."""
+    return json.dumps(data, sort_keys=True, separators=(",", ":"))
+
+
 def write_bytes_atomic(path: str | Path, data: bytes) -> None:
     """Write ``data`` to ``path`` through a temporary file in the same folder, synced and renamed over it."""
     path = Path(path)

@@ -22,7 +22,8 @@ from evcorridor.controllers import registry
 from evcorridor.evaluation.backends import Backend, run_tasks
 from evcorridor.evaluation.store import ResultsLog
 from evcorridor.evaluation.suite import Suite
-from evcorridor.evaluation.tasks import RUN_KEYS, EpisodeTask, canonical_json
+from evcorridor.evaluation.tasks import RUN_KEYS, EpisodeTask
+from evcorridor.files import canonical_json
 
 DEFAULT_TIME_LIMIT_S = 300.0  # per episode; the slowest baseline episode takes well under 2 s
 

@@ -13,6 +13,8 @@ import os
 from pathlib import Path
 from typing import Any
 
+from evcorridor.files import canonical_json
+
 
 class ResultsLogError(ValueError):
     """A results log is corrupt beyond a cut-off last line; the message names the file and line."""
@@ -47,7 +49,7 @@ class ResultsLog:
     def append(self, record: dict[str, Any]) -> None:
         """Append ``record`` as one line, flushed and synced before returning."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        line = json.dumps(record, sort_keys=True, separators=(",", ":")) + "\n"
+        line = canonical_json(record) + "\n"
         with self.path.open("a") as f:
             f.write(line)
             f.flush()

@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import hashlib
 import importlib.resources
-import json
 import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -27,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from evcorridor.envs.registration import ENV_IDS, env_class
 from evcorridor.evaluation.runner import duplicate_seeds
+from evcorridor.files import canonical_json
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -99,8 +99,7 @@ class Suite:
     @property
     def hash(self) -> str:
         """Return the SHA-256 (hex) of the suite's content as canonical JSON: public seeds included."""
-        canonical = json.dumps(self.spec.model_dump(mode="json"), sort_keys=True, separators=(",", ":"))
-        return hashlib.sha256(canonical.encode()).hexdigest()
+        return hashlib.sha256(canonical_json(self.spec.model_dump(mode="json")).encode()).hexdigest()
 
     @property
     def public_seeds(self) -> bool:

@@ -59,11 +59,6 @@ class EpisodeTask:
         return json.loads(self.config_json)
 
 
-def canonical_json(data: Any) -> str:
-    """Return ``data`` as compact JSON with sorted keys (one spelling per value)."""
-    return json.dumps(data, sort_keys=True, separators=(",", ":"))
-
-
 def _plain(value: Any) -> Any:
     """Return ``value`` with numpy scalars and arrays as Python numbers and lists; NaN and inf as None."""
     if isinstance(value, dict):
