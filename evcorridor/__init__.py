@@ -5,7 +5,7 @@ Importing the package registers the gymnasium environments (``EVCorridor/...``).
 
 from evcorridor.envs.registration import ENV_IDS, register_envs
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 __all__ = ["ENV_IDS", "__version__", "register_envs"]
 
 register_envs()

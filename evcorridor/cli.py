@@ -112,11 +112,11 @@ def evaluate(
         str | None,
         typer.Option(
             help="Controller name from 'evcorridor controllers', module:factory, or a model .zip from "
-            "'evcorridor train'. Default: the env's baseline (fixed-time on Intersection-v1, actuated on the networks).",
+            "'evcorridor train'. Default: the env's baseline (fixed-time on Intersection-v2, actuated on the networks).",
             show_default=False,
         ),
     ] = None,
-    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v2",
     seeds: Annotated[int, typer.Option(min=1, help="Number of seeds (first_seed .. first_seed + N - 1).")] = 5,
     first_seed: Annotated[int, typer.Option(min=0, help="First seed.")] = 0,
     suite: Annotated[
@@ -146,6 +146,14 @@ def evaluate(
         float, typer.Option(min=1.0, help="With --suite: per-episode time limit in seconds.")
     ] = 300.0,
     output: Annotated[str, typer.Option(help="table, json (summary), csv (per episode) or md (summary).")] = "table",
+    online: Annotated[
+        bool,
+        typer.Option(
+            "--online",
+            help="A DQN or hybrid model .zip keeps learning from the episodes it controls, in order, in this "
+            "process (bounded replay buffer and update budget); never on the leaderboard.",
+        ),
+    ] = False,
 ) -> None:
     """Evaluate a controller over seeded episodes; print mean and 95% bootstrap CI per metric.
 
@@ -157,7 +165,9 @@ def evaluate(
     if controller_name is not None and controller is not None and controller_name != controller:
         raise _fail(f"two controllers given: {controller_name!r} and --controller {controller!r}")
     controller = controller or controller_name
-    if suite is None:
+    if online:
+        results = _evaluate_online(controller, env_id, list(range(first_seed, first_seed + seeds)), suite)
+    elif suite is None:
         if env_id not in evcorridor.ENV_IDS:
             raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
         results = _evaluate_seeds(controller, env_id, list(range(first_seed, first_seed + seeds)))
@@ -166,6 +176,46 @@ def evaluate(
     _write_results(results, output)
     if any(r["status"] != "ok" for _, records in results for r in records):
         raise typer.Exit(1)
+
+
+def _evaluate_online(
+    controller: str | None, env_id: str, seeds: list[int], suite_name: str | None
+) -> list[tuple[str, list[dict]]]:
+    """Run a model learning online over ``seeds`` of ``env_id`` (or every scenario of ``suite_name`` in order,
+    its seeds in order), one learner throughout, in this process; return [(title, records)]."""
+    from evcorridor.evaluation.runner import evaluate as run
+    from evcorridor.evaluation.suite import SuiteError, load_suite
+
+    if controller is None or not controller.endswith(".zip"):
+        raise _fail("--online needs a model .zip from 'evcorridor train' (dqn or hybrid)")
+    try:
+        from evcorridor.learning.online import online_entry
+
+        entry = online_entry(controller)
+    except ImportError as exc:
+        raise _fail(f"online learning needs stable-baselines3: pip install 'evcorridor[rl]' ({exc})") from exc
+    except ValueError as exc:
+        raise _fail(str(exc)) from exc
+    if suite_name is None:
+        plan = [("", env_id, {}, seeds)]
+    else:
+        try:
+            s = load_suite(suite_name)
+        except SuiteError as exc:
+            raise _fail(str(exc)) from exc
+        plan = [(name, s.env_id, s.config(name), list(s.seeds)) for name in s.scenarios]
+    results = []
+    with _plain_progress(sum(len(p[3]) for p in plan)) as (progress, task):
+        for scenario, env, config, scenario_seeds in plan:
+            try:
+                episodes = run(
+                    env, entry.make, scenario_seeds, config=config, on_episode=lambda _: progress.advance(task)
+                )
+            except (registry.ControllerSupportError, ValueError) as exc:
+                raise _fail(str(exc)) from exc
+            records = [{"seed": e.pop("seed"), "scenario": scenario, "status": "ok", "metrics": e} for e in episodes]
+            results.append((f"{entry.name} on {env}" + (f", scenario {scenario}" if scenario else ""), records))
+    return results
 
 
 def _evaluate_seeds(controller: str | None, env_id: str, seeds: list[int]) -> list[tuple[str, list[dict]]]:
@@ -359,7 +409,7 @@ def _load_config_file(path: Path) -> dict:
 
 @app.command()
 def recommend(
-    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v2",
     config: Annotated[
         Path | None, typer.Option(help="A TOML or JSON file of config fields for the scenario.", show_default=False)
     ] = None,
@@ -371,8 +421,8 @@ def recommend(
 
     Operational (every env with signals; the networks in the raw action mode): per seed fixed-time
     and the follower of the recommendations run from the same seed; how often each rule fired with an example reason, and
-    the paired difference per metric with its 95% bootstrap CI. Planning (Corridor-v1, Grid-v1,
-    Arterial-v1, Intersection-v1): each design what-if that applies, run with and without on the
+    the paired difference per metric with its 95% bootstrap CI. Planning (Corridor-v2, Grid-v2,
+    Arterial-v2, Intersection-v2): each design what-if that applies, run with and without on the
     same seeds, each side under its env's baseline (a roundabout in place of the signals: give-way);
     recommended only when its interval supports it.
     """
@@ -458,8 +508,14 @@ def _print_planning(env_id: str, seeds: list[int], entries: list[dict]) -> None:
 
 @app.command()
 def train(
-    algo: Annotated[str, typer.Argument(help="dqn (stable-baselines3 DQN) or ppo (the on-policy reference).")],
-    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v1",
+    algo: Annotated[
+        str,
+        typer.Argument(
+            help="dqn (stable-baselines3 DQN), hybrid (DQN with the traffic-sense recommendations), qlearning "
+            "(tabular Q-learning) or ppo (the on-policy reference)."
+        ),
+    ],
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v2",
     config: Annotated[
         Path | None, typer.Option(help="A TOML or JSON file of env config fields.", show_default=False)
     ] = None,
@@ -478,7 +534,8 @@ def train(
     seeds as it learns; keep checkpoints, CSV logs, the best model and a model card in --out.
 
     The best model has the lowest mean ambulance response time among the held-out evaluations whose mean
-    delay is at most 1.1 times the env's rule baseline's. Needs the rl extra (stable-baselines3, torch).
+    delay is at most 1.1 times the leaderboard reference's (fixed-time). Needs the rl extra
+    (stable-baselines3, torch).
     """
     try:
         from evcorridor.learning.train import RunSpec, command_line
@@ -514,6 +571,55 @@ def train(
         f"({base['mean_delay_s']:.1f}); {card['steps_per_s']} steps/s; model card {out / 'MODEL_CARD.md'}",
         soft_wrap=True,
     )
+
+
+@app.command()
+def tune(
+    algo: Annotated[str, typer.Argument(help="dqn or hybrid (the same search space for both).")],
+    env_id: Annotated[str, typer.Option("--env", help="Registered env id.")] = "EVCorridor/Intersection-v2",
+    trials: Annotated[
+        int, typer.Option(min=1, help="Trials the study runs to (completed or pruned), resumed included.")
+    ] = 20,
+    storage: Annotated[
+        str, typer.Option(help="Optuna storage URL; the study resumes from it (sqlite:///FILE).")
+    ] = "sqlite:///runs/tune.db",
+    study: Annotated[str | None, typer.Option(help="Study name. Default: ALGO-ENV.", show_default=False)] = None,
+    timesteps: Annotated[int, typer.Option(min=1, help="Agent steps per trial.")] = 50_000,
+    eval_every: Annotated[int, typer.Option(min=1, help="Agent steps between the evaluations pruning sees.")] = 10_000,
+    seed: Annotated[int, typer.Option(min=0, help="Seed of the sampler and of every trial's run.")] = 0,
+    write: Annotated[
+        bool, typer.Option(help="Write the best hyperparameters into the packaged hyperparameter file.")
+    ] = False,
+) -> None:
+    """Search hyperparameters with Optuna: each trial trains on held-out tuning seeds, is scored like the
+    leaderboard (normalized score against fixed-time) and pruned when it trails the median; the study
+    lives in --storage and resumes. Needs the tune extra (optuna)."""
+    try:
+        import optuna
+
+        from evcorridor.learning.tune import tune as run_tune
+        from evcorridor.learning.tune import write_best
+    except ImportError as exc:
+        raise _fail(f"tuning needs optuna and stable-baselines3: pip install 'evcorridor[tune]' ({exc})") from exc
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if storage.startswith("sqlite:///"):
+        Path(storage.removeprefix("sqlite:///")).parent.mkdir(parents=True, exist_ok=True)
+
+    def tell(trial: Any) -> None:
+        value = "pruned" if trial.value is None else f"score {trial.value:.3f}"
+        console.print(f"trial {trial.number}: {trial.state.name.lower()}, {value}")
+
+    try:
+        result = run_tune(
+            algo, env_id, trials=trials, storage=storage, study_name=study, timesteps=timesteps,
+            eval_every=eval_every, seed=seed, on_trial=tell,
+        )  # fmt: skip
+    except ValueError as exc:
+        raise _fail(str(exc)) from exc
+    best = result.best_trial
+    console.print(f"best: trial {best.number}, score {best.value:.3f}, {best.params}", soft_wrap=True)
+    if write:
+        console.print(f"written to {write_best(result)}")
 
 
 def _episode_progress(total: int, reused_label: str = "reused") -> tuple[Progress, Any]:
@@ -569,14 +675,26 @@ def leaderboard(
     """
     from evcorridor.evaluation.backends import BACKENDS
     from evcorridor.evaluation.suite import SuiteError
-    from evcorridor.leaderboard.run import RUNS_DIR, plan_leaderboard, run_leaderboard, verified_submissions
+    from evcorridor.leaderboard.run import (
+        MODELS_DIR,
+        RUNS_DIR,
+        plan_leaderboard,
+        run_leaderboard,
+        verified_submissions,
+    )
 
     if backend not in BACKENDS:
         raise _fail(f"unknown backend {backend!r}; one of {', '.join(BACKENDS)}")
     try:
-        plans = plan_leaderboard(track, quick=quick, controllers=controller)
+        plans = plan_leaderboard(track, quick=quick, controllers=controller, models_dir=out / MODELS_DIR)
     except (SuiteError, registry.ControllerLookupError, registry.ControllerSupportError) as exc:
         raise _fail(str(exc)) from exc
+    if any((out / MODELS_DIR).glob("*/model_card.json")) and not any(p.descriptions for p in plans):
+        err_console.print(
+            f"the learned models in {out / MODELS_DIR} need the rl extra (pip install -e '.[rl]'); "
+            "ranking the rule baselines only",
+            soft_wrap=True,
+        )
     submissions = []
     if not quick and (out / "submissions").is_dir():
         taken = [n for p in plans for n in p.tasks]

@@ -1,4 +1,4 @@
-"""Constructed Intersection-v1 observations for rule tests: a state written block by block."""
+"""Constructed Intersection-v2 observations for rule tests: a state written block by block."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def intersection_observation(
 
 @functools.cache
 def movement_id(name: str) -> int:
-    """Return the core's movement id of ``name`` (``"ST"``) at the Intersection-v1 junction (any lane count:
+    """Return the core's movement id of ``name`` (``"ST"``) at the Intersection-v2 junction (any lane count:
     a four-arm junction always has the same twelve movements)."""
     from evcorridor.network.intersection import build_intersection
     from evcorridor.scenario.config import IntersectionConfig

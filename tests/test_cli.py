@@ -50,18 +50,18 @@ def test_evaluate_prints_the_metrics_with_confidence_intervals() -> None:
 def test_one_seed_shows_no_interval() -> None:
     result = runner.invoke(app, ["evaluate", "--seeds", "1", "--first-seed", "3"], env=WIDE)
     assert result.exit_code == 0, result.output
-    assert "fixed-time on EVCorridor/Intersection-v1: 1 seed," in result.output  # the env's baseline by default
+    assert "fixed-time on EVCorridor/Intersection-v2: 1 seed," in result.output  # the env's baseline by default
     assert result.output.count("n/a (1 seed)") == len(NUMERIC_METRICS) and "los by seed 3 " in result.output
 
 
 def test_default_controller_is_the_envs_baseline(tmp_path) -> None:
-    result = runner.invoke(app, ["evaluate", "--suite", short_suite(tmp_path, "EVCorridor/Grid-v1")], env=WIDE)
+    result = runner.invoke(app, ["evaluate", "--suite", short_suite(tmp_path, "EVCorridor/Grid-v2")], env=WIDE)
     assert result.exit_code == 0, result.output
-    assert "actuated on EVCorridor/Grid-v1 (short)" in result.output
+    assert "actuated on EVCorridor/Grid-v2 (short)" in result.output
 
 
 def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
-    suite = short_suite(tmp_path, "EVCorridor/Corridor-v1", seeds="[2, 0, 1]")
+    suite = short_suite(tmp_path, "EVCorridor/Corridor-v2", seeds="[2, 0, 1]")
     result = runner.invoke(app, ["evaluate", "--controller", "green-wave", "--suite", suite], env=WIDE)
     assert result.exit_code == 0, result.output
     assert "(short)" in result.output and "los by seed 0..2" in result.output
@@ -70,9 +70,9 @@ def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("args", "fragments"),
     [
-        (["--env", "EVCorridor/Roundabout-v1", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v1"]),
-        (["--env", "EVCorridor/Grid-v1", "--controller", "give-way"], ["'give-way'", "Roundabout-v1"]),
-        (["--controller", "green-wave"], ["'green-wave'", "Intersection-v1", "Corridor-v1, EVCorridor/Grid-v1"]),
+        (["--env", "EVCorridor/Roundabout-v2", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v2"]),
+        (["--env", "EVCorridor/Grid-v2", "--controller", "give-way"], ["'give-way'", "Roundabout-v2"]),
+        (["--controller", "green-wave"], ["'green-wave'", "Intersection-v2", "Corridor-v2, EVCorridor/Grid-v2"]),
         (["--controller", "nope"], ["unknown controller 'nope'", "fixed-time, actuated, green-wave"]),
         (["--env", "Nope-v0"], ["unknown env 'Nope-v0'"]),
     ],
@@ -85,27 +85,27 @@ def test_mismatches_are_refused_in_one_line(args, fragments) -> None:
 def test_each_controller_runs_in_its_own_action_mode(tmp_path, suite: bool) -> None:
     # preemption drives the networks' raw actions; neither the suite nor the env default says so
     where = (
-        ["--suite", short_suite(tmp_path, "EVCorridor/Corridor-v1")] if suite else ["--env", "EVCorridor/Corridor-v1"]
+        ["--suite", short_suite(tmp_path, "EVCorridor/Corridor-v2")] if suite else ["--env", "EVCorridor/Corridor-v2"]
     )
     result = runner.invoke(app, ["evaluate", "--controller", "preemption", "--seeds", "1", *where], env=WIDE)
     assert result.exit_code == 0, result.output
-    assert "preemption on EVCorridor/Corridor-v1" in result.output
+    assert "preemption on EVCorridor/Corridor-v2" in result.output
 
 
 def test_the_controller_may_be_named_by_position(tmp_path) -> None:
-    suite = short_suite(tmp_path, "EVCorridor/Grid-v1")
+    suite = short_suite(tmp_path, "EVCorridor/Grid-v2")
     result = runner.invoke(app, ["evaluate", "green-wave", "--suite", suite], env=WIDE)
     assert result.exit_code == 0, result.output
-    assert "green-wave on EVCorridor/Grid-v1 (short)" in result.output
+    assert "green-wave on EVCorridor/Grid-v2 (short)" in result.output
     both = runner.invoke(app, ["evaluate", "green-wave", "--controller", "actuated", "--suite", suite], env=WIDE)
     assert_refused(both, "two controllers given: 'green-wave' and --controller 'actuated'")
 
 
 def test_suite_action_mode_and_duplicate_seeds_are_refused(tmp_path) -> None:
-    raw = short_suite(tmp_path, "EVCorridor/Grid-v1", 'action_mode = "raw"\n')
+    raw = short_suite(tmp_path, "EVCorridor/Grid-v2", 'action_mode = "raw"\n')
     result = runner.invoke(app, ["evaluate", "--controller", "green-wave", "--suite", raw], env=WIDE)
-    assert_refused(result, "'green-wave' does not support EVCorridor/Grid-v1 with action_mode 'raw'", "'operator'")
-    dup = short_suite(tmp_path, "EVCorridor/Grid-v1", seeds="[0, 0, 1, 1, 2]")
+    assert_refused(result, "'green-wave' does not support EVCorridor/Grid-v2 with action_mode 'raw'", "'operator'")
+    dup = short_suite(tmp_path, "EVCorridor/Grid-v2", seeds="[0, 0, 1, 1, 2]")
     assert_refused(runner.invoke(app, ["evaluate", "--suite", dup], env=WIDE), "repeat [0, 1]")
 
 
@@ -116,21 +116,21 @@ def test_module_factory_from_the_current_directory(tmp_path, monkeypatch) -> Non
     )
     monkeypatch.chdir(tmp_path)
     monkeypatch.setattr(sys, "path", list(sys.path))  # the CLI puts the cwd on it
-    suite = short_suite(tmp_path, "EVCorridor/Intersection-v1")
+    suite = short_suite(tmp_path, "EVCorridor/Intersection-v2")
     result = runner.invoke(app, ["evaluate", "--controller", "evc_cli_rule:make", "--suite", suite], env=WIDE)
     assert result.exit_code == 0, result.output
-    assert "evc_cli_rule:make on EVCorridor/Intersection-v1 (short)" in result.output
+    assert "evc_cli_rule:make on EVCorridor/Intersection-v2 (short)" in result.output
     # a factory declaring no support that refuses the env is still one line
-    corridor = short_suite(tmp_path, "EVCorridor/Corridor-v1")
+    corridor = short_suite(tmp_path, "EVCorridor/Corridor-v2")
     result = runner.invoke(app, ["evaluate", "--controller", "evc_cli_rule:make", "--suite", corridor], env=WIDE)
-    assert_refused(result, "'evc_cli_rule:make' cannot drive EVCorridor/Corridor-v1")
+    assert_refused(result, "'evc_cli_rule:make' cannot drive EVCorridor/Corridor-v2")
     sys.modules.pop("evc_cli_rule", None)
 
 
 def test_controllers_lists_the_registry() -> None:
     result = runner.invoke(app, ["controllers"], env=WIDE)
     assert result.exit_code == 0, result.output
-    for text in ("fixed-time", "actuated", "green-wave", "EVCorridor/Grid-v1", "operator", "Webster"):
+    for text in ("fixed-time", "actuated", "green-wave", "EVCorridor/Grid-v2", "operator", "Webster"):
         assert text in result.output
 
 
@@ -140,7 +140,7 @@ def _help_texts(command: typer.main.click.Command) -> list[str]:
     return [t for t in texts if t]
 
 
-@pytest.mark.parametrize("name", ["evaluate", "bench", "controllers", "leaderboard"])
+@pytest.mark.parametrize("name", ["evaluate", "bench", "controllers", "leaderboard", "train", "tune"])
 def test_help_shows_every_text_intact(name: str) -> None:
     command = typer.main.get_command(app).commands[name]
     result = runner.invoke(app, [name, "--help"], env=WIDE)
@@ -157,4 +157,4 @@ def test_help_shows_every_text_intact(name: str) -> None:
 def test_bench_prints_core_env_and_reference_tables() -> None:
     result = runner.invoke(app, ["bench", "--seconds", "0.2", "--skip-highway-env"])
     assert result.exit_code == 0, result.output
-    assert "vehicle updates/s" in result.output and "EVCorridor/Grid-v1" in result.output
+    assert "vehicle updates/s" in result.output and "EVCorridor/Grid-v2" in result.output

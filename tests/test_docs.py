@@ -1,4 +1,4 @@
-"""The generated environment docs match the code."""
+"""The generated docs (the environment reference, the shipped models' table) match the code and the data."""
 
 from __future__ import annotations
 
@@ -6,9 +6,20 @@ from pathlib import Path
 
 from evcorridor.envs.docs import render
 
+ROOT = Path(__file__).resolve().parents[1]
+
 
 def test_environments_page_is_current() -> None:
     page = Path(__file__).resolve().parents[1] / "docs" / "environments.md"
     assert page.read_text() == render(), (
         "docs/environments.md is stale: python -m evcorridor.envs.docs > docs/environments.md"
     )
+
+
+def test_the_shipped_models_table_is_current() -> None:
+    from evcorridor.learning.train import cards_table
+
+    text = (ROOT / "docs" / "learning.md").read_text()
+    start = text.index("<!-- models-table")
+    body = text[text.index("\n", start) + 1 : text.index("<!-- /models-table -->")].strip()
+    assert body == cards_table(ROOT / "leaderboards" / "models"), "regenerate the table in docs/learning.md"

@@ -1,5 +1,5 @@
-"""The benchmark needs no torch: no evcorridor module and no run of the main job imports torch
-or stable-baselines3 (they come only with the ``rl`` and ``test`` extras)."""
+"""The benchmark needs no torch: no evcorridor module but the learners (``NEEDS_RL``) and no run of
+the main job imports torch or stable-baselines3 (they come only with the ``rl`` and ``test`` extras)."""
 
 from __future__ import annotations
 
@@ -13,8 +13,10 @@ MAIN_JOB = """
 import importlib, pkgutil, sys
 import evcorridor
 from evcorridor.cli import app
+from evcorridor.learning import NEEDS_RL
 for info in pkgutil.walk_packages(evcorridor.__path__, prefix="evcorridor."):
-    importlib.import_module(info.name)
+    if info.name not in NEEDS_RL:
+        importlib.import_module(info.name)
 for args in (["evaluate", "--controller", "fixed-time", "--seeds", "1"], ["controllers"]):
     try:
         app(args)

@@ -32,7 +32,7 @@ class OperatorRuleController:
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
-            raise ValueError("this controller drives the operator action space of Corridor-v1 / Grid-v1")
+            raise ValueError("this controller drives the operator action space of Corridor-v2 / Grid-v2")
         if intervention not in OPERATOR_ACTIONS:
             raise ValueError(f"unknown intervention {intervention!r}; valid: {', '.join(OPERATOR_ACTIONS)}")
         return cls(base.observation_space.shape[0], OPERATOR_ACTIONS.index(intervention), intervention, record)
@@ -74,7 +74,7 @@ DEMAND_QUEUE_VEH = 2.0  # a lane reports demand from this many halted vehicles (
 
 
 class IntersectionActuatedController:
-    """Gap-out / max-out actuated timing on Intersection-v1, from the sensed lanes; SB3's ``predict``.
+    """Gap-out / max-out actuated timing on Intersection-v2, from the sensed lanes; SB3's ``predict``.
 
     As the multi-junction envs' default timing (:mod:`evcorridor.sim.actuated`), but reading the
     observation: the phase shown is extended after its minimum green while a lane it serves
@@ -99,13 +99,13 @@ class IntersectionActuatedController:
 
     @classmethod
     def for_env(cls, env, max_green_s: float = 45.0, record: bool = False) -> IntersectionActuatedController:
-        """Return the controller for ``env`` (Intersection-v1); ``max_green_s``: longest green while demand
+        """Return the controller for ``env`` (Intersection-v2); ``max_green_s``: longest green while demand
         persists; ``record``: keep every decision."""
         from evcorridor.envs.intersection import IntersectionEnv
 
         base = env.unwrapped
         if not isinstance(base, IntersectionEnv):
-            raise ValueError("this actuated controller drives Intersection-v1 (the networks run their own)")
+            raise ValueError("this actuated controller drives Intersection-v2 (the networks run their own)")
         min_green = base.scenario.min_green_s
         if not np.isfinite(max_green_s) or max_green_s < min_green:
             raise ValueError(f"max_green_s must be a number >= min_green_s ({min_green}), got {max_green_s!r}")
@@ -169,7 +169,7 @@ class IntersectionActuatedController:
 
 
 def actuated_for_env(env, max_green_s: float = 45.0):
-    """Return the actuated baseline for ``env``: on Intersection-v1 the observation-driven one, on the
+    """Return the actuated baseline for ``env``: on Intersection-v2 the observation-driven one, on the
     networks operator action "none" (their own actuated timing; ``max_green_s`` is then the config's)."""
     from evcorridor.envs.intersection import IntersectionEnv
 

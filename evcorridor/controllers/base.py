@@ -68,7 +68,7 @@ def lanes_serving(graph, approach: int, turn: int) -> list[int]:
 
 
 def phase_lanes(env) -> np.ndarray:
-    """Return bool [P, 4, n]: the approach lanes each phase of Intersection-v1 ``env`` serves."""
+    """Return bool [P, 4, n]: the approach lanes each phase of Intersection-v2 ``env`` serves."""
     base = env.unwrapped
     g, n = base.network.graph, base.network.n
     out = np.zeros((base.n_phases, 4, n), dtype=bool)

@@ -1,6 +1,6 @@
 """Fixed-time control timed by Webster's method from the configured demand.
 
-Intersection-v1: one Webster plan. Corridor-v1 / Grid-v1 (``action_mode="raw"``): a coordinated
+Intersection-v2: one Webster plan. Corridor-v2 / Grid-v2 (``action_mode="raw"``): a coordinated
 plan as a city runs an arterial: every junction's Webster splits on the common cycle (the longest
 junction optimum), each offset by the free-flow travel time from the west-most junction of its
 row, so eastbound platoons meet green (a one-way progression; westbound gets what the offsets
@@ -51,7 +51,7 @@ class FixedTimeController:
 
     @property
     def plan(self) -> FixedTimePlan:
-        """The plan of the first (on Intersection-v1 the only) junction."""
+        """The plan of the first (on Intersection-v2 the only) junction."""
         return self.plans[0]
 
     @property
@@ -61,7 +61,7 @@ class FixedTimeController:
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> FixedTimeController:
-        """Return the Webster controller for ``env``: Intersection-v1, or Corridor-v1 / Grid-v1 with
+        """Return the Webster controller for ``env``: Intersection-v2, or Corridor-v2 / Grid-v2 with
         ``action_mode="raw"`` (the coordinated plan); ``record`` keeps every decision (:class:`Decision`)."""
         from evcorridor.envs.network_env import KEEP_PLAN, NetworkEnv
 
@@ -71,7 +71,7 @@ class FixedTimeController:
             # continue the warm-up's cycle so the first decision does not force a switch
             return cls([plan], np.array([base.scenario.warmup_s]), base.layout.size, lambda p: int(p[0]), record)
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "raw":
-            raise ValueError("fixed-time drives Intersection-v1, and Corridor-v1 / Grid-v1 with action_mode='raw'")
+            raise ValueError("fixed-time drives Intersection-v2, and Corridor-v2 / Grid-v2 with action_mode='raw'")
         cfg, net = base.scenario, base.network
         g = net.graph
         flows = base.expected_flows_vph()

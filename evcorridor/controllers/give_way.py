@@ -9,7 +9,7 @@ from evcorridor.controllers.base import as_batch
 
 
 class GiveWayController:
-    """Always the one action of an env with nothing to command (Roundabout-v1): ``predict`` returns it."""
+    """Always the one action of an env with nothing to command (Roundabout-v2): ``predict`` returns it."""
 
     def __init__(self, action_space: gym.spaces.Space, obs_size: int) -> None:
         self._zero = np.zeros(action_space.shape, dtype=np.int64)

@@ -4,7 +4,7 @@ At every junction, once its phase has been green for ``min_green_s`` (default 20
 ``DEFAULT_MIN_GREEN_S``), the controller picks
 the phase of largest pressure: the vehicles on the approach lanes its movements leave from
 minus the vehicles on the lanes they feed (the next junction's approach lanes inside a
-network, the exit lanes of Intersection-v1; a road leaving the network counts empty). Ties
+network, the exit lanes of Intersection-v2; a road leaving the network counts empty). Ties
 keep the phase shown. It never opens an emergency lane. The weights come from the lane graph
 at construction; ``predict`` reads only the observation.
 """
@@ -17,7 +17,7 @@ from evcorridor.controllers.base import Decision, as_batch, per_env_state
 from evcorridor.network.lane_graph import KIND_APPROACH, PERM_NORMAL, LaneGraph
 
 # Seconds a phase stays green before max-pressure reconsiders it. Chosen on tuning seeds 100-109
-# (never the evaluation seeds), Intersection-v1, mean delay against Webster fixed-time: at high
+# (never the evaluation seeds), Intersection-v2, mean delay against Webster fixed-time: at high
 # demand (1350/900 veh/h) 10 s gives +2.0 s, 15 s -2.9 s, 20 s -8.3 s, 30 s -10.3 s; at the default
 # demand 10 s gives -3.9 s, 20 s +0.2 s, 30 s +6.3 s. Short greens lose a yellow and all-red per
 # switch while saturated queues keep trading the largest pressure; 20 s is the best compromise.
@@ -101,7 +101,7 @@ class MaxPressureController:
     def for_env(
         cls, env, min_green_s: float | None = None, measure: str = "count", record: bool = False
     ) -> MaxPressureController:
-        """Return the controller for ``env``: Intersection-v1, or Corridor-v1 / Grid-v1 with ``action_mode="raw"``
+        """Return the controller for ``env``: Intersection-v2, or Corridor-v2 / Grid-v2 with ``action_mode="raw"``
         (``min_green_s``: seconds a phase stays green before it is reconsidered, default
         ``DEFAULT_MIN_GREEN_S`` and never less than the env's own minimum green;
         ``measure``: vehicles on a lane or halted ones; ``record``: keep every decision)."""
@@ -154,7 +154,7 @@ class MaxPressureController:
 
             size = base.observation_space.shape[0]
         else:
-            raise ValueError("max-pressure drives Intersection-v1, and Corridor-v1 / Grid-v1 with action_mode='raw'")
+            raise ValueError("max-pressure drives Intersection-v2, and Corridor-v2 / Grid-v2 with action_mode='raw'")
         w_in, w_out = pressure_weights(g, out_lanes)
         controller = cls(decode, size, w_in, w_out, hold, encode, record)
         controller.valid = phase_mask(g)

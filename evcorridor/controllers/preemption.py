@@ -4,7 +4,7 @@ On the networks, :class:`CorridorPreemptionController` (raw action mode: a green
 ambulance's detected speed over max-pressure) and :class:`OperatorPreemptionController` (the
 operator's levers, with rerouting on a grid) apply the timing below junction by junction.
 
-On Intersection-v1, normal operation is the Webster fixed-time plan (:class:`FixedTimeController`). When the
+On Intersection-v2, normal operation is the Webster fixed-time plan (:class:`FixedTimeController`). When the
 ambulance is detected on the approach its dispatch data name, the controller computes when
 its phase must turn green to flush the queue ahead of it by the time it arrives:
 
@@ -57,7 +57,7 @@ class PreemptionController:
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> PreemptionController:
-        """Return the controller for ``env`` (Intersection-v1); ``record`` keeps every step's :class:`Decision`."""
+        """Return the controller for ``env`` (Intersection-v2); ``record`` keeps every step's :class:`Decision`."""
         fixed = FixedTimeController.for_env(env)  # refuses other envs
         base = env.unwrapped
         cfg = base.scenario
@@ -150,7 +150,7 @@ def lead_time(queue: float, clearance_s: float) -> float:
 class CorridorPreemptionController:
     """Max-pressure at every junction, with timed preemption along the ambulance's path; SB3's ``predict``.
 
-    For Corridor-v1, Grid-v1 and Arterial-v1 with ``action_mode="raw"`` (on a grid the ambulance's
+    For Corridor-v2, Grid-v2 and Arterial-v2 with ``action_mode="raw"`` (on a grid the ambulance's
     plan stands: rerouting is the operator controller's and the recommendations'). The path is the observation's ``ev_route``
     (approaches still on its plan, chained by the lane graph); the ambulance's position is its
     detection on the first of them (kept while it crosses a box undetected), its speed the running
@@ -201,7 +201,7 @@ class CorridorPreemptionController:
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> CorridorPreemptionController:
-        """Return the controller for ``env`` (Corridor-v1, Grid-v1 or Arterial-v1, ``action_mode="raw"``)."""
+        """Return the controller for ``env`` (Corridor-v2, Grid-v2 or Arterial-v2, ``action_mode="raw"``)."""
         return cls(env, record)
 
     def path(self, on_route: np.ndarray) -> list[tuple[int, int]]:
@@ -310,8 +310,8 @@ class CorridorPreemptionController:
 
 
 def for_env(env, record: bool = False) -> PreemptionController | CorridorPreemptionController:
-    """Return the preemption controller for ``env``: fixed-time based on Intersection-v1, max-pressure
-    based on Corridor-v1, Grid-v1 and Arterial-v1 (``action_mode="raw"``)."""
+    """Return the preemption controller for ``env``: fixed-time based on Intersection-v2, max-pressure
+    based on Corridor-v2, Grid-v2 and Arterial-v2 (``action_mode="raw"``)."""
     from evcorridor.envs.intersection import IntersectionEnv
 
     if isinstance(env.unwrapped, IntersectionEnv):
@@ -355,7 +355,7 @@ def better_next_turn(d, route_costs: tuple[np.ndarray, np.ndarray, np.ndarray]) 
 
 
 class OperatorPreemptionController:
-    """Ambulance preemption with the operator interventions of Corridor-v1 / Grid-v1; SB3's ``predict``.
+    """Ambulance preemption with the operator interventions of Corridor-v2 / Grid-v2; SB3's ``predict``.
 
     No intervention (the junctions' actuated timing) until the ambulance is first detected on its
     path; from then until it has left it (no approach of its path left in the observation's
@@ -394,14 +394,14 @@ class OperatorPreemptionController:
 
     @classmethod
     def for_env(cls, env, record: bool = False, reroute: bool = False) -> OperatorPreemptionController:
-        """Return the controller for ``env`` (Corridor-v1 / Grid-v1 in the operator action mode;
+        """Return the controller for ``env`` (Corridor-v2 / Grid-v2 in the operator action mode;
         ``reroute``: on a grid, reroute the ambulance when another next link is clearly faster)."""
         from evcorridor.envs.network_env import OPERATOR_ACTIONS, NetworkEnv
         from evcorridor.sim.routing import cost_to_go, hop_table
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
-            raise ValueError("operator preemption drives the operator action space of Corridor-v1 / Grid-v1")
+            raise ValueError("operator preemption drives the operator action space of Corridor-v2 / Grid-v2")
         names = ("none", "green_wave", "open_lane", "close_lanes", "reroute_ev")
         actions = {name: OPERATOR_ACTIONS.index(name) for name in names}
         costs = None

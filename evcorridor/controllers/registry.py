@@ -229,14 +229,14 @@ def baseline_name(env: gym.Env | str) -> str:
     return "fixed-time" if issubclass(cls, IntersectionEnv) else "actuated"
 
 
-_NETWORK_ENVS = ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1", "EVCorridor/Arterial-v1")
+_NETWORK_ENVS = ("EVCorridor/Corridor-v2", "EVCorridor/Grid-v2", "EVCorridor/Arterial-v2")
 register(
     ControllerEntry(
         "fixed-time",
         "evcorridor.controllers.fixed_time:FixedTimeController.for_env",
         "Webster fixed-time plan from the configured demand (networks: coordinated on a common cycle, "
         "offsets for eastbound progression); never opens an emergency lane",
-        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        envs=("EVCorridor/Intersection-v2", *_NETWORK_ENVS),
         action_modes=("raw",),
     )
 )
@@ -245,7 +245,7 @@ register(
         "actuated",
         "evcorridor.controllers.actuated:actuated_for_env",
         "gap-out/max-out actuated timing at every junction (networks: their own, no intervention)",
-        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        envs=("EVCorridor/Intersection-v2", *_NETWORK_ENVS),
         action_modes=("operator",),
     )
 )
@@ -264,7 +264,7 @@ register(
         "max-pressure",
         "evcorridor.controllers.max_pressure:MaxPressureController.for_env",
         "max-pressure (Varaiya 2013) phase choice at every junction after a minimum green",
-        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        envs=("EVCorridor/Intersection-v2", *_NETWORK_ENVS),
         action_modes=("raw",),
     )
 )
@@ -274,7 +274,7 @@ register(
         "evcorridor.controllers.preemption:for_env",
         "ambulance's phase early enough to flush its queue (a green wave timed to its speed on a "
         "corridor), its lane opened if that cannot clear in time; fixed-time / max-pressure otherwise",
-        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        envs=("EVCorridor/Intersection-v2", *_NETWORK_ENVS),
         action_modes=("raw",),
     )
 )
@@ -284,7 +284,7 @@ register(
         "evcorridor.recommend.operational:RecommendationController.for_env",
         "follows the traffic-sense recommendations: preemption, emergency lane, adaptive green split "
         "(and rerouting the ambulance on a grid)",
-        envs=("EVCorridor/Intersection-v1", *_NETWORK_ENVS),
+        envs=("EVCorridor/Intersection-v2", *_NETWORK_ENVS),
         action_modes=("raw",),
     )
 )
@@ -304,7 +304,7 @@ register(
         "evcorridor.controllers.preemption:OperatorPreemptionController.for_env",
         "operator-preemption that also reroutes the ambulance when another next link is estimated "
         "10 s faster (free-flow time plus 2 s per halted vehicle)",
-        envs=("EVCorridor/Grid-v1",),
+        envs=("EVCorridor/Grid-v2",),
         action_modes=("operator",),
         parameters={"reroute": True},
     )
@@ -314,6 +314,6 @@ register(
         "give-way",
         "evcorridor.controllers.give_way:GiveWayController.for_env",
         "nothing to command: drivers give way at every entry (the roundabout's only policy)",
-        envs=("EVCorridor/Roundabout-v1",),
+        envs=("EVCorridor/Roundabout-v2",),
     )
 )

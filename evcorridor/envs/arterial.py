@@ -1,4 +1,4 @@
-"""``EVCorridor/Arterial-v1``: an irregular arterial of four-arm and T-junctions, lane counts varying by road."""
+"""``EVCorridor/Arterial-v2``: an irregular arterial of four-arm and T-junctions, lane counts varying by road."""
 
 from __future__ import annotations
 
@@ -26,36 +26,38 @@ class ArterialEnv(NetworkEnv):
     other. Junctions run a gap-out/max-out actuated timing unless the controller commands them.
 
     ## Action Space
-    ``action_mode="operator"`` (default): ``Discrete(8)`` as in Corridor-v1 (6, reroute the
+    ``action_mode="operator"`` (default): ``Discrete(8)`` as in Corridor-v2 (6, reroute the
     ambulance, has no alternative on an arterial: no-op). ``action_mode="raw"``:
     ``MultiDiscrete([P_0, ..., P_{J-1}] + [2] * 2J)``: each junction's next phase (junction ``j`` has
     ``P_j`` phases, ``env.unwrapped.junction_phases``), then the emergency lane (0 closed, 1 open) of
     every arterial approach (junction-major, E then W arm).
 
     ## Observation Space
-    As Corridor-v1, with the approaches each junction really has (a T has three) and as many
+    As Corridor-v2, with the approaches each junction really has (a T has three) and as many
     lane rows as each approach has lanes; the phase one-hot is as wide as the largest plan.
     ``env.unwrapped.decode(obs)`` returns per-lane arrays [approach, lane], 0 past an
     approach's lanes.
 
     ## Rewards
-    As Intersection-v1: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``, ``queue``,
+    As Intersection-v2: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``, ``queue``,
     ``switch``; ``reward = -sum(w_k * r_k)``.
 
     ## Starting State
     ``warmup_s`` under the actuated timing.
 
     ## Episode End
-    Truncated after ``horizon_s`` decisions; metrics as Corridor-v1.
+    Truncated after ``horizon_s`` decisions; metrics as Corridor-v2.
 
     ## Arguments
     ``config`` keys: :class:`evcorridor.scenario.config.ArterialConfig`.
 
     ## Version History
     - v1: initial release (0.3.0).
+    - v2: default reward weights priced like the leaderboard's score (ambulance delay 20, queue 0);
+      dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Arterial-v1", config={"horizon_s": 60})
+    >>> env = gym.make("EVCorridor/Arterial-v2", config={"horizon_s": 60})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(2)  # preempt the next junction
     """

@@ -1,4 +1,4 @@
-"""``EVCorridor/Corridor-v1``: an arterial of several signals, side streets, one ambulance."""
+"""``EVCorridor/Corridor-v2``: an arterial of several signals, side streets, one ambulance."""
 
 from __future__ import annotations
 
@@ -66,7 +66,7 @@ class CorridorEnv(NetworkEnv):
     named fields in physical units. Ground truth is in ``info["truth"]``.
 
     ## Rewards
-    As Intersection-v1: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``,
+    As Intersection-v2: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``,
     ``queue``, ``switch``; ``reward = -sum(w_k * r_k)``.
 
     ## Starting State
@@ -85,9 +85,11 @@ class CorridorEnv(NetworkEnv):
     - v0: initial release.
     - v1: safe junctions on every network, an emergency lane that no longer strands the ambulance,
       exact delay metrics, strict configs, sensing on every env (CHANGELOG 0.2.0).
+    - v2: default reward weights priced like the leaderboard's score (ambulance delay 20, queue 0);
+      dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Corridor-v1", config={"horizon_s": 60})
+    >>> env = gym.make("EVCorridor/Corridor-v2", config={"horizon_s": 60})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(3)  # green wave
     """

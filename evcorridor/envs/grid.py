@@ -1,4 +1,4 @@
-"""``EVCorridor/Grid-v1``: a small grid of signals; the ambulance's path can be chosen."""
+"""``EVCorridor/Grid-v2``: a small grid of signals; the ambulance's path can be chosen."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ class GridEnv(NetworkEnv):
     Junctions run a gap-out/max-out actuated timing unless commanded.
 
     ## Action Space
-    ``action_mode="operator"`` (default): ``Discrete(8)`` as in Corridor-v1; here 6
+    ``action_mode="operator"`` (default): ``Discrete(8)`` as in Corridor-v2; here 6
     (reroute the ambulance) picks the best alternative turn at its next junction by
     free-flow time to the destination plus 2 s per sensed queued vehicle on the next
     link, and plans the rest of the way. ``action_mode="raw"``:
@@ -30,17 +30,17 @@ class GridEnv(NetworkEnv):
     3 keeps its plan), and 1 to reroute the traffic ahead of it.
 
     ## Observation Space
-    As Corridor-v1 (per approach lane detector readings, signals, emergency lanes,
+    As Corridor-v2 (per approach lane detector readings, signals, emergency lanes,
     ambulance detections, dispatch flag, planned path).
 
     ## Rewards
-    As Intersection-v1.
+    As Intersection-v2.
 
     ## Starting State
     ``warmup_s`` under the actuated timing.
 
     ## Episode End
-    Truncated after ``horizon_s`` decisions; metrics as Corridor-v1.
+    Truncated after ``horizon_s`` decisions; metrics as Corridor-v2.
 
     ## Arguments
     ``config`` keys: :class:`evcorridor.scenario.config.GridConfig`.
@@ -49,9 +49,11 @@ class GridEnv(NetworkEnv):
     - v0: initial release.
     - v1: safe junctions on every network, an emergency lane that no longer strands the ambulance,
       exact delay metrics, strict configs, sensing on every env (CHANGELOG 0.2.0).
+    - v2: default reward weights priced like the leaderboard's score (ambulance delay 20, queue 0);
+      dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Grid-v1", config={"horizon_s": 60})
+    >>> env = gym.make("EVCorridor/Grid-v2", config={"horizon_s": 60})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(6)  # reroute the ambulance
     """

@@ -1,4 +1,4 @@
-"""``EVCorridor/Intersection-v1``: one signalized junction, an ambulance, ordinary traffic."""
+"""``EVCorridor/Intersection-v2``: one signalized junction, an ambulance, ordinary traffic."""
 
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ class IntersectionEnv(TrafficEnv):
     0 NS through+right, 1 NS left, 2 EW through+right, 3 EW left.
 
     ## Observation Space
-    ``Box(0, 1, (D,), float32)`` of sensor readings, as in Corridor-v1 and Grid-v1:
+    ``Box(0, 1, (D,), float32)`` of sensor readings, as in Corridor-v2 and Grid-v2:
     noisy lane detectors on every approach and exit lane, ambulance detections per
     approach (with ``sensing``'s range, latency, precision and recall), the signal, the
     emergency lane, and the ambulance's dispatch data (dispatched, approach, turn).
@@ -53,7 +53,9 @@ class IntersectionEnv(TrafficEnv):
     ``ev_delay`` (seconds the ambulance lost this step), ``others_delay``
     (vehicle-seconds lost by ordinary traffic, backlogs included), ``queue`` (halted
     vehicles) and ``switch`` (1 when a phase change started), weights in
-    ``config["reward_weights"]``.
+    ``config["reward_weights"]`` (defaults 20, 0.02, 0 and 0.1: one second of ambulance delay
+    weighs as much as 1,000 vehicle-seconds of everybody else's, so the episode return ranks the
+    rule baselines as the leaderboard's score does; :mod:`evcorridor.learning.reward_check`).
 
     ## Starting State
     The network is simulated for ``warmup_s`` under Webster's fixed-time plan, so
@@ -67,7 +69,7 @@ class IntersectionEnv(TrafficEnv):
     ``trip_records=True`` ``info["trips"]``, one record per trip (also ``env.unwrapped.trip_records()``).
 
     ## Arguments
-    ``gym.make("EVCorridor/Intersection-v1", config={...}, render_mode="rgb_array")``;
+    ``gym.make("EVCorridor/Intersection-v2", config={...}, render_mode="rgb_array")``;
     config keys are the fields of :class:`evcorridor.scenario.config.IntersectionConfig`;
     unknown keys and out-of-range values raise ``ConfigError``.
 
@@ -75,9 +77,11 @@ class IntersectionEnv(TrafficEnv):
     - v0: initial release.
     - v1: safe junctions on every network, an emergency lane that no longer strands the ambulance,
       exact delay metrics, strict configs, sensing on every env (CHANGELOG 0.2.0).
+    - v2: default reward weights priced like the leaderboard's score (ambulance delay 20, queue 0);
+      dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Intersection-v1", config={"horizon_s": 60})
+    >>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(0)
     """

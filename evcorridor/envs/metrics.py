@@ -39,7 +39,7 @@ the depart delay of vehicles not yet inserted): a controller cannot lower it by 
 back until after the end, as it could lower a mean over completed trips only.
 
 - ``mean_delay_s``: mean trip delay over the trips of the window; ``los`` is graded from it.
-- ``approach_delay_s``: per network entry (in entry order; Intersection-v1: N, E, S, W),
+- ``approach_delay_s``: per network entry (in entry order; Intersection-v2: N, E, S, W),
   ``mean_delay_s`` over the trips that entered there (0 where there were none);
   ``approach_trips_veh``: their numbers (their sum is ``vehicles_served``).
 - ``completed_veh`` / ``completed_delay_s``: the trips completed in the window and their mean
@@ -65,7 +65,7 @@ back until after the end, as it could lower a mean over completed trips only.
 - ``collisions``: overlaps between vehicles of a lane (0 by construction; asserted).
 - ``red_violations``: ordinary vehicles crossing a stop line on red (0; asserted).
 
-Corridor-v1 and Grid-v1 add, per junction (lists in junction order, over the window):
+Corridor-v2 and Grid-v2 add, per junction (lists in junction order, over the window):
 ``junction_delay_s`` (time loss on its approaches and in its box per vehicle crossing it),
 ``junction_mean_queue_veh`` (halted vehicles on its approaches, backlogs included, mean over
 decisions), ``junction_spillback_events`` / ``junction_spillback_s`` (a vehicle with green

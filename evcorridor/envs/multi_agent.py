@@ -1,4 +1,4 @@
-"""PettingZoo ``ParallelEnv`` views of Corridor-v1 and Grid-v1: every signal is an agent.
+"""PettingZoo ``ParallelEnv`` views of Corridor-v2 and Grid-v2: every signal is an agent.
 
 The view wraps the single-agent env built with ``action_mode="raw"`` and splits its
 ``MultiDiscrete`` action, its flat observation and its reward between the junctions.
@@ -54,7 +54,7 @@ class SignalsParallelEnv(ParallelEnv):
     junction's own phase count (``junction_phases[j]``): ``action = phase + P * open``, where ``phase`` (0..P-1) is the phase the junction
     switches to (after its minimum green, through yellow and all-red) and ``open`` (0
     closed, 1 open) sets the emergency lanes of all the junction's own em-capable
-    approaches (Corridor-v1: its E and W arterial approaches; Grid-v1: its four). The
+    approaches (Corridor-v2: its E and W arterial approaches; Grid-v2: its four). The
     actuated default timing is off: every junction does what its agent requests. On the
     grid the ambulance's route is not an agent's business: its turn at the next junction
     stays the planned one and the traffic ahead of it is not rerouted.
@@ -266,34 +266,34 @@ def _check_action_mode(config: dict) -> None:
 
 
 class CorridorParallelEnv(SignalsParallelEnv):
-    """``EVCorridor/Corridor-v1`` with one agent per signal; see :class:`SignalsParallelEnv`."""
+    """``EVCorridor/Corridor-v2`` with one agent per signal; see :class:`SignalsParallelEnv`."""
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
-        super().__init__("EVCorridor/Corridor-v1", config=config, render_mode=render_mode)
+        super().__init__("EVCorridor/Corridor-v2", config=config, render_mode=render_mode)
 
 
 class GridParallelEnv(SignalsParallelEnv):
-    """``EVCorridor/Grid-v1`` with one agent per signal; see :class:`SignalsParallelEnv`."""
+    """``EVCorridor/Grid-v2`` with one agent per signal; see :class:`SignalsParallelEnv`."""
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
-        super().__init__("EVCorridor/Grid-v1", config=config, render_mode=render_mode)
+        super().__init__("EVCorridor/Grid-v2", config=config, render_mode=render_mode)
 
 
 class ArterialParallelEnv(SignalsParallelEnv):
-    """``EVCorridor/Arterial-v1`` with one agent per signal (T-junctions see their three approaches); see
+    """``EVCorridor/Arterial-v2`` with one agent per signal (T-junctions see their three approaches); see
     :class:`SignalsParallelEnv`."""
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
-        super().__init__("EVCorridor/Arterial-v1", config=config, render_mode=render_mode)
+        super().__init__("EVCorridor/Arterial-v2", config=config, render_mode=render_mode)
 
 
 class RoundaboutParallelEnv(SignalsParallelEnv):
-    """``EVCorridor/Roundabout-v1`` with one agent per give-way junction (where an arm meets the ring), each
+    """``EVCorridor/Roundabout-v2`` with one agent per give-way junction (where an arm meets the ring), each
     with ``Discrete(1)``: nothing to command, so that a multi-agent benchmark runs it beside the signals; see
     :class:`SignalsParallelEnv`."""
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
-        super().__init__("EVCorridor/Roundabout-v1", config=config, render_mode=render_mode)
+        super().__init__("EVCorridor/Roundabout-v2", config=config, render_mode=render_mode)
 
 
 __all__ = [

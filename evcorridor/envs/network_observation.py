@@ -1,4 +1,4 @@
-"""The Corridor-v1 / Grid-v1 observation, its decoder, and the ground truth every env's sensors measure.
+"""The Corridor-v2 / Grid-v2 observation, its decoder, and the ground truth every env's sensors measure.
 
 The observation is one flat ``Box`` in [0, 1] of sensor readings (``J`` junctions, ``A``
 approaches numbered as in the network's lane graph, ``R`` approach lanes in all, approach by

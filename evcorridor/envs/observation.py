@@ -3,13 +3,13 @@
 A DQN reads the flat vector; hand-written controllers call :func:`decode` and read
 named fields in physical units, so both see exactly the same information.
 
-The junction is observed through :mod:`evcorridor.sensing`, as Corridor-v1 and Grid-v1
+The junction is observed through :mod:`evcorridor.sensing`, as Corridor-v2 and Grid-v2
 are: lane detectors on every approach and exit lane (count, queue and occupancy noise,
 dropout) and ambulance detectors on the four approaches (range, latency, precision,
 recall, distance noise), set by ``sensing`` (default ``"default"``, noisy; ``"perfect"``
 is the ground truth) and the ``detector_noise_std_veh`` / ``ev_detection_*`` overrides.
 Only dispatch data is exact: whether the ambulance is dispatched and its route (approach
-and turn), as the operator of Corridor-v1 / Grid-v1 knows its planned path. The ground
+and turn), as the operator of Corridor-v2 / Grid-v2 knows its planned path. The ground
 truth the sensors measure goes to ``info["truth"]`` (``ev_approach``, ``ev_distance_m``).
 
 Layout (``n`` lanes per road, ``P`` phases), in order:
@@ -42,11 +42,11 @@ its exact distance, never elsewhere.
 
 What became of the ground truth this env observed before it had sensors: lane counts,
 queues and exit counts are detector readings and ``lane_occupancy`` is new; the entry ``backlog``
-(vehicles held before the network, seen by no detector) is gone, as in Corridor-v1 and
-Grid-v1 (it still counts in the reward and metrics); ``ev_present`` is ``ev_dispatched``;
+(vehicles held before the network, seen by no detector) is gone, as in Corridor-v2 and
+Grid-v2 (it still counts in the reward and metrics); ``ev_present`` is ``ev_dispatched``;
 the ambulance's position (``ev_waiting``, ``ev_on_approach``, ``ev_in_box``, one
 ``ev_distance`` / approach length, ``ev_speed``) is replaced by the detections per
-approach (``ev_detected``, ``ev_distance``), as in Corridor-v1 and Grid-v1.
+approach (``ev_detected``, ``ev_distance``), as in Corridor-v2 and Grid-v2.
 """
 
 from __future__ import annotations

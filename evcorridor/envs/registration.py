@@ -1,34 +1,65 @@
 """The one place where evcorridor's environments are registered with gymnasium.
 
 Ids follow ``EVCorridor/<Task>-v<N>``: a change to dynamics, reward or defaults gets
-a new version and the old id stays registered.
+a new version and the old id stays registered. ``ENV_IDS`` are the current ids;
+``LEGACY_IDS`` the older ones still registered:
+
+- ``-v2`` (0.4.0) changed the default reward weights only (ambulance delay 20 instead of 1,
+  queue 0 instead of 0.01): ``-v1`` is v2's dynamics, observations and metrics with v1's reward.
 """
 
 from __future__ import annotations
+
+from functools import cache
 
 import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator
 
 _ENTRY_POINTS = {
-    "EVCorridor/Intersection-v1": "evcorridor.envs.intersection:IntersectionEnv",
-    "EVCorridor/Corridor-v1": "evcorridor.envs.corridor:CorridorEnv",
-    "EVCorridor/Grid-v1": "evcorridor.envs.grid:GridEnv",
-    "EVCorridor/Arterial-v1": "evcorridor.envs.arterial:ArterialEnv",
-    "EVCorridor/Roundabout-v1": "evcorridor.envs.roundabout:RoundaboutEnv",
+    "EVCorridor/Intersection-v2": "evcorridor.envs.intersection:IntersectionEnv",
+    "EVCorridor/Corridor-v2": "evcorridor.envs.corridor:CorridorEnv",
+    "EVCorridor/Grid-v2": "evcorridor.envs.grid:GridEnv",
+    "EVCorridor/Arterial-v2": "evcorridor.envs.arterial:ArterialEnv",
+    "EVCorridor/Roundabout-v2": "evcorridor.envs.roundabout:RoundaboutEnv",
 }
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
+LEGACY_IDS: dict[str, str] = {env_id.replace("-v2", "-v1"): env_id for env_id in ENV_IDS}
+"""Each older id still registered -> the current id it follows."""
+
+
+@cache
+def _v1_class(current_id: str) -> type:
+    """Return the env class of ``current_id``'s ``-v1``: the same env with the v1 default reward weights."""
+    from evcorridor.scenario.config import with_v1_reward
+
+    cls = load_env_creator(_ENTRY_POINTS[current_id])
+    return type(
+        f"{cls.__name__}V1", (cls,), {"config_class": with_v1_reward(cls.config_class), "__module__": cls.__module__}
+    )
+
+
+def _make_v1(current_id: str):
+    def make(**kwargs):
+        return _v1_class(current_id)(**kwargs)
+
+    return make
 
 
 def register_envs() -> None:
-    """Register every evcorridor env id (idempotent)."""
+    """Register every evcorridor env id, current and legacy (idempotent)."""
     for env_id in ENV_IDS:
         if env_id not in gym.registry:
             gym.register(id=env_id, entry_point=_ENTRY_POINTS[env_id])
+    for old, current in LEGACY_IDS.items():
+        if old not in gym.registry:
+            gym.register(id=old, entry_point=_make_v1(current))
 
 
 def env_class(env_id: str) -> type:
     """Return the env class registered as ``env_id``; raises ValueError naming the valid ids."""
     register_envs()
+    if env_id in LEGACY_IDS:
+        return _v1_class(LEGACY_IDS[env_id])
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; evcorridor ids: {', '.join(ENV_IDS)}")
     entry_point = gym.spec(env_id).entry_point

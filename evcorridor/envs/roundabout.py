@@ -1,4 +1,4 @@
-"""``EVCorridor/Roundabout-v1``: a four-arm roundabout (give way at entry) with the intersection's demand."""
+"""``EVCorridor/Roundabout-v2``: a four-arm roundabout (give way at entry) with the intersection's demand."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from evcorridor.sim.demand import ArrivalSchedule, poisson_arrivals
 
 
 class RoundaboutEnv(NetworkEnv):
-    """A roundabout of one or two lanes fed exactly like Intersection-v1: the give-way alternative to signals.
+    """A roundabout of one or two lanes fed exactly like Intersection-v2: the give-way alternative to signals.
 
     ## Description
     Four arms N, E, S, W meet a ring that traffic drives anticlockwise. Each arm joins the ring at a
@@ -29,7 +29,7 @@ class RoundaboutEnv(NetworkEnv):
     The ambulance gives way like everyone else (a roundabout has nothing to preempt). Demand is the
     intersection's: ``demand_vph`` per arm and ``turn_ratios`` (left: three quarters round, through:
     half, right: a quarter), and with the same seed the arrival times, turns and drivers are exactly
-    those of Intersection-v1 with the same demand (so is the ambulance: approach, turn, entry time).
+    those of Intersection-v2 with the same demand (so is the ambulance: approach, turn, entry time).
 
     ## Action Space
     ``Discrete(1)`` (``action_mode="raw"``: ``MultiDiscrete([1, 1, 1, 1])``): a roundabout has no
@@ -37,19 +37,19 @@ class RoundaboutEnv(NetworkEnv):
     signalized junction with, controller for controller, on the same seeds.
 
     ## Observation Space
-    As Corridor-v1: per approach lane detector readings (the four entries and the four ring
+    As Corridor-v2: per approach lane detector readings (the four entries and the four ring
     segments), the phase one-hot of each node (one "phase"), ambulance detections, dispatch flag,
     planned path.
 
     ## Rewards
-    As Intersection-v1: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``, ``queue``,
+    As Intersection-v2: ``info["rewards"]`` holds ``ev_delay``, ``others_delay``, ``queue``,
     ``switch``; ``reward = -sum(w_k * r_k)``.
 
     ## Starting State
     ``warmup_s`` of traffic.
 
     ## Episode End
-    Truncated after ``horizon_s`` decisions; metrics as Corridor-v1 (per-node figures, node ``a``
+    Truncated after ``horizon_s`` decisions; metrics as Corridor-v2 (per-node figures, node ``a``
     where arm ``a`` joins the ring).
 
     ## Arguments
@@ -57,9 +57,11 @@ class RoundaboutEnv(NetworkEnv):
 
     ## Version History
     - v1: initial release (0.3.0).
+    - v2: default reward weights priced like the leaderboard's score (ambulance delay 20, queue 0);
+      dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Roundabout-v1", config={"horizon_s": 60, "lanes": 2})
+    >>> env = gym.make("EVCorridor/Roundabout-v2", config={"horizon_s": 60, "lanes": 2})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(0)  # nothing to command
     """
@@ -114,7 +116,7 @@ class RoundaboutEnv(NetworkEnv):
         return self._trip(cfg.ev_approaches[0], TURNS.index(cfg.ev_turn) if cfg.ev_turn != "random" else 1)
 
     def _draw_ev_trip(self, rng: np.random.Generator) -> tuple[int, int, int, float]:
-        # drawn as Intersection-v1 draws it (approach, then turn), so one seed means one ambulance in both
+        # drawn as Intersection-v2 draws it (approach, then turn), so one seed means one ambulance in both
         cfg = self.scenario
         arm = cfg.ev_approaches[int(rng.integers(len(cfg.ev_approaches)))]
         turn = int(rng.choice(3, p=cfg.turn_ratios)) if cfg.ev_turn == "random" else TURNS.index(cfg.ev_turn)

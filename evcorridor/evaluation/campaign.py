@@ -23,7 +23,7 @@ from evcorridor.evaluation.backends import Backend, run_tasks
 from evcorridor.evaluation.store import ResultsLog
 from evcorridor.evaluation.suite import Suite
 from evcorridor.evaluation.tasks import RUN_KEYS, EpisodeTask
-from evcorridor.files import canonical_json
+from evcorridor.files import canonical_json, sha256_file
 
 DEFAULT_TIME_LIMIT_S = 300.0  # per episode; the slowest baseline episode takes well under 2 s
 
@@ -32,12 +32,13 @@ def plan_tasks(controller: str, suite: Suite, entry: registry.ControllerEntry | 
     """Return the episodes of ``controller`` on ``suite``: every scenario (its config in the controller's
     action mode) on every seed. Raises ControllerLookupError / ControllerSupportError before any runs."""
     entry = entry or registry.resolve(controller)
+    digest = sha256_file(controller) if controller.endswith(".zip") else ""
     tasks = []
     for name in suite.scenarios:
         config = registry.config_for(entry, suite.env_id, suite.config(name))
         config_json = canonical_json(config)
         tasks += [
-            EpisodeTask(controller, suite.env_id, config_json, seed, suite.name, suite.hash, name)
+            EpisodeTask(controller, suite.env_id, config_json, seed, suite.name, suite.hash, name, digest)
             for seed in suite.seeds
         ]
     return tasks

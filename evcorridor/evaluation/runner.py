@@ -31,7 +31,9 @@ def run_episode(
     observe: Callable[[gym.Env, dict[str, Any]], None] | None = None,
 ) -> dict[str, Any]:
     """Return the metrics of one episode of ``env`` driven by ``controller`` from ``seed``; ``observe(env,
-    info)`` sees every step (e.g. to count decisions)."""
+    info)`` sees every step (e.g. to count decisions), and so does the controller's own ``observe`` method if
+    it has one (a controller learning online takes its rewards there)."""
+    hooks = [h for h in (observe, getattr(controller, "observe", None)) if h is not None]
     obs, _ = env.reset(seed=seed)
     state = None
     episode_start = np.ones(1, dtype=bool)
@@ -47,8 +49,8 @@ def run_episode(
             raise ControllerError(
                 f"controller {type(controller).__name__} gave an invalid action on seed {seed}: {exc}"
             ) from exc
-        if observe is not None:
-            observe(env, info)
+        for hook in hooks:
+            hook(env, info)
         if terminated or truncated:
             return {"seed": seed, **info["metrics"]}
 

@@ -9,7 +9,7 @@ Every result records the suite's version and :attr:`Suite.hash`, a digest of its
 
 >>> suite = load_suite("intersection")
 >>> suite.env_id, len(suite.hash)
-('EVCorridor/Intersection-v1', 64)
+('EVCorridor/Intersection-v2', 64)
 """
 
 from __future__ import annotations

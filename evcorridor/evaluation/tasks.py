@@ -47,11 +47,14 @@ class EpisodeTask:
     suite: str = ""
     suite_hash: str = ""
     scenario: str = ""
+    controller_digest: str = ""  # a model file's SHA-256: a retrained model at the same path is another controller
 
     @property
     def key(self) -> str:
-        """Return the task's identity in a results log: controller, suite hash, scenario and seed."""
-        return f"{self.controller}|{self.suite}@{self.suite_hash[:16]}|{self.scenario}|{self.seed}"
+        """Return the task's identity in a results log: controller (and its model's digest), suite hash,
+        scenario and seed."""
+        controller = f"{self.controller}#{self.controller_digest[:16]}" if self.controller_digest else self.controller
+        return f"{controller}|{self.suite}@{self.suite_hash[:16]}|{self.scenario}|{self.seed}"
 
     @property
     def config(self) -> dict[str, Any]:
@@ -114,7 +117,7 @@ class WorkerCache:
 
     def warm_up(self) -> None:
         """Load the compiled traffic core (a few seconds in a fresh process) so no episode's time limit pays it."""
-        env = gym.make("EVCorridor/Intersection-v1", config={"horizon_s": 10.0, "warmup_s": 0.0})
+        env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 10.0, "warmup_s": 0.0})
         env.reset(seed=0)
         env.step(env.action_space.sample())
         env.close()

@@ -12,7 +12,7 @@ entry as it is.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -25,6 +25,7 @@ from evcorridor.leaderboard.board import baselines_for, reference_for, score_tra
 from evcorridor.leaderboard.report import write_track
 from evcorridor.leaderboard.submission import Submission, SubmissionError, submission_records, verify
 
+MODELS_DIR = "models"  # under the output folder: the shipped learned controllers, one folder per model
 QUICK_SCENARIOS = ("medium", "high")
 QUICK_SEEDS = 5
 RUNS_DIR = ".runs"  # under the output folder: the episode log (not part of the published tables)
@@ -37,13 +38,37 @@ class TrackPlan:
     suite: Suite
     reference: str
     tasks: dict[str, list[EpisodeTask]]
+    descriptions: dict[str, str] = field(default_factory=dict)  # rows the registry does not describe
+
+
+def shipped_models(models_dir: str | Path, env_id: str) -> dict[str, Path]:
+    """Return the shipped models for ``env_id`` in ``models_dir`` (``*/best_model.zip`` with a model card
+    naming the env) by leaderboard name, the card's algorithm (``dqn``, ``hybrid``, ...); {} when the
+    ``rl`` extra (stable-baselines3) is missing, as they cannot run without it."""
+    import importlib.util
+    import json
+
+    if importlib.util.find_spec("stable_baselines3") is None:
+        return {}
+    found = {}
+    for card_path in sorted(Path(models_dir).glob("*/model_card.json")):
+        card = json.loads(card_path.read_text())
+        model = card_path.parent / "best_model.zip"
+        if card.get("env_id") == env_id and model.is_file():
+            found[str(card["algo"])] = model
+    return found
 
 
 def plan_leaderboard(
-    tracks: Sequence[str] | None = None, *, quick: bool = False, controllers: Sequence[str] | None = None
+    tracks: Sequence[str] | None = None,
+    *,
+    quick: bool = False,
+    controllers: Sequence[str] | None = None,
+    models_dir: str | Path | None = None,
 ) -> list[TrackPlan]:
-    """Return the plan of every track (default: every shipped suite): its reference and every controller
-    that drives its env (or those of ``controllers`` that do; the reference always runs)."""
+    """Return the plan of every track (default: every shipped suite): its reference, every controller
+    that drives its env and the shipped models for it in ``models_dir`` (or those of ``controllers``;
+    the reference always runs)."""
     plans = []
     for name in tracks or suite_names():
         suite = load_suite(name)
@@ -55,7 +80,15 @@ def plan_leaderboard(
             names = [n for n in names if n in controllers or n == reference]
         if reference not in names:
             names.insert(0, reference)
-        plans.append(TrackPlan(suite, reference, {n: plan_tasks(n, suite, registry.resolve(n)) for n in names}))
+        tasks = {n: plan_tasks(n, suite, registry.resolve(n)) for n in names}
+        descriptions = {}
+        models = shipped_models(models_dir, suite.env_id) if models_dir is not None else {}
+        for name, path in models.items():
+            if controllers is None or name in controllers:
+                entry = registry.resolve(str(path))
+                tasks[name] = plan_tasks(str(path), suite, entry)
+                descriptions[name] = f"shipped {name} model ({path.parent.name}/{path.name}; its MODEL_CARD.md)"
+        plans.append(TrackPlan(suite, reference, tasks, descriptions))
     return plans
 
 
@@ -88,7 +121,7 @@ def run_leaderboard(
     written = {}
     for plan in plans:
         results = {name: [by_key[t.key] for t in ts] for name, ts in plan.tasks.items()}
-        descriptions = {}
+        descriptions = dict(plan.descriptions)
         for sub in submissions:
             records = None if quick else submission_records(sub, plan.suite, sub.name)
             if records is not None:

@@ -10,7 +10,6 @@ says so, checks its SHA-256 and runs it only in worker processes with a time and
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import platform
@@ -26,7 +25,7 @@ import evcorridor
 from evcorridor.controllers.registry import ControllerEntry
 from evcorridor.evaluation.campaign import plan_tasks, run_plan, stable
 from evcorridor.evaluation.suite import Suite, SuiteError, load_suite
-from evcorridor.files import write_json_atomic
+from evcorridor.files import sha256_file, write_json_atomic
 
 SCHEMA_VERSION = 1
 DEFAULT_SAMPLE = 8  # episodes re-run per file by default (all with full=True)
@@ -102,15 +101,6 @@ def json_schema() -> dict[str, Any]:
     schema["$schema"] = "https://json-schema.org/draft/2020-12/schema"
     schema["$id"] = "https://github.com/evcorridor/evcorridor/leaderboards/submission.schema.json"
     return schema
-
-
-def sha256_file(path: str | Path) -> str:
-    """Return the SHA-256 (hex) of a file's bytes."""
-    h = hashlib.sha256()
-    with Path(path).open("rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _is_model(controller: str) -> bool:

@@ -13,8 +13,8 @@ An output directory holds the whole run:
 
 Held-out evaluation: every ``eval_every`` steps the agent drives one episode per seed of
 ``EVAL_SEEDS`` (deterministic actions), never the seeds a leaderboard or a tuning study uses. The
-env's rule baseline (fixed-time on Intersection-v1, actuated on the networks) runs once on the same
-seeds. *Best* is the lowest mean ``ev_response_time_s`` among evaluations whose mean
+leaderboard's reference (fixed-time, in its own action mode; the env's baseline where fixed-time
+cannot drive it) runs once on the same seeds. *Best* is the lowest mean ``ev_response_time_s`` among evaluations whose mean
 ``mean_delay_s`` is at most ``DELAY_TOLERANCE`` times the baseline's (the benchmark's bar: a faster
 ambulance without raising everyone's delay by more than 10%); until one qualifies, the lowest mean
 delay.
@@ -83,10 +83,72 @@ class RunSpec:
 
 
 def algo_class(algo: str) -> type:
-    """Return the stable-baselines3 class of ``algo``."""
+    """Return the learner class of ``algo``: SB3's DQN or PPO, :class:`~evcorridor.learning.hybrid.AdvisedDQN`
+    or :class:`~evcorridor.learning.qlearning.QLearning`."""
+    if algo == "hybrid":
+        from evcorridor.learning.hybrid import AdvisedDQN
+
+        return AdvisedDQN
+    if algo == "qlearning":
+        from evcorridor.learning.qlearning import QLearning
+
+        return QLearning
     from stable_baselines3 import DQN, PPO
 
     return {"dqn": DQN, "ppo": PPO}[algo]
+
+
+class ScenarioMix(gym.Wrapper):
+    """Each episode runs one of ``configs`` (episode configs through ``reset(options=...)``), drawn by a
+    generator seeded with ``seed``: training across the demand levels a track is scored on."""
+
+    def __init__(self, env: gym.Env, configs: list[dict[str, Any]], seed: int) -> None:
+        super().__init__(env)
+        self.configs = configs
+        self._rng = np.random.default_rng(seed)
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        config = self.configs[int(self._rng.integers(len(self.configs)))]
+        return self.env.reset(seed=seed, options={**(options or {}), "config": config})
+
+
+def training_env(spec: RunSpec, params: dict[str, Any]) -> gym.Env:
+    """Return the env ``spec`` trains on: the env with the run's config, its episodes drawn from the track
+    scenarios named by ``train_scenarios`` (if any), the advice features for the hybrid, and each decision
+    held ``decision_s`` seconds."""
+    from evcorridor.evaluation.suite import load_suite
+
+    env = gym.make(spec.env_id, config={**params.get("env_config", {}), **spec.config})
+    if params.get("train_scenarios"):
+        suite = next(s for s in map(load_suite, _suite_names()) if s.env_id == spec.env_id)
+        protocol = set(suite.spec.protocol)
+        configs = [
+            {k: v for k, v in suite.config(name).items() if k not in protocol} for name in params["train_scenarios"]
+        ]
+        env = ScenarioMix(env, configs, spec.seed)
+    if spec.algo == "hybrid":
+        from evcorridor.learning.hybrid import AdvisedObservation
+
+        env = AdvisedObservation(env)
+    decision_s = int(params.get("decision_s", 1))
+    return HoldAction(env, decision_s) if decision_s > 1 else env
+
+
+def _suite_names() -> list[str]:
+    from evcorridor.evaluation.suite import suite_names
+
+    return suite_names()
+
+
+def acting(model: Any, algo: str, decision_s: int, env: gym.Env) -> Any:
+    """Return the controller a trained ``model`` is on ``env``: with the hybrid's advice features, deciding
+    every ``decision_s`` steps."""
+    agent = HeldController(model, decision_s) if decision_s > 1 else model
+    if algo == "hybrid":
+        from evcorridor.learning.hybrid import HybridController
+
+        return HybridController(agent, env)
+    return agent
 
 
 class HoldAction(gym.Wrapper):
@@ -126,54 +188,67 @@ class HeldController:
         return self._action, state
 
 
+def read_card(path: str | Path) -> dict[str, Any]:
+    """Return the model card beside the model saved at ``path`` ({} without one)."""
+    card_path = Path(path).parent / "model_card.json"
+    return json.loads(card_path.read_text()) if card_path.exists() else {}
+
+
 def load_model(path: str | Path) -> Any:
-    """Return the controller saved at ``path`` (a ``.zip`` written by ``train``), on the CPU: the SB3 model,
-    wrapped in :class:`HeldController` when it decides every few seconds; its ``predict`` is the
-    controller interface. The algorithm and the decision interval are read from the model card beside
-    it (without one: each algorithm tried in turn, every second)."""
-    path = Path(path)
-    card_path = path.parent / "model_card.json"
-    card = json.loads(card_path.read_text()) if card_path.exists() else {}
+    """Return the learner saved at ``path`` (a ``.zip`` written by ``train``), on the CPU. The algorithm is
+    its model card's (without one: each algorithm tried in turn). To act on an env as in training (the
+    decision interval, the hybrid's advice), use :func:`model_entry`."""
+    return _load(path)[0]
+
+
+def _load(path: str | Path) -> tuple[Any, str]:
+    """Return (the learner saved at ``path``, its algorithm)."""
+    card = read_card(path)
     algos = [card["algo"]] if "algo" in card else list(hyperparams.ALGOS)
     errors = []
     for algo in algos:
         try:
-            model = algo_class(algo).load(path, device="cpu")
+            return algo_class(algo).load(path, device="cpu"), algo
         except Exception as exc:  # noqa: BLE001 (the wrong class fails in many ways; all are reported)
             errors.append(f"{algo}: {exc}")
-            continue
-        seconds = int(card.get("decision_s", 1))
-        return HeldController(model, seconds) if seconds > 1 else model
     raise ValueError(f"cannot load a model from {path}: {'; '.join(errors)}")
 
 
 def model_entry(path: str | Path) -> Any:
-    """Return a controller registry entry driving the model saved at ``path``; building it for an env whose
-    spaces differ from the model's raises ControllerSupportError naming both."""
+    """Return a controller registry entry driving the model saved at ``path`` (its decision interval and, for
+    the hybrid, the advice features from its model card); building it for an env whose spaces differ from
+    the model's raises ControllerSupportError naming both."""
     from evcorridor.controllers.registry import ControllerEntry, ControllerSupportError
 
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"no model file {path}")
-    model = load_model(path)
+    model, algo = _load(path)
+    decision_s = int(read_card(path).get("decision_s", 1))
 
     def factory(env: gym.Env) -> Any:
-        spaces = getattr(model, "model", model)
-        if env.observation_space != spaces.observation_space or env.action_space != spaces.action_space:
-            raise ControllerSupportError(
-                f"model {path} was trained on observation {spaces.observation_space} and action "
-                f"{spaces.action_space}; this env has {env.observation_space} and {env.action_space}"
-            )
-        return model
+        agent = acting(model, algo, decision_s, env)
+        obs_space = env.observation_space
+        if algo == "hybrid":
+            from evcorridor.learning.hybrid import Advisor
 
-    return ControllerEntry(str(path), factory, f"SB3 model {path}")
+            n = env.observation_space.shape[0] + Advisor(env).size
+            obs_space = gym.spaces.Box(0.0, 1.0, (n,), np.float32)
+        if obs_space != model.observation_space or env.action_space != model.action_space:
+            raise ControllerSupportError(
+                f"model {path} was trained on observation {model.observation_space} and action "
+                f"{model.action_space}; this env has {obs_space} and {env.action_space}"
+            )
+        return agent
+
+    return ControllerEntry(str(path), factory, f"{algo} model {path}")
 
 
 def _mean_metrics(env_id: str, controller_factory, seeds, config) -> dict[str, float]:
     from evcorridor.evaluation.runner import evaluate
 
     runs = evaluate(env_id, controller_factory, seeds, config=config)
-    out = {k: float(np.mean([r[k] for r in runs])) for k in EVAL_KEYS}
+    out = {k: float(np.mean([r[k] for r in runs])) for k in (*EVAL_KEYS, "ev_delay_s")}
     out["ev_completed"] = float(np.mean([bool(r["ev_completed"]) for r in runs]))
     return out
 
@@ -198,10 +273,14 @@ def train(
     *,
     resume: bool = False,
     on_progress: Callable[[int], None] | None = None,
+    params: dict[str, Any] | None = None,
+    on_evaluation: Callable[[dict[str, float], dict[str, float]], None] | None = None,
 ) -> dict[str, Any]:
     """Train ``spec`` into ``out_dir`` (``resume``: continue the run found there from its last checkpoint);
     return the model card (also written as ``model_card.json`` and ``MODEL_CARD.md``). ``on_progress``
-    is called with the step count as training goes."""
+    is called with the step count as training goes; ``params`` replace keys of the packaged hyperparameters
+    (a tuning trial's); ``on_evaluation(row, baseline)`` sees every held-out evaluation and may raise to
+    stop the run (a pruned trial)."""
     from stable_baselines3.common.callbacks import BaseCallback, CallbackList, CheckpointCallback
     from stable_baselines3.common.logger import configure
     from stable_baselines3.common.monitor import Monitor
@@ -220,14 +299,12 @@ def train(
     import torch
 
     torch.set_num_threads(1)  # these small networks train faster on one thread, and deterministically
+    overrides = dict(params or {})
     params, version = hyperparams.load(spec.algo, spec.env_id)
+    params = {**params, **overrides}
     sb3_params = {k: v for k, v in params.items() if k not in hyperparams.RUN_KEYS}
     decision_s = int(params.get("decision_s", 1))
-    train_config = {**params.get("env_config", {}), **spec.config}
-    env = gym.make(spec.env_id, config=train_config)
-    if decision_s > 1:
-        env = HoldAction(env, decision_s)
-    env = Monitor(env, str(out / "logs" / "monitor"), override_existing=not resume)
+    env = Monitor(training_env(spec, params), str(out / "logs" / "monitor"), override_existing=not resume)
     formats = ["csv"]
     try:
         import tensorboard  # noqa: F401
@@ -245,11 +322,18 @@ def train(
         if buffer.exists() and hasattr(model, "load_replay_buffer"):
             model.load_replay_buffer(buffer)
     else:
+        if spec.algo == "qlearning":  # the table's discretization reads the env's structure
+            sb3_params = {**sb3_params, "env_id": spec.env_id, "env_config": spec.config}
         model = cls("MlpPolicy", env, seed=spec.seed, device="cpu", verbose=0, **sb3_params)
     model.set_logger(logger)
 
-    baseline_name = registry.baseline_name(spec.env_id)
-    baseline = _mean_metrics(spec.env_id, registry.get(baseline_name).make, spec.eval_seeds, spec.config)
+    from evcorridor.leaderboard.board import reference_for
+
+    baseline_name = reference_for(spec.env_id)  # the leaderboard's reference, in its own action mode
+    entry = registry.get(baseline_name)
+    baseline = _mean_metrics(
+        spec.env_id, entry.make, spec.eval_seeds, registry.config_for(entry, spec.env_id, spec.config)
+    )
     evaluations_csv = out / "logs" / "evaluations.csv"
     history: list[dict[str, float]] = []
     if resume and evaluations_csv.exists():
@@ -280,11 +364,13 @@ def train(
             n = int(model.num_timesteps)
             if history and int(history[-1]["timesteps"]) == n:
                 return
-            agent = HeldController(model, decision_s) if decision_s > 1 else model
             row = {
                 "timesteps": float(n),
-                **_mean_metrics(spec.env_id, lambda _env: agent, spec.eval_seeds, spec.config),
+                **_mean_metrics(
+                    spec.env_id, lambda e: acting(model, spec.algo, decision_s, e), spec.eval_seeds, spec.config
+                ),
             }
+            row["wall_s"] = round(time.perf_counter() - start, 1)  # since the run (or its resumption) started
             row["qualifies"] = float(row["mean_delay_s"] <= DELAY_TOLERANCE * baseline["mean_delay_s"])
             best = next((h for h in reversed(history) if h.get("best") == 1.0), None)
             row["best"] = float(better(row, best))
@@ -296,6 +382,8 @@ def train(
             _write_csv(evaluations_csv, history)
             for k in EVAL_KEYS:
                 self.logger.record(f"eval/{k}", row[k])
+            if on_evaluation is not None:
+                on_evaluation(row, baseline)
 
     class KeepLastBuffer(BaseCallback):
         """Delete all replay-buffer checkpoints but the newest (each is the whole buffer)."""
@@ -338,7 +426,7 @@ def train(
         "command": spec.command,
         "evcorridor_version": evcorridor.__version__,
         "decision_s": decision_s,
-        "hyperparameters": {"file": f"{spec.algo}.toml", "version": version, **params},
+        "hyperparameters": {"file": f"{spec.algo}.toml", "version": version, **params, "overrides": overrides},
         "evaluation": {
             "seeds": list(spec.eval_seeds),
             "rule": f"best: lowest mean ev_response_time_s with mean_delay_s <= {DELAY_TOLERANCE} x the baseline's",
@@ -368,6 +456,11 @@ def model_card_markdown(card: dict[str, Any]) -> str:
         f"- env config: `{json.dumps(card['config'])}`; observation {card['observation_space']}, "
         f"action {card['action_space']}",
         f"- hyperparameters: `{card['hyperparameters']['file']}` version {card['hyperparameters']['version']}",
+        *(
+            [f"- the best model was reached {ev['best']['wall_s']:.0f} s into the run (evaluations included)"]
+            if "wall_s" in ev["best"]
+            else []
+        ),
         "",
         f"Held-out evaluation, seeds {ev['seeds'][0]}..{ev['seeds'][-1]}, means ({ev['rule']}):",
         "",
@@ -393,3 +486,29 @@ def _write_csv(path: Path, rows: list[dict[str, float]]) -> None:
     writer.writeheader()
     writer.writerows(rows)
     write_text_atomic(path, buf.getvalue())
+
+
+def cards_table(models_dir: str | Path) -> str:
+    """Return a Markdown table of the model cards in ``models_dir/*/model_card.json``: what each model is,
+    its training budget and wall time, and its held-out evaluation against the baseline (the shipped
+    models' table in docs/learning.md is this, for ``leaderboards/models``)."""
+    lines = [
+        "| model | env | steps | wall time [min] | steps/s | best at step | best reached [min] "
+        "| ambulance response [s]: model / fixed-time | delay [s/veh]: model / fixed-time |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    for card_path in sorted(Path(models_dir).glob("*/model_card.json")):
+        card = json.loads(card_path.read_text())
+        ev = card["evaluation"]
+        best, base = ev["best"], ev["baseline"]
+        if "wall_s" in best:
+            reached = f"{best['wall_s'] / 60:.1f}"
+        else:  # cards before evaluations kept their time: in proportion to the steps (~)
+            reached = f"~{card['wall_time_s'] * best['timesteps'] / card['timesteps'] / 60:.1f}"
+        lines.append(
+            f"| `{card_path.parent.name}` | {card['env_id']} | {card['timesteps']:,} | {card['wall_time_s'] / 60:.1f} "
+            f"| {card['steps_per_s']} | {int(best['timesteps']):,} | {reached} "
+            f"| {best['ev_response_time_s']:.1f} / {base['ev_response_time_s']:.1f} "
+            f"| {best['mean_delay_s']:.1f} / {base['mean_delay_s']:.1f} |"
+        )
+    return "\n".join(lines)

@@ -1,6 +1,6 @@
 """Traffic-sense recommendations: what to do now, why, and what it is expected to do.
 
-:mod:`evcorridor.recommend.operational` reads one sensed observation (Intersection-v1, or a network
+:mod:`evcorridor.recommend.operational` reads one sensed observation (Intersection-v2, or a network
 env in the raw action mode) and returns recommendations, each a machine-readable action with a
 reason naming the quantities it rests on;
 :class:`~evcorridor.recommend.operational.RecommendationController` follows them.

@@ -1,6 +1,6 @@
 """Operational recommendations, from the sensed state of one step.
 
-On Intersection-v1 (:class:`Recommender`) three rules, in priority order (the first that fires
+On Intersection-v2 (:class:`Recommender`) three rules, in priority order (the first that fires
 decides what a follower does):
 
 1. *Preemption* (the ambulance is detected on the approach its dispatch data name): switch to
@@ -13,7 +13,7 @@ decides what a follower does):
    and another phase has at least ``SPLIT_RATIO`` times as many vehicles queued per lane it serves
    (and ``SPLIT_MIN_PER_LANE`` or more): switch to it (:func:`green_split`).
 
-On Corridor-v1, Grid-v1 and Arterial-v1 in ``action_mode="raw"`` (:class:`NetworkRecommender`) the
+On Corridor-v2, Grid-v2 and Arterial-v2 in ``action_mode="raw"`` (:class:`NetworkRecommender`) the
 same rules junction by junction along the ambulance's path, and a fourth:
 
 1. *Preemption*: the timing of
@@ -25,7 +25,7 @@ same rules junction by junction along the ambulance's path, and a fourth:
 4. *Reroute* (grid): its next link is so queued that another is estimated ``REROUTE_MARGIN_S``
    faster (:func:`~evcorridor.controllers.preemption.better_next_turn`).
 
-Each :class:`Recommendation` carries the action (Intersection-v1: the env action
+Each :class:`Recommendation` carries the action (Intersection-v2: the env action
 ``phase + P * emergency``; networks: the raw-action entries it sets, by the env's
 ``raw_action_names``), the rule's name, a reason with the quantities, and the expected effect as
 the rule's own estimate (vehicles served, seconds of green needed); measured effects are the
@@ -52,8 +52,8 @@ from evcorridor.controllers.preemption import (
 # The green split: another phase's queue per lane it serves at least SPLIT_RATIO times the shown
 # one's, and at least SPLIT_MIN_PER_LANE, moves the green. Chosen on tuning seeds 100-109 (never the
 # evaluation seeds), the follower's mean delay against fixed-time at the default demand, per lane
-# 0.5 / 1.0 / 1.5 / 2.5 veh: Intersection-v1 +9.5 / +9.5 / +9.1 / +8.1 s, Grid-v1 -12.3 / -5.6 /
-# +5.9 / +28.9 s, Arterial-v1 -6.4 / -6.8 / -5.9 / -2.0 s (the ratio, 1.5-5, changed little).
+# 0.5 / 1.0 / 1.5 / 2.5 veh: Intersection-v2 +9.5 / +9.5 / +9.1 / +8.1 s, Grid-v2 -12.3 / -5.6 /
+# +5.9 / +28.9 s, Arterial-v2 -6.4 / -6.8 / -5.9 / -2.0 s (the ratio, 1.5-5, changed little).
 # Counting all the phase's vehicles instead (at least 6, the first version) gave +5.0, +15.7, -2.7 s:
 # the lattice's 2-phase junctions held a green for minutes. No threshold suits every demand: the
 # busy single junction wants long greens (+3.1 s at 3 veh per lane, ratio 5), the networks short ones.
@@ -98,14 +98,14 @@ LANE_AHEAD_APPROACHES = 2  # networks: emergency lanes recommended on the ambula
 class Recommendation:
     """One recommendation: an env action, the rule that made it, why, and its expected effect."""
 
-    action: int | Mapping[str, int]  # Intersection-v1: the env action; networks: raw-action entry -> value
+    action: int | Mapping[str, int]  # Intersection-v2: the env action; networks: raw-action entry -> value
     rule: str  # "preemption", "emergency-lane", "green-split" or "reroute"
     reason: str
     effect: str
 
 
 class Recommender:
-    """Recommendations for one Intersection-v1 env (built from the env's structure; reads only observations)."""
+    """Recommendations for one Intersection-v2 env (built from the env's structure; reads only observations)."""
 
     def __init__(self, env) -> None:
         self._preemption = PreemptionController.for_env(env)  # refuses other envs
@@ -168,7 +168,7 @@ class Recommender:
 
 
 class NetworkRecommender:
-    """Recommendations for one Corridor-v1, Grid-v1 or Arterial-v1 env in ``action_mode="raw"``
+    """Recommendations for one Corridor-v2, Grid-v2 or Arterial-v2 env in ``action_mode="raw"``
     (built from the env's structure; reads only observations).
 
     Preemption times itself from the ambulance's detections over the episode (its last position and
@@ -281,7 +281,7 @@ class NetworkRecommender:
 
 
 def recommender_for(env) -> Recommender | NetworkRecommender:
-    """Return the recommender for ``env``: Intersection-v1, or a network env in ``action_mode="raw"``."""
+    """Return the recommender for ``env``: Intersection-v2, or a network env in ``action_mode="raw"``."""
     from evcorridor.envs.intersection import IntersectionEnv
 
     if isinstance(env.unwrapped, IntersectionEnv):
@@ -290,7 +290,7 @@ def recommender_for(env) -> Recommender | NetworkRecommender:
 
 
 class RecommendationController:
-    """Follows the recommendations; SB3's ``predict``. Intersection-v1: the phase is the first
+    """Follows the recommendations; SB3's ``predict``. Intersection-v2: the phase is the first
     recommendation's that sets one (preemption, else a green split), else the phase shown; the
     emergency lane is the first recommendation's that opens one (all closed otherwise). Networks
     (raw action mode): every raw-action entry as the first recommendation setting it sets it, else
@@ -305,7 +305,7 @@ class RecommendationController:
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> RecommendationController:
-        """Return the controller for ``env`` (Intersection-v1, or Corridor-v1 / Grid-v1 / Arterial-v1 with
+        """Return the controller for ``env`` (Intersection-v2, or Corridor-v2 / Grid-v2 / Arterial-v2 with
         ``action_mode="raw"``); ``record`` keeps every step's recommendations."""
         return cls(recommender_for(env), record)
 

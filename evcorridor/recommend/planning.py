@@ -1,7 +1,7 @@
 """Planning recommendations: the source paper's design rules as what-if changes, each measured.
 
-A what-if is a change to a scenario: a config change (Corridor-v1, Grid-v1, Arterial-v1) or another
-layout fed the same demand (Intersection-v1). For each one that applies, the env's baseline
+A what-if is a change to a scenario: a config change (Corridor-v2, Grid-v2, Arterial-v2) or another
+layout fed the same demand (Intersection-v2). For each one that applies, the env's baseline
 controller runs every seed without the change, and the changed scenario's baseline with it; the effect is the
 paired difference (with - without) of ambulance response time, mean delay and mean queue, with
 its 95% bootstrap CI. A change is *recommended* only when the interval of its primary metric lies
@@ -16,7 +16,7 @@ measurably); otherwise the report says why not.
   exclusive interval (``pedestrian_interval="exclusive"``: every movement red while they cross, at
   the start of each green with crossings): they walk with the parallel vehicle phase instead,
   turning traffic yielding to them (``"concurrent"``); primary metric: mean delay.
-- ``roundabout-1-lane`` and ``roundabout-2-lanes`` (rule 3): Roundabout-v1 of one or two lanes in
+- ``roundabout-1-lane`` and ``roundabout-2-lanes`` (rule 3): Roundabout-v2 of one or two lanes in
   place of the signals, with every field the two configs share (demand, turns, ambulance, timing
   of the episode); with the same seed its arrivals and ambulance are the intersection's. Primary
   metric: mean delay.
@@ -36,8 +36,8 @@ from evcorridor.evaluation.statistics import summarize
 from evcorridor.scenario.config import TrafficConfig
 
 EFFECT_METRICS: tuple[str, ...] = ("ev_response_time_s", "mean_delay_s", "mean_queue_veh")
-INTERSECTION, ROUNDABOUT = "EVCorridor/Intersection-v1", "EVCorridor/Roundabout-v1"
-ARTERIALS = ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1", "EVCorridor/Arterial-v1")  # (with an arterial road)
+INTERSECTION, ROUNDABOUT = "EVCorridor/Intersection-v2", "EVCorridor/Roundabout-v2"
+ARTERIALS = ("EVCorridor/Corridor-v2", "EVCorridor/Grid-v2", "EVCorridor/Arterial-v2")  # (with an arterial road)
 
 
 @dataclass(frozen=True)

@@ -19,17 +19,17 @@ from evcorridor.safety.checker import SafetyMonitor, SafetyReport
 
 # The largest demand each env's config allows [veh/h], and the lane counts and action modes it offers.
 MAX_DEMAND: dict[str, dict[str, Any]] = {
-    "EVCorridor/Intersection-v1": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
-    "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
-    "EVCorridor/Grid-v1": {"demand_vph": (2000.0,)},
-    "EVCorridor/Arterial-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
-    "EVCorridor/Roundabout-v1": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
+    "EVCorridor/Intersection-v2": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
+    "EVCorridor/Corridor-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
+    "EVCorridor/Grid-v2": {"demand_vph": (2000.0,)},
+    "EVCorridor/Arterial-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
+    "EVCorridor/Roundabout-v2": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
 }
 LANES = (2, 3, 4)
 ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
 VARIANTS: dict[str, list[dict[str, Any]]] = {
     # (then weather and the AM-peak profile, which change speeds, headways and arrival rates)
-    "EVCorridor/Intersection-v1": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)]
+    "EVCorridor/Intersection-v2": [{"lanes": n, "actions": a} for n, a in itertools.product(LANES, ACTIONS)]
     + [
         {"lanes": 3, "actions": "all", "weather": "snow", "demand_profile": "am_peak"},
         {"lanes": 2, "actions": "signals", "weather": "rain"},
@@ -39,17 +39,17 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
             {"lanes": n, "action_mode": m, "actions": a}
             for n, m, a in itertools.product(LANES, ("operator", "raw"), ACTIONS)
         ]
-        for env_id in ("EVCorridor/Corridor-v1", "EVCorridor/Grid-v1")
+        for env_id in ("EVCorridor/Corridor-v2", "EVCorridor/Grid-v2")
     },
     # its own lane layout (2-4 lanes, roads differing) and the narrowest one: every road 2 lanes
-    "EVCorridor/Arterial-v1": [
+    "EVCorridor/Arterial-v2": [
         {**lanes, "action_mode": m, "actions": a}
         for lanes, m, a in itertools.product(
             ({}, {"arterial_lanes": (2,) * 6, "side_lanes": (2,)}), ("operator", "raw"), ACTIONS
         )
     ],
     # nothing to command: one and two lanes, the smallest and a large island, both action modes
-    "EVCorridor/Roundabout-v1": [
+    "EVCorridor/Roundabout-v2": [
         {"lanes": n, "island_radius_m": r, "action_mode": m, "actions": "all"}
         for n, r, m in itertools.product((1, 2), (0.0, 40.0), ("operator", "raw"))
     ],

@@ -343,12 +343,26 @@ def _check_count(name: str, values: tuple, allowed: tuple[int, ...], why: str) -
 class RewardWeights(ConfigBase):
     """Weights of the reward components (reward = -sum(weight * component))."""
 
-    ev_delay: float = Field(1.0, ge=0.0, le=1e3, description="per second the ambulance lost this step [s/s]")
+    # The v2 defaults price the leaderboard's score (evcorridor.learning.reward_check): one second of
+    # ambulance delay against 1,000 vehicle-seconds of everybody else's, no separate queue term (the
+    # score has none; queues already cost their delay). v1's were 1.0 / 0.02 / 0.01 / 0.1.
+    ev_delay: float = Field(20.0, ge=0.0, le=1e3, description="per second the ambulance lost this step [s/s]")
     others_delay: float = Field(
         0.02, ge=0.0, le=1e3, description="per vehicle-second lost by ordinary vehicles [1/(veh s)]"
     )
-    queue: float = Field(0.01, ge=0.0, le=1e3, description="per queued vehicle, at the end of the step [1/veh]")
+    queue: float = Field(0.0, ge=0.0, le=1e3, description="per queued vehicle, at the end of the step [1/veh]")
     switch: float = Field(0.1, ge=0.0, le=1e3, description="per phase change started [1/switch]")
+
+
+class RewardWeightsV1(RewardWeights):
+    """The reward weights of the ``-v1`` ids, with v1's defaults (their dynamics are v2's)."""
+
+    ev_delay: float = Field(1.0, ge=0.0, le=1e3, description="per second the ambulance lost this step [s/s]")
+    queue: float = Field(0.01, ge=0.0, le=1e3, description="per queued vehicle, at the end of the step [1/veh]")
+
+
+V1_REWARD_WEIGHTS = RewardWeightsV1()
+"""The default reward weights of the ``-v1`` ids."""
 
 
 def default_entry_window(horizon_s: float) -> tuple[float, float]:
@@ -486,7 +500,7 @@ class TrafficConfig(ConfigBase):
 
 
 class IntersectionConfig(TrafficConfig):
-    """Configuration of ``EVCorridor/Intersection-v1``."""
+    """Configuration of ``EVCorridor/Intersection-v2``."""
 
     lanes: int = Field(3, ge=2, le=4, description="lanes per approach and per exit; lane 0 is the median (left) lane")
     approach_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="stop line to network entry [m]")
@@ -564,7 +578,7 @@ class LatticeConfig(NetworkConfig):
 
 
 class CorridorConfig(LatticeConfig):
-    """Configuration of ``EVCorridor/Corridor-v1``: an arterial W-E through ``junctions`` signals."""
+    """Configuration of ``EVCorridor/Corridor-v2``: an arterial W-E through ``junctions`` signals."""
 
     junctions: int = Field(4, ge=2, le=8, description="signalized junctions along the arterial")
     arterial_entry_length_m: float = Field(250.0, ge=50.0, le=2000.0, description="arterial boundary approaches [m]")
@@ -597,7 +611,7 @@ class CorridorConfig(LatticeConfig):
 
 
 class GridConfig(LatticeConfig):
-    """Configuration of ``EVCorridor/Grid-v1``: ``rows`` x ``cols`` signalized junctions."""
+    """Configuration of ``EVCorridor/Grid-v2``: ``rows`` x ``cols`` signalized junctions."""
 
     rows: int = Field(3, ge=1, le=5, description="junction rows")
     cols: int = Field(3, ge=2, le=5, description="junction columns")
@@ -658,7 +672,7 @@ class GridConfig(LatticeConfig):
 
 
 class ArterialConfig(NetworkConfig):
-    """Configuration of ``EVCorridor/Arterial-v1``: an irregular arterial W-E of four-arm and T-junctions."""
+    """Configuration of ``EVCorridor/Arterial-v2``: an irregular arterial W-E of four-arm and T-junctions."""
 
     side_streets: tuple[SideStreets, ...] = Field(
         ("NS", "S", "NS", "N", "NS"),
@@ -708,7 +722,7 @@ class ArterialConfig(NetworkConfig):
         k = self.junctions
         if self.phases:
             _fail(
-                "config field 'phases' does not apply to Arterial-v1: its junctions differ; "
+                "config field 'phases' does not apply to Arterial-v2: its junctions differ; "
                 "give one plan per junction in 'junction_phases'"
             )
         _check_ratios("arterial_turn_ratios", self.arterial_turn_ratios)
@@ -723,7 +737,7 @@ class ArterialConfig(NetworkConfig):
 
 
 class RoundaboutConfig(NetworkConfig):
-    """Configuration of ``EVCorridor/Roundabout-v1``: a four-arm roundabout, the intersection's demand interface."""
+    """Configuration of ``EVCorridor/Roundabout-v2``: a four-arm roundabout, the intersection's demand interface."""
 
     lanes: int = Field(1, ge=1, le=2, description="lanes of the ring, of every entry and of every exit")
     island_radius_m: float = Field(
@@ -756,7 +770,7 @@ class RoundaboutConfig(NetworkConfig):
     def _roundabout_rules(self) -> RoundaboutConfig:
         _check_ratios("turn_ratios", self.turn_ratios)
         if self.phases:
-            _fail("config field 'phases' does not apply to Roundabout-v1: a roundabout has no signals")
+            _fail("config field 'phases' does not apply to Roundabout-v2: a roundabout has no signals")
         if 0.0 < self.island_radius_m < self.smallest_island_m:
             _fail(
                 f"config field 'island_radius_m' = {self.island_radius_m}: a {self.lanes}-lane ring needs at least "
@@ -799,6 +813,21 @@ def _reachable(rows: int, cols: int, j0: int, arm0: int, j1: int, arm1: int) -> 
     return False
 
 
+def with_v1_reward(config_class: type[C]) -> type[C]:
+    """Return ``config_class`` with the v1 default reward weights (:data:`V1_REWARD_WEIGHTS`): the config of
+    the env's ``-v1`` id, whose dynamics, observations and metrics are its ``-v2``'s."""
+    return type(  # type: ignore[return-value]
+        f"{config_class.__name__}V1",
+        (config_class,),
+        {
+            "__module__": config_class.__module__,
+            "__doc__": f"{config_class.__doc__}\n\nThe -v1 id: the v1 default reward weights.",
+            "__annotations__": {"reward_weights": RewardWeightsV1},
+            "reward_weights": Field(V1_REWARD_WEIGHTS, description="weights of the reward components"),
+        },
+    )
+
+
 def json_schema(env: str | type) -> dict[str, Any]:
     """Return the JSON Schema (draft 2020-12) of an env's config; ``env`` is an env id, env class or config class."""
     if isinstance(env, str):
@@ -816,6 +845,7 @@ __all__ = [
     "DEMAND_PROFILES",
     "SENSING_PRESET_NAMES",
     "TURNS",
+    "V1_REWARD_WEIGHTS",
     "WEATHER",
     "ArterialConfig",
     "ConfigBase",

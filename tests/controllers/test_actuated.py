@@ -1,4 +1,4 @@
-"""Actuated timing on Intersection-v1: minimum green, extension while its lanes are queued, max-out,
+"""Actuated timing on Intersection-v2: minimum green, extension while its lanes are queued, max-out,
 then the next phase with demand."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from evcorridor.controllers.actuated import DEMAND_QUEUE_VEH, IntersectionActuat
 
 @pytest.fixture
 def setup():
-    env = gym.make("EVCorridor/Intersection-v1", config={"sensing": "perfect"})
+    env = gym.make("EVCorridor/Intersection-v2", config={"sensing": "perfect"})
     env.reset(seed=0)
     return env.unwrapped, IntersectionActuatedController.for_env(env, max_green_s=40.0)
 
@@ -53,7 +53,7 @@ def test_it_keeps_its_request_through_the_clearance(setup) -> None:
 
 
 def test_it_is_the_registry_actuated_on_the_intersection_and_refuses_a_short_max_green() -> None:
-    env = gym.make("EVCorridor/Intersection-v1")
+    env = gym.make("EVCorridor/Intersection-v2")
     env.reset(seed=0)
     assert isinstance(registry.get("actuated").make(env), IntersectionActuatedController)
     with pytest.raises(ValueError, match="max_green_s"):

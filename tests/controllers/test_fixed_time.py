@@ -12,7 +12,7 @@ from evcorridor.network.intersection import build_intersection
 from evcorridor.scenario.config import IntersectionConfig
 from evcorridor.sim.signal_timing import SATURATION_FLOW_VPH, approach_flows, webster_plan
 
-ENV = "EVCorridor/Intersection-v1"
+ENV = "EVCorridor/Intersection-v2"
 SHORT = {"horizon_s": 60, "warmup_s": 30, "ev_entry_time_s": (0.0, 20.0)}
 PHASES_3 = build_intersection(IntersectionConfig(lanes=3)).phases  # the default plan with three lanes
 
@@ -83,7 +83,7 @@ def test_approach_flows_carry_the_entry_demand_downstream_by_hand() -> None:
     np.testing.assert_allclose(flows, [[200.0, 700.0, 100.0], [70.0, 560.0, 70.0]])
 
 
-@pytest.mark.parametrize("env_id", ["EVCorridor/Corridor-v1", "EVCorridor/Grid-v1"])
+@pytest.mark.parametrize("env_id", ["EVCorridor/Corridor-v2", "EVCorridor/Grid-v2"])
 def test_network_plan_is_coordinated_and_conserves_the_demand(env_id: str) -> None:
     env = gym.make(env_id, config={"action_mode": "raw"})
     obs, _ = env.reset(seed=0)
@@ -107,6 +107,6 @@ def test_network_plan_is_coordinated_and_conserves_the_demand(env_id: str) -> No
 
 
 def test_network_fixed_time_refuses_the_operator_mode() -> None:
-    env = gym.make("EVCorridor/Corridor-v1")
+    env = gym.make("EVCorridor/Corridor-v2")
     with pytest.raises(ValueError, match="action_mode='raw'"):
         FixedTimeController.for_env(env)

@@ -13,7 +13,7 @@ from evcorridor.controllers.max_pressure import MaxPressureController
 
 
 def _intersection():
-    env = gym.make("EVCorridor/Intersection-v1", config={"sensing": "perfect"})
+    env = gym.make("EVCorridor/Intersection-v2", config={"sensing": "perfect"})
     env.reset(seed=0)
     return env, env.unwrapped
 
@@ -65,9 +65,9 @@ def test_downstream_vehicles_lower_the_pressure() -> None:
 @pytest.mark.parametrize(
     ("env_id", "config"),
     [
-        ("EVCorridor/Intersection-v1", {}),
-        ("EVCorridor/Corridor-v1", {"action_mode": "raw"}),
-        ("EVCorridor/Grid-v1", {"action_mode": "raw"}),
+        ("EVCorridor/Intersection-v2", {}),
+        ("EVCorridor/Corridor-v2", {"action_mode": "raw"}),
+        ("EVCorridor/Grid-v2", {"action_mode": "raw"}),
     ],
 )
 def test_it_runs_whole_episodes_from_the_registry(env_id: str, config: dict) -> None:
@@ -83,16 +83,16 @@ def test_it_runs_whole_episodes_from_the_registry(env_id: str, config: dict) -> 
 
 
 def test_it_refuses_the_operator_action_mode() -> None:
-    env = gym.make("EVCorridor/Corridor-v1")
+    env = gym.make("EVCorridor/Corridor-v2")
     env.reset(seed=0)
     with pytest.raises(registry.ControllerSupportError, match="action_mode='raw'"):
         registry.get("max-pressure").make(env)
 
 
 HIGH_DEMAND = [
-    ("EVCorridor/Intersection-v1", {"demand_vph": (1350.0, 900.0, 1350.0, 900.0)}),  # 1.5x the default
+    ("EVCorridor/Intersection-v2", {"demand_vph": (1350.0, 900.0, 1350.0, 900.0)}),  # 1.5x the default
     pytest.param(
-        "EVCorridor/Arterial-v1",
+        "EVCorridor/Arterial-v2",
         {"action_mode": "raw", "arterial_demand_vph": (1500.0, 1500.0), "side_demand_vph": (375.0,)},
         marks=pytest.mark.slow,
     ),
@@ -101,7 +101,7 @@ HIGH_DEMAND = [
 
 @pytest.mark.parametrize(("env_id", "config"), HIGH_DEMAND)
 def test_it_beats_fixed_time_on_mean_delay_at_high_demand(env_id: str, config: dict) -> None:
-    # not on Corridor-v1 and Grid-v1, where the coordinated fixed-time plan wins (docs/controllers.md)
+    # not on Corridor-v2 and Grid-v2, where the coordinated fixed-time plan wins (docs/controllers.md)
     from evcorridor.evaluation.runner import evaluate
     from evcorridor.evaluation.statistics import summarize
 
@@ -111,6 +111,6 @@ def test_it_beats_fixed_time_on_mean_delay_at_high_demand(env_id: str, config: d
         for name in ("fixed-time", "max-pressure")
     }
     paired = summarize(delay["max-pressure"] - delay["fixed-time"])
-    # measured 2026-12-15: Intersection-v1, seeds 0-9, -7.9 s (fixed-time 60.1 s); Arterial-v1, seeds
+    # measured 2026-12-15: Intersection-v2, seeds 0-9, -7.9 s (fixed-time 60.1 s); Arterial-v2, seeds
     # 0-19, -16.1 s [-17.7, -14.4]; the whole 95% CI below 0
     assert paired.high < 0.0, paired

@@ -14,7 +14,7 @@ from evcorridor.evaluation.runner import run_episode
 
 
 def _env():
-    env = gym.make("EVCorridor/Intersection-v1", config={"sensing": "perfect"})
+    env = gym.make("EVCorridor/Intersection-v2", config={"sensing": "perfect"})
     env.reset(seed=0)
     return env, env.unwrapped
 
@@ -75,7 +75,7 @@ def test_it_beats_fixed_time_on_the_ambulance_and_records_why(seed: int) -> None
 
     times = {}
     for name, make in (("fixed", FixedTimeController.for_env), ("preempt", PreemptionController.for_env)):
-        env = gym.make("EVCorridor/Intersection-v1")
+        env = gym.make("EVCorridor/Intersection-v2")
         controller = make(env, record=True) if name == "preempt" else make(env)
         times[name] = run_episode(env, controller, seed)["ev_response_time_s"]
         if name == "preempt":
@@ -91,13 +91,13 @@ def test_on_a_corridor_the_timed_green_wave_beats_its_max_pressure_base() -> Non
     times: dict[str, list[float]] = {"base": [], "preempt": []}
     for seed in (0, 1):
         for name, make in (("base", MaxPressureController.for_env), ("preempt", CorridorPreemptionController.for_env)):
-            env = gym.make("EVCorridor/Corridor-v1", config={"action_mode": "raw"})
+            env = gym.make("EVCorridor/Corridor-v2", config={"action_mode": "raw"})
             times[name].append(run_episode(env, make(env), seed)["ev_response_time_s"])
     # measured 2026-12-15: 80.8 -> 67.9 s and 102.8 -> 85.8 s
     assert all(p < b for p, b in zip(times["preempt"], times["base"], strict=True)), times
 
 
-@pytest.mark.parametrize("env_id", ["EVCorridor/Corridor-v1", "EVCorridor/Grid-v1"])
+@pytest.mark.parametrize("env_id", ["EVCorridor/Corridor-v2", "EVCorridor/Grid-v2"])
 def test_operator_preemption_beats_the_actuated_timing_on_the_ambulance(env_id: str) -> None:
     from evcorridor.controllers.actuated import ActuatedController
     from evcorridor.controllers.preemption import OperatorPreemptionController
@@ -114,10 +114,10 @@ def test_operator_preemption_beats_the_actuated_timing_on_the_ambulance(env_id: 
 
 
 PREEMPTING = {
-    "EVCorridor/Intersection-v1": [("preemption", {})],
-    "EVCorridor/Corridor-v1": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
-    "EVCorridor/Grid-v1": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
-    "EVCorridor/Arterial-v1": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
+    "EVCorridor/Intersection-v2": [("preemption", {})],
+    "EVCorridor/Corridor-v2": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
+    "EVCorridor/Grid-v2": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
+    "EVCorridor/Arterial-v2": [("preemption", {"action_mode": "raw"}), ("operator-preemption", {})],
 }
 BASELINES = [("fixed-time", {"action_mode": "raw"}), ("actuated", {})]
 
@@ -130,7 +130,7 @@ def test_preemption_beats_fixed_time_and_actuated_on_the_ambulance_on_every_env(
     from evcorridor.evaluation.statistics import summarize
 
     def times(name: str, config: dict) -> np.ndarray:
-        if env_id.endswith("Intersection-v1"):
+        if env_id.endswith("Intersection-v2"):
             config = {}  # one action space there
         runs = evaluate(env_id, registry.get(name).make, range(10), config=config)
         return np.array([m["ev_response_time_s"] for m in runs])
@@ -141,14 +141,14 @@ def test_preemption_beats_fixed_time_and_actuated_on_the_ambulance_on_every_env(
         for against, theirs in base.items():
             paired = summarize(mine - theirs)
             # measured 2026-12-15, seeds 0-9: -8.1 to -26.3 s, every 95% CI upper bound at -4.4 s or below;
-            # over seeds 0-19 (2026-12-15): preemption on Grid-v1 -24.7 s vs fixed-time, on Arterial-v1 -39.9 s
+            # over seeds 0-19 (2026-12-15): preemption on Grid-v2 -24.7 s vs fixed-time, on Arterial-v2 -39.9 s
             assert paired.high < 0.0, (name, against, paired)
 
 
 def test_grid_reroute_fires_when_the_planned_link_is_queued_and_stays_silent_otherwise() -> None:
     from evcorridor.controllers.preemption import TURN_LOCK_M, OperatorPreemptionController
 
-    env = gym.make("EVCorridor/Grid-v1")
+    env = gym.make("EVCorridor/Grid-v2")
     obs, _ = env.reset(seed=0)
     u = env.unwrapped
     g = u.network.graph

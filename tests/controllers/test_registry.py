@@ -70,7 +70,7 @@ def test_check_names_controller_env_and_what_is_supported() -> None:
         registry.get("green-wave").check(INTERSECTION, None)
     msg = str(exc.value)
     assert "\n" not in msg and "'green-wave'" in msg and INTERSECTION in msg and CORRIDOR in msg and "operator" in msg
-    with pytest.raises(registry.ControllerSupportError, match="Grid-v1 with action_mode 'raw'"):
+    with pytest.raises(registry.ControllerSupportError, match="Grid-v2 with action_mode 'raw'"):
         registry.get("green-wave").check(GRID, "raw")
 
 
@@ -85,7 +85,7 @@ def test_every_env_has_a_baseline_that_supports_it() -> None:
 def test_make_builds_with_parameters_and_refuses_in_one_line() -> None:
     wave = registry.get("green-wave").make(gym.make(CORRIDOR))
     assert wave.action == 3  # OPERATOR_ACTIONS.index("green_wave")
-    with pytest.raises(registry.ControllerSupportError, match="cannot drive EVCorridor/Grid-v1"):
+    with pytest.raises(registry.ControllerSupportError, match="cannot drive EVCorridor/Grid-v2"):
         registry.get("actuated").make(gym.make(GRID, config={"action_mode": "raw"}))
 
 
@@ -171,7 +171,7 @@ def test_every_builtin_drives_every_env_it_declares_through_sb3_evaluate_policy(
 def test_support_text_names_the_action_modes_only_for_envs_that_have_them() -> None:
     text = registry.get("fixed-time").support_text()
     assert text == (
-        "it supports EVCorridor/Intersection-v1; EVCorridor/Corridor-v1, EVCorridor/Grid-v1, EVCorridor/Arterial-v1 "
+        "it supports EVCorridor/Intersection-v2; EVCorridor/Corridor-v2, EVCorridor/Grid-v2, EVCorridor/Arterial-v2 "
         "with action_mode 'raw'"
     )
 
@@ -180,7 +180,7 @@ def test_every_env_and_action_mode_has_its_rule_based_controllers() -> None:
     on = {env_id: {n for n, e in DECLARED if e == env_id} for _, env_id in DECLARED}
     rules = {"fixed-time", "actuated", "max-pressure", "preemption", "recommendations"}
     assert all(on[env_id] >= rules for env_id in (INTERSECTION, CORRIDOR, GRID, ARTERIAL)), on
-    assert {"operator-preemption", "green-wave"} <= on[GRID] and on["EVCorridor/Roundabout-v1"] == {"give-way"}
+    assert {"operator-preemption", "green-wave"} <= on[GRID] and on["EVCorridor/Roundabout-v2"] == {"give-way"}
 
 
 def test_an_installed_package_s_controller_is_listed_and_evaluated_by_name(tmp_path) -> None:
@@ -194,7 +194,7 @@ def test_an_installed_package_s_controller_is_listed_and_evaluated_by_name(tmp_p
     cli = [sys.executable, "-m", "evcorridor.cli"]
     listed = subprocess.run([*cli, "controllers"], env=env, capture_output=True, text=True, timeout=120)
     assert listed.returncode == 0 and "tiny-preempt" in listed.stdout, listed.stdout + listed.stderr
-    run = [*cli, "evaluate", "--controller", "tiny-preempt", "--env", "EVCorridor/Corridor-v1", "--seeds", "1"]
+    run = [*cli, "evaluate", "--controller", "tiny-preempt", "--env", "EVCorridor/Corridor-v2", "--seeds", "1"]
     evaluated = subprocess.run(run, env=env, capture_output=True, text=True, timeout=300)
     assert evaluated.returncode == 0, evaluated.stdout + evaluated.stderr
     assert "ev_response_time_s" in evaluated.stdout

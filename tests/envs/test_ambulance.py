@@ -1,6 +1,6 @@
 """The ambulance: free-flow time, emergency lane, crossing on red at a crawl, yielding.
 
-Scenarios are built either through ``EVCorridor/Intersection-v1`` (config dicts, one
+Scenarios are built either through ``EVCorridor/Intersection-v2`` (config dicts, one
 decision per second) or, where individual vehicles have to be placed, directly on the
 core with a hand-made arrival schedule. Approach S (index 2) is the ambulance's
 approach throughout; lane 0 of a road is its median lane, the emergency lane.
@@ -24,7 +24,7 @@ from evcorridor.sim.core import CoreSettings, TrafficCore
 from evcorridor.sim.demand import ArrivalSchedule
 from evcorridor.sim.params import PRESETS
 
-ENV_ID = "EVCorridor/Intersection-v1"
+ENV_ID = "EVCorridor/Intersection-v2"
 S = APPROACHES.index("S")
 EM_S = S + 1  # emergency code of the action: 0 closed, 1..4 = N, E, S, W
 LEFT, THROUGH = 0, 1

@@ -1,4 +1,4 @@
-"""Corridor-v1: spillback between junctions, coordination, the emergency lane, incidents, metrics.
+"""Corridor-v2: spillback between junctions, coordination, the emergency lane, incidents, metrics.
 
 Junction ``j``'s approach from arm ``arm`` is ``j * 4 + arm`` (arms N, E, S, W = 0..3);
 the arterial runs W -> E through junctions 0..J-1, so the link from junction ``j`` to
@@ -17,7 +17,7 @@ import evcorridor  # noqa: F401  (registers the env ids)
 from evcorridor.network.lane_graph import SIG_GREEN
 from evcorridor.sim import kernel as K
 
-ENV_ID = "EVCorridor/Corridor-v1"
+ENV_ID = "EVCorridor/Corridor-v2"
 ARM_W = 3
 NS_THROUGH, EW_THROUGH = 0, 2
 NONE, GREEN_WAVE, OPEN_LANE = 0, 3, 4

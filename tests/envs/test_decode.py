@@ -20,8 +20,8 @@ from evcorridor.sim import kernel as K
 
 EPISODE = {"sensing": "perfect", "horizon_s": 120.0, "warmup_s": 60.0, "ev_entry_time_s": (0.0, 10.0)}
 NETWORKS = {
-    "EVCorridor/Corridor-v1": {"arterial_entry_length_m": 600.0},  # beyond the default 300 m detection range
-    "EVCorridor/Grid-v1": {"rows": 2, "cols": 3, "entry_length_m": 600.0},
+    "EVCorridor/Corridor-v2": {"arterial_entry_length_m": 600.0},  # beyond the default 300 m detection range
+    "EVCorridor/Grid-v2": {"rows": 2, "cols": 3, "entry_length_m": 600.0},
 }
 
 
@@ -77,7 +77,7 @@ def test_network_decode_is_the_ground_truth_under_perfect_sensing(env_id: str) -
 
 
 def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None:
-    env = gym.make("EVCorridor/Intersection-v1", config={**EPISODE, "approach_length_m": 400.0})
+    env = gym.make("EVCorridor/Intersection-v2", config={**EPISODE, "approach_length_m": 400.0})
     u = env.unwrapped
     core, n, p = u.core, u.network.n, u.n_phases
     obs, info = env.reset(seed=1)

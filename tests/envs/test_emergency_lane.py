@@ -2,7 +2,7 @@
 
 With the lane open, the cars in it pull aside and the ambulance passes them (the corridor).
 
-Two policies on Intersection-v1 (perfect sensing, so they react when the ambulance really
+Two policies on Intersection-v2 (perfect sensing, so they react when the ambulance really
 appears), each with the lane opened on the ambulance's approach and with it closed:
 
 - ``hold-ew``: the reproduction from the trust issue: fixed-time until the ambulance is
@@ -24,7 +24,7 @@ import pytest
 from evcorridor.controllers.fixed_time import FixedTimeController
 from evcorridor.safety import SafetyMonitor
 
-ENV_ID = "EVCorridor/Intersection-v1"
+ENV_ID = "EVCorridor/Intersection-v2"
 SEEDS = range(6)
 
 

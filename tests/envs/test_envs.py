@@ -119,10 +119,10 @@ def test_render_rgb_array(env_id: str) -> None:
     assert frame.std() > 5  # not a blank frame
 
 
-@pytest.mark.parametrize("env_id", ["EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1", "EVCorridor/Grid-v1"])
-def test_the_v0_ids_point_to_v1(env_id: str) -> None:
+@pytest.mark.parametrize("env_id", ["EVCorridor/Intersection-v2", "EVCorridor/Corridor-v2", "EVCorridor/Grid-v2"])
+def test_the_v0_ids_point_to_the_current_version(env_id: str) -> None:
     # v1 changed dynamics, observations and metrics; v0 is gone and gymnasium says so by name
-    old = env_id.replace("-v1", "-v0")
+    old = env_id.replace("-v2", "-v0")
     with pytest.warns(DeprecationWarning), pytest.raises(gym.error.DeprecatedEnv, match=env_id):
         gym.make(old)
 

@@ -1,4 +1,4 @@
-"""Grid-v1: rerouting the ambulance around a block, rerouting traffic off its path, safety.
+"""Grid-v2: rerouting the ambulance around a block, rerouting traffic off its path, safety.
 
 Default grid: 3 x 3 junctions (``j = row * 3 + col``), approach ``j * 4 + arm`` (arms
 N, E, S, W = 0..3), turns 0 L, 1 T, 2 R. The ambulance enters at junction 0's W arm
@@ -22,7 +22,7 @@ from evcorridor.scenario.config import APPROACHES, ConfigError, GridConfig
 from evcorridor.sim import kernel as K
 from evcorridor.sim.routing import cost_to_go
 
-ENV_ID = "EVCorridor/Grid-v1"
+ENV_ID = "EVCorridor/Grid-v2"
 ENTRY = 0 * 4 + 3  # junction 0, arm W: where the ambulance enters
 BLOCKED = 1 * 4 + 3  # junction 1, arm W: the link 0 -> 1 on its first plan
 NS_THROUGH = 0
@@ -260,7 +260,7 @@ def test_random_actions_are_safe(mode, seed):
 @pytest.mark.parametrize(("rows", "cols"), [(1, 3), (2, 2)])
 def test_config_reachability_agrees_with_routing(rows: int, cols: int) -> None:
     # GridConfig refuses an ambulance trip the network cannot route; check it against the env's own cost-to-go
-    env = gym.make("EVCorridor/Grid-v1", config={"rows": rows, "cols": cols}).unwrapped
+    env = gym.make("EVCorridor/Grid-v2", config={"rows": rows, "cols": cols}).unwrapped
     g = env.network.graph
     arms = [(j, a) for j in range(rows * cols) for a in range(4) if env.network.neighbour(j, a) < 0]
     for (j0, a0), (j1, a1) in itertools.product(arms, arms):

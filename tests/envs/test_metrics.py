@@ -166,7 +166,7 @@ def test_red_of_known_length():
 
 def _empty_intersection(turn: str, seed: int) -> dict:
     env = gym.make(
-        "EVCorridor/Intersection-v1",
+        "EVCorridor/Intersection-v2",
         config={
             "demand_vph": (0.0,) * 4,
             "warmup_s": 0.0,
@@ -215,8 +215,8 @@ def test_ambulance_turning_in_an_empty_network_loses_only_its_turn_slowdown(turn
 @pytest.mark.parametrize(
     ("env_id", "config"),
     [
-        ("EVCorridor/Corridor-v1", {"arterial_demand_vph": (0.0, 0.0), "side_demand_vph": (0.0,)}),
-        ("EVCorridor/Grid-v1", {"demand_vph": (0.0,), "ev_origin": (0, "W"), "ev_destination": (2, "E")}),
+        ("EVCorridor/Corridor-v2", {"arterial_demand_vph": (0.0, 0.0), "side_demand_vph": (0.0,)}),
+        ("EVCorridor/Grid-v2", {"demand_vph": (0.0,), "ev_origin": (0, "W"), "ev_destination": (2, "E")}),
     ],
     ids=["corridor", "grid"],
 )
@@ -233,8 +233,8 @@ def test_ambulance_in_rain_is_delayed_by_its_lower_speed():
     # The same empty arterial in rain: the ambulance drives at 0.9 x its clear-weather speed the
     # whole way (all straight), and the reference stays the clear-weather one.
     config = {"arterial_demand_vph": (0.0, 0.0), "side_demand_vph": (0.0,)}
-    clear = _empty_arterial("EVCorridor/Corridor-v1", config, 0)
-    rain = _empty_arterial("EVCorridor/Corridor-v1", {**config, "weather": "rain"}, 0)
+    clear = _empty_arterial("EVCorridor/Corridor-v2", config, 0)
+    rain = _empty_arterial("EVCorridor/Corridor-v2", {**config, "weather": "rain"}, 0)
     factor = 0.9  # evcorridor.sim.weather: rain
     assert rain["ev_completed"] and rain["ev_stops"] == 0, rain
     assert rain["ev_free_flow_s"] == pytest.approx(clear["ev_free_flow_s"], abs=1e-9)
@@ -283,8 +283,8 @@ def _episodes(env: str | gym.Env, seeds, **config) -> list[dict]:
 @pytest.mark.parametrize(
     ("env_id", "demand"),
     [
-        ("EVCorridor/Corridor-v1", {"arterial_demand_vph": (400.0, 400.0), "side_demand_vph": (100.0,)}),
-        ("EVCorridor/Intersection-v1", {"demand_vph": (400.0, 300.0, 400.0, 300.0)}),
+        ("EVCorridor/Corridor-v2", {"arterial_demand_vph": (400.0, 400.0), "side_demand_vph": (100.0,)}),
+        ("EVCorridor/Intersection-v2", {"demand_vph": (400.0, 300.0, 400.0, 300.0)}),
     ],
 )
 def test_rain_shows_more_delay_than_clear_weather(env_id: str, demand: dict):
@@ -301,7 +301,7 @@ def test_rain_shows_more_delay_than_clear_weather(env_id: str, demand: dict):
 
 
 def test_queue_keys_compare_like_with_like():
-    (info,) = _episodes("EVCorridor/Corridor-v1", [0], horizon_s=100.0)
+    (info,) = _episodes("EVCorridor/Corridor-v2", [0], horizon_s=100.0)
     m = info["metrics"]
     assert m["mean_queue_per_approach_veh"] == pytest.approx(m["mean_queue_veh"] / (4 * 4))
     assert m["mean_queue_per_approach_veh"] <= m["max_queue_veh"]
@@ -310,10 +310,10 @@ def test_queue_keys_compare_like_with_like():
 # ------------------------------------------------------------------ trip records
 
 RECORD_CASES = [
-    ("EVCorridor/Intersection-v1", {}),
-    ("EVCorridor/Corridor-v1", {}),
-    ("EVCorridor/Corridor-v1", {"ev_incident_segment": 1}),
-    ("EVCorridor/Grid-v1", {}),
+    ("EVCorridor/Intersection-v2", {}),
+    ("EVCorridor/Corridor-v2", {}),
+    ("EVCorridor/Corridor-v2", {"ev_incident_segment": 1}),
+    ("EVCorridor/Grid-v2", {}),
 ]
 
 
@@ -357,11 +357,11 @@ def test_metrics_recomputed_from_the_trip_records(env_id, config):
 
 
 def test_trip_records_change_nothing_and_follow_the_vehicle_across_controllers():
-    on = _episodes("EVCorridor/Intersection-v1", [3], trip_records=True, horizon_s=120.0)[0]
-    off = _episodes("EVCorridor/Intersection-v1", [3], horizon_s=120.0)[0]
+    on = _episodes("EVCorridor/Intersection-v2", [3], trip_records=True, horizon_s=120.0)[0]
+    off = _episodes("EVCorridor/Intersection-v2", [3], horizon_s=120.0)[0]
     assert on["metrics"] == off["metrics"]
     assert "trips" not in off
-    env = gym.make("EVCorridor/Intersection-v1", config={"trip_records": True, "horizon_s": 120.0})
+    env = gym.make("EVCorridor/Intersection-v2", config={"trip_records": True, "horizon_s": 120.0})
     env.reset(seed=3)
     for _ in range(120):
         env.step(0)  # one phase held: other delays, the same vehicles
@@ -374,7 +374,7 @@ def test_trip_records_change_nothing_and_follow_the_vehicle_across_controllers()
 
 
 def test_trip_records_need_the_flag():
-    env = gym.make("EVCorridor/Intersection-v1", config={"horizon_s": 20.0})
+    env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 20.0})
     env.reset(seed=0)
     with pytest.raises(RuntimeError, match="trip_records"):
         env.unwrapped.trip_records()

@@ -9,11 +9,11 @@ import pytest
 import evcorridor
 
 HEAVY = {
-    "EVCorridor/Intersection-v1": {"demand_vph": (2400.0,) * 4},
-    "EVCorridor/Corridor-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
-    "EVCorridor/Grid-v1": {"demand_vph": (1500.0,)},
-    "EVCorridor/Arterial-v1": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
-    "EVCorridor/Roundabout-v1": {"demand_vph": (2400.0,) * 4},
+    "EVCorridor/Intersection-v2": {"demand_vph": (2400.0,) * 4},
+    "EVCorridor/Corridor-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
+    "EVCorridor/Grid-v2": {"demand_vph": (1500.0,)},
+    "EVCorridor/Arterial-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
+    "EVCorridor/Roundabout-v2": {"demand_vph": (2400.0,) * 4},
 }
 
 

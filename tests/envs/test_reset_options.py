@@ -12,18 +12,18 @@ from evcorridor.scenario.config import ConfigError
 SHORT = {"horizon_s": 20, "warmup_s": 10, "ev_entry_time_s": (0.0, 5.0)}
 # a change that keeps the spaces, and one that changes them, per env
 SAME_SPACES = {
-    "EVCorridor/Intersection-v1": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
-    "EVCorridor/Corridor-v1": {"arterial_demand_vph": (100.0, 100.0)},
-    "EVCorridor/Grid-v1": {"demand_vph": (100.0,)},
-    "EVCorridor/Arterial-v1": {"arterial_demand_vph": (100.0, 100.0)},
-    "EVCorridor/Roundabout-v1": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
+    "EVCorridor/Intersection-v2": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
+    "EVCorridor/Corridor-v2": {"arterial_demand_vph": (100.0, 100.0)},
+    "EVCorridor/Grid-v2": {"demand_vph": (100.0,)},
+    "EVCorridor/Arterial-v2": {"arterial_demand_vph": (100.0, 100.0)},
+    "EVCorridor/Roundabout-v2": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
 }
 NEW_SPACES = {
-    "EVCorridor/Intersection-v1": {"lanes": 2},
-    "EVCorridor/Corridor-v1": {"junctions": 3},
-    "EVCorridor/Grid-v1": {"rows": 2},
-    "EVCorridor/Arterial-v1": {"side_lanes": (3,)},
-    "EVCorridor/Roundabout-v1": {"action_mode": "raw"},
+    "EVCorridor/Intersection-v2": {"lanes": 2},
+    "EVCorridor/Corridor-v2": {"junctions": 3},
+    "EVCorridor/Grid-v2": {"rows": 2},
+    "EVCorridor/Arterial-v2": {"side_lanes": (3,)},
+    "EVCorridor/Roundabout-v2": {"action_mode": "raw"},
 }
 
 
@@ -61,7 +61,7 @@ def test_reset_config_may_not_change_a_space(env_id: str) -> None:
 
 
 def test_reset_config_is_validated_like_make() -> None:
-    env = _make("EVCorridor/Intersection-v1")
+    env = _make("EVCorridor/Intersection-v2")
     with pytest.raises(ConfigError, match="did you mean 'demand_vph'"):
         env.reset(options={"config": {"demand_vhp": (1, 2, 3, 4)}})
     with pytest.raises(ConfigError, match="'ev_entry_time_s'.*must end before horizon_s"):

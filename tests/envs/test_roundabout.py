@@ -1,5 +1,5 @@
-"""Roundabout-v1: the ring of give-way junctions, its routes, its entries' capacity, and the arrivals it shares
-with Intersection-v1."""
+"""Roundabout-v2: the ring of give-way junctions, its routes, its entries' capacity, and the arrivals it shares
+with Intersection-v2."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ from evcorridor.safety.checker import SafetyMonitor
 from evcorridor.scenario.config import APPROACHES, RoundaboutConfig
 from evcorridor.sim import kernel as K
 
-ROUNDABOUT = "EVCorridor/Roundabout-v1"
+ROUNDABOUT = "EVCorridor/Roundabout-v2"
 
 
 def _graph(**cfg):
@@ -60,7 +60,7 @@ def test_routes_leave_where_the_intersection_turn_would(turn, quarters):
 
 def test_same_seed_same_arrivals_and_ambulance_as_intersection():
     demand = {"demand_vph": (700.0, 500.0, 800.0, 400.0), "horizon_s": 60, "ev_turn": "random"}
-    inter = gym.make("EVCorridor/Intersection-v1", config=demand).unwrapped
+    inter = gym.make("EVCorridor/Intersection-v2", config=demand).unwrapped
     rb = gym.make(ROUNDABOUT, config=demand).unwrapped
     for seed in (0, 7):
         inter.reset(seed=seed)

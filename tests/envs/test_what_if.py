@@ -9,7 +9,7 @@ import pytest
 import evcorridor  # noqa: F401
 from evcorridor.sim import kernel as K
 
-ENV = "EVCorridor/Corridor-v1"
+ENV = "EVCorridor/Corridor-v2"
 BASE = {"junctions": 3, "horizon_s": 180, "warmup_s": 60, "ev_entry_time_s": (10.0, 20.0)}
 SEEDS = range(4)
 
@@ -97,7 +97,7 @@ def test_an_exclusive_pedestrian_interval_holds_every_movement_and_costs_more_de
     assert _mean(exclusive, "mean_delay_s") > _mean(concurrent, "mean_delay_s")
 
 
-@pytest.mark.parametrize(("env_id", "base"), [(ENV, BASE), ("EVCorridor/Intersection-v1", {"warmup_s": 60})])
+@pytest.mark.parametrize(("env_id", "base"), [(ENV, BASE), ("EVCorridor/Intersection-v2", {"warmup_s": 60})])
 def test_am_peak_profile_ramps_demand_up_and_down_within_the_episode(env_id: str, base: dict) -> None:
     env = gym.make(env_id, config={**base, "demand_profile": "am_peak", "horizon_s": 600}).unwrapped
     env.reset(seed=1)

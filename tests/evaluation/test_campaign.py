@@ -21,7 +21,7 @@ from evcorridor.evaluation.suite import load_suite
 SHORT = """
 name = "short"
 version = "1.0"
-env_id = "EVCorridor/Intersection-v1"
+env_id = "EVCorridor/Intersection-v2"
 seeds = {seeds}
 [protocol]
 horizon_s = {horizon}

@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parents[2]
 GOOD = """
 name = "t"
 version = "1.0"
-env_id = "EVCorridor/Intersection-v1"
+env_id = "EVCorridor/Intersection-v2"
 seeds = {seeds}
 [protocol]
 horizon_s = 60.0
@@ -87,7 +87,7 @@ def test_duplicate_seeds_are_named() -> None:
         ("[0]", "config = { colour = 1 }", None, "scenario 'a'.*unknown config key.*'colour'"),
         ("[0]", "weather = 'rain'", None, "unknown key 'scenarios.a.weather'"),
         ("[0]", "demand_level = 'x'", None, "not valid TOML"),  # a repeated key
-        ("[0]", "", 'version = "1.0"\nenv_id = "EVCorridor/Intersection-v1"\nseeds = [0]', "name: Field required"),
+        ("[0]", "", 'version = "1.0"\nenv_id = "EVCorridor/Intersection-v2"\nseeds = [0]', "name: Field required"),
         (
             "[0]",
             "",
@@ -109,4 +109,4 @@ def test_unknown_suite_names_the_shipped_ones() -> None:
 
 def test_runner_refuses_repeated_seeds() -> None:
     with pytest.raises(ValueError, match=r"seeds repeat \[1\]"):
-        evaluate("EVCorridor/Intersection-v1", lambda env: None, [1, 2, 1])  # noqa: ARG005
+        evaluate("EVCorridor/Intersection-v2", lambda env: None, [1, 2, 1])  # noqa: ARG005

@@ -25,7 +25,7 @@ def test_every_baseline_is_in_the_table_and_the_figures_exist(quick_intersection
     plan, paths = quick_intersection
     table = json.loads(paths["json"].read_text())
     names = {c["name"] for c in table["controllers"]}
-    assert names == set(board.baselines_for("EVCorridor/Intersection-v1")) == set(plan.tasks)
+    assert names == set(board.baselines_for("EVCorridor/Intersection-v2")) == set(plan.tasks)
     assert {"fixed-time", "actuated", "max-pressure", "preemption", "recommendations"} <= names
     assert table["suite"]["hash"] == plan.suite.hash and table["reference"] == "fixed-time"
     assert [c["rank"] for c in table["controllers"]] == list(range(1, len(names) + 1))

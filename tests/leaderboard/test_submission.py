@@ -24,7 +24,7 @@ ROOT = Path(__file__).resolve().parents[2]
 TINY = """
 name = "tiny"
 version = "1.0"
-env_id = "EVCorridor/Intersection-v1"
+env_id = "EVCorridor/Intersection-v2"
 seeds = [10000, 10001, 10002]
 [protocol]
 horizon_s = 60.0

@@ -15,7 +15,7 @@ import pytest
 import evcorridor  # noqa: F401  (registers the ids)
 from evcorridor.learning.train import RunSpec, load_model, train
 
-ENV = "EVCorridor/Intersection-v1"
+ENV = "EVCorridor/Intersection-v2"
 SHORT = {"horizon_s": 120.0, "ev_entry_time_s": (5.0, 20.0)}
 
 
@@ -42,8 +42,14 @@ def _evaluations(out: Path) -> list[dict[str, str]]:
 
 def test_same_seed_same_run(tmp_path) -> None:
     cards = [train(_spec(), tmp_path / name) for name in ("a", "b")]
-    assert cards[0]["evaluation"] == cards[1]["evaluation"]
-    assert _evaluations(tmp_path / "a") == _evaluations(tmp_path / "b") and len(_evaluations(tmp_path / "a")) == 2
+
+    def untimed(rows: list[dict]) -> list[dict]:  # the wall time of an evaluation is not a result
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in rows]
+
+    ev = [c["evaluation"] for c in cards]
+    assert ev[0]["baseline"] == ev[1]["baseline"] and untimed([ev[0]["best"]]) == untimed([ev[1]["best"]])
+    assert untimed(_evaluations(tmp_path / "a")) == untimed(_evaluations(tmp_path / "b"))
+    assert len(_evaluations(tmp_path / "a")) == 2
     assert _actions(load_model(tmp_path / "a" / "model.zip")) == _actions(load_model(tmp_path / "b" / "model.zip"))
     card = json.loads((tmp_path / "a" / "model_card.json").read_text())
     assert card["timesteps"] == 1400 and card["hyperparameters"]["version"] >= 1 and card["steps_per_s"] > 0
@@ -58,7 +64,7 @@ def test_a_saved_model_acts_in_a_fresh_process_and_is_refused_on_another_env(tmp
     cli = [sys.executable, "-m", "evcorridor.cli", "evaluate", "--controller", str(tmp_path / "a" / "best_model.zip")]
     ok = subprocess.run([*cli, "--seeds", "1"], env=env, capture_output=True, text=True, timeout=300)
     assert ok.returncode == 0 and "ev_response_time_s" in ok.stdout, ok.stdout + ok.stderr
-    wrong = subprocess.run([*cli, "--env", "EVCorridor/Corridor-v1"], env=env, capture_output=True, text=True)
+    wrong = subprocess.run([*cli, "--env", "EVCorridor/Corridor-v2"], env=env, capture_output=True, text=True)
     assert wrong.returncode == 2 and "was trained on observation" in wrong.stderr, wrong.stderr
 
 
@@ -113,3 +119,33 @@ def test_a_held_decision_lasts_its_seconds_in_training_and_in_evaluation() -> No
     for _ in range(5):
         rewards.append(inner.step(0)[1])
     assert env.step(0)[1] == pytest.approx(sum(rewards)) and env.unwrapped.steps == 5
+
+
+@pytest.mark.parametrize(
+    ("algo", "env_id"),
+    [("hybrid", "EVCorridor/Corridor-v2"), pytest.param("qlearning", ENV, marks=pytest.mark.slow)],
+)
+def test_every_learner_trains_and_acts_alike_in_a_fresh_process(tmp_path, algo: str, env_id: str) -> None:
+    from evcorridor.evaluation.runner import evaluate
+    from evcorridor.learning.train import model_entry
+
+    spec = RunSpec(algo, env_id, 300, 2, SHORT, eval_every=300, eval_seeds=(50_000,), checkpoint_every=300)
+    card = train(spec, tmp_path / "run")
+    assert card["algo"] == algo and card["decision_s"] == 5
+    path = tmp_path / "run" / "best_model.zip"
+    here = evaluate(env_id, model_entry(path).make, [7], config=SHORT)[0]
+    (tmp_path / "short.json").write_text(json.dumps(SHORT))
+    root = Path(__file__).resolve().parents[2]
+    env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(root), os.environ.get("PYTHONPATH", "")])}
+    code = (
+        "import json, sys; from evcorridor.evaluation.runner import evaluate; "
+        "from evcorridor.learning.train import model_entry; "
+        f"r = evaluate({env_id!r}, model_entry(sys.argv[1]).make, [7], config=json.load(open(sys.argv[2])))[0]; "
+        "print(json.dumps(r))"
+    )
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(path), str(tmp_path / "short.json")],
+        env=env, capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout.strip().splitlines()[-1]) == json.loads(json.dumps(here))

@@ -15,7 +15,7 @@ from evcorridor.recommend import operational as O
 
 @pytest.fixture
 def env():
-    env = gym.make("EVCorridor/Intersection-v1", config={"sensing": "perfect"})
+    env = gym.make("EVCorridor/Intersection-v2", config={"sensing": "perfect"})
     env.reset(seed=0)
     return env
 
@@ -74,7 +74,7 @@ def test_the_follower_combines_the_phase_and_the_lane(env) -> None:
 def test_the_follower_runs_an_episode_from_the_registry() -> None:
     from evcorridor.controllers import registry
 
-    env = gym.make("EVCorridor/Intersection-v1", config={"horizon_s": 120.0, "ev_entry_time_s": (10.0, 20.0)})
+    env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 120.0, "ev_entry_time_s": (10.0, 20.0)})
     obs, _ = env.reset(seed=1)
     controller = registry.get("recommendations").make(env)
     info: dict = {}
@@ -86,7 +86,7 @@ def test_the_follower_runs_an_episode_from_the_registry() -> None:
 
 
 # ------------------------------------------------------------------ the networks (raw action mode)
-@pytest.fixture(params=["EVCorridor/Corridor-v1", "EVCorridor/Grid-v1", "EVCorridor/Arterial-v1"])
+@pytest.fixture(params=["EVCorridor/Corridor-v2", "EVCorridor/Grid-v2", "EVCorridor/Arterial-v2"])
 def net(request):
     env = gym.make(request.param, config={"action_mode": "raw", "sensing": "perfect"})
     env.reset(seed=0)
@@ -148,7 +148,7 @@ def test_the_network_follower_keeps_what_nobody_recommends(net) -> None:
 def test_on_a_grid_a_queued_next_link_brings_a_reroute_and_the_follower_takes_it() -> None:
     from evcorridor.controllers.preemption import TURN_LOCK_M
 
-    env = gym.make("EVCorridor/Grid-v1", config={"action_mode": "raw"})
+    env = gym.make("EVCorridor/Grid-v2", config={"action_mode": "raw"})
     env.reset(seed=0)
     u = env.unwrapped
     g = u.network.graph

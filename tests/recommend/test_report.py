@@ -13,7 +13,7 @@ from evcorridor.evaluation.runner import evaluate
 from evcorridor.recommend import RecommendationController
 from evcorridor.recommend.report import EFFECT_METRICS, recommendation_report
 
-ENV = "EVCorridor/Intersection-v1"
+ENV = "EVCorridor/Intersection-v2"
 CONFIG = {"horizon_s": 150.0, "ev_entry_time_s": (10.0, 40.0)}
 
 

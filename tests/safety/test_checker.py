@@ -16,10 +16,10 @@ from evcorridor.network.lane_graph import KIND_APPROACH, SIG_RED
 from evcorridor.safety import SafetyMonitor
 from evcorridor.sim import kernel as K
 
-BUSY = {"EVCorridor/Intersection-v1": {"demand_vph": (1500.0,) * 4}}
+BUSY = {"EVCorridor/Intersection-v2": {"demand_vph": (1500.0,) * 4}}
 
 
-def _busy_env(env_id: str = "EVCorridor/Intersection-v1"):
+def _busy_env(env_id: str = "EVCorridor/Intersection-v2"):
     env = gym.make(env_id, config={**BUSY.get(env_id, {}), "warmup_s": 120.0})
     env.reset(seed=0)
     return env, env.unwrapped.core, env.unwrapped.network.graph
@@ -98,7 +98,7 @@ def test_lost_vehicle_and_bad_state_are_found() -> None:
 
 def _standing_ambulance():
     # a light-traffic intersection with the ambulance on its approach, stopped where it is
-    env = gym.make("EVCorridor/Intersection-v1", config={"demand_vph": (100.0,) * 4, "ev_entry_time_s": (1.0, 1.0)})
+    env = gym.make("EVCorridor/Intersection-v2", config={"demand_vph": (100.0,) * 4, "ev_entry_time_s": (1.0, 1.0)})
     env.reset(seed=0)
     core, g = env.unwrapped.core, env.unwrapped.network.graph
     while core.si[K.SI_EV_SLOT] < 0 or core.vf[K.F_POS, core.si[K.SI_EV_SLOT]] < 50.0:

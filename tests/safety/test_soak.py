@@ -42,24 +42,24 @@ def test_random_actions_at_maximum_demand_find_nothing(env_id: str, index: int) 
 @pytest.mark.slow
 @pytest.mark.parametrize(("env_id", "index"), CASES, ids=[_id(c) for c in CASES])
 def test_long_random_episodes_find_nothing(env_id: str, index: int) -> None:
-    r = _episode(env_id, index, seed=1000 + index, horizon_s=900.0)
+    r = _episode(env_id, index, seed=1000 + index, horizon_s=600.0)  # twice the default episode
     assert not r.exceptions, r.exceptions[0]
     assert r.report.findings == 0, r.report.summary()
 
 
 SIZES = [
-    ("EVCorridor/Corridor-v1", {"junctions": 2}),
-    ("EVCorridor/Corridor-v1", {"junctions": 8}),
-    ("EVCorridor/Grid-v1", {"rows": 1, "cols": 2}),
-    ("EVCorridor/Grid-v1", {"rows": 2, "cols": 3}),
-    ("EVCorridor/Grid-v1", {"rows": 5, "cols": 5}),
+    ("EVCorridor/Corridor-v2", {"junctions": 2}),
+    ("EVCorridor/Corridor-v2", {"junctions": 8}),
+    ("EVCorridor/Grid-v2", {"rows": 1, "cols": 2}),
+    ("EVCorridor/Grid-v2", {"rows": 2, "cols": 3}),
+    ("EVCorridor/Grid-v2", {"rows": 5, "cols": 5}),
     # two T-junctions facing each other; eight mixed junctions with lanes changing at every one
     (
-        "EVCorridor/Arterial-v1",
+        "EVCorridor/Arterial-v2",
         {"side_streets": ("S", "N"), "arterial_lanes": (2, 3, 2), "side_lanes": (2,), "spacing_m": (200.0,)},
     ),
     (
-        "EVCorridor/Arterial-v1",
+        "EVCorridor/Arterial-v2",
         {
             "side_streets": ("NS", "N", "S", "NS", "S", "N", "NS", "S"),
             "arterial_lanes": (3, 4, 3, 2, 3, 4, 3, 2, 3),
@@ -115,5 +115,5 @@ def test_a_soak_names_the_episodes_with_findings_so_each_can_be_repeated(monkeyp
         return report
 
     monkeypatch.setattr(SafetyMonitor, "finish", finish_with_a_finding_in_the_second)
-    result = soak("EVCorridor/Intersection-v1", 3, first_seed=7, horizon_s=10.0)
+    result = soak("EVCorridor/Intersection-v2", 3, first_seed=7, horizon_s=10.0)
     assert result.episodes == 3 and result.failed == [8]

@@ -25,7 +25,7 @@ from evcorridor.sensing.presets import SENSING_PRESETS
 from evcorridor.sim.params import PRESETS
 from evcorridor.sim.weather import WEATHER_PRESETS
 
-ENV = "EVCorridor/Intersection-v1"
+ENV = "EVCorridor/Intersection-v2"
 
 
 def test_unknown_key_lists_valid_keys_and_suggests() -> None:
@@ -74,7 +74,7 @@ def test_unknown_movement_in_phase() -> None:
 def test_round_trip_and_lists_become_tuples() -> None:
     cfg = IntersectionConfig.from_dict({"demand_vph": [100, 200, 300, 400], "reward_weights": {"queue": 0.5}})
     assert cfg.demand_vph == (100, 200, 300, 400)
-    assert cfg.reward_weights.queue == 0.5 and cfg.reward_weights.ev_delay == 1.0
+    assert cfg.reward_weights.queue == 0.5 and cfg.reward_weights.ev_delay == 20.0
     assert IntersectionConfig.from_dict(cfg.to_dict()) == cfg
     with pytest.raises(AttributeError):
         cfg.lanes = 4  # frozen

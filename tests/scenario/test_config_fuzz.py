@@ -24,8 +24,8 @@ from evcorridor.envs.registration import env_class
 from evcorridor.scenario.config import ConfigError, json_schema
 
 CONFIGS = {env_id: env_class(env_id).config_class for env_id in evcorridor.ENV_IDS}
-ARTERIAL = "EVCorridor/Arterial-v1"
-ROUNDABOUT = "EVCorridor/Roundabout-v1"
+ARTERIAL = "EVCorridor/Arterial-v2"
+ROUNDABOUT = "EVCorridor/Roundabout-v2"
 PLAIN_TYPES = (bool, int, float, str, tuple, dict)
 # Valid boundary values of some fields need other fields set (cross-field rules).
 CONTEXT: dict[str, dict[str, Any]] = {
@@ -228,7 +228,7 @@ def _cross_field_cases() -> Iterator[Case]:
     yield Case(g, "ev_detection_recall", -0.5, False)
     yield Case(i, "ev_entry_time_s", (90.0, 30.0), False)
     yield Case(i, "simulation_frequency_hz", 1.5, False)
-    # Arterial-v1: counts follow the number of junctions (side_streets)
+    # Arterial-v2: counts follow the number of junctions (side_streets)
     yield Case(a, "arterial_lanes", (3, 3, 3), False, names=("arterial_lanes",))
     yield Case(a, "side_lanes", (2, 2), False)
     yield Case(a, "spacing_m", (200.0, 200.0), False)
@@ -337,7 +337,7 @@ def _packed(cases: list[Case]) -> list[dict[str, Any]]:
 
 
 # the two largest networks take 8-12 s each: they run with the slow tests
-BUILD_SLOW = ("EVCorridor/Grid-v1", "EVCorridor/Arterial-v1")
+BUILD_SLOW = ("EVCorridor/Grid-v2", "EVCorridor/Arterial-v2")
 
 
 @pytest.mark.parametrize(

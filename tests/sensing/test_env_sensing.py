@@ -48,7 +48,7 @@ class Setup:
 
 SETUPS = {
     "corridor": Setup(
-        "EVCorridor/Corridor-v1",
+        "EVCorridor/Corridor-v2",
         {"junctions": 2, "arterial_demand_vph": (300.0, 300.0), "side_demand_vph": (100.0,)},
         2,
         {"arterial_entry_length_m": 800.0},
@@ -56,7 +56,7 @@ SETUPS = {
         lambda u, obs: GREEN_WAVE,  # noqa: ARG005
     ),
     "intersection": Setup(
-        "EVCorridor/Intersection-v1",
+        "EVCorridor/Intersection-v2",
         {"demand_vph": (300.0,) * 4},
         1,
         {"approach_length_m": 800.0},
@@ -214,6 +214,6 @@ def test_sensing_configs_apply_the_overrides_to_the_preset():
     assert ev.distance_noise_std_m == preset_ev.distance_noise_std_m
     # every env builds its detectors from these configs
     for env_id in evcorridor.ENV_IDS:
-        u = gym.make(env_id, config=cfg.to_dict() if env_id.endswith("Intersection-v1") else {"sensing": "v2i"})
+        u = gym.make(env_id, config=cfg.to_dict() if env_id.endswith("Intersection-v2") else {"sensing": "v2i"})
         u = u.unwrapped
         assert u.sensor_configs == sensing_configs(u.scenario)

@@ -86,7 +86,7 @@ def test_read_only_arrays_are_not_bound() -> None:
 
 
 def test_arrays_bound_by_name_follow_the_parameters_and_refuse_a_mismatch() -> None:
-    core = gym.make("EVCorridor/Intersection-v1").unwrapped.core
+    core = gym.make("EVCorridor/Intersection-v2").unwrapped.core
     args = dict(core._args)
     swapped = {**args, "g_left": args["g_right"], "g_right": args["g_left"]}
     assert B.by_name(K.advance, 1, swapped)[list(args).index("g_left")] is args["g_right"]

@@ -12,7 +12,7 @@ from evcorridor.sim.routing import AmbulancePlan, cost_to_go, ev_free_flow_time
 
 @pytest.fixture(scope="module")
 def graph():
-    env = gym.make("EVCorridor/Grid-v1", config={"rows": 3, "cols": 3})
+    env = gym.make("EVCorridor/Grid-v2", config={"rows": 3, "cols": 3})
     env.reset(seed=0)
     return env.unwrapped.network.graph
 

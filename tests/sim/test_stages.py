@@ -12,7 +12,7 @@ from evcorridor.sim.params import P_B
 
 
 def _busy_core():
-    env = gym.make("EVCorridor/Intersection-v1", config={"demand_vph": (1500.0,) * 4, "warmup_s": 90.0})
+    env = gym.make("EVCorridor/Intersection-v2", config={"demand_vph": (1500.0,) * 4, "warmup_s": 90.0})
     env.reset(seed=1)
     return env.unwrapped.core
 

@@ -6,7 +6,7 @@ components, ``info["truth"]``, the end flags); at the end ``info["metrics"]`` ex
 recorded traces in ``data/`` pin today's dynamics: a refactor that changes any bit of any
 of them changes what the benchmark measures. Re-record (``python tests/traces/record.py``)
 only with a CHANGELOG entry saying why, and together with an env version bump once results of
-that version are published (v1's first leaderboard is not yet: v1 fixes land in it until then).
+that version are published. They run the -v1 ids: v2 changed only the default reward weights.
 """
 
 from __future__ import annotations
