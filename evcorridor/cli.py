@@ -694,6 +694,7 @@ def leaderboard(
             f"the learned models in {out / MODELS_DIR} need the rl extra (pip install -e '.[rl]'); "
             "ranking the rule baselines only",
             soft_wrap=True,
+            markup=False,  # the extra's brackets are not markup
         )
     submissions = []
     if not quick and (out / "submissions").is_dir():

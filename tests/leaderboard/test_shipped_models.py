@@ -70,3 +70,21 @@ def test_every_shipped_model_loads_and_acts_on_its_env(card_path: Path) -> None:
         action, _ = controller.predict(obs, deterministic=True)
         assert env.action_space.contains(action)
         obs, *_ = env.step(action)
+
+
+def test_the_leaderboard_says_when_the_models_cannot_run(models, tmp_path, monkeypatch) -> None:
+    from typer.testing import CliRunner
+
+    from evcorridor.cli import app
+
+    out = tmp_path / "board"
+    shutil.copytree(models, out / "models")
+    real = importlib.util.find_spec
+    monkeypatch.setattr(
+        importlib.util, "find_spec", lambda name, *a: None if name == "stable_baselines3" else real(name, *a)
+    )
+    result = CliRunner().invoke(
+        app, ["leaderboard", "--quick", "--track", "roundabout", "--backend", "serial", "--out", str(out)]
+    )
+    assert result.exit_code == 0, result.output
+    assert "need the rl extra (pip install -e '.[rl]')" in " ".join(result.output.split())
