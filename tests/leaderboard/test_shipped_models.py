@@ -72,6 +72,7 @@ def test_every_shipped_model_loads_and_acts_on_its_env(card_path: Path) -> None:
         obs, *_ = env.step(action)
 
 
+@pytest.mark.slow  # a quick leaderboard run
 def test_the_leaderboard_says_when_the_models_cannot_run(models, tmp_path, monkeypatch) -> None:
     from typer.testing import CliRunner
 

@@ -27,6 +27,7 @@ def _study(tmp_path, trials: int):
     )  # fmt: skip
 
 
+@pytest.mark.slow  # 40 s: five short training runs
 def test_a_study_runs_prunes_resumes_and_writes(tmp_path) -> None:
     study = _study(tmp_path, 2)
     assert len(study.trials) == 2
