@@ -5,11 +5,19 @@ and meanwhile stores each decision's transition (observation, action, the reward
 held steps, the next decision's observation) in a bounded replay buffer of its own
 (``buffer_size`` transitions, the oldest dropped first), and every ``update_every`` decisions takes
 one DQN gradient step on a batch from it, until ``max_updates`` steps have been spent (the update
-budget); the target network follows every ``target_every`` updates. Rewards are the env's own
+budget); the target network follows every ``target_every`` updates. The defaults fine-tune rather
+than retrain: a learning rate a tenth of training's (5e-5) and no update before 1,000 transitions
+(about 17 intersection episodes) of the new traffic, since updating at the trained rate from the
+first few greedy transitions made the shipped Intersection DQN worse on the very demand it was
+trained for (episode return -114 [-163, -65] over 20 episodes). Rewards are the env's own
 (``info["rewards"]`` under the episode's ``reward_weights``). It needs the runner's per-step
 ``observe`` hook (:func:`evcorridor.evaluation.runner.run_episode`), which ``evcorridor evaluate
 --online`` passes. Episodes must run in order in one process: learning carries over from each to
 the next, so an online evaluation is serial, and it is never on the leaderboard's main track.
+
+:func:`demand_shift` measures adaptation: the frozen model and the online learner control the same
+seeded episodes, first at the track's medium demand, then after a change of demand (a config
+override such as heavier left turns); the result pairs them episode by episode.
 
 >>> from evcorridor.learning.online import OnlineLearner
 >>> OnlineLearner.__init__.__kwdefaults__["buffer_size"]
@@ -18,12 +26,15 @@ the next, so an online evaluation is serial, and it is never on the leaderboard'
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 
 from evcorridor.envs.metrics import weighted_reward
+from evcorridor.leaderboard.stats import Estimate, paired_difference
 
 
 class OnlineLearner:
@@ -37,14 +48,20 @@ class OnlineLearner:
         decision_s: int = 1,
         buffer_size: int = 10_000,
         batch_size: int = 64,
-        update_every: int = 1,
-        target_every: int = 250,
+        learning_rate: float = 5e-5,
+        update_every: int = 4,
+        target_every: int = 1_000,
         max_updates: int = 100_000,
-        learning_starts: int = 64,
+        learning_starts: int = 1_000,
         features: Any = None,
     ) -> None:
         from stable_baselines3.common.buffers import ReplayBuffer
         from stable_baselines3.common.logger import Logger
+
+        try:
+            from stable_baselines3.common.utils import FloatSchedule as schedule  # SB3 >= 2.6
+        except ImportError:  # pragma: no cover
+            from stable_baselines3.common.utils import get_schedule_fn as schedule
 
         if not hasattr(model, "q_net"):
             raise ValueError(f"online learning needs a DQN model, got {type(model).__name__}")
@@ -59,6 +76,7 @@ class OnlineLearner:
         )  # fmt: skip
         model.replay_buffer = self.buffer
         model.set_logger(Logger(folder=None, output_formats=[]))
+        model.lr_schedule = schedule(float(learning_rate))  # train() reads the rate from here
         self.observation_space, self.action_space = env.observation_space, env.action_space
         self.updates = 0
         self.decisions = 0
@@ -134,3 +152,123 @@ def online_entry(path: str, **learner: Any) -> Any:
         return made[0]
 
     return ControllerEntry(f"{path} (online)", factory, f"{algo} model {path}, learning online")
+
+
+ADAPT_FIRST_SEED = 70_000  # demand-shift episodes: seeds no training, tuning or leaderboard run uses
+# the documented demand shifts of the Intersection track, applied on top of its medium scenario
+SHIFTS: dict[str, dict[str, Any]] = {
+    "heavy-left": {"turn_ratios": [0.4, 0.5, 0.1]},  # left turns 15% -> 40% of every approach
+    "east-west": {"demand_vph": [500, 1200, 500, 1200]},  # the major road swaps to E-W, 1.3x as heavy
+    "ambulance-left": {"ev_turn": "L"},  # the ambulance turns left (trained: straight on)
+}
+METRICS = ("return", "ev_response_time_s", "mean_delay_s")
+
+
+@dataclass(frozen=True)
+class AdaptationResult:
+    """The frozen model against the online learner on the same episodes, before and after a demand shift."""
+
+    model: str
+    env_id: str
+    shift: dict[str, Any]  # the config override applied after the first ``before`` episodes
+    before: int  # episodes at the track's medium demand
+    seeds: tuple[int, ...]  # one per episode, in order
+    frozen: dict[str, tuple[float, ...]]  # per metric (METRICS), one value per episode
+    online: dict[str, tuple[float, ...]]
+    updates: int  # gradient steps the learner took in all
+
+    def windows(self) -> dict[str, slice]:
+        """Return the episode windows compared: before the shift, then each half of the shifted episodes."""
+        after = len(self.seeds) - self.before
+        mid = self.before + after // 2
+        return {
+            "before": slice(0, self.before),
+            "after, 1st half": slice(self.before, mid),
+            "after, 2nd half": slice(mid, None),
+        }
+
+    def difference(self, metric: str, window: str) -> Estimate:
+        """Return online minus frozen of ``metric`` over a window's episodes (paired, 95% bootstrap CI)."""
+        sl = self.windows()[window]
+        return paired_difference(np.array(self.online[metric][sl]), np.array(self.frozen[metric][sl]))
+
+
+def demand_shift(
+    model_path: str | Path,
+    shift: dict[str, Any],
+    *,
+    before: int = 40,
+    after: int = 160,
+    first_seed: int = ADAPT_FIRST_SEED,
+    **learner: Any,
+) -> AdaptationResult:
+    """Return the frozen model at ``model_path`` and an :class:`OnlineLearner` of it (``learner`` its keyword
+    arguments) over the same ``before + after`` seeded episodes of the model's env: ``before`` at its track's
+    medium scenario, then ``after`` with ``shift`` applied on top. The learner carries its learning across
+    all of them; the frozen model never changes. Returns, delays and response times per episode."""
+    from evcorridor.evaluation.runner import run_episode
+    from evcorridor.evaluation.suite import load_suite, suite_names
+    from evcorridor.learning.train import model_entry, read_card
+
+    env_id = read_card(model_path).get("env_id")
+    suite = next((s for s in map(load_suite, suite_names()) if s.env_id == env_id), None)
+    if suite is None:
+        raise ValueError(f"model {model_path} has no track (its card names env {env_id!r})")
+    medium = suite.config("medium")
+    envs = [gym.make(env_id, config=medium), gym.make(env_id, config={**medium, **shift})]
+    frozen = model_entry(model_path).make(envs[0])
+    online = online_entry(str(model_path), **learner).make(envs[0])
+    seeds = tuple(range(first_seed, first_seed + before + after))
+    rows: dict[str, dict[str, list[float]]] = {"frozen": {m: [] for m in METRICS}, "online": {m: [] for m in METRICS}}
+    for i, seed in enumerate(seeds):
+        env = envs[int(i >= before)]
+        for name, controller in (("frozen", frozen), ("online", online)):
+            total = [0.0]
+
+            def add(e: gym.Env, info: dict[str, Any], total: list[float] = total) -> None:
+                total[0] += weighted_reward(info["rewards"], e.unwrapped.scenario.reward_weights)
+
+            metrics = run_episode(env, controller, seed, observe=add)
+            for metric, value in zip(
+                METRICS, (total[0], metrics["ev_response_time_s"], metrics["mean_delay_s"]), strict=True
+            ):
+                rows[name][metric].append(float(value))
+    return AdaptationResult(
+        str(model_path), env_id, dict(shift), before, seeds,
+        {m: tuple(v) for m, v in rows["frozen"].items()}, {m: tuple(v) for m, v in rows["online"].items()},
+        online.updates,
+    )  # fmt: skip
+
+
+def adaptation_table(results: dict[str, AdaptationResult]) -> str:
+    """Return a markdown table: per shift and window, the frozen model's means and online minus frozen (95% CI)."""
+    head = "| shift | episodes | frozen: return / ambulance s / delay s | online - frozen: return | ambulance s | delay s |"
+    lines = [head, "|---|---|---|---|---|---|"]
+    for name, res in results.items():
+        for window, sl in res.windows().items():
+            means = " / ".join(f"{np.mean(res.frozen[m][sl]):.1f}" for m in METRICS)
+            diffs = []
+            for m in METRICS:
+                d = res.difference(m, window)
+                diffs.append(f"{d.value:+.1f} [{d.low:+.1f}, {d.high:+.1f}]")
+            n = sl.stop - sl.start if sl.stop else len(res.seeds) - sl.start
+            lines.append(f"| {name} | {window} ({n}) | {means} | " + " | ".join(diffs) + " |")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Print the adaptation table of a model (default: the shipped Intersection DQN of a source checkout)
+    under every documented shift: ``python -m evcorridor.learning.online [MODEL.zip]``."""
+    import sys
+
+    import torch
+
+    torch.set_num_threads(1)  # one episode at a time: more threads only contend
+    args = sys.argv[1:] if argv is None else argv
+    shipped = Path(__file__).resolve().parents[2] / "leaderboards" / "models" / "dqn-intersection" / "best_model.zip"
+    path = Path(args[0]) if args else shipped
+    print(adaptation_table({name: demand_shift(path, shift) for name, shift in SHIFTS.items()}))
+
+
+if __name__ == "__main__":
+    main()

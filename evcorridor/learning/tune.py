@@ -3,7 +3,8 @@
 Each trial trains ``algo`` on ``env_id`` for ``timesteps`` decisions with hyperparameters drawn
 from :func:`search_space` (the same space for DQN and the hybrid, so their comparison is fair),
 evaluating it every ``eval_every`` steps on ``TUNE_SEEDS``, seeds no leaderboard, evaluation or
-training run uses. The objective is the leaderboard's normalized score on those seeds against
+training run uses. The first trial of a new study is the hyperparameter file's current values
+(:func:`incumbent`), so the study shows what tuning gains over them. The objective is the leaderboard's normalized score on those seeds against
 the reference controller: ``1 - ev_delay / ref - max(0, delay / ref - 1)``, maximized; every
 evaluation is reported to Optuna, and the median pruner stops a trial whose score trails the
 median of earlier trials at the same step. The study lives in its storage (SQLite), so an
@@ -45,6 +46,18 @@ def search_space(trial: Any) -> dict[str, Any]:
         "exploration_final_eps": trial.suggest_float("exploration_final_eps", 0.01, 0.1),
         "policy_kwargs": {"net_arch": [width, width]},
     }
+
+
+def incumbent(algo: str, env_id: str) -> dict[str, Any]:
+    """Return the hyperparameter file's current values for ``env_id`` as one trial's parameters (Optuna's
+    names, as :func:`search_space` draws them): a new study tries them first, so tuning is measured
+    against what it would replace."""
+    from evcorridor.learning import hyperparams
+
+    params, _version = hyperparams.load(algo, env_id)
+    names = ("learning_rate", "gamma", "batch_size", "train_freq", "target_update_interval")
+    names += ("exploration_fraction", "exploration_final_eps")
+    return {"net_width": params["policy_kwargs"]["net_arch"][0], **{k: params[k] for k in names}}
 
 
 def score(row: dict[str, float], reference: dict[str, float]) -> float:
@@ -92,6 +105,8 @@ def tune(
     study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))
     for t in study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.RUNNING,)):
         study.tell(t.number, state=optuna.trial.TrialState.FAIL)  # left by an interrupted run
+    if not study.trials:
+        study.enqueue_trial(incumbent(algo, env_id), skip_if_exists=True)
     study.set_user_attr("algo", algo)
     study.set_user_attr("env_id", env_id)
     study.set_user_attr("seeds", [int(x) for x in seeds])

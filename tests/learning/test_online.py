@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import gymnasium as gym
+import numpy as np
 import pytest
 
 pytest.importorskip("stable_baselines3")
 
 from evcorridor.evaluation.runner import evaluate  # noqa: E402
-from evcorridor.learning.online import OnlineLearner, online_entry  # noqa: E402
+from evcorridor.learning.online import SHIFTS, OnlineLearner, adaptation_table, demand_shift, online_entry  # noqa: E402
 from evcorridor.learning.train import RunSpec, load_model, train  # noqa: E402
 
 ENV = "EVCorridor/Intersection-v2"
@@ -30,7 +33,9 @@ def test_the_learner_keeps_a_bounded_buffer_and_spends_its_budget(model_path) ->
     model = load_model(model_path)
     before = _weights(model)
     env = gym.make(ENV, config=SHORT)
-    learner = OnlineLearner(model, env, decision_s=5, buffer_size=15, batch_size=4, learning_starts=4, max_updates=7)
+    learner = OnlineLearner(
+        model, env, decision_s=5, buffer_size=15, batch_size=4, learning_starts=4, update_every=1, max_updates=7
+    )
     runs = evaluate(ENV, lambda _env: learner, [1, 2, 3], config=SHORT)
     assert len(runs) == 3
     assert learner.decisions == 3 * 12  # 60 s episodes, a decision every 5 s
@@ -64,3 +69,23 @@ def test_the_cli_runs_online_and_refuses_a_rule(model_path) -> None:
     assert "(online)" in ok.output
     refused = runner.invoke(app, ["evaluate", "fixed-time", "--online"])
     assert refused.exit_code == 2 and "--online needs a model .zip" in refused.output
+
+
+SHIPPED = Path(__file__).resolve().parents[2] / "leaderboards" / "models" / "dqn-intersection" / "best_model.zip"
+
+
+@pytest.mark.slow  # 30 s: 2 x 140 episodes
+def test_the_online_model_adapts_to_a_demand_shift_the_frozen_one_does_not() -> None:
+    # seeds apart from the documented table's (70000 and up), so the test is not the table re-run; 60
+    # episodes in the compared window, as the returns vary too much for a 25-episode window to resolve
+    # the documented gain (about +70 to +90 of return)
+    res = demand_shift(SHIPPED, SHIFTS["heavy-left"], before=20, after=120, first_seed=71_000)
+    assert len(res.seeds) == 140 and res.updates > 0
+    assert np.mean(res.frozen["mean_delay_s"][20:]) > 1.5 * np.mean(res.frozen["mean_delay_s"][:20])  # it shifted
+    gain = res.difference("return", "after, 2nd half")
+    delay = res.difference("mean_delay_s", "after, 2nd half")
+    assert gain.low > 0.0 and delay.high < 0.0, (gain, delay)
+    ambulance = res.difference("ev_response_time_s", "after, 2nd half")
+    assert ambulance.value < 2.0  # the others' delay was not bought with the ambulance's
+    table = adaptation_table({"heavy-left": res})
+    assert table.count("| heavy-left |") == 3

@@ -9,7 +9,7 @@ import pytest
 
 optuna = pytest.importorskip("optuna")
 
-from evcorridor.learning.tune import TUNE_SEEDS, hyperparams_file, tune, write_best  # noqa: E402
+from evcorridor.learning.tune import TUNE_SEEDS, hyperparams_file, incumbent, tune, write_best  # noqa: E402
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -35,6 +35,7 @@ def test_a_study_runs_prunes_resumes_and_writes(tmp_path) -> None:
     assert all(sorted(t.intermediate_values) == [200, 400] for t in study.trials)
     assert isinstance(study.pruner, optuna.pruners.MedianPruner)
     first = [t.params for t in study.trials]
+    assert first[0] == pytest.approx(incumbent("dqn", ENV))  # the file's current values go first
     resumed = _study(tmp_path, 3)  # the same storage: one more trial, the first two kept
     assert [t.number for t in resumed.trials] == [0, 1, 2]
     assert [t.params for t in resumed.trials[:2]] == first
