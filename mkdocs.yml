@@ -1,0 +1,31 @@
+# The documentation site: mkdocs build --strict (CI) turns every warning, a broken internal link
+# or anchor among them, into an error. pip install -e ".[docs]"; mkdocs serve previews it.
+site_name: evcorridor
+site_description: A benchmark for getting ambulances through signalized city traffic faster
+docs_dir: docs
+strict: true
+theme:
+  name: material
+  features:
+    - navigation.sections
+    - content.code.copy
+nav:
+  - Getting started: index.md
+  - Environments: environments.md
+  - Traffic model: traffic-model.md
+  - Controllers and recommendations: controllers.md
+  - Learned controllers: learning.md
+  - Leaderboard: leaderboard.md
+  - Architecture: architecture.md
+validation:
+  omitted_files: warn
+  absolute_links: warn
+  unrecognized_links: warn
+  anchors: warn
+markdown_extensions:
+  - admonition
+  - tables
+  - toc:
+      permalink: true
+  - pymdownx.superfences
+  - pymdownx.highlight
