@@ -4,6 +4,8 @@ site_name: evcorridor
 site_description: A benchmark for getting ambulances through signalized city traffic faster
 docs_dir: docs
 strict: true
+exclude_docs: |
+  hooks/
 theme:
   name: material
   features:
@@ -17,11 +19,24 @@ nav:
   - Learned controllers: learning.md
   - Leaderboard: leaderboard.md
   - Architecture: architecture.md
+  - API reference: api.md
 validation:
   omitted_files: warn
   absolute_links: warn
   unrecognized_links: warn
   anchors: warn
+hooks:
+  - docs/hooks/doctest_fences.py
+plugins:
+  - search
+  - mkdocstrings:
+      handlers:
+        python:
+          options:
+            show_source: false
+            heading_level: 3
+            members_order: source
+            docstring_style: sphinx
 markdown_extensions:
   - admonition
   - tables

@@ -23,3 +23,18 @@ def test_the_shipped_models_table_is_current() -> None:
     start = text.index("<!-- models-table")
     body = text[text.index("\n", start) + 1 : text.index("<!-- /models-table -->")].strip()
     assert body == cards_table(ROOT / "leaderboards" / "models"), "regenerate the table in docs/learning.md"
+
+
+def test_the_api_reference_covers_every_subpackage() -> None:
+    import importlib
+    import pkgutil
+
+    import evcorridor
+
+    page = (ROOT / "docs" / "api.md").read_text()
+    targets = [line.split(":::", 1)[1].strip() for line in page.splitlines() if line.startswith(":::")]
+    for target in targets:
+        importlib.import_module(target)  # a renamed module fails here, not only in the site build
+    subpackages = {m.name for m in pkgutil.iter_modules(evcorridor.__path__) if m.ispkg}
+    covered = {t.split(".")[1] for t in targets}
+    assert subpackages <= covered, f"docs/api.md lists nothing from {sorted(subpackages - covered)}"
