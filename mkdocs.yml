@@ -8,6 +8,7 @@ exclude_docs: |
   hooks/
 theme:
   name: material
+  font: false  # system fonts: the site loads nothing from other servers
   features:
     - navigation.sections
     - content.code.copy
@@ -18,6 +19,7 @@ nav:
   - Controllers and recommendations: controllers.md
   - Learned controllers: learning.md
   - Leaderboard: leaderboard.md
+  - Results: results.md
   - Architecture: architecture.md
   - API reference: api.md
 validation:
@@ -27,6 +29,9 @@ validation:
   anchors: warn
 hooks:
   - docs/hooks/doctest_fences.py
+  - docs/hooks/leaderboard_page.py
+extra_javascript:
+  - javascripts/results.js
 plugins:
   - search
   - mkdocstrings:

@@ -18,7 +18,7 @@ import pytest
 import evcorridor
 from evcorridor.scenario.config import ConfigError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 FENCE = re.compile(r"^```(\w*)\s*$")
 NOT_A_TEST = re.compile(r"^<!--\s*not-a-test:\s*\S.*-->\s*$")
 

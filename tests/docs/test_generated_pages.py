@@ -6,11 +6,11 @@ from pathlib import Path
 
 from evcorridor.envs.docs import render
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_environments_page_is_current() -> None:
-    page = Path(__file__).resolve().parents[1] / "docs" / "environments.md"
+    page = Path(__file__).resolve().parents[2] / "docs" / "environments.md"
     assert page.read_text() == render(), (
         "docs/environments.md is stale: python -m evcorridor.envs.docs > docs/environments.md"
     )
