@@ -20,6 +20,8 @@ nav:
   - Learned controllers: learning.md
   - Leaderboard: leaderboard.md
   - Results: results.md
+  - Tutorials:
+      - Your own controller: tutorials/own-controller.md
   - Architecture: architecture.md
   - API reference: api.md
 validation:
@@ -49,3 +51,6 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.highlight
+  - pymdownx.snippets:
+      base_path: [.]
+      check_paths: true
