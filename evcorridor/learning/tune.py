@@ -6,8 +6,11 @@ evaluating it every ``eval_every`` steps on ``TUNE_SEEDS``, seeds no leaderboard
 training run uses. The first trial of a new study is the hyperparameter file's current values
 (:func:`incumbent`), so the study shows what tuning gains over them. The objective is the leaderboard's normalized score on those seeds against
 the reference controller: ``1 - ev_delay / ref - max(0, delay / ref - 1)``, maximized; every
-evaluation is reported to Optuna, and the median pruner stops a trial whose score trails the
-median of earlier trials at the same step. The study lives in its storage (SQLite), so an
+evaluation is reported to Optuna, and from the second half of a trial's budget on the median
+pruner stops a trial whose score trails the median of earlier trials at the same step (earlier
+evaluations do not predict a trial's end: in the first Intersection study the incumbent went from
+-1.76 at 10,000 steps to 0.59 at 30,000, and values pruned for the hybrid at 10,000 were DQN's
+best). The study lives in its storage (SQLite), so an
 interrupted study resumes where it stopped: trials left running by a killed process are marked
 failed and the study runs until ``trials`` trials have finished (completed or pruned).
 
@@ -99,7 +102,7 @@ def tune(
         storage=storage,
         load_if_exists=True,
         direction="maximize",
-        pruner=optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=0),
+        pruner=optuna.pruners.MedianPruner(n_startup_trials=2, n_warmup_steps=timesteps // 2),
     )
     # a resumed study must not replay the first run's draws: the sampler's seed moves on with the trials
     study.sampler = optuna.samplers.TPESampler(seed=seed + len(study.trials))

@@ -38,3 +38,12 @@ def test_the_api_reference_covers_every_subpackage() -> None:
     subpackages = {m.name for m in pkgutil.iter_modules(evcorridor.__path__) if m.ispkg}
     covered = {t.split(".")[1] for t in targets}
     assert subpackages <= covered, f"docs/api.md lists nothing from {sorted(subpackages - covered)}"
+
+
+def test_the_learned_against_rules_table_is_current() -> None:
+    from evcorridor.leaderboard.page import learned_comparison
+
+    text = (ROOT / "docs" / "learning.md").read_text()
+    start = text.index("<!-- learned-table")
+    body = text[text.index("\n", start) + 1 : text.index("<!-- /learned-table -->")].strip()
+    assert body == learned_comparison(ROOT / "leaderboards"), "regenerate the table in docs/learning.md"
