@@ -8,8 +8,9 @@ one DQN gradient step on a batch from it, until ``max_updates`` steps have been 
 budget); the target network follows every ``target_every`` updates. The defaults fine-tune rather
 than retrain: a learning rate a tenth of training's (5e-5) and no update before 1,000 transitions
 (about 17 intersection episodes) of the new traffic, since updating at the trained rate from the
-first few greedy transitions made the shipped Intersection DQN worse on the very demand it was
-trained for (episode return -114 [-163, -65] over 20 episodes). Rewards are the env's own
+first few greedy transitions made the Intersection DQN worse on the very demand it was trained
+for (the hand-set model shipped first: episode return -114 [-163, -65] over 20 episodes; the tuned
+one: delay +2.6 s/veh [+0.4, +5.3] over 40). Rewards are the env's own
 (``info["rewards"]`` under the episode's ``reward_weights``). It needs the runner's per-step
 ``observe`` hook (:func:`evcorridor.evaluation.runner.run_episode`), which ``evcorridor evaluate
 --online`` passes. Episodes must run in order in one process: learning carries over from each to

@@ -78,7 +78,7 @@ SHIPPED = Path(__file__).resolve().parents[2] / "leaderboards" / "models" / "dqn
 def test_the_online_model_adapts_to_a_demand_shift_the_frozen_one_does_not() -> None:
     # seeds apart from the documented table's (70000 and up), so the test is not the table re-run; 60
     # episodes in the compared window, as the returns vary too much for a 25-episode window to resolve
-    # the documented gain (about +70 to +90 of return)
+    # the documented gain (+36.5 of return in the second half)
     res = demand_shift(SHIPPED, SHIFTS["heavy-left"], before=20, after=120, first_seed=71_000)
     assert len(res.seeds) == 140 and res.updates > 0
     assert np.mean(res.frozen["mean_delay_s"][20:]) > 1.5 * np.mean(res.frozen["mean_delay_s"][:20])  # it shifted
