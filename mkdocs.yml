@@ -34,6 +34,8 @@ hooks:
   - docs/hooks/leaderboard_page.py
 extra_javascript:
   - javascripts/results.js
+extra_css:
+  - stylesheets/results.css
 plugins:
   - search
   - mkdocstrings:

@@ -9,7 +9,7 @@ browser, with no server.
 
 >>> from pathlib import Path
 >>> page = results_page(Path(__file__).resolve().parents[2] / "leaderboards")
->>> page.startswith("# Results") and 'data-track="corridor"' in page
+>>> "# Results" in page and 'data-track="corridor"' in page
 True
 """
 
@@ -52,6 +52,10 @@ def results_page(leaderboards: Path) -> str:
     tracks = _tracks(leaderboards)
     levels = sorted({s["demand_level"] for t in tracks for s in t["suite"]["scenarios"].values()})
     out = [
+        "---",
+        "hide: [navigation, toc]",  # the table needs the page's width
+        "---",
+        "",
         "# Results",
         "",
         "Every controller on every track and scenario of the leaderboard, as committed in `leaderboards/`:",
@@ -68,7 +72,7 @@ def results_page(leaderboards: Path) -> str:
         "</select></label>",
         "</div>",
         "",
-        '<table class="evc-results">',
+        '<div class="evc-table"><table class="evc-results">',
         "<thead><tr>",
         '<th data-sort="text">track</th><th data-sort="text">scenario</th><th data-sort="number">demand level</th>'
         '<th data-sort="text">controller</th><th data-sort="number">rank</th>',
@@ -90,7 +94,7 @@ def results_page(leaderboards: Path) -> str:
                     + "".join(_cell(s.get(key), 3 if key == "score" else 1) for _, key in COLUMNS)
                     + "</tr>"
                 )
-    out += ["</tbody>", "</table>", "", "## Definitions", ""]
+    out += ["</tbody>", "</table></div>", "", "## Definitions", ""]
     definitions = tracks[0]["definitions"] if tracks else {}
     for key, text in definitions.items():
         out.append(f"- `{key}`: {text if isinstance(text, str) else json.dumps(text)}")
