@@ -40,10 +40,28 @@ def test_the_api_reference_covers_every_subpackage() -> None:
     assert subpackages <= covered, f"docs/api.md lists nothing from {sorted(subpackages - covered)}"
 
 
-def test_the_learned_against_rules_table_is_current() -> None:
+def _committed_leaderboards(tmp_path: Path) -> Path:
+    """Return a folder with the committed ``leaderboards/*.json`` (the docs quote those): CI's main job
+    re-runs the leaderboard without the rl extra first, which rewrites the tree's copies without the
+    learned models. Outside a git checkout, the tree's own."""
+    import subprocess
+
+    names = [p.name for p in (ROOT / "leaderboards").glob("*.json")]
+    for name in names:
+        shown = subprocess.run(
+            ["git", "-C", str(ROOT), "show", f"HEAD:leaderboards/{name}"], capture_output=True, text=True
+        )  # fmt: skip
+        if shown.returncode != 0:
+            return ROOT / "leaderboards"
+        (tmp_path / name).write_text(shown.stdout)
+    return tmp_path
+
+
+def test_the_learned_against_rules_table_is_current(tmp_path: Path) -> None:
     from evcorridor.leaderboard.page import learned_comparison
 
     text = (ROOT / "docs" / "learning.md").read_text()
     start = text.index("<!-- learned-table")
     body = text[text.index("\n", start) + 1 : text.index("<!-- /learned-table -->")].strip()
-    assert body == learned_comparison(ROOT / "leaderboards"), "regenerate the table in docs/learning.md"
+    expected = learned_comparison(_committed_leaderboards(tmp_path))
+    assert body == expected, "regenerate the table in docs/learning.md"
