@@ -153,6 +153,15 @@ def suite_names() -> list[str]:
     return sorted(p.name[: -len(".toml")] for p in files.iterdir() if p.name.endswith(".toml"))
 
 
+def suite_for_env(env_id: str) -> Suite:
+    """Return the shipped suite (track) whose env is ``env_id``; SuiteError if none is."""
+    for name in suite_names():
+        suite = load_suite(name)
+        if suite.env_id == env_id:
+            return suite
+    raise SuiteError(f"no shipped suite runs {env_id!r}")
+
+
 def _read(name_or_path: str | Path) -> tuple[str, str]:
     path = Path(name_or_path)
     if path.suffix == ".toml" or path.exists():

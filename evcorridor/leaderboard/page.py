@@ -20,7 +20,8 @@ import json
 from pathlib import Path
 from typing import Any
 
-from evcorridor.leaderboard.report import FIGURES
+from evcorridor.leaderboard.report import FIGURES, ci_text, signed_text
+from evcorridor.learning.hyperparams import ALGOS
 
 # (column title, the scenario's key in <track>.json); the definitions follow the table
 COLUMNS: tuple[tuple[str, str], ...] = (
@@ -42,8 +43,7 @@ def _cell(value: Any, digits: int = 1) -> str:
     if value is None:  # an incomplete controller's missing scenario
         return '<td data-value="">-</td>'
     if isinstance(value, dict):
-        text = f"{value['value']:.{digits}f} [{value['low']:.{digits}f}, {value['high']:.{digits}f}]"
-        return f'<td data-value="{value["value"]:.6g}">{text}</td>'
+        return f'<td data-value="{value["value"]:.6g}">{ci_text(value, digits)}</td>'
     return f'<td data-value="{float(value):.6g}">{float(value):.{max(digits, 3)}f}</td>'
 
 
@@ -106,35 +106,29 @@ def results_page(leaderboards: Path) -> str:
     return "\n".join(out)
 
 
-LEARNED = ("dqn", "hybrid")
-
-
 def learned_comparison(leaderboards: Path, scenarios: tuple[str, ...] = ("medium", "high")) -> str:
     """Return a Markdown table: per track, the learned controllers and the best rule (by score IQM) with
-    their score IQM and, per scenario, the ambulance response time and the paired differences to the
+    their score IQM and, per scenario (learned: rows named by an algorithm of ``hyperparams.ALGOS``, as the
+    leaderboard names the shipped models), the ambulance response time and the paired differences to the
     reference in response time and mean delay (95% intervals)."""
     head = "| track | controller | score IQM | scenario | ambulance response [s] | vs reference [s] | delay vs reference [%] |"
     lines = [head, "| --- | --- | --- | --- | --- | --- | --- |"]
     for t in _tracks(leaderboards):
         by_name = {c["name"]: c for c in t["controllers"] if c["complete"]}
-        rules = [c for n, c in by_name.items() if n not in LEARNED and n != t["reference"]]
-        if not any(n in by_name for n in LEARNED) or not rules:
+        rules = [c for n, c in by_name.items() if n not in ALGOS and n != t["reference"]]
+        if not any(n in by_name for n in ALGOS) or not rules:
             continue
         best = max(rules, key=lambda c: c["score"]["value"])
         ref = by_name[t["reference"]]["scenarios"]
-        for c in [by_name[n] for n in LEARNED if n in by_name] + [best]:
+        for c in [by_name[n] for n in ALGOS if n in by_name] + [best]:
             label = f"`{c['name']}`" + (" (best rule)" if c is best else "")
             for i, sc in enumerate(scenarios):
                 s, base = c["scenarios"][sc], ref[sc]["mean_delay_s"]["value"]
                 d = s["mean_delay_s_vs_reference"]
                 pct = f"{100 * d['value'] / base:+.1f} [{100 * d['low'] / base:+.1f}, {100 * d['high'] / base:+.1f}]"
-                score = (
-                    f"{c['score']['value']:.3f} [{c['score']['low']:.3f}, {c['score']['high']:.3f}]" if i == 0 else ""
-                )
                 lines.append(
-                    f"| {t['track'] if i == 0 else ''} | {label if i == 0 else ''} | {score} | {sc} | "
-                    f"{s['ev_response_time_s']['value']:.1f} [{s['ev_response_time_s']['low']:.1f}, "
-                    f"{s['ev_response_time_s']['high']:.1f}] | {s['ev_response_time_s_vs_reference']['value']:+.1f} "
-                    f"[{s['ev_response_time_s_vs_reference']['low']:+.1f}, {s['ev_response_time_s_vs_reference']['high']:+.1f}] | {pct} |"
+                    f"| {t['track'] if i == 0 else ''} | {label if i == 0 else ''} | "
+                    f"{ci_text(c['score'], 3) if i == 0 else ''} | {sc} | {ci_text(s['ev_response_time_s'])} | "
+                    f"{signed_text(s['ev_response_time_s_vs_reference'])} | {pct} |"
                 )
     return "\n".join(lines)

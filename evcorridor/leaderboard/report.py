@@ -16,11 +16,13 @@ from evcorridor.leaderboard.board import DEFINITIONS, SAFETY_COUNTERS, TABLE_MET
 FIGURES = ("bars", "pareto", "demand")
 
 
-def _ci(e: dict[str, float], digits: int = 1) -> str:
+def ci_text(e: dict[str, float], digits: int = 1) -> str:
+    """Return an estimate as ``value [low, high]``."""
     return f"{e['value']:.{digits}f} [{e['low']:.{digits}f}, {e['high']:.{digits}f}]"
 
 
-def _signed(e: dict[str, float], digits: int = 1) -> str:
+def signed_text(e: dict[str, float], digits: int = 1) -> str:
+    """Return an estimate as ``+value [+low, +high]`` (a difference)."""
     return f"{e['value']:+.{digits}f} [{e['low']:+.{digits}f}, {e['high']:+.{digits}f}]"
 
 
@@ -52,7 +54,7 @@ def markdown(table: dict[str, Any], figure_names: dict[str, str] | None = None) 
     ]
     for c in complete:
         lines.append(
-            f"| {c['rank']} | `{c['name']}` | {_ci(c['score'], 3)} | {c['mean_ev_response_time_s']:.1f} | "
+            f"| {c['rank']} | `{c['name']}` | {ci_text(c['score'], 3)} | {c['mean_ev_response_time_s']:.1f} | "
             f"{c['description']} |"
         )
     for c in incomplete:
@@ -91,10 +93,10 @@ def markdown(table: dict[str, Any], figure_names: dict[str, str] | None = None) 
         ]
         for c in complete:
             cell = c["scenarios"][scen]
-            values = " | ".join(_ci(cell[k], 0 if k == "throughput_vph" else 1) for k in TABLE_METRICS)
+            values = " | ".join(ci_text(cell[k], 0 if k == "throughput_vph" else 1) for k in TABLE_METRICS)
             lines.append(
-                f"| `{c['name']}` | {values} | {_signed(cell['ev_response_time_s_vs_reference'])} | "
-                f"{_signed(cell['mean_delay_s_vs_reference'])} | {_ci(cell['p_better_ev'], 2)} | "
+                f"| `{c['name']}` | {values} | {signed_text(cell['ev_response_time_s_vs_reference'])} | "
+                f"{signed_text(cell['mean_delay_s_vs_reference'])} | {ci_text(cell['p_better_ev'], 2)} | "
                 f"{cell['ev_completed']}/{cell['n']} | {cell['collisions']} | {cell['red_violations']} | "
                 f"{cell['score']:.3f} |"
             )

@@ -6,7 +6,7 @@ held steps, the next decision's observation) in a bounded replay buffer of its o
 (``buffer_size`` transitions, the oldest dropped first), and every ``update_every`` decisions takes
 one DQN gradient step on a batch from it, until ``max_updates`` steps have been spent (the update
 budget); the target network follows every ``target_every`` updates. The defaults fine-tune rather
-than retrain: a learning rate a tenth of training's (5e-5) and no update before 1,000 transitions
+than retrain: a learning rate of 5e-5 (a tenth of DQN's default 5e-4) and no update before 1,000 transitions
 (about 17 intersection episodes) of the new traffic, since updating at the trained rate from the
 first few greedy transitions made the Intersection DQN worse on the very demand it was trained
 for (the hand-set model shipped first: episode return -114 [-163, -65] over 20 episodes; the tuned
@@ -208,13 +208,14 @@ def demand_shift(
     medium scenario, then ``after`` with ``shift`` applied on top. The learner carries its learning across
     all of them; the frozen model never changes. Returns, delays and response times per episode."""
     from evcorridor.evaluation.runner import run_episode
-    from evcorridor.evaluation.suite import load_suite, suite_names
+    from evcorridor.evaluation.suite import SuiteError, suite_for_env
     from evcorridor.learning.train import model_entry, read_card
 
     env_id = read_card(model_path).get("env_id")
-    suite = next((s for s in map(load_suite, suite_names()) if s.env_id == env_id), None)
-    if suite is None:
-        raise ValueError(f"model {model_path} has no track (its card names env {env_id!r})")
+    try:
+        suite = suite_for_env(str(env_id))
+    except SuiteError as exc:
+        raise ValueError(f"model {model_path} has no track (its card names env {env_id!r})") from exc
     medium = suite.config("medium")
     envs = [gym.make(env_id, config=medium), gym.make(env_id, config={**medium, **shift})]
     frozen = model_entry(model_path).make(envs[0])
@@ -252,7 +253,7 @@ def adaptation_table(results: dict[str, AdaptationResult]) -> str:
             for m in METRICS:
                 d = res.difference(m, window)
                 diffs.append(f"{d.value:+.1f} [{d.low:+.1f}, {d.high:+.1f}]")
-            n = sl.stop - sl.start if sl.stop else len(res.seeds) - sl.start
+            n = len(res.seeds[sl])
             lines.append(f"| {name} | {window} ({n}) | {means} | " + " | ".join(diffs) + " |")
     return "\n".join(lines)
 

@@ -116,11 +116,11 @@ def training_env(spec: RunSpec, params: dict[str, Any]) -> gym.Env:
     """Return the env ``spec`` trains on: the env with the run's config, its episodes drawn from the track
     scenarios named by ``train_scenarios`` (if any), the advice features for the hybrid, and each decision
     held ``decision_s`` seconds."""
-    from evcorridor.evaluation.suite import load_suite
+    from evcorridor.evaluation.suite import suite_for_env
 
     env = gym.make(spec.env_id, config={**params.get("env_config", {}), **spec.config})
     if params.get("train_scenarios"):
-        suite = next(s for s in map(load_suite, _suite_names()) if s.env_id == spec.env_id)
+        suite = suite_for_env(spec.env_id)
         protocol = set(suite.spec.protocol)
         configs = [
             {k: v for k, v in suite.config(name).items() if k not in protocol} for name in params["train_scenarios"]
@@ -132,12 +132,6 @@ def training_env(spec: RunSpec, params: dict[str, Any]) -> gym.Env:
         env = AdvisedObservation(env)
     decision_s = int(params.get("decision_s", 1))
     return HoldAction(env, decision_s) if decision_s > 1 else env
-
-
-def _suite_names() -> list[str]:
-    from evcorridor.evaluation.suite import suite_names
-
-    return suite_names()
 
 
 def acting(model: Any, algo: str, decision_s: int, env: gym.Env) -> Any:

@@ -110,3 +110,11 @@ def test_unknown_suite_names_the_shipped_ones() -> None:
 def test_runner_refuses_repeated_seeds() -> None:
     with pytest.raises(ValueError, match=r"seeds repeat \[1\]"):
         evaluate("EVCorridor/Intersection-v2", lambda env: None, [1, 2, 1])  # noqa: ARG005
+
+
+def test_an_env_ids_track_is_found_and_an_unknown_one_refused() -> None:
+    from evcorridor.evaluation.suite import SuiteError, suite_for_env
+
+    assert suite_for_env("EVCorridor/Corridor-v2").name == "corridor"
+    with pytest.raises(SuiteError, match="no shipped suite runs 'EVCorridor/Nowhere-v0'"):
+        suite_for_env("EVCorridor/Nowhere-v0")

@@ -36,6 +36,12 @@ def test_a_study_runs_prunes_resumes_and_writes(tmp_path) -> None:
     assert isinstance(study.pruner, optuna.pruners.MedianPruner)
     first = [t.params for t in study.trials]
     assert first[0] == pytest.approx(incumbent("dqn", ENV))  # the file's current values go first
+    # ... and they are the file's values in the search space's terms: drawn back, they are what the file says
+    from evcorridor.learning import hyperparams
+    from evcorridor.learning.tune import search_space
+
+    drawn = search_space(optuna.trial.FixedTrial(incumbent("dqn", ENV)))
+    assert drawn == {k: hyperparams.load("dqn", ENV)[0][k] for k in drawn}
     resumed = _study(tmp_path, 3)  # the same storage: one more trial, the first two kept
     assert [t.number for t in resumed.trials] == [0, 1, 2]
     assert [t.params for t in resumed.trials[:2]] == first
