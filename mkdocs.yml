@@ -14,14 +14,26 @@ theme:
     - content.code.copy
 nav:
   - Getting started: index.md
-  - Environments: environments.md
+  - Environments:
+      - Overview: environments.md
+      - Intersection: environments/intersection.md
+      - Corridor: environments/corridor.md
+      - Grid: environments/grid.md
+      - Arterial: environments/arterial.md
+      - Roundabout: environments/roundabout.md
   - Traffic model: traffic-model.md
+  - Metrics: metrics.md
   - Controllers and recommendations: controllers.md
   - Learned controllers: learning.md
   - Leaderboard: leaderboard.md
   - Results: results.md
   - Tutorials:
-      - Your own controller: tutorials/own-controller.md
+      - 1. A first episode, on video: tutorials/first-episode.md
+      - 2. Your own controller: tutorials/own-controller.md
+      - 3. Train DQN: tutorials/train-dqn.md
+      - 4. A custom scenario: tutorials/custom-scenario.md
+      - 5. One agent per signal: tutorials/multi-agent.md
+      - 6. Recommendations and their effect: tutorials/recommendations.md
   - Architecture: architecture.md
   - API reference: api.md
 validation:
@@ -32,6 +44,7 @@ validation:
 hooks:
   - docs/hooks/doctest_fences.py
   - docs/hooks/leaderboard_page.py
+  - docs/hooks/env_pages.py
 extra_javascript:
   - javascripts/results.js
 extra_css:

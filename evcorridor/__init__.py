@@ -1,6 +1,14 @@
 """evcorridor: a benchmark for getting ambulances through signalized city traffic.
 
 Importing the package registers the gymnasium environments (``EVCorridor/...``).
+
+>>> import gymnasium as gym, evcorridor
+>>> evcorridor.ENV_IDS[:2]
+('EVCorridor/Intersection-v2', 'EVCorridor/Corridor-v2')
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> env.observation_space.contains(obs)
+True
 """
 
 from evcorridor.envs.registration import ENV_IDS, register_envs

@@ -1,4 +1,18 @@
-"""The ``evcorridor`` command line: evaluate controllers, benchmark speed."""
+"""The ``evcorridor`` command line: evaluate controllers, benchmark speed.
+
+Every command runs as ``evcorridor COMMAND`` (or ``python -m evcorridor COMMAND``); in Python, through
+typer's test runner:
+
+>>> import json
+>>> from typer.testing import CliRunner
+>>> args = ["evaluate", "give-way", "--env", "EVCorridor/Roundabout-v2", "--seeds", "2", "--output", "json"]
+>>> result = CliRunner().invoke(app, args)
+>>> result.exit_code
+0
+>>> summary = json.loads(result.stdout)["results"][0]
+>>> summary["title"], summary["episodes"], summary["metrics"]["collisions"]["mean"]
+('give-way on EVCorridor/Roundabout-v2', 2, 0.0)
+"""
 
 from __future__ import annotations
 

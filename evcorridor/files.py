@@ -1,4 +1,22 @@
-"""Files: atomic writes (a reader sees the old file or the new one, never half of one), canonical JSON, digests."""
+"""Files: atomic writes (a reader sees the old file or the new one, never half of one), canonical JSON, digests.
+
+>>> import tempfile
+>>> from pathlib import Path
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     path = Path(tmp) / "runs" / "summary.json"  # missing folders are made
+...     write_json_atomic(path, {"seed": 3, "mean_delay_s": 12.5})
+...     print(path.read_text(), end="")
+...     print([p.name for p in path.parent.iterdir()])  # no temporary file left beside it
+...     print(len(sha256_file(path)))
+{
+  "seed": 3,
+  "mean_delay_s": 12.5
+}
+['summary.json']
+64
+>>> canonical_json({"seed": 3, "mean_delay_s": 12.5})  # one spelling: sorted keys, no spaces
+'{"mean_delay_s":12.5,"seed":3}'
+"""
 
 from __future__ import annotations
 

@@ -3,6 +3,21 @@
 ``ActuatedController``: no intervention, every junction runs its gap-out/max-out
 actuated timing (:mod:`evcorridor.sim.actuated`). ``OperatorRuleController``: the same
 operator intervention every step (e.g. a green wave ahead of the ambulance).
+``IntersectionActuatedController``: that timing on Intersection-v2, read from the sensed lanes;
+:func:`actuated_for_env` picks the actuated baseline of any env.
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> controller = IntersectionActuatedController.for_env(env, record=True)
+>>> action, state = controller.predict(obs)
+>>> print(controller.decisions[-1].reason)
+phase 1 gap-out at 7 s; phase 2 has 4 halted
+>>> corridor = gym.make("EVCorridor/Corridor-v2", config={"horizon_s": 60, "junctions": 2})
+>>> obs, info = corridor.reset(seed=0)
+>>> controller = actuated_for_env(corridor)  # operator action 0, "none": the junctions' own timing
+>>> type(controller).__name__, int(controller.predict(obs)[0])
+('ActuatedController', 0)
 """
 
 from __future__ import annotations
@@ -32,7 +47,7 @@ class OperatorRuleController:
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
-            raise ValueError("this controller drives the operator action space of Corridor-v2 / Grid-v2")
+            raise ValueError("this controller drives the operator action space of Corridor-v2 / Grid-v2 / Arterial-v2")
         if intervention not in OPERATOR_ACTIONS:
             raise ValueError(f"unknown intervention {intervention!r}; valid: {', '.join(OPERATOR_ACTIONS)}")
         return cls(base.observation_space.shape[0], OPERATOR_ACTIONS.index(intervention), intervention, record)

@@ -4,6 +4,23 @@ Every controller, hand-written or learned, exposes
 ``predict(observation, state=None, episode_start=None, deterministic=True)`` and
 returns ``(actions, state)``, so SB3's ``evaluate_policy`` and the benchmark treat a
 DQN and a rule the same way. Observations may be one vector or a batch (n_envs, D).
+
+A controller of a 4-value observation that always requests phase 0:
+
+>>> import numpy as np
+>>> class PhaseZero:
+...     def predict(self, observation, state=None, episode_start=None, deterministic=True):
+...         obs, single = as_batch(observation, 4)  # one vector or (n_envs, 4)
+...         actions = np.zeros(obs.shape[0], dtype=np.int64)
+...         return (actions[0] if single else actions), state
+>>> int(PhaseZero().predict(np.zeros(4))[0])
+0
+>>> PhaseZero().predict(np.zeros((3, 4)))[0].tolist()
+[0, 0, 0]
+>>> as_batch(np.zeros(5), 4)
+Traceback (most recent call last):
+...
+ValueError: observation has 5 values, expected 4
 """
 
 from __future__ import annotations

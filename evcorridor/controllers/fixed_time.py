@@ -1,11 +1,21 @@
 """Fixed-time control timed by Webster's method from the configured demand.
 
-Intersection-v2: one Webster plan. Corridor-v2 / Grid-v2 (``action_mode="raw"``): a coordinated
+Intersection-v2: one Webster plan. Corridor-v2 / Grid-v2 / Arterial-v2 (``action_mode="raw"``): a coordinated
 plan as a city runs an arterial: every junction's Webster splits on the common cycle (the longest
 junction optimum), each offset by the free-flow travel time from the west-most junction of its
 row, so eastbound platoons meet green (a one-way progression; westbound gets what the offsets
 leave). The expected flow at every junction comes from the entry demand carried downstream by
 the turn ratios (:func:`evcorridor.sim.signal_timing.approach_flows`).
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> controller = FixedTimeController.for_env(env, record=True)
+>>> round(controller.plan.cycle_s, 1), [round(s, 1) for s in controller.plan.slot_s]  # slots: green + clearance
+(76.4, [31.0, 12.8, 22.3, 10.2])
+>>> action, (clock,) = controller.predict(obs)
+>>> int(action), controller.decisions[-1].reason  # the clock goes on from the 120 s warm-up
+(1, 'phase 1: 44 s into the 76 s Webster cycle')
 """
 
 from __future__ import annotations
@@ -61,7 +71,7 @@ class FixedTimeController:
 
     @classmethod
     def for_env(cls, env, record: bool = False) -> FixedTimeController:
-        """Return the Webster controller for ``env``: Intersection-v2, or Corridor-v2 / Grid-v2 with
+        """Return the Webster controller for ``env``: Intersection-v2, or Corridor-v2 / Grid-v2 / Arterial-v2 with
         ``action_mode="raw"`` (the coordinated plan); ``record`` keeps every decision (:class:`Decision`)."""
         from evcorridor.envs.network_env import KEEP_PLAN, NetworkEnv
 
@@ -71,7 +81,9 @@ class FixedTimeController:
             # continue the warm-up's cycle so the first decision does not force a switch
             return cls([plan], np.array([base.scenario.warmup_s]), base.layout.size, lambda p: int(p[0]), record)
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "raw":
-            raise ValueError("fixed-time drives Intersection-v2, and Corridor-v2 / Grid-v2 with action_mode='raw'")
+            raise ValueError(
+                "fixed-time drives Intersection-v2, and Corridor-v2 / Grid-v2 / Arterial-v2 with action_mode='raw'"
+            )
         cfg, net = base.scenario, base.network
         g = net.graph
         flows = base.expected_flows_vph()

@@ -1,4 +1,16 @@
-"""The roundabout's controller: there is nothing to command, drivers give way by themselves."""
+"""The roundabout's controller: there is nothing to command, drivers give way by themselves.
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Roundabout-v2")
+>>> obs, info = env.reset(seed=0)
+>>> controller = GiveWayController.for_env(env)
+>>> env.action_space, int(controller.predict(obs)[0])
+(Discrete(1), 0)
+>>> GiveWayController.for_env(gym.make("EVCorridor/Intersection-v2"))
+Traceback (most recent call last):
+...
+ValueError: it has actions to choose from; the give-way controller only drives envs with one
+"""
 
 from __future__ import annotations
 

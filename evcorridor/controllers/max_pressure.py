@@ -7,6 +7,16 @@ minus the vehicles on the lanes they feed (the next junction's approach lanes in
 network, the exit lanes of Intersection-v2; a road leaving the network counts empty). Ties
 keep the phase shown. It never opens an emergency lane. The weights come from the lane graph
 at construction; ``predict`` reads only the observation.
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> controller = MaxPressureController.for_env(env, record=True)
+>>> controller.pressures(obs).round(1).tolist()  # [junction][phase], vehicles
+[[11.3, -0.1, 17.9, 1.9]]
+>>> action, state = controller.predict(obs)
+>>> int(action), controller.decisions[-1].rule  # phase 1 keeps its green until DEFAULT_MIN_GREEN_S
+(1, 'min-green')
 """
 
 from __future__ import annotations
@@ -101,7 +111,7 @@ class MaxPressureController:
     def for_env(
         cls, env, min_green_s: float | None = None, measure: str = "count", record: bool = False
     ) -> MaxPressureController:
-        """Return the controller for ``env``: Intersection-v2, or Corridor-v2 / Grid-v2 with ``action_mode="raw"``
+        """Return the controller for ``env``: Intersection-v2, or Corridor-v2 / Grid-v2 / Arterial-v2 with ``action_mode="raw"``
         (``min_green_s``: seconds a phase stays green before it is reconsidered, default
         ``DEFAULT_MIN_GREEN_S`` and never less than the env's own minimum green;
         ``measure``: vehicles on a lane or halted ones; ``record``: keep every decision)."""
@@ -154,7 +164,9 @@ class MaxPressureController:
 
             size = base.observation_space.shape[0]
         else:
-            raise ValueError("max-pressure drives Intersection-v2, and Corridor-v2 / Grid-v2 with action_mode='raw'")
+            raise ValueError(
+                "max-pressure drives Intersection-v2, and Corridor-v2 / Grid-v2 / Arterial-v2 with action_mode='raw'"
+            )
         w_in, w_out = pressure_weights(g, out_lanes)
         controller = cls(decode, size, w_in, w_out, hold, encode, record)
         controller.valid = phase_mask(g)

@@ -23,6 +23,22 @@ shows (the clock never stopped), so the cycle stays where coordination expects i
 
 Every decision can be recorded with the rule that made it and a reason naming the quantities
 (``record=True``; :attr:`PreemptionController.decisions`).
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> controller = PreemptionController.for_env(env, record=True)
+>>> done = False
+>>> while not done:
+...     action, _ = controller.predict(obs)
+...     obs, reward, terminated, truncated, info = env.step(action)
+...     done = terminated or truncated
+>>> [d.rule for d in controller.decisions if d.rule != "plan"]
+['preempt', 'preempt', 'preempt+lane', 'preempt+lane', 'recover']
+>>> print(next(d.reason for d in controller.decisions if d.rule == "preempt"))
+ambulance 66 m out on E (3.7 s at 18.1 m/s); 0 queued need 2.0 s to flush: ET green
+>>> lead_time(queue=5, clearance_s=5.0)  # 2 s start-up + 5 x 2 s headways + 5 s clearance
+17.0
 """
 
 from __future__ import annotations
@@ -355,7 +371,7 @@ def better_next_turn(d, route_costs: tuple[np.ndarray, np.ndarray, np.ndarray]) 
 
 
 class OperatorPreemptionController:
-    """Ambulance preemption with the operator interventions of Corridor-v2 / Grid-v2; SB3's ``predict``.
+    """Ambulance preemption with the operator interventions of Corridor-v2 / Grid-v2 / Arterial-v2; SB3's ``predict``.
 
     No intervention (the junctions' actuated timing) until the ambulance is first detected on its
     path; from then until it has left it (no approach of its path left in the observation's
@@ -394,14 +410,16 @@ class OperatorPreemptionController:
 
     @classmethod
     def for_env(cls, env, record: bool = False, reroute: bool = False) -> OperatorPreemptionController:
-        """Return the controller for ``env`` (Corridor-v2 / Grid-v2 in the operator action mode;
+        """Return the controller for ``env`` (Corridor-v2 / Grid-v2 / Arterial-v2 in the operator action mode;
         ``reroute``: on a grid, reroute the ambulance when another next link is clearly faster)."""
         from evcorridor.envs.network_env import OPERATOR_ACTIONS, NetworkEnv
         from evcorridor.sim.routing import cost_to_go, hop_table
 
         base = env.unwrapped
         if not isinstance(base, NetworkEnv) or base.scenario.action_mode != "operator":
-            raise ValueError("operator preemption drives the operator action space of Corridor-v2 / Grid-v2")
+            raise ValueError(
+                "operator preemption drives the operator action space of Corridor-v2 / Grid-v2 / Arterial-v2"
+            )
         names = ("none", "green_wave", "open_lane", "close_lanes", "reroute_ev")
         actions = {name: OPERATOR_ACTIONS.index(name) for name in names}
         costs = None

@@ -7,6 +7,19 @@ Other packages add theirs through the entry point group ``evcorridor.controllers
 (``[project.entry-points."evcorridor.controllers"] my-rule = "my_pkg.rules:ENTRY"``): each
 entry point loads a :class:`ControllerEntry` or a factory ``env -> controller``. A name
 ``"module:factory"`` loads a factory directly.
+
+>>> entry = get("max-pressure")
+>>> entry.supports("EVCorridor/Roundabout-v2", None)
+False
+>>> config_for(entry, "EVCorridor/Corridor-v2", {"horizon_s": 60})  # the action mode it drives, set
+{'horizon_s': 60, 'action_mode': 'raw'}
+>>> try:
+...     config_for(entry, "EVCorridor/Corridor-v2", {"action_mode": "operator"})
+... except ControllerSupportError as exc:
+...     print(str(exc).split(";")[0])  # then what it does support
+controller 'max-pressure' does not support EVCorridor/Corridor-v2 with action_mode 'operator'
+>>> baseline_name("EVCorridor/Grid-v2")
+'actuated'
 """
 
 from __future__ import annotations
@@ -56,7 +69,7 @@ class ControllerEntry:
 
     ``factory`` is a callable ``(env, **parameters) -> controller`` or a ``"module:attr"``
     string imported on first use (so listing the registry imports no controller code).
-    ``envs`` holds env ids and/or env classes (subclasses match), ``action_modes`` the
+    ``envs`` holds env ids and/or env classes (the envs of subclasses match too, under any id), ``action_modes`` the
     values of the env config's ``action_mode`` (envs without one always match); None means any.
     """
 
@@ -77,9 +90,11 @@ class ControllerEntry:
             raise ControllerSupportError(f"controller {self.name!r} cannot drive {env_name}: {exc}") from exc
 
     def _supports_env(self, env_id: str) -> bool:
-        return self.envs is None or any(
-            item == env_id if isinstance(item, str) else issubclass(env_class(env_id), item) for item in self.envs
-        )
+        if self.envs is None or env_id in self.envs:
+            return True
+        # an env of one's own, registered under another id, is driven like the env it subclasses
+        cls = env_class(env_id)
+        return any(issubclass(cls, env_class(item) if isinstance(item, str) else item) for item in self.envs)
 
     def supports(self, env_id: str, mode: str | None) -> bool:
         """Return whether this controller drives ``env_id`` in action mode ``mode``."""

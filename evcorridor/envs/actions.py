@@ -4,6 +4,18 @@ Accepted: Python ints and numpy integers; for ``Discrete`` also a 0-d or shape-(
 integer array (what vectorized agents such as SB3's pass). Refused: bools (``True`` is
 not an action index), floats even when integral (``1.0`` usually means a continuous
 policy was plugged into a discrete space), strings, None, and arrays of another shape.
+
+>>> import numpy as np
+>>> check_discrete_action(np.array([2]), 4)  # as SB3's vectorized agents pass it
+2
+>>> check_discrete_action(1.0, 4)
+Traceback (most recent call last):
+...
+ValueError: invalid action 1.0: expected an integer in [0, 4) (Discrete(4)), got a float; floats are refused, even integral ones: cast with int()
+>>> check_multidiscrete_action([1, 5], np.array([4, 2]), ["phase[j0]", "emergency_lane[approach 1]"])
+Traceback (most recent call last):
+...
+ValueError: invalid action: entry 1 (emergency_lane[approach 1]) = 5, allowed 0..1 (MultiDiscrete([4, 2]))
 """
 
 from __future__ import annotations

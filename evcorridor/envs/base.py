@@ -4,6 +4,15 @@ highway-env's config style (``default_config()`` as data, ``configure()``), but 
 strict; the agent is the infrastructure, so there is no ego vehicle; sensing through
 :mod:`evcorridor.sensing` (the observation holds sensor readings, ``info["truth"]`` the
 ground truth); rendering through :mod:`evcorridor.envs.viewer`.
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Corridor-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)  # the warm-up is done: the first decision
+>>> sorted(info["rewards"])  # the reward's components, all zero before the first step
+['ev_delay', 'others_delay', 'queue', 'switch']
+>>> obs, reward, terminated, truncated, info = env.step(0)  # one simulated second
+>>> env.unwrapped.time, sorted(info)
+(1.0, ['rewards', 'truth'])
 """
 
 from __future__ import annotations
@@ -79,7 +88,6 @@ class TrafficEnv(AbstractEnv):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 10}
     config_class: ClassVar[type[TrafficConfig]] = TrafficConfig
-    view_radius_m: ClassVar[float | None] = None  # None: fit the whole network
     # config fields that shape the spaces (named when a reset option would change one)
     space_fields: ClassVar[tuple[str, ...]] = (
         "lanes",
@@ -173,7 +181,7 @@ class TrafficEnv(AbstractEnv):
         self._act(action)
         core = self.core
         switches = int(core.si[K.SI_SWITCHES])
-        core.advance_second()
+        core.advance_second(self.metadata["render_fps"], self._frame_hook())
         obs = self._observe()
         total_q, max_q = float(self._queue_stats[0]), float(self._queue_stats[1])
         self._record_step()
@@ -252,6 +260,9 @@ class TrafficEnv(AbstractEnv):
     def _build_for(self, scenario: TrafficConfig) -> None:
         """Build network, core and spaces for ``scenario``; remember the spaces of the env's own config."""
         self.scenario = scenario
+        # a video plays in real time: as many frames per second as a simulated second draws
+        frames = min(scenario.video_frames_per_s, scenario.simulation_frequency_hz)
+        self.metadata = {**type(self).metadata, "render_fps": frames}
         self._build()
         if scenario == self._own:
             self._own_spaces = (self.observation_space, self.action_space)
@@ -440,9 +451,24 @@ class TrafficEnv(AbstractEnv):
             return None
         from evcorridor.envs.viewer import NetworkViewer
 
-        if self.viewer is None:
-            self.viewer = NetworkViewer(self, view_radius_m=self.view_radius_m)
+        camera = (self.scenario.camera, self.scenario.camera_radius_m)
+        if self.viewer is None or (self.viewer.camera, self.viewer.camera_radius_m) != camera:
+            self.viewer = NetworkViewer(self, *camera)
         return self.viewer.render()
+
+    def set_record_video_wrapper(self, wrapper: Any) -> None:
+        """Let ``wrapper`` (gymnasium's ``RecordVideo`` around this env) capture the frames inside each step,
+        ``video_frames_per_s`` per simulated second, played in real time (highway-env's convention; :func:`evcorridor.envs.viewer.record_video` does it)."""
+        self._record_video_wrapper = wrapper
+
+    def _frame_hook(self) -> Callable[[], None] | None:
+        """Return what draws a frame inside a step (a recording video's capture, or the window), if anything."""
+        wrapper = self._record_video_wrapper
+        if wrapper is not None and getattr(wrapper, "recording", False):
+            return wrapper._capture_frame  # gymnasium's RecordVideo has no public per-frame call
+        if self.render_mode == "human":
+            return self.render
+        return None
 
     def close(self) -> None:
         """Close the viewer, if any."""
@@ -502,6 +528,7 @@ class TrafficEnv(AbstractEnv):
     def __getstate__(self) -> dict:
         state = self.__dict__.copy()
         state["viewer"] = None  # pygame surfaces do not pickle; a new one is made on render
+        state["_record_video_wrapper"] = None  # a copy records nothing
         if "_sense_call" in state:  # addresses in this process: bound again at the next step
             state.update(_sense_call=None, _observe_call=None, _sensed_core_args=None)
         return state

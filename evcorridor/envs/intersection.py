@@ -87,7 +87,6 @@ class IntersectionEnv(TrafficEnv):
     """
 
     config_class = IntersectionConfig
-    view_radius_m = 90.0  # half the side of the square drawn around the junction [m]
 
     def _build(self) -> None:
         cfg = self.scenario

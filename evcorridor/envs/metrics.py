@@ -107,7 +107,11 @@ HCM_LOS = ((10.0, "A"), (20.0, "B"), (35.0, "C"), (55.0, "D"), (80.0, "E"))
 
 
 def level_of_service(delay_s: float) -> str:
-    """Return the HCM signalized-intersection level of service for a control delay [s/veh]."""
+    """Return the HCM signalized-intersection level of service for a control delay [s/veh].
+
+    >>> level_of_service(8.0), level_of_service(27.0), level_of_service(95.0)
+    ('A', 'C', 'F')
+    """
     for bound, letter in HCM_LOS:
         if delay_s <= bound:
             return letter
@@ -173,7 +177,13 @@ def step_rewards(core: TrafficCore, switches_before: int, total_queue: float) ->
 
 
 def weighted_reward(rewards: dict[str, float], w: RewardWeights) -> float:
-    """Return -sum(weight * component)."""
+    """Return -sum(weight * component).
+
+    >>> from evcorridor.scenario.config import RewardWeights
+    >>> step = {"ev_delay": 1.0, "others_delay": 30.0, "queue": 12.0, "switch": 1.0}
+    >>> round(weighted_reward(step, RewardWeights()), 2)  # -(20 x 1 + 0.02 x 30 + 0 x 12 + 0.1 x 1)
+    -20.7
+    """
     return -(
         w.ev_delay * rewards["ev_delay"]
         + w.others_delay * rewards["others_delay"]

@@ -109,7 +109,8 @@ class SignalsParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.env = gym.make(env_id, config={**config, "action_mode": "raw"}, render_mode=render_mode)
         self.network_env: NetworkEnv = self.env.unwrapped
-        self.metadata = {**self.metadata, "name": env_id.split("/")[-1].replace("-", "_").lower()}
+        name = env_id.split("/")[-1].replace("-", "_").lower()
+        self.metadata = {**self.metadata, "name": name, "render_fps": self.network_env.metadata["render_fps"]}
         self._setup()
         self.agents: list[str] = []
         self._global_obs: np.ndarray | None = None

@@ -3,6 +3,20 @@
 Subclasses (``corridor.py``, ``grid.py``, ``arterial.py``) say which network (a generator), where
 demand enters and where the ambulance goes; the operator's levers are in ``operator.py``;
 everything else is here.
+
+In the raw action mode an action sets every junction's phase and every emergency lane:
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Corridor-v2", config={"horizon_s": 60, "junctions": 2, "action_mode": "raw"})
+>>> env.unwrapped.raw_action_names[:3]
+('phase[j0]', 'phase[j1]', 'emergency_lane[approach 1]')
+>>> env.action_space
+MultiDiscrete([4 4 2 2 2 2])
+>>> obs, info = env.reset(seed=0)
+>>> obs, reward, terminated, truncated, info = env.step([0, 0, 0, 0, 0, 0])  # phase 0 at both, lanes closed
+>>> d = env.unwrapped.decode(obs)
+>>> d.phase.tolist(), d.signal_state  # junction 0 still in its minimum green, junction 1 clearing to phase 0
+([1, 2], ('green', 'yellow'))
 """
 
 from __future__ import annotations

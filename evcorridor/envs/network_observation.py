@@ -219,7 +219,23 @@ class NetworkObservation:
 
 
 def decode_network(obs: np.ndarray, layout: NetworkObservationLayout) -> NetworkObservation:
-    """Return the named, physical-unit view of one flat network observation."""
+    """Return the named, physical-unit view of one flat network observation (``env.unwrapped.decode(obs)``).
+
+    A layout of one junction with four two-lane approaches and two phases:
+
+    >>> layout = NetworkObservationLayout(
+    ...     approach_n=np.array([2, 2, 2, 2]), approach_junction=np.zeros(4, dtype=np.int64), n_junctions=1,
+    ...     n_phases=2, lane_capacity=np.full(8, 20.0), ev_distance_scale_m=300.0)
+    >>> layout.size, layout.slices["phase"]
+    (47, slice(24, 26, None))
+    >>> obs = np.zeros(layout.size)
+    >>> obs[layout.slices["lane_queue"]][2] = 0.25  # approach 1, median lane: a quarter of its 20 vehicles
+    >>> obs[layout.slices["phase"]][1] = 1.0
+    >>> obs[layout.slices["signal_state"]][0] = 1.0
+    >>> d = decode_network(obs, layout)
+    >>> d.lane_queue[1].tolist(), d.phase.tolist(), d.signal_state
+    ([5.0, 0.0], [1], ('green',))
+    """
     b = layout.blocks(obs)
     n_j = layout.n_junctions
     states = np.argmax(b["signal_state"].reshape(n_j, 3), axis=1)

@@ -114,7 +114,17 @@ class IntersectionObservation:
 
 
 def decode(obs: np.ndarray, layout: ObservationLayout) -> IntersectionObservation:
-    """Return the named, physical-unit view of a flat observation."""
+    """Return the named, physical-unit view of a flat observation (``env.unwrapped.decode(obs)``).
+
+    >>> import gymnasium as gym, evcorridor
+    >>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+    >>> obs, info = env.reset(seed=0)
+    >>> d = decode(obs, env.unwrapped.layout)
+    >>> d.phase, d.signal_state, d.emergency_lane, d.ev_dispatched
+    (1, 'green', -1, False)
+    >>> d.lane_queue.shape  # approaches N, E, S, W x lanes (median first)
+    (4, 3)
+    """
     b = layout.blocks(obs)
     n = layout.n
 

@@ -4,6 +4,17 @@ The operator action space (``OPERATOR_ACTIONS``) and the raw action both end her
 acts through the core's public methods (``request_phase``, ``set_emergency_lanes``,
 ``set_ev_route``, ``reroute_traffic``) and the ambulance's plan (:class:`AmbulancePlan`); the env
 only says what the operator senses (the ambulance detections, the queues per approach).
+
+>>> import gymnasium as gym, numpy as np, evcorridor
+>>> env = gym.make("EVCorridor/Corridor-v2", config={"horizon_s": 60, "junctions": 2})
+>>> obs, info = env.reset(seed=0)
+>>> env.action_space, OPERATOR_ACTIONS[4]  # the operator action mode: one lever a step
+(Discrete(8), 'open_lane')
+>>> env.unwrapped.ev_plan  # the ambulance's path: (approach, turn) at each junction, through twice
+((3, 1), (7, 1))
+>>> obs, reward, terminated, truncated, info = env.step(OPERATOR_ACTIONS.index("open_lane"))
+>>> np.flatnonzero(env.unwrapped.decode(obs).emergency_lane).tolist()  # open on the links of its path
+[3, 7]
 """
 
 from __future__ import annotations

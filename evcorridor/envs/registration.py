@@ -6,11 +6,17 @@ a new version and the old id stays registered. ``ENV_IDS`` are the current ids;
 
 - ``-v2`` (0.4.0) changed the default reward weights only (ambulance delay 20 instead of 1,
   queue 0 instead of 0.01): ``-v1`` is v2's dynamics, observations and metrics with v1's reward.
+
+>>> ENV_IDS[0], LEGACY_IDS["EVCorridor/Grid-v1"]
+('EVCorridor/Intersection-v2', 'EVCorridor/Grid-v2')
+>>> [v.version for v in VERSIONS["Intersection"]]  # oldest first; each env page shows its history
+['v0', 'v1', 'v2']
 """
 
 from __future__ import annotations
 
 from functools import cache
+from typing import NamedTuple
 
 import gymnasium as gym
 from gymnasium.envs.registration import load_env_creator
@@ -23,6 +29,32 @@ _ENTRY_POINTS = {
     "EVCorridor/Roundabout-v2": "evcorridor.envs.roundabout:RoundaboutEnv",
 }
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
+
+
+class Version(NamedTuple):
+    """One version of an env id: its suffix, the release that brought it, and what changed."""
+
+    version: str
+    release: str
+    change: str
+
+
+_V1 = (
+    "junction rules, the ambulance's behaviour, observations (sensing on every env) and metrics (per-trip delay) "
+    "changed before any leaderboard was published; `-v0` is no longer registered (`gym.make` names its `-v1`)"
+)
+_V2 = (
+    "default reward weights only: ambulance delay 20 (was 1), queue 0 (was 0.01); dynamics, observations and "
+    "metrics as v1, which stays registered with v1's weights"
+)
+VERSIONS: dict[str, tuple[Version, ...]] = {
+    "Intersection": (Version("v0", "0.1.0", "first release"), Version("v1", "0.2.0", _V1), Version("v2", "0.4.0", _V2)),
+    "Corridor": (Version("v1", "0.2.0", "first release"), Version("v2", "0.4.0", _V2)),
+    "Grid": (Version("v1", "0.2.0", "first release"), Version("v2", "0.4.0", _V2)),
+    "Arterial": (Version("v1", "0.3.0", "first release"), Version("v2", "0.4.0", _V2)),
+    "Roundabout": (Version("v1", "0.3.0", "first release"), Version("v2", "0.4.0", _V2)),
+}
+"""The version history of each env task (``EVCorridor/<Task>-v<N>``), oldest first; the last is the current id."""
 LEGACY_IDS: dict[str, str] = {env_id.replace("-v2", "-v1"): env_id for env_id in ENV_IDS}
 """Each older id still registered -> the current id it follows."""
 

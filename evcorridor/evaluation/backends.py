@@ -6,6 +6,16 @@ ran it or in which order. Each record reaches ``on_record`` as soon as its episo
 so the caller can log it before the next one ends. An episode past its time limit is
 recorded as failed: in a worker process it is stopped by a timer, and a worker that does not
 come back within a grace period (a hang in compiled code) is killed and replaced.
+
+>>> import json
+>>> config = json.dumps({"horizon_s": 60})
+>>> tasks = [EpisodeTask("give-way", "EVCorridor/Roundabout-v2", config, seed) for seed in (0, 1)]
+>>> finished = []
+>>> records = run_tasks(tasks, backend="serial", on_record=lambda r: finished.append(r["seed"]))
+>>> [r["status"] for r in records], finished
+(['ok', 'ok'], [0, 1])
+>>> BACKENDS
+('serial', 'processes', 'ray')
 """
 
 from __future__ import annotations

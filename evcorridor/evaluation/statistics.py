@@ -1,4 +1,16 @@
-"""Aggregate per-episode metrics: mean with a 95% bootstrap confidence interval."""
+"""Aggregate per-episode metrics: mean with a 95% bootstrap confidence interval.
+
+Two controllers run on the same seeds are compared through the per-seed differences:
+
+>>> import numpy as np
+>>> fixed_time = np.array([41.0, 38.5, 45.2, 39.9, 44.1])  # ambulance response time per seed [s]
+>>> preemption = np.array([30.2, 31.0, 33.8, 29.5, 35.0])
+>>> s = summarize(preemption - fixed_time)  # the paired difference, seeded bootstrap
+>>> round(s.mean, 2), round(s.low, 2), round(s.high, 2), s.has_ci
+(-9.84, -10.96, -8.6, True)
+>>> summarize([12.5]).has_ci  # one value: no interval
+False
+"""
 
 from __future__ import annotations
 

@@ -4,6 +4,19 @@ An interrupted evaluation loses nothing that finished: each record is written, f
 synced before the next one starts, and a run started again skips every key already logged.
 A last line cut short by a kill is dropped (and cut off the file) on loading; any other
 unreadable line is an error naming the file and line, never silently skipped.
+
+>>> import tempfile
+>>> from pathlib import Path
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     log = ResultsLog(Path(tmp) / "episodes.jsonl")
+...     log.append({"key": "give-way|roundabout|light|0", "status": "ok"})
+...     log.append({"key": "give-way|roundabout|light|1", "status": "ok"})
+...     with log.path.open("a") as f:
+...         _ = f.write('{"key": "give-way|roun')  # a record cut short by a kill
+...     print(sorted(log.load()))
+...     print(len(log.path.read_text().splitlines()), "lines left: the cut one is gone")
+['give-way|roundabout|light|0', 'give-way|roundabout|light|1']
+2 lines left: the cut one is gone
 """
 
 from __future__ import annotations

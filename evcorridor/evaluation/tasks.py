@@ -5,6 +5,17 @@ so any process can rebuild it; :func:`run_task` never raises: a controller that 
 an invalid action or runs past the time limit yields a record with ``status`` "failed" and the
 error, and the evaluation goes on. Records are plain JSON data; the same task gives the same
 record (``wall_s`` aside) in any process.
+
+>>> import json
+>>> task = EpisodeTask("give-way", "EVCorridor/Roundabout-v2", json.dumps({"horizon_s": 60}), seed=0)
+>>> record = run_task(task)
+>>> record["status"], record["seed"], record["metrics"]["collisions"]
+('ok', 0, 0)
+>>> failed = run_task(EpisodeTask("evcorridor.no_such:factory", "EVCorridor/Roundabout-v2", "{}", seed=0))
+>>> failed["status"], failed["metrics"]
+('failed', None)
+>>> print(failed["error"])
+cannot load 'evcorridor.no_such:factory': ModuleNotFoundError: No module named 'evcorridor.no_such'
 """
 
 from __future__ import annotations

@@ -3,6 +3,23 @@
 It reads ``(task, time_limit_s)`` pairs from file descriptor R and writes one record per task
 to W (pickled, as :mod:`multiprocessing.connection` frames them), after first writing "ready"
 once its imports are done; ``None`` or the parent closing the pipe ends it.
+
+:func:`serve` is the loop; here it runs in a thread of this process, on two pipes:
+
+>>> import json, threading
+>>> from multiprocessing import Pipe
+>>> from evcorridor.evaluation.tasks import EpisodeTask
+>>> from_worker, to_parent = Pipe(duplex=False)
+>>> from_parent, to_worker = Pipe(duplex=False)
+>>> thread = threading.Thread(target=serve, args=(from_parent, to_parent))
+>>> thread.start()
+>>> from_worker.recv()
+'ready'
+>>> to_worker.send((EpisodeTask("give-way", "EVCorridor/Roundabout-v2", json.dumps({"horizon_s": 60}), 0), None))
+>>> from_worker.recv()["status"]
+'ok'
+>>> to_worker.send(None)  # done: the worker returns
+>>> thread.join()
 """
 
 from __future__ import annotations

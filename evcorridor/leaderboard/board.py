@@ -5,6 +5,24 @@ reference, and the normalized score aggregated across scenarios; ranked, as JSON
 content of ``leaderboards/<track>.json``); :mod:`evcorridor.leaderboard.report` writes it as
 Markdown and figures. A controller with a failed episode is listed as incomplete, with its
 failures, and is neither averaged nor ranked.
+
+Two controllers' records on a one-scenario, two-seed cut of a track (made up here; normally
+the ``run_task`` records of their episodes):
+
+>>> from evcorridor.evaluation.suite import load_suite
+>>> suite = load_suite("intersection").restricted(["light"], n_seeds=2)
+>>> def record(seed, ev_delay_s):
+...     metrics = {"ev_response_time_s": 40.0 + ev_delay_s, "ev_delay_s": ev_delay_s, "mean_delay_s": 20.0,
+...                "mean_queue_veh": 3.0, "throughput_vph": 900.0, "ev_completed": True, "collisions": 0,
+...                "red_violations": 0}
+...     return {"status": "ok", "scenario": "light", "seed": seed, "metrics": metrics, "decisions": None}
+>>> results = {"fixed-time": [record(10000, 21.0), record(10001, 22.0)],
+...            "preemption": [record(10000, 6.0), record(10001, 7.0)]}
+>>> table = score_track(suite, results, reference="fixed-time")
+>>> [(row["name"], row["rank"], round(row["score"]["value"], 2)) for row in table["controllers"]]
+[('preemption', 1, 0.7), ('fixed-time', 2, 0.0)]
+>>> table["controllers"][0]["scenarios"]["light"]["ev_delay_s_vs_reference"]["value"]  # paired by seed [s]
+-15.0
 """
 
 from __future__ import annotations

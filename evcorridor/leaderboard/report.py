@@ -3,6 +3,29 @@
 Every number in the Markdown tables and the figures is read from the track's JSON data, so
 the three never disagree. Figures: per-metric bars with their 95% intervals, the ambulance's
 response time against the delay to others (a Pareto view), and both against demand level.
+
+Every estimate in the tables is written one way:
+
+>>> ci_text({"value": 46.396, "low": 44.907, "high": 49.181})
+'46.4 [44.9, 49.2]'
+>>> signed_text({"value": -9.84, "low": -10.96, "high": -8.6})  # a difference to the reference
+'-9.8 [-11.0, -8.6]'
+
+:func:`markdown` is a track's page (``write_track`` writes it with the figures and the JSON), here of a
+one-scenario cut of the roundabout track with made-up records:
+
+>>> from evcorridor.evaluation.suite import load_suite
+>>> from evcorridor.leaderboard.board import score_track
+>>> suite = load_suite("roundabout").restricted(["light"], n_seeds=2)
+>>> metrics = {"ev_response_time_s": 60.0, "ev_delay_s": 20.0, "mean_delay_s": 15.0, "mean_queue_veh": 3.0,
+...            "throughput_vph": 900.0, "ev_completed": True, "collisions": 0, "red_violations": 0}
+>>> records = [{"status": "ok", "scenario": "light", "seed": s, "metrics": metrics, "decisions": None}
+...            for s in suite.seeds]
+>>> page = markdown(score_track(suite, {"give-way": records}, reference="give-way"))
+>>> page.splitlines()[0]
+'# Leaderboard: roundabout'
+>>> [line for line in page.splitlines() if line.startswith("## ")]
+['## Ranking', '## Decision quality', '## Scenario `light`: demand level 0.5, baseline', '## Definitions']
 """
 
 from __future__ import annotations
@@ -108,8 +131,8 @@ def markdown(table: dict[str, Any], figure_names: dict[str, str] | None = None) 
                 lines.append(f"- `{c['name']}`, scenario `{f['scenario']}`, seed {f['seed']}: {f['error']}")
         lines.append("")
     lines += ["## Definitions", ""]
-    lines += [f"- `{k}`: {v}" for k, v in DEFINITIONS.items()]
-    lines += [f"- `{k}`: summed over the scenario's episodes" for k in SAFETY_COUNTERS]
+    summed = "; in the tables, summed over the scenario's episodes"
+    lines += [f"- `{k}`: {v}{summed if k in SAFETY_COUNTERS else ''}" for k, v in DEFINITIONS.items()]
     return "\n".join(lines) + "\n"
 
 

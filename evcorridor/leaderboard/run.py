@@ -7,6 +7,12 @@ and an unchanged one costs nothing. ``quick`` runs the medium and high scenarios
 first 5 seeds and writes under ``<out>/quick/``, never over the full tables. Submissions in
 ``<out>/submissions/`` join the full tables once verified; a rejected file leaves every other
 entry as it is.
+
+>>> plans = plan_leaderboard(["intersection"], quick=True, controllers=["preemption"])
+>>> [(p.suite.name, p.reference, list(p.tasks), len(p.tasks["preemption"])) for p in plans]
+[('intersection', 'fixed-time', ['fixed-time', 'preemption'], 10)]
+>>> sorted({(t.scenario, t.seed) for t in plans[0].tasks["preemption"]})[:2]  # quick: 5 seeds of medium and high
+[('high', 10000), ('high', 10001)]
 """
 
 from __future__ import annotations

@@ -6,6 +6,22 @@ content; :func:`verify` checks a file against the published JSON Schema (:class:
 every planned episode present once) and against the numbers it gets by re-running a sample of
 its episodes (all with ``full``). A model file is code (an SB3 zip holds pickles): verification
 says so, checks its SHA-256 and runs it only in worker processes with a time and memory limit.
+
+>>> import tempfile
+>>> from evcorridor.evaluation.suite import load_suite
+>>> quick = load_suite("roundabout").restricted(["light"], n_seeds=2)
+>>> data = make_submission("give-way", "my-rule", ["A. Author"], tracks=[quick], backend="serial", time_limit_s=None)
+>>> [(e["seed"], e["status"]) for e in data["tracks"][0]["episodes"]]
+[(10000, 'ok'), (10001, 'ok')]
+>>> with tempfile.TemporaryDirectory() as tmp:
+...     path = write_submission(data, tmp)
+...     print(load_submission(path).name)
+...     try:
+...         verify(path)  # a cut suite is not the shipped one: refused before any episode runs
+...     except SubmissionError as exc:
+...         print("is not the shipped suite's" in str(exc))
+my-rule
+True
 """
 
 from __future__ import annotations

@@ -7,6 +7,12 @@ The learners: stable-baselines3's DQN and PPO, the hybrid (:mod:`evcorridor.lear
 with the traffic-sense recommendations) and tabular Q-learning (:mod:`evcorridor.learning.qlearning`).
 They need the ``rl`` extra (stable-baselines3 and torch); only the modules in ``NEEDS_RL`` import
 them when imported, everything else lazily.
+
+>>> from evcorridor.learning.hyperparams import ALGOS
+>>> ALGOS  # what ``evcorridor train --algo`` takes
+('dqn', 'hybrid', 'qlearning', 'ppo')
+>>> NEEDS_RL  # import these only with the rl extra; evcorridor.learning.train itself needs no torch
+('evcorridor.learning.hybrid', 'evcorridor.learning.qlearning')
 """
 
 NEEDS_RL: tuple[str, ...] = ("evcorridor.learning.hybrid", "evcorridor.learning.qlearning")

@@ -23,6 +23,24 @@ Same seed, same run: the env's episodes and the agent's initialization and explo
 ``seed`` (CPU torch is deterministic for these networks). A resumed run continues the same run
 (its step count, exploration schedule, replay buffer and evaluations) from its last checkpoint;
 the episodes after it differ from an uninterrupted run's, as the env's generator is not saved.
+
+A run is asked for with a :class:`RunSpec` (checked before anything trains; ``train(spec, out_dir)``
+runs it); a decision held ``decision_s`` seconds is :class:`HoldAction`:
+
+>>> import gymnasium as gym
+>>> spec = RunSpec("dqn", "EVCorridor/Intersection-v2", timesteps=20_000, seed=0)
+>>> spec.eval_seeds == EVAL_SEEDS, spec.eval_every
+(True, 10000)
+>>> RunSpec("a2c", "EVCorridor/Intersection-v2", timesteps=20_000, seed=0)
+Traceback (most recent call last):
+...
+ValueError: unknown algorithm 'a2c'; available: dqn, hybrid, qlearning, ppo
+>>> env = HoldAction(gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60}), seconds=5)
+>>> obs, info = env.reset(seed=0)
+>>> start = env.unwrapped.core.time
+>>> obs, reward, terminated, truncated, info = env.step(0)  # one decision, five env steps
+>>> env.unwrapped.core.time - start
+5.0
 """
 
 from __future__ import annotations

@@ -4,6 +4,16 @@ Junction ``j`` (W to E) sits ``spacing`` metres east of the previous one; arteri
 (0 the W entry, then the links, last the E exit) has ``arterial_lanes[k]`` lanes per direction,
 so a lane is added or dropped at a junction where two roads differ; side streets are boundary
 arms with their own lane counts.
+
+>>> from evcorridor.scenario.config import ArterialConfig
+>>> cfg = ArterialConfig()
+>>> cfg.arterial_lanes, cfg.side_streets  # lanes of each arterial road W to E; side streets per junction
+((3, 3, 4, 3, 2, 3), ('NS', 'S', 'NS', 'N', 'NS'))
+>>> spec = arterial_spec(cfg, speed_limit_mps=13.9)
+>>> [jn.arm_ids for jn in spec.junctions]  # 0 N, 1 E, 2 S, 3 W: junctions 1 and 3 are T-junctions
+[(0, 1, 2, 3), (1, 2, 3), (0, 1, 2, 3), (0, 1, 3), (0, 1, 2, 3)]
+>>> [(jn.arms[ARM_W].lanes_in, jn.arms[ARM_E].lanes_in) for jn in spec.junctions][:3]  # a lane added at junction 1
+[(3, 3), (3, 4), (4, 3)]
 """
 
 from __future__ import annotations

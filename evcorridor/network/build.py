@@ -5,6 +5,15 @@ junction (arm by arm, median lane first), then the boundary exits, then the conn
 (approach, turn, lane; the regular path, then the wide one). Path conflicts are measured on
 the connectors' geometry, once per junction shape (arms and lane counts) and shared by every
 junction of that shape.
+
+Who may turn from which lane (lane 0 the median lane), the rule every approach is built with:
+
+>>> [permitted_lanes(3, turn) for turn in (0, 1, 2)]  # left, through, right: an exclusive left lane
+[(0,), (1, 2), (2,)]
+>>> [permitted_lanes(2, turn) for turn in (0, 1, 2)]  # left+through and through+right
+[(0,), (0, 1), (1,)]
+>>> [permitted_lanes(2, turn, turns=(0, 2)) for turn in (0, 1, 2)]  # a T's stem: no through movement
+[(0,), (), (1,)]
 """
 
 from __future__ import annotations

@@ -1,4 +1,12 @@
-"""Generator: a four-arm signalized intersection, the 1x1 lattice."""
+"""Generator: a four-arm signalized intersection, the 1x1 lattice.
+
+>>> from evcorridor.scenario.config import IntersectionConfig
+>>> network = build_intersection(IntersectionConfig(lanes=3))
+>>> network.n_junctions, network.n, network.graph.n_approaches
+(1, 3, 4)
+>>> network.phases  # the default plan with exclusive left lanes: protected lefts
+(('NT', 'NR', 'ST', 'SR'), ('NL', 'SL'), ('ET', 'ER', 'WT', 'WR'), ('EL', 'WL'))
+"""
 
 from __future__ import annotations
 

@@ -3,6 +3,20 @@
 Every lane of the network (approach lanes, junction connectors, exit lanes) has an
 integer id. Vehicles store a lane id and a position along it; everything the core
 needs about lanes is a lookup in the arrays below.
+
+>>> from evcorridor.network.intersection import build_intersection
+>>> from evcorridor.scenario.config import IntersectionConfig
+>>> g = build_intersection(IntersectionConfig(lanes=3)).graph
+>>> g.n_lanes, g.n_approaches
+(84, 4)
+>>> west = g.approach_at(0, 3)  # junction 0, arm W
+>>> median = int(g.approach_lanes[west, 0])
+>>> int(g.kind[median]) == KIND_APPROACH, float(g.length[median])
+(True, 250.0)
+>>> [int(g.perm[c]) for c in g.conn[median]]  # its left, through, right paths: PERM_NORMAL, then PERM_EV
+[0, 2, 2]
+>>> g.serving_phase(west, 1)  # the phase giving its through movement green
+2
 """
 
 from __future__ import annotations

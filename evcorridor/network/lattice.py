@@ -2,6 +2,15 @@
 
 Junction ``j = r * cols + c``; every junction has four arms, each to a neighbour or to the
 boundary, and every road ``lanes`` lanes per direction.
+
+>>> grid = GridSpec(rows=2, cols=3, lanes=2, spacing_x_m=(200.0, 200.0), spacing_y_m=(250.0,),
+...                 entry_length_m=(150.0,) * 4, exit_length_m=(100.0,) * 4, speed_limit_mps=13.9,
+...                 turn_lateral_accel_mps2=2.0, ev_speed_factor=1.3, phases=())
+>>> spec = lattice_spec(grid)
+>>> spec.name, [(j.x_m, j.y_m) for j in spec.junctions][:4]
+('lattice 2x3', [(0.0, 0.0), (200.0, 0.0), (400.0, 0.0), (0.0, 250.0)])
+>>> [arm.to for arm in spec.junctions[4].arms]  # junction 4 (row 1, col 1): N, E, S, W neighbours; -1 the boundary
+[1, 5, -1, 3]
 """
 
 from __future__ import annotations

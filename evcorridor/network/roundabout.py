@@ -12,6 +12,17 @@ next arm (a spiral): nobody crosses another lane's path. Who goes on round enter
 (lane choice looks one junction ahead, ``LaneGraph.next_serves``); who leaves at the next arm may take
 either. The entry's two lanes both give way to the inner lane's traffic (HCM's "two-lane entry, one
 circulating lane").
+
+>>> from evcorridor.network.build import build_network
+>>> from evcorridor.scenario.config import RoundaboutConfig
+>>> spec = roundabout_spec(RoundaboutConfig(lanes=1), speed_limit_mps=13.9)
+>>> spec.name, [jn.control for jn in spec.junctions]
+('1-lane roundabout', ['yield', 'yield', 'yield', 'yield'])
+>>> node = spec.junctions[0]  # arm N's node: its arm, the ring arriving (priority) and leaving
+>>> [(a, node.arms[a].priority) for a in node.arm_ids]
+[(0, False), (1, True), (3, False)]
+>>> roundabout_routes(build_network(spec).graph)[0].tolist()  # from entry 0, per turn: ENTER, CIRCULATE, LEAVE
+[[2, 1, 1, 2], [2, 1, 2, 1], [2, 2, 1, 1]]
 """
 
 from __future__ import annotations

@@ -20,6 +20,18 @@ the others enter only into a gap in every priority movement they cross or merge 
 
 A movement is an approach and a turn (0 left, 1 through, 2 right): it exists where the arm it
 turns into exists. Its name is the arm letter and the turn letter, ``"NT"``, ``"WL"``.
+
+>>> road = ArmSpec(lanes_in=2, lanes_out=2, to=-1, entry_length_m=100.0, exit_length_m=100.0)
+>>> t_junction = JunctionSpec(0.0, 0.0, arms=(None, road, road, road))  # no N arm
+>>> [movement_name(arm, turn) for arm, turn in t_junction.movements()]
+['EL', 'ET', 'SL', 'SR', 'WT', 'WR']
+>>> movement_code("WL"), ARMS[turn_target(ARM_W, 0)]  # from the west a left turn leaves by the north arm
+((3, 0), 'N')
+>>> corner = JunctionSpec(0.0, 0.0, arms=(None, None, road, road))
+>>> NetworkSpec((corner,), 13.9, 2.0, 1.3, max_route_junctions=1).validate()
+Traceback (most recent call last):
+...
+evcorridor.errors.ConfigError: junction 0 has 2 arms: a junction needs three or four
 """
 
 from __future__ import annotations

@@ -5,6 +5,20 @@ env in the raw action mode) and returns recommendations, each a machine-readable
 reason naming the quantities it rests on;
 :class:`~evcorridor.recommend.operational.RecommendationController` follows them.
 :mod:`evcorridor.recommend.planning` measures the design what-ifs of a scenario.
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> controller = RecommendationController.for_env(env, record=True)
+>>> done = False
+>>> while not done:
+...     action, _ = controller.predict(obs)
+...     obs, reward, terminated, truncated, info = env.step(action)
+...     done = terminated or truncated
+>>> sorted({rec.rule for step in controller.log for rec in step})  # the rules that fired
+['emergency-lane', 'green-split', 'preemption']
+>>> info["metrics"]["ev_completed"]
+True
 """
 
 from evcorridor.recommend.operational import (

@@ -30,6 +30,20 @@ Each :class:`Recommendation` carries the action (Intersection-v2: the env action
 ``raw_action_names``), the rule's name, a reason with the quantities, and the expected effect as
 the rule's own estimate (vehicles served, seconds of green needed); measured effects are the
 evaluation's job.
+
+>>> import gymnasium as gym, evcorridor
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> recommender = Recommender(env)
+>>> recs = recommender.recommend(obs)
+>>> [(r.rule, r.action) for r in recs]  # phase 1 shown, nobody waiting for it: give phase 2 the green
+[('green-split', 2)]
+>>> print(recs[0].reason)
+give phase 2 the green: 13 vehicles queued on its 4 lanes vs 0 on phase 1's 2
+>>> recommender.follow(obs, recs)  # the env action that follows them
+2
+>>> green_split(np.array([8.0, 1.0, 2.0]), np.array([2, 1, 2]), shown=1)  # 4 queued per lane against 1
+0
 """
 
 from __future__ import annotations
@@ -74,11 +88,13 @@ def lane_recommendation(action, where: str, queued: float, median_queued: float,
     """Return the emergency-lane recommendation for the ambulance coming ``where`` ("towards E", "through
     approach 7 (junction 1)") with ``queued`` vehicles there, ``median_queued`` of them in its median lane."""
     verb = "keep it open" if is_open else "open its emergency lane"
+    n = round(median_queued)
+    if n == 0:  # the queue is beside it: the lane is kept clear of newcomers, so the ambulance passes the queue
+        effect = "its median lane stays clear: nobody enters it, and the ambulance passes the queue in it"
+    else:
+        effect = f"the {n} car{'s' if n > 1 else ''} in its median lane pull{'' if n > 1 else 's'} aside as it comes"
     return Recommendation(
-        action,
-        "emergency-lane",
-        f"ambulance {where}, {queued:.0f} vehicles queued there: {verb}",
-        f"the {median_queued:.0f} cars in its median lane pull aside as it comes",
+        action, "emergency-lane", f"ambulance {where}, {queued:.0f} vehicles queued there: {verb}", effect
     )
 
 

@@ -20,6 +20,12 @@ measurably); otherwise the report says why not.
   place of the signals, with every field the two configs share (demand, turns, ambulance, timing
   of the episode); with the same seed its arrivals and ambulance are the intersection's. Primary
   metric: mean delay.
+
+>>> entries = planning_report("EVCorridor/Intersection-v2", [0, 1, 2], config={"horizon_s": 60})
+>>> [(e["name"], e["env_id"], e["recommended"]) for e in entries]
+[('roundabout-1-lane', 'EVCorridor/Roundabout-v2', False), ('roundabout-2-lanes', 'EVCorridor/Roundabout-v2', False)]
+>>> print(entries[0]["verdict"])  # paired difference, with - without, and its 95% CI
+mean_delay_s +7.08 [+5.98, +8.24]: no measured gain
 """
 
 from __future__ import annotations

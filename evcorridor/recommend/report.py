@@ -6,6 +6,13 @@ both in the raw action mode on the networks; the report
 counts the steps each rule fired, keeps an example reason per rule, and gives the paired
 difference (follower minus baseline) of ambulance response time, mean delay and mean queue
 with its 95% bootstrap CI: the measured effect of following them.
+
+>>> report = recommendation_report("EVCorridor/Intersection-v2", [0, 1], config={"horizon_s": 60})
+>>> sorted(report["rules"])
+['emergency-lane', 'green-split', 'preemption']
+>>> effect = report["effects"]["ev_response_time_s"]
+>>> round(effect["baseline"], 1), round(effect["follower"], 1), round(effect["paired_difference"], 1)
+(33.1, 26.5, -6.7)
 """
 
 from __future__ import annotations
@@ -44,8 +51,8 @@ def recommendation_report(
     config: dict | None = None,
     on_episode: Callable[[], None] | None = None,
 ) -> dict[str, Any]:
-    """Return the report as plain data (JSON-ready): ``rules`` (per rule: steps fired over all seeds,
-    an example reason and its expected effect) and ``effects`` (per metric: definition, baseline and
+    """Return the report as plain data (JSON-ready): ``rules`` (per rule: the steps it fired in over all
+    seeds, the recommendations it made (one per junction it fired at), an example reason and its expected effect) and ``effects`` (per metric: definition, baseline and
     follower means, the paired difference's mean and 95% CI, and the per-seed values)."""
     seeds = [int(s) for s in seeds]
     if duplicate_seeds(seeds):
@@ -70,9 +77,13 @@ def recommendation_report(
             if on_episode is not None:
                 on_episode()
             for step in follower.log:
-                for rec in step:
-                    entry = rules.setdefault(rec.rule, {"steps": 0, "example": rec.reason, "effect": rec.effect})
-                    entry["steps"] += 1
+                for rec in step:  # a rule may fire at several junctions in one step: one step, several recommendations
+                    entry = rules.setdefault(
+                        rec.rule, {"steps": 0, "recommendations": 0, "example": rec.reason, "effect": rec.effect}
+                    )
+                    entry["recommendations"] += 1
+                for rule in {rec.rule for rec in step}:
+                    rules[rule]["steps"] += 1
     finally:
         env.close()
     effects = {}

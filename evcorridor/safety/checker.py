@@ -41,6 +41,24 @@ called around every substep and records, as readable strings:
   crossing that lane's path for its turn, room after the box), or it is first at the
   line, the junction box is empty (no rear still in it either), nobody moves within ``FREE_BEHIND_M`` of the junction's
   other stop lines and its exit lane has room.
+
+>>> import gymnasium as gym, evcorridor
+>>> from evcorridor.controllers.preemption import PreemptionController
+>>> env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60})
+>>> obs, info = env.reset(seed=0)
+>>> monitor = SafetyMonitor.for_env(env)
+>>> monitor.start(env.unwrapped.core)
+>>> controller = PreemptionController.for_env(env)
+>>> done = False
+>>> while not done:
+...     action, _ = controller.predict(obs)
+...     obs, reward, terminated, truncated, info = env.step(action)
+...     done = terminated or truncated
+>>> report = monitor.finish(env.unwrapped.core)
+>>> report.findings, report.substeps, report.crossings, report.ev_crossings
+(0, 300, 57, 1)
+>>> report.summary()  # the non-zero counts with examples; nothing here
+''
 """
 
 from __future__ import annotations

@@ -3,6 +3,14 @@
 Episode ``i`` of an env cycles through the lane counts and action modes the env allows,
 so a soak of ``n`` episodes covers every combination about equally. The ambulance
 enters early in every episode; any exception raised by ``step()`` is a finding too.
+
+>>> [variant("EVCorridor/Intersection-v2", i) for i in range(2)]  # episode i's lanes and actions
+[{'lanes': 2, 'actions': 'all'}, {'lanes': 2, 'actions': 'signals'}]
+>>> episode_config("EVCorridor/Intersection-v2", 0, horizon_s=60.0)
+{'demand_vph': (3000.0, 3000.0, 3000.0, 3000.0), 'lanes': 2, 'horizon_s': 60.0, 'warmup_s': 60.0, 'ev_entry_time_s': (0.0, 30.0)}
+>>> result = soak("EVCorridor/Intersection-v2", 1, first_seed=1, horizon_s=30)  # repeats episode 1 alone
+>>> result.findings, result.failed
+(0, [])
 """
 
 from __future__ import annotations

@@ -30,6 +30,13 @@ and their messages name every field involved.
 ``json_schema(env_id)`` returns the JSON Schema of an env's config (defaults, bounds,
 units in the descriptions). ``reset(options={"config": {...}})`` changes the config of
 one episode only and may not change the observation or action space.
+
+>>> IntersectionConfig.from_dict({"lanes": 7})
+Traceback (most recent call last):
+...
+evcorridor.errors.ConfigError: config field 'lanes' = 7 is out of range; allowed: [2, 4]
+>>> IntersectionConfig.from_dict({"horizon_s": 120}).ev_entry_time_s  # follows the horizon
+(12.0, 36.0)
 """
 
 from __future__ import annotations
@@ -439,6 +446,20 @@ class TrafficConfig(ConfigBase):
         False,
         description="keep a record of every trip (SUMO tripinfo style): env.unwrapped.trip_records() and "
         "info['trips'] on the last step",
+    )
+    # rendering only: none of these change the simulation
+    camera: Literal["fit", "follow"] = Field(
+        "fit", description="what render() shows: 'fit' the whole network, 'follow' a square around the ambulance"
+    )
+    camera_radius_m: float = Field(
+        120.0, ge=30.0, le=1000.0, description="half the side of the square a following camera shows [m]"
+    )
+    video_frames_per_s: int = Field(
+        5,
+        ge=1,
+        le=50,
+        description="frames per simulated second while a video records or a window shows, at most one per substep "
+        "(1: one per step); videos play in real time [1/s]",
     )
 
     RANGE_NOTES: ClassVar[dict[str, str]] = {

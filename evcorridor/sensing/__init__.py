@@ -5,6 +5,17 @@ into noisy readings; :mod:`~evcorridor.sensing.ev_detection` reports ambulances 
 junction approaches with a range, a latency, a precision and a recall;
 :mod:`~evcorridor.sensing.presets` names typical set-ups. Ground truth goes to
 ``info``, never into observations.
+
+An env's config picks a preset; the same traffic, sensed perfectly or by a camera:
+
+>>> import gymnasium as gym, evcorridor
+>>> for preset in ("perfect", "camera"):
+...     env = gym.make("EVCorridor/Intersection-v2", config={"horizon_s": 60, "sensing": preset})
+...     obs, info = env.reset(seed=0)
+...     sensed = env.unwrapped.decode(obs).lane_count[0].round(2).tolist()  # approach N, per lane [veh]
+...     print(preset, sensed)
+perfect [0.0, 5.0, 4.0]
+camera [1.28, 4.46, 4.11]
 """
 
 from __future__ import annotations

@@ -22,6 +22,14 @@ measurement, drawn ``BLOCK_STEPS`` measurements at a time (one generator call pe
 instead of per step; fewer for very many lanes), so a seed gives the same noise
 realisation for different noise levels (common random numbers). Noiseless detectors (no
 noise, no dropout: ``sensing="perfect"``) draw nothing.
+
+>>> detectors = LaneDetectors(3, DetectorConfig(), np.random.default_rng(0))
+>>> reading = detectors.measure(true_count=np.array([4.0, 7.0, 0.0]), true_queue=np.array([2.0, 6.0, 0.0]),
+...                             true_occupancy=np.array([0.3, 0.8, 0.0]))
+>>> reading.count.round(2).tolist(), reading.queue.round(2).tolist()  # queue <= count, both >= 0
+([4.06, 6.93, 0.32], [2.05, 5.73, 0.18])
+>>> reading.dropped.tolist()  # the first reading after a reset is always delivered
+[False, False, False]
 """
 
 from __future__ import annotations

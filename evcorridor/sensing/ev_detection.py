@@ -42,6 +42,20 @@ Semantics:
 
 With precision = recall = 1, latency 0, no noise and a range covering the approaches,
 the detections equal the ground truth exactly.
+
+An ambulance closing in on site 1, seen from 300 m with a latency of 2 s:
+
+>>> cfg = EVDetectionConfig(latency_s=2.0, distance_noise_std_m=0.0, precision=1.0, recall=1.0)
+>>> detector = EVDetector(4, cfg, np.random.default_rng(0))
+>>> for distance_m in (350.0, 290.0, 270.0, 250.0):
+...     seen = detector.step(1, distance_m)
+...     print(distance_m, seen.detected.tolist(), seen.distance_m[1])
+350.0 [False, False, False, False] 0.0
+290.0 [False, False, False, False] 0.0
+270.0 [False, False, False, False] 0.0
+250.0 [False, True, False, False] 250.0
+>>> detector.counts
+EVDetectionCounts(true_events=1, detected_true_events=1, false_events=0)
 """
 
 from __future__ import annotations

@@ -4,6 +4,16 @@ The numbers of the non-ideal presets are illustrative, chosen to be plausible or
 of magnitude for each technology; they are not calibrated against a field study.
 :func:`sensing_configs` applies an env config's ``sensing`` preset and its overrides
 (``detector_noise_std_veh``, ``ev_detection_*``); every env builds its sensors from it.
+
+>>> list(SENSING_PRESETS)
+['perfect', 'default', 'camera', 'siren', 'v2i']
+>>> lanes, ambulance = sensing_preset("siren")
+>>> ambulance.range_m, ambulance.precision
+(400.0, 0.85)
+>>> from evcorridor.scenario.config import IntersectionConfig
+>>> lanes, ambulance = sensing_configs(IntersectionConfig(sensing="siren", ev_detection_recall=0.5))
+>>> ambulance.range_m, ambulance.recall  # the preset, with the config's override
+(400.0, 0.5)
 """
 
 from __future__ import annotations

@@ -4,6 +4,13 @@ Each phase is served by the approach lanes that carry one of its movements. A gr
 is extended while those lanes have vehicles in the detection zone before the stop
 line, up to the maximum green; then the next phase in cyclic order with a waiting
 vehicle is requested (the core inserts yellow and all-red).
+
+The lane rows serving each (junction, phase), here one junction of two phases over four rows:
+
+>>> serve = np.array([[[True, True, False, False], [False, False, True, True]]])
+>>> ptr, idx = serving_rows(serve)
+>>> ptr.tolist(), idx.tolist()  # phase p's rows are idx[ptr[p]:ptr[p + 1]]
+([0, 2, 4], [0, 1, 2, 3])
 """
 
 from __future__ import annotations

@@ -17,6 +17,23 @@ numba's on-disk cache does not notice edits to the *other* files a cached functi
 whose closure holds :func:`source_digest` of those files: closure values are part of numba's
 cache key, so an edit there recompiles it. The closure must hold nothing else (a dispatcher there
 would change the key at every run).
+
+>>> from numba import njit, types
+>>> @njit
+... def scale_into(k, out, x):
+...     for i in range(x.shape[0]):
+...         out[i] = k * x[i]
+>>> x, out = np.arange(3.0), np.zeros(3)
+>>> bound = bind(scale_into, (types.float64,), {"out": out, "x": x})  # by name: two arrays are never swapped
+>>> bound.fast
+True
+>>> bound.call(2.0)
+>>> out.tolist()
+[0.0, 2.0, 4.0]
+>>> x[:] = 10.0  # the same memory: the bound call sees changes made in place
+>>> bound.call(0.5)
+>>> out.tolist()
+[5.0, 5.0, 5.0]
 """
 
 from __future__ import annotations

@@ -9,10 +9,29 @@ rounded up to a multiple of ``dt``: a vehicle scheduled at such a time enters at
 moment when its entry has room (the kernel places it there at the end of the substep).
 With ``trip_records`` the kernel writes one record per vehicle leaving the network and the
 core collects them after every kernel call (:meth:`TrafficCore.trip_table`).
+
+>>> from evcorridor.network.intersection import build_intersection
+>>> from evcorridor.scenario.config import IntersectionConfig
+>>> from evcorridor.sim.demand import poisson_arrivals
+>>> from evcorridor.sim.params import PRESETS
+>>> cfg = IntersectionConfig(lanes=2)
+>>> core = TrafficCore(build_intersection(cfg).graph, PRESETS["urban"], CoreSettings.from_config(cfg))
+>>> arrivals = poisson_arrivals(np.random.default_rng(0), np.array(cfg.demand_vph), np.array(cfg.turn_ratios), 600.0)
+>>> core.reset(arrivals, ev_time=np.inf, ev_approach=0)  # no ambulance
+>>> core.request_phase(0, 1)  # phase 0 is green since the reset
+>>> states = []
+>>> for _ in range(11):
+...     core.advance(1.0)
+...     states.append(int(core.signal_states()[0]))
+>>> states  # K.GS_GREEN 0 to its minimum green (5 s), K.GS_YELLOW 1 for 3 s, K.GS_ALL_RED 2 for 2 s
+[0, 0, 0, 0, 1, 1, 1, 2, 2, 0, 0]
+>>> core.current_phase(0), core.time
+(1, 11.0)
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Protocol
 
@@ -343,6 +362,10 @@ class TrafficCore:
         g = self.graph
         return bool(g.kind[lane] == KIND_APPROACH and g.length[lane] - self.vf[K.F_POS, s] < K.WIDE_LOCK_M)
 
+    def ev_in_network(self) -> bool:
+        """Return whether the ambulance is in the network now (entered, not yet through)."""
+        return bool(self.si[K.SI_EV_STATE] == K.EV_IN_NETWORK)
+
     def ev_done(self) -> bool:
         """Return whether the ambulance has finished its trip (left the network or reached its incident)."""
         return bool(self.si[K.SI_EV_STATE] == K.EV_DONE)
@@ -492,9 +515,18 @@ class TrafficCore:
         """Simulate ``seconds`` (a whole number of substeps)."""
         self._run(int(round(seconds / self.settings.dt)))
 
-    def advance_second(self) -> None:
-        """Simulate one second: the env's decision interval."""
-        self._run(self.substeps_per_s)
+    def advance_second(self, frames: int = 1, on_frame: Callable[[], None] | None = None) -> None:
+        """Simulate one second: the env's decision interval.
+
+        With ``on_frame``, pause ``frames - 1`` times inside the second, evenly at whole substeps, and
+        call it (a video's intermediate frames). The results are identical.
+        """
+        n = self.substeps_per_s
+        if on_frame is None or frames <= 1:
+            self._run(n)
+            return
+        cuts = set(np.linspace(0, n, min(frames, n) + 1).round().astype(int)[1:-1].tolist())
+        self._run(n, lambda done: on_frame() if done in cuts else None)
 
     def attach_monitor(self, monitor: SubstepMonitor | None) -> None:
         """Call ``monitor`` around every substep from now on (None: detach).
@@ -503,7 +535,8 @@ class TrafficCore:
         """
         self._monitor = monitor
 
-    def _run(self, n_sub: int) -> None:
+    def _run(self, n_sub: int, after_substep: Callable[[int], None] | None = None) -> None:
+        """Simulate ``n_sub`` substeps; ``after_substep(k)`` after the k-th (1-based) if given."""
         if self.trip_records and n_sub > self.substeps_per_s:
             # the record buffer holds one second of departures: run longer spans a second at a time
             while n_sub > 0:
@@ -512,24 +545,30 @@ class TrafficCore:
                 n_sub -= k
             return
         m = self._monitor
-        if m is None:
+        if m is None and after_substep is None:
             self._kernel_call.call(n_sub)
             self._drain_trips()
             return
-        # the per-call step counters are summed over the single-substep calls
+        # one substep per kernel call: summing the per-call step counters in substep order gives
+        # bit for bit the sums one call accumulates
         exited = loss = ev_loss = 0.0
-        for _ in range(n_sub):
-            m.before_substep(self)
+        for k in range(1, n_sub + 1):
+            if m is not None:
+                m.before_substep(self)
             self._kernel_call.call(1)
             exited += self.si[K.SI_EXITED_STEP]
             loss += self.sf[K.SF_LOSS_STEP]
             ev_loss += self.sf[K.SF_EV_LOSS_STEP]
-            m.after_substep(self)
+            if m is not None:
+                m.after_substep(self)
+            if after_substep is not None:
+                after_substep(k)
         self.si[K.SI_EXITED_STEP] = int(exited)
         self.sf[K.SF_LOSS_STEP] = loss
         self.sf[K.SF_EV_LOSS_STEP] = ev_loss
         self._drain_trips()
-        m.after_second(self)
+        if m is not None:
+            m.after_second(self)
 
     def _drain_trips(self) -> None:
         n = int(self.si[K.SI_TRIPS_N])

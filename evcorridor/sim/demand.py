@@ -6,6 +6,15 @@ Each arrival carries its route: the turn it takes at every junction until it lea
 drawn from the turning ratios of each approach it reaches (as SUMO's jtrrouter does).
 A time-of-day profile scales the rate over the episode (non-homogeneous Poisson
 arrivals, drawn by thinning).
+
+>>> rng = np.random.default_rng(0)
+>>> arrivals = poisson_arrivals(rng, np.array([720.0, 360.0]), np.array([0.2, 0.7, 0.1]), 600.0)
+>>> arrivals.count.tolist()  # about 720 and 360 veh/h over 10 minutes
+[124, 40]
+>>> arrivals.time[0, :3].round(1).tolist(), arrivals.turn[0, :5].tolist()  # sorted times [s]; turns 0 L 1 T 2 R
+([1.6, 8.8, 9.6], [1, 1, 1, 2, 1])
+>>> demand_profile("am_peak", warmup_s=120.0, horizon_s=600.0)  # (time [s], rate factor)
+((0.0, 0.6), (120.0, 0.8), (420.0, 1.5), (720.0, 0.8))
 """
 
 from __future__ import annotations

@@ -28,6 +28,18 @@ the substep (its front moves at the substep's speed). With trip records on, ever
 leaving writes a record (``TR_*``) to a buffer that the core drains after each call.
 
 Layouts of the state arrays are given by the ``F_*``/``I_*``/``S*_*`` constants.
+
+>>> (GS_GREEN, GS_YELLOW, GS_ALL_RED), (EV_PENDING, EV_WAITING, EV_IN_NETWORK, EV_DONE)
+((0, 1, 2), (0, 1, 2, 3))
+
+The car-following stage, :func:`idm`, for one vehicle at 10 m/s wanting 13.9 m/s:
+
+>>> from evcorridor.sim.params import URBAN
+>>> p = URBAN.as_array()
+>>> round(idm(10.0, 13.9, 1e9, 0.0, False, p), 2)  # free road: accelerating [m/s2]
+1.46
+>>> round(idm(10.0, 13.9, 20.0, 0.0, True, p), 2)  # a standing vehicle 20 m ahead: braking
+-3.79
 """
 
 from __future__ import annotations

@@ -9,6 +9,13 @@ where ``s`` is the gap to the leader. highway-env measures ``s`` centre to centr
 (its ``DISTANCE_WANTED`` = 10 m includes a 5 m car length); the core measures it
 front to front minus ``l_eff``, so ``l_eff = 0`` reproduces highway-env exactly and
 ``l_eff = leader length`` gives the usual bumper-to-bumper IDM.
+
+>>> PRESETS["urban"].T, PRESETS["highway-env"].T  # desired time gap [s]
+(1.0, 1.5)
+>>> URBAN.jam_spacing_m(5.0), HIGHWAY_ENV.jam_spacing_m(5.0)  # standing cars of 5 m, front to front [m]
+(7.0, 10.0)
+>>> float(URBAN.as_array()[P_T])  # the kernel reads the parameters by index
+1.0
 """
 
 from __future__ import annotations

@@ -5,6 +5,22 @@ Nodes are approaches, the links into junctions (numbered as the network builder 
 (``graph.next_approach``) or out of the network (``graph.exit_index``). A route is a sequence of
 links ending at an exit (:func:`turns_along`, :meth:`AmbulancePlan.from_links`); the kernel stores
 it as the turn taken at each junction, its compact form.
+
+On a 2 x 2 lattice, from the west entry of junction 0 to the east exit of junction 1:
+
+>>> from evcorridor.network.lattice import GridSpec, build_grid
+>>> grid = GridSpec(rows=2, cols=2, lanes=2, spacing_x_m=(200.0,), spacing_y_m=(200.0,),
+...                 entry_length_m=(100.0,) * 4, exit_length_m=(100.0,) * 4, speed_limit_mps=13.9,
+...                 turn_lateral_accel_mps2=2.0, ev_speed_factor=1.3, phases=())
+>>> g = build_grid(grid).graph
+>>> entry = list(g.entry_approach).index(g.approach_at(0, 3))
+>>> plan = AmbulancePlan.from_entry(g, entry, dest_exit=g.exit_at(1, 1), dest=(-1, 0.0))
+>>> plan.hops, round(plan.free_flow_s(g), 1)  # (approach, turn): through, through
+([(3, 1), (7, 1)], 23.4)
+>>> plan.replan(0, 2), plan.hops, round(plan.free_flow_s(g), 1)  # turn right at junction 0 instead: round the block
+(True, [(3, 2), (8, 0), (15, 0), (6, 2)], 53.6)
+>>> plan.replan(0, 0)  # a left turn there leaves the network away from the destination
+False
 """
 
 from __future__ import annotations

@@ -4,6 +4,15 @@ Webster (1958): optimum cycle C0 = (1.5 L + 5) / (1 - Y), with L the total lost 
 per cycle and Y the sum over phases of the critical flow ratio y = q / s of each
 phase; effective greens are split in proportion to y. Here the lost time of a phase
 is its clearance (yellow + all-red), and s is the core's measured saturation flow.
+
+>>> cfg = IntersectionConfig()  # 900 / 600 veh/h on N-S / E-W, 3 lanes
+>>> plan = webster_plan(cfg, (("NT", "NR", "ST", "SR"), ("NL", "SL"), ("ET", "ER", "WT", "WR"), ("EL", "WL")))
+>>> [round(y, 3) for y in plan.flow_ratios]  # critical q / s per phase
+[0.25, 0.075, 0.167, 0.05]
+>>> round(plan.cycle_s, 1)  # (1.5 x 20 s lost + 5) / (1 - 0.542)
+76.4
+>>> plan.phase_at(0.0), plan.phase_at(40.0), plan.phase_at(76.4 + 40.0)
+(0, 1, 1)
 """
 
 from __future__ import annotations

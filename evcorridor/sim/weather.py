@@ -11,6 +11,12 @@
 A preset scales the speed limits (desired speeds) and the IDM time gap and jam
 distance; the headway factor was calibrated once so that the measured saturation flow
 falls by the published share (tests/sim/test_weather.py measures it).
+
+>>> from evcorridor.sim.params import URBAN
+>>> snow = WEATHER_PRESETS["snow"]
+>>> snowy = snow.apply(URBAN)
+>>> snow.speed_factor, round(snowy.T, 2), round(snowy.s0, 2)  # 30% slower, time gap and jam distance +19%
+(0.7, 1.19, 2.38)
 """
 
 from __future__ import annotations

@@ -198,3 +198,23 @@ def test_an_installed_package_s_controller_is_listed_and_evaluated_by_name(tmp_p
     evaluated = subprocess.run(run, env=env, capture_output=True, text=True, timeout=300)
     assert evaluated.returncode == 0, evaluated.stdout + evaluated.stderr
     assert "ev_response_time_s" in evaluated.stdout
+
+
+def test_an_env_of_ones_own_under_another_id_is_driven_like_the_env_it_subclasses() -> None:
+    from evcorridor.envs.corridor import CorridorEnv
+
+    class HarbourStreet(CorridorEnv):
+        pass
+
+    gym.register(id="MyCity/HarbourStreet-v0", entry_point=HarbourStreet)
+    try:
+        entry = registry.get("max-pressure")
+        assert entry.supports("MyCity/HarbourStreet-v0", "raw") and not entry.supports(
+            "MyCity/HarbourStreet-v0", "operator"
+        )
+        assert not registry.get("give-way").supports("MyCity/HarbourStreet-v0", None)  # a roundabout's rule
+        env = gym.make("MyCity/HarbourStreet-v0", config=registry.config_for(entry, "MyCity/HarbourStreet-v0"))
+        obs, _ = env.reset(seed=0)
+        env.step(entry.make(env).predict(obs)[0])
+    finally:
+        del gym.registry["MyCity/HarbourStreet-v0"]

@@ -1,5 +1,6 @@
 """Every code example a reader can copy runs: the fenced Python blocks of README.md and docs/*.md,
-and the ``>>>`` sessions in the package's docstrings (docs/environments.md shows the env ones).
+and the ``>>>`` sessions in the package's docstrings (docs/environments.md shows the env ones);
+and every public module has such a session.
 
 A block that is deliberately not runnable is marked on the line before its fence with
 ``<!-- not-a-test: reason -->``.
@@ -9,6 +10,7 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import importlib.util
 import pkgutil
 import re
 from pathlib import Path
@@ -54,17 +56,21 @@ def test_fenced_python_block_runs(path: Path, line: int, code: str, monkeypatch)
     exec(compile(code, f"{path.relative_to(ROOT)}:{line}", "exec"), {"__name__": "__docs_example__"})
 
 
+MODULES = ["evcorridor", *(info.name for info in pkgutil.walk_packages(evcorridor.__path__, prefix="evcorridor."))]
+"""The package's modules: the package itself, then every module under it (its ``__init__`` is its package's)."""
+
+
 def _doctests() -> list[tuple[doctest.DocTest, object]]:
     """Return every docstring session in the package with the object whose docstring holds it."""
     found = []
     finder = doctest.DocTestFinder()
-    for info in pkgutil.walk_packages(evcorridor.__path__, prefix="evcorridor."):
-        module = importlib.import_module(info.name)
+    for name in MODULES:
+        module = importlib.import_module(name)
         for test in finder.find(module):
             if not test.examples:
                 continue
             obj = module
-            for part in test.name.split(".")[len(info.name.split(".")) :]:
+            for part in test.name.split(".")[len(name.split(".")) :]:
                 obj = getattr(obj, part)
             found.append((test, obj))
     return sorted(found, key=lambda t: t[0].name)
@@ -101,6 +107,45 @@ DOCTESTS = [
 def test_the_envs_have_docstring_examples() -> None:
     names = {p.values[0].name for p in DOCTESTS}
     assert {f"evcorridor.envs.{m}" for m in ("intersection.IntersectionEnv", "corridor.CorridorEnv")} <= names
+
+
+def _public(parts: list[str]) -> bool:
+    """Return whether a dotted name's parts are public: none starts with ``_``."""
+    return not any(part.startswith("_") for part in parts)
+
+
+def _has_example(name: str) -> bool:
+    """Return whether module ``name`` has a ``>>>`` session in its docstring or in the docstring of a public
+    member defined in it (a function, class or method; doctest's finder skips what it imports)."""
+    depth = len(name.split("."))
+    tests = doctest.DocTestFinder().find(importlib.import_module(name))
+    return any(t.examples and _public(t.name.split(".")[depth:]) for t in tests)
+
+
+# A module is public if neither its name nor a parent package's starts with "_"; so evcorridor.__main__ is
+# not (it only runs the command line, whose module, evcorridor.cli, has the example).
+PUBLIC_MODULES = [name for name in MODULES if _public(name.split("."))]
+
+# Public modules where an example makes no sense, each with the reason.
+EXEMPT: dict[str, str] = {
+    # found by walking an installed wheel only (an editable install maps it onto envs/, outside the package)
+    "evcorridor.suites": "a data package: it only ships the suites' TOML files (load_suite's example loads one)",
+}
+
+
+def test_every_public_module_has_a_docstring_example() -> None:
+    lacking = [name for name in PUBLIC_MODULES if name not in EXEMPT and not _has_example(name)]
+    assert not lacking, (
+        f"public modules without a >>> example in their docstring or a public member's docstring: {lacking}"
+    )
+
+
+def test_the_example_exemptions_are_current() -> None:
+    listed = list(EXEMPT)
+    unknown = [name for name in listed if importlib.util.find_spec(name) is None]
+    assert not unknown, f"EXEMPT names modules that do not exist: {unknown}"
+    have = [name for name in listed if _has_example(name)]
+    assert not have, f"{have} have a docstring example now: take them off EXEMPT"
 
 
 @pytest.mark.parametrize("test", DOCTESTS)

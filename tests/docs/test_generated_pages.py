@@ -4,16 +4,37 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from evcorridor.envs.docs import render
+import numpy as np
+import pytest
+
+from evcorridor.envs.docs import PAGES, env_frame, env_page, page_name, png, render
+from evcorridor.envs.registration import ENV_IDS, env_class
+from evcorridor.envs.viewer import EV_COLOUR
+from evcorridor.scenario.config import json_schema
 
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def test_environments_page_is_current() -> None:
-    page = Path(__file__).resolve().parents[2] / "docs" / "environments.md"
-    assert page.read_text() == render(), (
-        "docs/environments.md is stale: python -m evcorridor.envs.docs > docs/environments.md"
-    )
+@pytest.mark.parametrize("name", PAGES)
+def test_the_generated_pages_are_current(name: str) -> None:
+    assert (ROOT / "docs" / name).read_text() == PAGES[name](), f"docs/{name} is stale: python -m evcorridor.envs.docs"
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS)
+def test_each_env_page_has_every_option_its_history_and_a_frame_with_the_ambulance(env_id: str) -> None:
+    page = env_page(env_id)
+    for key in json_schema(env_class(env_id))["properties"]:
+        assert f"| `{key}` |" in page, key
+    history = page[page.index("## Version history") :]
+    assert f"| `{env_id}` |" in history.splitlines()[4]  # the newest first
+    frame = env_frame(env_id)
+    assert (frame == np.array(EV_COLOUR, dtype=np.uint8)).all(axis=-1).sum() >= 40  # the ambulance is in it
+    assert png(frame)[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_the_overview_links_every_env_page() -> None:
+    for env_id in ENV_IDS:
+        assert f"(environments/{page_name(env_id)}.md)" in render()
 
 
 def test_the_shipped_models_table_is_current() -> None:

@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+from evcorridor.envs.docs import page_name
+from evcorridor.envs.registration import ENV_IDS
 from evcorridor.leaderboard.page import results_page
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -52,6 +54,12 @@ def site(tmp_path_factory) -> Path:
 def test_the_site_builds_strictly_with_every_page(site: Path) -> None:
     for page in ("index", "results", "api", "learning", "leaderboard", "environments"):
         assert (site / ("index.html" if page == "index" else f"{page}/index.html")).is_file(), page
+    for env_id in ENV_IDS:  # a page per env, with the frame it draws
+        name = page_name(env_id)
+        assert (site / "environments" / name / "index.html").is_file(), name
+        assert (site / "environments" / f"{name}.png").stat().st_size > 1000, name
+    for tutorial in (ROOT / "docs" / "tutorials").glob("*.md"):
+        assert (site / "tutorials" / tutorial.stem / "index.html").is_file(), tutorial.name
 
 
 @pytest.fixture(scope="module")

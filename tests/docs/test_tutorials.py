@@ -11,7 +11,11 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 TUTORIALS = sorted((ROOT / "docs" / "tutorials").glob("*.py"))
-BUDGET = {"EVCORRIDOR_TUTORIAL_SEEDS": "3"}
+BUDGET = {
+    "EVCORRIDOR_TUTORIAL_SEEDS": "3",
+    "EVCORRIDOR_TUTORIAL_STEPS": "2000",  # train_dqn.py, per env
+    "EVCORRIDOR_TUTORIAL_VIDEO_FPS": "2",  # first_episode.py
+}
 
 
 def test_every_tutorial_has_its_page() -> None:

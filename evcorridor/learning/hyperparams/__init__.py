@@ -7,6 +7,15 @@ the agent trains under (a reward re-weighting, say) beneath the user's own, and
 ``train_scenarios``, scenarios of the env's track (``envs/*.toml``) drawn at random per training
 episode (their demand, not their seeds); the held-out evaluations always run the env as
 configured by the user.
+
+>>> dqn, dqn_version = load("dqn", "EVCorridor/Corridor-v2")
+>>> hybrid, hybrid_version = load("hybrid", "EVCorridor/Corridor-v2")
+>>> sorted(set(hybrid) - set(dqn))  # the hybrid is DQN plus its advice
+['advice_fraction', 'advice_initial', 'mask']
+>>> hybrid_version % 1000 == dqn_version  # 1000 x hybrid.toml's version + dqn.toml's
+True
+>>> sorted(set(RUN_KEYS) & set(dqn))  # keys of the run, not of SB3's DQN
+['decision_s', 'train_scenarios']
 """
 
 from __future__ import annotations
