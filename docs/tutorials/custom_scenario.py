@@ -25,8 +25,7 @@ from evcorridor.errors import ConfigError
 from evcorridor.evaluation.runner import evaluate
 from evcorridor.leaderboard import stats
 from evcorridor.network.spec import ARM_E, ARM_N, ARM_S, ARM_W
-from evcorridor.safety import SafetyMonitor
-from evcorridor.safety.soak import random_action
+from evcorridor.safety.soak import checked_episode
 from evcorridor.scenario.config import (
     ArterialConfig,
     LaneCount,
@@ -111,21 +110,14 @@ def safety_check(episodes: int) -> None:
     for seed in range(episodes):
         mode, signals_only = variants[seed % len(variants)]
         env = gym.make(MY_ID, config={**config, "action_mode": mode})
-        env.reset(seed=seed)
-        env.action_space.seed(seed)
-        monitor = SafetyMonitor.for_env(env)
-        core = env.unwrapped.core
-        monitor.start(core)
-        done = False
-        while not done:
-            *_, terminated, truncated, _ = env.step(random_action(env, signals_only))
-            done = terminated or truncated
-        report = monitor.finish(core)
+        episode = checked_episode(env, seed, signals_only)  # every substep through the SafetyMonitor
+        env.close()
+        report = episode.report
+        assert episode.exception is None, episode.exception
         assert report.findings == 0, report.summary()
         crossings += report.crossings
         print(f"  seed {seed} ({mode}, {'signals only' if signals_only else 'every action'}): no findings in "
               f"{report.crossings} junction crossings, {report.ev_crossings} of them the ambulance's")  # fmt: skip
-        env.close()
     print(f"  {episodes} episodes, {crossings} crossings checked substep by substep: nothing found")
 
 
@@ -174,6 +166,7 @@ def main() -> None:
     for _ in range(60):
         frame_env.step(0)  # operator action 0: no intervention, the actuated timing runs
     out = Path(os.environ.get("EVCORRIDOR_TUTORIAL_OUT") or tempfile.mkdtemp())
+    out.mkdir(parents=True, exist_ok=True)
     frame = frame_env.render()
     plt.imsave(out / "harbour_street.png", frame)
     print(f"\nframe {frame.shape[1]}x{frame.shape[0]} written to {out / 'harbour_street.png'}")

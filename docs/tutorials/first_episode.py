@@ -24,6 +24,7 @@ ENV_ID = "EVCorridor/Corridor-v2"  # four signals on an arterial; the ambulance 
 SEED = 10000  # the corridor track's first public seed
 FPS = int(os.environ.get("EVCORRIDOR_TUTORIAL_VIDEO_FPS", "5"))  # frames per simulated second (one per substep)
 OUT = Path(os.environ.get("EVCORRIDOR_TUTORIAL_OUT") or tempfile.mkdtemp(prefix="evcorridor-video-"))
+OUT.mkdir(parents=True, exist_ok=True)
 
 # 1. One episode with a baseline. A controller is anything with stable-baselines3's predict();
 #    the registry builds the built-in ones by name, with the action mode they drive.

@@ -120,42 +120,60 @@ def random_action(env: gym.Env, signals_only: bool) -> Any:
     return int(a) % u.n_phases
 
 
+@dataclass
+class CheckedEpisode:
+    """One random-action episode under the safety monitor: its report, its steps, and what a step raised."""
+
+    report: SafetyReport
+    steps: int
+    exception: str | None  # the traceback, with the step and the action, if a step raised
+    ev_entered: bool
+
+
+def checked_episode(env: gym.Env, seed: int, signals_only: bool = False) -> CheckedEpisode:
+    """Return one episode of ``env`` (any evcorridor env, one of your own too) reset with ``seed``, with
+    random actions from its action space seeded by ``seed`` (``signals_only``: see :func:`random_action`),
+    every substep checked by a :class:`SafetyMonitor`. A step that raises ends the episode and is reported:
+    an agent explores every action."""
+    from evcorridor.sim import kernel as K
+
+    env.reset(seed=seed)
+    env.action_space.seed(seed)
+    monitor = SafetyMonitor.for_env(env)
+    core = env.unwrapped.core
+    monitor.start(core)
+    steps, exception, done = 0, None, False
+    while not done:
+        action = random_action(env, signals_only)
+        try:
+            *_, terminated, truncated, _ = env.step(action)
+        except Exception:
+            exception = f"step {steps}: action {action!r}\n{traceback.format_exc()}"
+            break
+        steps += 1
+        done = terminated or truncated
+    entered = int(core.si[K.SI_EV_STATE]) in (K.EV_IN_NETWORK, K.EV_DONE)
+    return CheckedEpisode(monitor.finish(core), steps, exception, entered)
+
+
 def soak_episode(
     env_id: str, index: int, seed: int, horizon_s: float, result: SoakResult, overrides: dict[str, Any] | None = None
 ) -> None:
     """Run soak episode ``index`` (random actions from ``seed``; ``overrides`` on top of its config) and
     add its findings to ``result``."""
-    from evcorridor.sim import kernel as K
-
     env = gym.make(env_id, config={**episode_config(env_id, index, horizon_s), **(overrides or {})})
-    signals_only = variant(env_id, index)["actions"] == "signals"
-    raised_before = len(result.exceptions)
     try:
-        env.reset(seed=seed)
-        env.action_space.seed(seed)
-        monitor = SafetyMonitor.for_env(env)
-        core = env.unwrapped.core
-        monitor.start(core)
-        done = False
-        while not done:
-            action = random_action(env, signals_only)
-            try:
-                *_, terminated, truncated, _ = env.step(action)
-            except Exception:  # every exception is a finding: an agent explores every action
-                result.exceptions.append(
-                    f"episode {index} seed {seed} step {result.steps}: action {action!r}\n{traceback.format_exc()}"
-                )
-                break
-            result.steps += 1
-            done = terminated or truncated
-        report = monitor.finish(core)
-        if report.findings or len(result.exceptions) > raised_before:
-            result.failed.append(seed)
-        result.report.merge(report)
-        result.ev_entered += int(core.si[K.SI_EV_STATE] in (K.EV_IN_NETWORK, K.EV_DONE))
-        result.episodes += 1
+        episode = checked_episode(env, seed, variant(env_id, index)["actions"] == "signals")
     finally:
         env.close()
+    if episode.exception is not None:
+        result.exceptions.append(f"episode {index} seed {seed} {episode.exception}")
+    if episode.report.findings or episode.exception is not None:
+        result.failed.append(seed)
+    result.steps += episode.steps
+    result.report.merge(episode.report)
+    result.ev_entered += int(episode.ev_entered)
+    result.episodes += 1
 
 
 def soak(

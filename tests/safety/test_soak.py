@@ -9,10 +9,11 @@ and no ``step()`` may raise. ``evcorridor soak`` runs the same episodes at lengt
 
 from __future__ import annotations
 
+import gymnasium as gym
 import pytest
 
 import evcorridor
-from evcorridor.safety.soak import VARIANTS, SoakResult, soak, soak_episode, variant
+from evcorridor.safety.soak import VARIANTS, SoakResult, checked_episode, soak, soak_episode, variant
 
 CASES = [(env_id, i) for env_id in evcorridor.ENV_IDS for i in range(len(VARIANTS[env_id]))]
 
@@ -117,3 +118,16 @@ def test_a_soak_names_the_episodes_with_findings_so_each_can_be_repeated(monkeyp
     monkeypatch.setattr(SafetyMonitor, "finish", finish_with_a_finding_in_the_second)
     result = soak("EVCorridor/Intersection-v2", 3, first_seed=7, horizon_s=10.0)
     assert result.episodes == 3 and result.failed == [8]
+
+
+def test_a_checked_episode_reports_the_step_that_raised_and_ends_there() -> None:
+    class Breaks(gym.Wrapper):
+        def step(self, action):
+            if self.unwrapped.steps == 3:
+                raise RuntimeError("controller bug")
+            return self.env.step(action)
+
+    env = Breaks(gym.make("EVCorridor/Corridor-v2", config={"horizon_s": 30}))
+    episode = checked_episode(env, seed=0)
+    assert episode.steps == 3 and episode.exception.startswith("step 3: action ")
+    assert "RuntimeError: controller bug" in episode.exception and episode.report.findings == 0
