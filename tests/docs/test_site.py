@@ -136,3 +136,14 @@ def test_filtering_by_track_hides_the_other_tracks(browser) -> None:
     track.select_by_value("")
     level.select_by_value("")
     assert len(_visible_rows(browser)) == total
+
+
+def test_every_env_page_shows_its_frame_without_console_errors(browser) -> None:  # (last: it leaves the results page)
+    root = browser.current_url.rsplit("/results/", 1)[0]
+    for env_id in ENV_IDS:
+        browser.get(f"{root}/environments/{page_name(env_id)}/")
+        (frame,) = [i for i in browser.find_elements("css selector", "article img") if i.get_attribute("alt")]
+        assert browser.execute_script("return arguments[0].complete && arguments[0].naturalWidth > 0", frame), env_id
+        assert env_id in browser.find_element("css selector", "article h1").text
+        errors = [e for e in browser.get_log("browser") if e["level"] == "SEVERE"]
+        assert not errors, (env_id, errors)
