@@ -3,7 +3,9 @@
 Webster (1958): optimum cycle C0 = (1.5 L + 5) / (1 - Y), with L the total lost time
 per cycle and Y the sum over phases of the critical flow ratio y = q / s of each
 phase; effective greens are split in proportion to y. Here the lost time of a phase
-is its clearance (yellow + all-red), and s is the core's measured saturation flow.
+is its clearance (yellow + all-red), and s is the core's measured saturation flow. The delay
+such a plan gives, by Webster's formula and by HCM's: :func:`webster_delay_s`, :func:`hcm_delay_s`
+(the simulated delay is checked against both in :mod:`evcorridor.evaluation.validation`).
 
 >>> cfg = IntersectionConfig()  # 900 / 600 veh/h on N-S / E-W, 3 lanes
 >>> plan = webster_plan(cfg, (("NT", "NR", "ST", "SR"), ("NL", "SL"), ("ET", "ER", "WT", "WR"), ("EL", "WL")))
@@ -28,6 +30,44 @@ from evcorridor.scenario.config import IntersectionConfig
 
 SATURATION_FLOW_VPH = 1800.0  # per lane, the urban preset's measured discharge (tests/sim)
 MAX_CYCLE_S = 180.0  # practical upper bound when demand approaches capacity
+
+
+def webster_delay_s(cycle_s: float, green_s: float, flow_vph: float, saturation_vph: float) -> float:
+    """Return Webster's (1958) mean delay per vehicle [s] of a lane with random arrivals under a fixed-time
+    signal: ``C (1 - l)^2 / (2 (1 - l x)) + x^2 / (2 q (1 - x)) - 0.65 (C / q^2)^(1/3) x^(2 + 5 l)`` with
+    ``l = g / C`` and degree of saturation ``x = q / (s l)`` (inf at or above capacity).
+
+    >>> round(webster_delay_s(60.0, 27.0, 540.0, 1800.0), 2)  # x = 0.67
+    15.8
+    """
+    lam, q, s = green_s / cycle_s, flow_vph / 3600.0, saturation_vph / 3600.0
+    x = q / (s * lam)
+    if x >= 1.0:
+        return float("inf")
+    uniform = cycle_s * (1 - lam) ** 2 / (2 * (1 - lam * x))
+    return uniform + x**2 / (2 * q * (1 - x)) - 0.65 * (cycle_s / q**2) ** (1 / 3) * x ** (2 + 5 * lam)
+
+
+HCM_ANALYSIS_PERIOD_H = 0.25  # T of HCM's incremental delay
+HCM_PRETIMED_K = 0.5  # its incremental delay factor for pretimed control
+
+
+def hcm_delay_s(cycle_s: float, green_s: float, flow_vph: float, saturation_vph: float) -> float:
+    """Return HCM 6th edition's control delay per vehicle [s] of a lane under pretimed control, random arrivals
+    (progression factor 1), no initial queue: uniform ``d1 = 0.5 C (1 - l)^2 / (1 - min(1, x) l)`` plus
+    incremental ``d2 = 900 T ((x - 1) + sqrt((x - 1)^2 + 8 k I x / (c T)))`` with ``T`` = 0.25 h, ``k`` = 0.5,
+    ``I`` = 1 and capacity ``c = s l``.
+
+    >>> round(hcm_delay_s(60.0, 27.0, 540.0, 1800.0), 2)
+    17.28
+    """
+    lam = green_s / cycle_s
+    capacity = saturation_vph * lam
+    x = flow_vph / capacity
+    t = HCM_ANALYSIS_PERIOD_H
+    uniform = 0.5 * cycle_s * (1 - lam) ** 2 / (1 - min(1.0, x) * lam)
+    incremental = 900 * t * ((x - 1) + np.sqrt((x - 1) ** 2 + 8 * HCM_PRETIMED_K * x / (capacity * t)))
+    return float(uniform + incremental)
 
 
 @dataclass(frozen=True)
