@@ -459,6 +459,7 @@ class TrafficEnv(AbstractEnv):
     def set_record_video_wrapper(self, wrapper: Any) -> None:
         """Let ``wrapper`` (gymnasium's ``RecordVideo`` around this env) capture the frames inside each step,
         ``video_frames_per_s`` per simulated second, played in real time (highway-env's convention; :func:`evcorridor.envs.viewer.record_video` does it)."""
+        # (highway-env's own version also calls its update_metadata, which reads config keys these envs do not have)
         self._record_video_wrapper = wrapper
 
     def _frame_hook(self) -> Callable[[], None] | None:

@@ -201,11 +201,11 @@ def env_frame(env_id: str, camera: str = "fit") -> np.ndarray:
     )
     controller = entry.make(env)
     obs, _ = env.reset(seed=FRAME_SEED)
-    base = env.unwrapped
-    since_entry = 0
-    while since_entry < FRAME_AFTER_ENTRY_S:
-        obs, *_ = env.step(controller.predict(obs, deterministic=True)[0])
-        since_entry += base.core.ev_in_network() or since_entry > 0
+    core, entered_s, truncated = env.unwrapped.core, None, False
+    while not truncated and (entered_s is None or core.time - entered_s < FRAME_AFTER_ENTRY_S):
+        obs, _, _, truncated, _ = env.step(controller.predict(obs, deterministic=True)[0])
+        if entered_s is None and core.ev_in_network():
+            entered_s = core.time
     frame = env.render()
     env.close()
     return frame

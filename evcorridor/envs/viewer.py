@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import pygame
 from highway_env.road.graphics import LaneGraphics, WorldSurface
+from highway_env.road.lane import StraightLane
 
 from evcorridor.network.lane_graph import PERM_NORMAL, SIG_GREEN, SIG_RED, SIG_YELLOW
 from evcorridor.sim import kernel as K
@@ -72,6 +73,19 @@ EM_LANE_COLOUR = (255, 170, 0, 110)
 TEXT_COLOUR, TEXT_BACKGROUND = (255, 255, 255), (30, 30, 30)
 
 
+def stations_m(lane: AbstractLane) -> np.ndarray:
+    """Return the distances along ``lane`` it is sampled at [m]: its ends if straight, else every ``SAMPLE_M`` or closer."""
+    k = 2 if isinstance(lane, StraightLane) else max(2, int(np.ceil(lane.length / SAMPLE_M)) + 1)
+    return np.linspace(0.0, lane.length, k)
+
+
+def outline(lane: AbstractLane) -> np.ndarray:
+    """Return the polygon [P, 2] of ``lane``'s edges [m]: its left edge forwards, then its right edge back."""
+    s = stations_m(lane)
+    half = lane.width_at(0.0) / 2
+    return np.array([lane.position(x, -half) for x in s] + [lane.position(x, half) for x in s[::-1]])
+
+
 @dataclass(frozen=True)
 class LaneGeometry:
     """Every lane's centre line sampled every ``SAMPLE_M`` or closer, in one array (vectorized poses)."""
@@ -86,12 +100,10 @@ class LaneGeometry:
         """Return the sampled centre lines of ``lanes`` (a straight lane needs only its two ends)."""
         points, n, step = [], [], []
         for lane in lanes:
-            straight = type(lane).__name__ == "StraightLane"
-            k = 2 if straight else max(2, int(np.ceil(lane.length / SAMPLE_M)) + 1)
-            s = np.linspace(0.0, lane.length, k)
+            s = stations_m(lane)
             points.append(np.array([lane.position(x, 0.0) for x in s]))
-            n.append(k)
-            step.append(lane.length / (k - 1))
+            n.append(len(s))
+            step.append(lane.length / (len(s) - 1))
         n_arr = np.array(n, dtype=np.int64)
         start = np.concatenate([[0], np.cumsum(n_arr)[:-1]]).astype(np.int64)
         return cls(np.concatenate(points), start, n_arr, np.array(step))
@@ -160,10 +172,7 @@ class NetworkViewer:
         self.road_layer = self._world_surface(road_size, self.centre)
         self.road_layer.fill(ROAD_GREY)
         for lane in net.lanes:  # the carriageway, so the network's shape reads at any zoom
-            s = np.linspace(0.0, lane.length, 2 if type(lane).__name__ == "StraightLane" else 12)
-            half_w = lane.width_at(0.0) / 2
-            edge = [lane.position(x, -half_w) for x in s] + [lane.position(x, half_w) for x in s[::-1]]
-            pygame.draw.polygon(self.road_layer, ASPHALT, self._pixels(np.array(edge), self.road_layer).tolist())
+            pygame.draw.polygon(self.road_layer, ASPHALT, self._pixels(outline(lane), self.road_layer).tolist())
         # the lane markings: highway-env's RoadGraphics.display without its fill, which would cover the asphalt;
         # below MARKINGS_MIN_PX_PER_M they would merge into a white band, so the asphalt alone shows the roads
         if scaling >= MARKINGS_MIN_PX_PER_M:
@@ -205,13 +214,7 @@ class NetworkViewer:
     def _emergency_bands(self) -> None:
         """Compute once the outline of each approach's emergency lane (lane 0) [m]."""
         net = self.env.network
-        self.bands = []
-        for a in range(net.graph.n_approaches):
-            lane = net.lanes[net.graph.approach_lanes[a, 0]]
-            half = lane.width_at(0) / 2
-            left = [lane.position(s, -half) for s in np.linspace(0, lane.length, 8)]
-            right = [lane.position(s, half) for s in np.linspace(lane.length, 0, 8)]
-            self.bands.append(np.array(left + right))
+        self.bands = [outline(net.lanes[net.graph.approach_lanes[a, 0]]) for a in range(net.graph.n_approaches)]
 
     # ------------------------------------------------------------ public
     def to_pixel(self, xy: Sequence[float] | np.ndarray) -> tuple[int, int]:

@@ -135,8 +135,6 @@ def checked_episode(env: gym.Env, seed: int, signals_only: bool = False) -> Chec
     random actions from its action space seeded by ``seed`` (``signals_only``: see :func:`random_action`),
     every substep checked by a :class:`SafetyMonitor`. A step that raises ends the episode and is reported:
     an agent explores every action."""
-    from evcorridor.sim import kernel as K
-
     env.reset(seed=seed)
     env.action_space.seed(seed)
     monitor = SafetyMonitor.for_env(env)
@@ -152,8 +150,7 @@ def checked_episode(env: gym.Env, seed: int, signals_only: bool = False) -> Chec
             break
         steps += 1
         done = terminated or truncated
-    entered = int(core.si[K.SI_EV_STATE]) in (K.EV_IN_NETWORK, K.EV_DONE)
-    return CheckedEpisode(monitor.finish(core), steps, exception, entered)
+    return CheckedEpisode(monitor.finish(core), steps, exception, core.ev_in_network() or core.ev_done())
 
 
 def soak_episode(
