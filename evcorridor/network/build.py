@@ -35,7 +35,6 @@ from evcorridor.network.lane_graph import (
     LaneGraph,
 )
 from evcorridor.network.spec import (
-    ARM_DIRECTION,
     MIN_LINK_M,
     JunctionSpec,
     NetworkSpec,
@@ -183,7 +182,7 @@ def build_network(spec: NetworkSpec) -> Network:
     w, vmax = LANE_WIDTH, spec.speed_limit_mps
     juncs = spec.junctions
     n_j = len(juncs)
-    half = np.array([jn.max_lanes * w + (GIVE_WAY_CURB_M if jn.give_way else CURB_RADIUS) for jn in juncs])
+    half = np.array([_box_half(jn, w) for jn in juncs])
     centres = np.array([[jn.x_m, jn.y_m] for jn in juncs], dtype=np.float64).reshape(-1, 2)
     for j, jn in enumerate(juncs):
         for a in jn.arm_ids:
@@ -225,8 +224,8 @@ def build_network(spec: NetworkSpec) -> Network:
     def arc(a_node: str, b_node: str, j: int, arm: int, nb: int, nb_arm: int, n: int, **row) -> list[int]:
         # n lanes from junction nb's box edge along its arm nb_arm to junction j's along arm (a roundabout's ring):
         # an arc joining the two headings, lane 0 on the driver's left; its speed follows its radius
-        d0, d1 = np.array(ARM_DIRECTION[nb_arm]), -np.array(ARM_DIRECTION[arm])
-        turn = 2 if np.allclose(d1, _right(d0)) else 0
+        d0, d1 = np.array(juncs[nb].direction(nb_arm)), -np.array(juncs[j].direction(arm))
+        turn = 2 if d0[0] * d1[1] - d0[1] * d1[0] > 0 else 0  # (bending clockwise on screen: a right-hand arc)
         ids = []
         for i in range(n):
             p0 = centres[nb] + half[nb] * d0 + (i + 0.5) * w * _right(d0)
@@ -250,7 +249,7 @@ def build_network(spec: NetworkSpec) -> Network:
         for arm in jn.arm_ids:
             spec_arm = jn.arms[arm]
             assert spec_arm is not None
-            u = np.array(ARM_DIRECTION[arm])
+            u = np.array(jn.direction(arm))
             nb, n = spec_arm.to, spec_arm.lanes_in
             if n < 1:
                 continue  # one-way, leaving only
@@ -280,7 +279,7 @@ def build_network(spec: NetworkSpec) -> Network:
             assert spec_arm is not None
             if spec_arm.to >= 0:
                 continue
-            u = np.array(ARM_DIRECTION[arm])
+            u = np.array(jn.direction(arm))
             end_m = half[j] + spec_arm.exit_length_m
             ids = road(f"il{j}_{arm}", f"x{j}_{arm}", j, u, spec_arm.lanes_out, half[j], end_m, kind=KIND_EXIT)
             exit_of_arm[(j, arm)] = len(exit_rows)
@@ -301,9 +300,9 @@ def build_network(spec: NetworkSpec) -> Network:
         for local, (arm, turn) in enumerate(movements):
             a_id = approach_of[(j, arm)]
             approach_movement[a_id, turn] = movement_start[j] + local
-            d0 = -np.array(ARM_DIRECTION[arm])
+            d0 = -np.array(jn.direction(arm))
             b = turn_target(arm, turn)
-            d1 = np.array(ARM_DIRECTION[b])
+            d1 = np.array(jn.direction(b))
             nb = jn.arms[b].to  # type: ignore[union-attr]
             if nb >= 0:
                 nxt = approach_of[(nb, jn.far_arm(b))]
@@ -539,6 +538,17 @@ def _check_phases(j: int, jn: JunctionSpec, mov_conflict: np.ndarray) -> tuple[t
                         f"{movement_name(*mx)} and {movement_name(*my)}"
                     )
     return tuple(tuple(p) for p in phases)
+
+
+def _box_half(jn: JunctionSpec, lane_width_m: float) -> float:
+    """Return how far from junction ``jn``'s centre its approaches end and its exits begin [m]: its widest road,
+    and where two arms meet at less than a right angle, as far out as their roads need to clear each other
+    (half-width / tan(angle / 2)), plus the curb."""
+    curb = GIVE_WAY_CURB_M if jn.give_way else CURB_RADIUS
+    if not jn.skewed:
+        return jn.max_lanes * lane_width_m + curb
+    spread = max(1.0, 1.0 / np.tan(np.radians(jn.smallest_angle_deg()) / 2.0))
+    return jn.max_lanes * lane_width_m * spread + curb
 
 
 def _turn_path(

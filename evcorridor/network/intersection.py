@@ -6,19 +6,24 @@
 (1, 3, 4)
 >>> network.phases  # the default plan with exclusive left lanes: protected lefts
 (('NT', 'NR', 'ST', 'SR'), ('NL', 'SL'), ('ET', 'ER', 'WT', 'WR'), ('EL', 'WL'))
+>>> skewed = build_intersection(IntersectionConfig(arm_headings_deg=(20.0, 90.0, 200.0, 270.0)))
+>>> skewed.spec.junctions[0].smallest_angle_deg()  # the N-S road crosses the E-W one at 70 degrees
+70.0
 """
 
 from __future__ import annotations
 
-from evcorridor.network.build import Network
-from evcorridor.network.lattice import GridSpec, build_grid
-from evcorridor.scenario.config import IntersectionConfig
+from dataclasses import replace
+
+from evcorridor.network.build import Network, build_network
+from evcorridor.network.lattice import GridSpec, lattice_spec
+from evcorridor.scenario.config import COMPASS_BEARINGS, IntersectionConfig
 
 
 def build_intersection(cfg: IntersectionConfig, speed_limit_mps: float | None = None) -> Network:
     """Return the single-junction network for ``cfg`` (at ``speed_limit_mps``, default the config's);
-    raises ConfigError on a bad phase plan."""
-    return build_grid(
+    raises ConfigError on a bad phase plan or arm headings."""
+    spec = lattice_spec(
         GridSpec(
             rows=1,
             cols=1,
@@ -33,3 +38,9 @@ def build_intersection(cfg: IntersectionConfig, speed_limit_mps: float | None = 
             phases=cfg.phases,
         )
     )
+    (junction,) = spec.junctions
+    arms = tuple(
+        arm if bearing == compass else replace(arm, heading_deg=bearing)  # (a compass arm stays exactly one)
+        for arm, bearing, compass in zip(junction.arms, cfg.arm_headings_deg, COMPASS_BEARINGS, strict=True)
+    )
+    return build_network(replace(spec, junctions=(replace(junction, arms=arms),)))

@@ -5,7 +5,10 @@ A generator (``lattice.py``, ``arterial.py``, ...) writes a :class:`NetworkSpec`
 runs on and the lanes highway-env draws. Nothing downstream knows which generator made it.
 
 Arms are the compass directions N, E, S, W (clockwise, screen coordinates: x right, y down),
-each pointing away from the junction centre; a junction has three or four of them. An arm
+each pointing away from the junction centre; a junction has three or four of them. An arm may
+point elsewhere (``heading_deg``, a compass bearing): its slot still names it and says which
+turn leads where (from N a left turn leaves by E), its heading says where its road lies, and the
+builder draws the paths between headings (a skewed junction). An arm
 is a two-way road: ``lanes_in`` lanes arrive at the junction along it (its approach),
 ``lanes_out`` lanes leave (its exit). It leads either to another junction (``to``, whose
 opposite arm, or ``to_arm``, leads back) or out of the network (a boundary entry and exit). A
@@ -27,6 +30,10 @@ turns into exists. Its name is the arm letter and the turn letter, ``"NT"``, ``"
 ['EL', 'ET', 'SL', 'SR', 'WT', 'WR']
 >>> movement_code("WL"), ARMS[turn_target(ARM_W, 0)]  # from the west a left turn leaves by the north arm
 ((3, 0), 'N')
+>>> from dataclasses import replace
+>>> skewed = JunctionSpec(0.0, 0.0, arms=(replace(road, heading_deg=20.0), road, road, road))
+>>> [round(float(x), 3) for x in skewed.direction(ARM_N)], skewed.direction(ARM_E)  # the N arm points NNE
+([0.342, -0.94], (1.0, 0.0))
 >>> corner = JunctionSpec(0.0, 0.0, arms=(None, None, road, road))
 >>> NetworkSpec((corner,), 13.9, 2.0, 1.3, max_route_junctions=1).validate()
 Traceback (most recent call last):
@@ -36,6 +43,8 @@ evcorridor.errors.ConfigError: junction 0 has 2 arms: a junction needs three or 
 
 from __future__ import annotations
 
+import itertools
+import math
 from dataclasses import dataclass, field
 
 from evcorridor.errors import ConfigError
@@ -48,7 +57,22 @@ ARM_DIRECTION: dict[int, tuple[float, float]] = {0: (0.0, -1.0), 1: (1.0, 0.0), 
 TURN_TARGET: tuple[int, ...] = (1, 2, 3)
 """Turn -> arm offset: from arm ``a`` a left turn leaves by arm ``a + 1``, through ``a + 2``, right ``a + 3`` (mod 4)."""
 MIN_LINK_M = 20.0  # shortest road between two junction boxes [m]
+TURN_ANGLE_DEG = (30.0, 150.0)  # a left or right turn bends by this much at least and at most [deg]
+THROUGH_BEND_DEG = 60.0  # a through movement bends by at most this much [deg]
+STRAIGHT_TOL = 1e-6  # a road between junctions lies along its arms: sine of the angle allowed
 CONTROL_SIGNAL, CONTROL_YIELD = "signal", "yield"
+TURN_NAMES = ("left", "through", "right")
+
+
+def bearing_direction(bearing_deg: float) -> tuple[float, float]:
+    """Return the outward unit vector (screen coordinates) of a compass bearing [deg, clockwise from north]."""
+    rad = math.radians(bearing_deg)
+    return (math.sin(rad), -math.cos(rad))
+
+
+def direction_bearing(d: tuple[float, float]) -> float:
+    """Return the compass bearing [deg, 0-360] of outward screen direction ``d`` (the inverse of the above)."""
+    return math.degrees(math.atan2(d[0], -d[1])) % 360.0
 
 
 def turn_target(arm: int, turn: int) -> int:
@@ -79,6 +103,7 @@ class ArmSpec:
     exit_length_m: float = 0.0  # boundary arms: length of the exit
     to_arm: int = -1  # the arm of junction ``to`` this road ends at; -1: the opposite arm (a straight road)
     priority: bool = False  # give-way junctions: traffic arriving along this arm has the right of way
+    heading_deg: float | None = None  # compass bearing the arm points along [deg]; None: its slot's (N 0, E 90, ...)
 
 
 @dataclass(frozen=True)
@@ -100,6 +125,24 @@ class JunctionSpec:
     def arm_ids(self) -> tuple[int, ...]:
         """Return the compass arms this junction has, in order."""
         return tuple(a for a in range(4) if self.arms[a] is not None)
+
+    def direction(self, arm: int) -> tuple[float, float]:
+        """Return the outward unit vector of ``arm`` (screen coordinates): its heading's, else its slot's."""
+        spec = self.arms[arm]
+        if spec is None or spec.heading_deg is None:
+            return ARM_DIRECTION[arm]
+        return bearing_direction(spec.heading_deg)
+
+    @property
+    def skewed(self) -> bool:
+        """Whether any arm has a heading of its own (not its slot's compass direction)."""
+        return any(arm is not None and arm.heading_deg is not None for arm in self.arms)
+
+    def smallest_angle_deg(self) -> float:
+        """Return the smallest angle between two neighbouring arms [deg] (90 at a compass junction)."""
+        bearings = sorted(direction_bearing(self.direction(a)) for a in self.arm_ids)
+        gaps = [(b - a) % 360.0 for a, b in zip(bearings, bearings[1:] + bearings[:1], strict=True)]
+        return min(gaps)
 
     def turns(self, arm: int) -> tuple[int, ...]:
         """Return the turns that exist from ``arm`` (traffic arrives along it and the arm they lead into
@@ -153,6 +196,8 @@ class NetworkSpec:
                 raise ConfigError(f"junction {j}: control {jn.control!r} is not 'signal' or 'yield'")
             if jn.give_way and not any(jn.arms[a].priority and jn.turns(a) for a in jn.arm_ids):  # type: ignore[union-attr]
                 raise ConfigError(f"junction {j}: a give-way junction needs an arm with priority traffic")
+            if jn.skewed:
+                check_headings(f"junction {j}", jn)
             for a in jn.arm_ids:
                 arm = jn.arms[a]
                 assert arm is not None
@@ -174,11 +219,44 @@ class NetworkSpec:
                 if other.lanes_in != arm.lanes_out or other.lanes_out != arm.lanes_in:
                     raise ConfigError(f"{where}: lane counts disagree with junction {arm.to}'s end of the road")
                 nb = self.junctions[arm.to]
-                dx, dy = ARM_DIRECTION[a]
+                dx, dy = jn.direction(a)
                 along = (nb.x_m - jn.x_m) * dx + (nb.y_m - jn.y_m) * dy
                 if b == (a + 2) % 4:
                     across = (nb.x_m - jn.x_m) * dy - (nb.y_m - jn.y_m) * dx
-                    if along <= 0 or abs(across) > 1e-9:
-                        raise ConfigError(f"{where}: junction {arm.to} does not lie straight along that arm")
+                    ex, ey = nb.direction(b)
+                    tol = (
+                        1e-9
+                        if not (jn.skewed or nb.skewed)
+                        else STRAIGHT_TOL * math.hypot(nb.x_m - jn.x_m, nb.y_m - jn.y_m)
+                    )
+                    if along <= 0 or abs(across) > tol or abs(ex + dx) + abs(ey + dy) > 2 * STRAIGHT_TOL:
+                        raise ConfigError(
+                            f"{where}: junction {arm.to} does not lie straight along that arm "
+                            f"(a straight road: both ends' arms point along it, at opposite headings)"
+                        )
                 elif b == a or along <= 0:
                     raise ConfigError(f"{where}: an arc to junction {arm.to}'s arm {ARMS[b]} must turn, outwards")
+
+
+def check_headings(where: str, jn: JunctionSpec) -> None:
+    """Raise ConfigError (starting with ``where``) unless the arms of skewed junction ``jn`` lie clockwise in slot order (N, E, S, W) and
+    every turn bends as its name says: left and right by ``TURN_ANGLE_DEG``, through by at most
+    ``THROUGH_BEND_DEG``."""
+    bearings = [direction_bearing(jn.direction(a)) for a in jn.arm_ids]
+    start = bearings[0]
+    turned = [(b - start) % 360.0 for b in bearings]
+    if any(y <= x for x, y in itertools.pairwise(turned)):
+        names = ", ".join(f"{ARMS[a]} {b:.0f}" for a, b in zip(jn.arm_ids, bearings, strict=True))
+        raise ConfigError(f"{where}: arm headings {names} [deg] are not clockwise in the order N, E, S, W")
+    for a in jn.arm_ids:
+        for t in jn.turns(a):
+            b = turn_target(a, t)
+            (x0, y0), (x1, y1) = jn.direction(a), jn.direction(b)
+            # the bend: 180 deg minus the angle between the two arms' outward directions
+            bend = 180.0 - math.degrees(math.acos(max(-1.0, min(1.0, x0 * x1 + y0 * y1))))
+            low, high = (0.0, THROUGH_BEND_DEG) if t == 1 else TURN_ANGLE_DEG
+            if not low <= bend <= high:
+                raise ConfigError(
+                    f"{where}: movement {movement_name(a, t)} bends by {bend:.0f} deg; "
+                    f"a {TURN_NAMES[t]} movement must bend by {low:.0f}-{high:.0f} deg (move the arm headings)"
+                )

@@ -41,6 +41,9 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
     + [
         {"lanes": 3, "actions": "all", "weather": "snow", "demand_profile": "am_peak"},
         {"lanes": 2, "actions": "signals", "weather": "rain"},
+        # skewed junctions: the arms at other headings than the compass's
+        {"lanes": 4, "actions": "all", "arm_headings_deg": (330.0, 60.0, 160.0, 250.0)},
+        {"lanes": 2, "actions": "signals", "arm_headings_deg": (20.0, 90.0, 200.0, 270.0)},
     ],
     **{
         env_id: [

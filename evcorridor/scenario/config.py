@@ -44,7 +44,7 @@ from __future__ import annotations
 import difflib
 import functools
 from collections.abc import Mapping
-from dataclasses import FrozenInstanceError
+from dataclasses import FrozenInstanceError, replace
 from typing import Annotated, Any, ClassVar, Literal, NoReturn, TypeVar, get_args
 
 import numpy as np
@@ -77,6 +77,8 @@ Ratio = Annotated[float, Field(ge=0.0, le=1.0)]
 ENTRY_TIME_MAX_S = 7200.0
 EntryTime = Annotated[float, Field(ge=0.0, le=ENTRY_TIME_MAX_S)]
 Vph3000 = Annotated[float, Field(ge=0.0, le=3000.0)]
+Bearing = Annotated[float, Field(ge=0.0, le=360.0)]  # compass bearing, clockwise from north [deg]
+COMPASS_BEARINGS = (0.0, 90.0, 180.0, 270.0)  # the arms N, E, S, W of a right-angled junction [deg]
 Vph2000 = Annotated[float, Field(ge=0.0, le=2000.0)]
 Spacing = Annotated[float, Field(ge=150.0, le=400.0)]
 GridJunction = Annotated[int, Field(ge=-25, le=24)]  # 5 x 5 junctions at most; negative counts from the last
@@ -534,10 +536,26 @@ class IntersectionConfig(TrafficConfig):
         APPROACHES, min_length=1, description="approaches the ambulance may come from (seeded choice)"
     )
     ev_turn: Literal["L", "T", "R", "random"] = Field("T", description="ambulance turn; 'random': by turn_ratios")
+    arm_headings_deg: tuple[Bearing, Bearing, Bearing, Bearing] = Field(
+        COMPASS_BEARINGS,
+        description="compass bearing each arm N, E, S, W points along, clockwise in that order (a skewed "
+        "junction; a left or right turn must bend 30-150 deg, a through movement at most 60) [deg]",
+    )
 
     @model_validator(mode="after")
     def _intersection_rules(self) -> IntersectionConfig:
         _check_ratios("turn_ratios", self.turn_ratios)
+        if self.arm_headings_deg != COMPASS_BEARINGS:
+            from evcorridor.network.spec import ArmSpec, JunctionSpec, check_headings  # (it imports this module)
+
+            arm = ArmSpec(1, 1, -1, 1.0, 1.0)
+            arms = tuple(replace(arm, heading_deg=b) for b in self.arm_headings_deg)
+            try:
+                check_headings(
+                    f"config field 'arm_headings_deg' = {self.arm_headings_deg!r}", JunctionSpec(0.0, 0.0, arms)
+                )  # type: ignore[arg-type]
+            except ConfigError as err:
+                _fail(str(err))
         return self
 
 

@@ -37,6 +37,26 @@ def test_sb3_check_env(env_id: str) -> None:
         sb3_check_env(_make(env_id).unwrapped, warn=True)
 
 
+# options that change an env's geometry: the checkers and determinism again, with the option set
+GEOMETRY_OPTIONS = [
+    ("EVCorridor/Intersection-v2", {"arm_headings_deg": (330.0, 60.0, 160.0, 250.0)}),
+    ("EVCorridor/Intersection-v2", {"arm_headings_deg": (20.0, 90.0, 200.0, 270.0), "lanes": 4}),
+]
+
+
+@pytest.mark.parametrize(("env_id", "option"), GEOMETRY_OPTIONS, ids=["skewed", "skewed-4-lanes"])
+def test_checkers_and_determinism_with_geometry_options(env_id: str, option: dict) -> None:
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(gym.make(env_id, config={**SHORT, **option}).unwrapped, skip_render_check=False)
+        sb3_check_env(gym.make(env_id, config={**SHORT, **option}).unwrapped, warn=True)
+    runs = [_rollout(gym.make(env_id, config={**SHORT, **option}), seed=3) for _ in range(2)]
+    np.testing.assert_array_equal(runs[0][0], runs[1][0])
+    assert runs[0][1] == runs[1][1] and runs[0][2]["metrics"] == runs[1][2]["metrics"]
+
+
 def _rollout(env, seed: int, steps: int = 40) -> tuple[np.ndarray, list[float], dict]:
     obs, _ = env.reset(seed=seed)
     rng = np.random.default_rng(seed)

@@ -149,3 +149,110 @@ def test_two_lanes_of_one_movement_merging_take_turns_but_share_a_phase() -> Non
     c0, c1 = g.conn[lanes[0], 1], g.conn[lanes[1], 1]
     assert g.next[c0] == g.next[c1] and g.conflict[c0, c1]  # the kernel lets one at a time into the box
     assert any("WT" in phase for phase in net.phase_plans[0])  # not a conflict between movements
+
+
+SKEWED = (330.0, 60.0, 160.0, 250.0)  # compass bearings of the arms N, E, S, W
+
+
+def _skewed_net():
+    from evcorridor.network.intersection import build_intersection
+    from evcorridor.scenario.config import IntersectionConfig
+
+    return build_intersection(IntersectionConfig(arm_headings_deg=SKEWED))
+
+
+def _heading(lane) -> np.ndarray:
+    d = lane.position(lane.length, 0) - lane.position(0, 0)
+    return d / np.linalg.norm(d)
+
+
+def test_a_skewed_junction_lays_its_roads_along_the_arm_headings() -> None:
+    from evcorridor.network.spec import bearing_direction
+
+    net = _skewed_net()
+    g, lanes = net.graph, net.lanes
+    outward = {arm: np.array(bearing_direction(b)) for arm, b in enumerate(SKEWED)}
+    for a in range(g.n_approaches):
+        arm = int(g.approach_arm[a])
+        for lane in g.approach_lanes[a, : g.approach_n[a]]:
+            assert np.allclose(_heading(lanes[lane]), -outward[arm])  # driving in, towards the centre
+    for e, (_, arm) in enumerate(g.exit_junction_arm.tolist()):
+        for lane in g.exit_lanes[e][g.exit_lanes[e] >= 0]:
+            assert np.allclose(_heading(lanes[lane]), outward[arm])
+    # roads of different arms keep clear of each other outside the box (the box grows where arms meet acutely)
+    samples = {
+        i: np.array([lanes[i].position(s, 0) for s in np.linspace(0, lanes[i].length, 40)])
+        for i in range(g.n_lanes)
+        if g.kind[i] != KIND_CONNECTOR
+    }
+    arm_of = {
+        int(x): int(g.approach_arm[a]) for a in range(g.n_approaches) for x in g.approach_lanes[a, : g.approach_n[a]]
+    }
+    exits = enumerate(g.exit_junction_arm.tolist())
+    arm_of.update({int(x): arm for e, (_, arm) in exits for x in g.exit_lanes[e] if x >= 0})
+    for x in samples:
+        for y in samples:
+            if arm_of[x] < arm_of[y]:
+                gap = np.linalg.norm(samples[x][:, None] - samples[y][None], axis=-1).min()
+                assert gap > 3.0, (x, y, gap)  # a lane width (3.5 m) less the sampling
+
+
+def test_a_skewed_junctions_conflicts_come_from_its_geometry() -> None:
+    net = _skewed_net()
+    g = net.graph
+
+    def conflict(a: str, b: str) -> bool:
+        ma, mb = net.movement_id(0, a), net.movement_id(0, b)
+        ca = np.flatnonzero((g.kind == KIND_CONNECTOR) & (g.movement == ma) & (g.perm == PERM_NORMAL))
+        cb = np.flatnonzero((g.kind == KIND_CONNECTOR) & (g.movement == mb) & (g.perm == PERM_NORMAL))
+        return bool(g.conflict[np.ix_(ca, cb)].any())
+
+    assert conflict("NT", "ET") and conflict("NT", "WT") and conflict("NL", "ST")
+    assert not conflict("NR", "SR") and not conflict("NT", "ST") and not conflict("ER", "WR")
+    # the default plan still lets no two crossing or merging movements go together
+    for phase in net.phases:
+        assert not any(conflict(a, b) for a in phase for b in phase if a[0] != b[0]), phase
+
+
+def test_skewed_headings_are_checked_and_the_error_names_the_problem() -> None:
+    from evcorridor.scenario.config import IntersectionConfig
+
+    field = r"config field 'arm_headings_deg' = \(0.0, "
+    with pytest.raises(
+        ConfigError, match=field + r".*: arm headings N 0, E 270, S 180, W 90 \[deg\] are not clockwise"
+    ):
+        IntersectionConfig(arm_headings_deg=(0.0, 270.0, 180.0, 90.0))
+    with pytest.raises(
+        ConfigError, match=field + ".*: movement NL bends by 160 deg; a left movement must bend by 30-150"
+    ):
+        IntersectionConfig(arm_headings_deg=(0.0, 20.0, 180.0, 270.0))
+    with pytest.raises(
+        ConfigError, match=field + ".*: movement NT bends by 70 deg; a through movement must bend by 0-60"
+    ):
+        IntersectionConfig(arm_headings_deg=(0.0, 90.0, 110.0, 270.0))
+    # the spec checks a skewed junction of any generator the same way
+    from dataclasses import replace
+
+    arms = tuple(replace(_boundary(2), heading_deg=b) for b in (0.0, 270.0, 180.0, 90.0))
+    with pytest.raises(ConfigError, match="junction 0: arm headings N 0, E 270, S 180, W 90"):
+        build_network(_spec(JunctionSpec(0.0, 0.0, arms)))
+
+
+def test_a_road_between_skewed_junctions_runs_along_both_arms() -> None:
+    from dataclasses import replace
+
+    bearing = 60.0
+    dx, dy = np.sin(np.radians(bearing)), -np.cos(np.radians(bearing))
+    a = JunctionSpec(
+        0.0, 0.0, (_boundary(2), replace(ArmSpec(2, 2, 1), heading_deg=bearing), _boundary(2), _boundary(2))
+    )
+    b_arms = (_boundary(2), _boundary(2), _boundary(2), replace(ArmSpec(2, 2, 0), heading_deg=bearing + 180.0))
+    b = JunctionSpec(300.0 * dx, 300.0 * dy, b_arms)
+    net = build_network(_spec(a, b))
+    g = net.graph
+    link = g.approach_at(1, W)  # arriving at b from a
+    lane = net.lanes[int(g.approach_lanes[link, 0])]
+    assert np.allclose(_heading(lane), [dx, dy]) and 200.0 < lane.length < 300.0  # from a towards b
+    bent = JunctionSpec(300.0 * dx, 300.0 * dy + 30.0, b_arms)
+    with pytest.raises(ConfigError, match="junction 0 arm E: junction 1 does not lie straight along that arm"):
+        build_network(_spec(a, bent))

@@ -45,6 +45,7 @@ VALID_EXTRA: dict[str, list[Any]] = {
     "ev_approaches": [("N",), ["S", "W"], np.array(["E"]), (np.str_("W"),)],
     "ev_origin": [(np.int64(0), np.str_("W")), [0, "N"], np.array([0, "W"], dtype=object), (-25, "W"), (24, "E")],
     "ev_destination": [(np.int32(-1), "S"), [4, "E"], (20, "S")],
+    "arm_headings_deg": [(330.0, 60.0, 160.0, 250.0), [20, 90, 200, 270], np.array([0.0, 100.0, 180.0, 280.0])],
 }
 BAD_EXTRA: dict[str, list[Any]] = {
     "phases": ["NT", ("NT",), (("NX",),), ((1,),), 5, (("NT",), "ST")],
@@ -158,7 +159,12 @@ def _arrays(s: dict[str, Any], name: str) -> tuple[list[Any], list[Any]]:
             if items[0].get("type") == "integer":
                 valid.append(tuple(np.int64(v) for v in default))
             lo, hi = items[0].get("minimum"), items[0].get("maximum")
-            if lo is not None and not name.endswith("turn_ratios") and name != "ev_entry_time_s":
+            # (bearings all equal are no junction; turn ratios must sum to 1; entry times are a window)
+            if (
+                lo is not None
+                and not name.endswith("turn_ratios")
+                and name not in ("ev_entry_time_s", "arm_headings_deg")
+            ):
                 valid += [(lo,) * len(default), (hi,) * len(default)]
             if name == "ev_entry_time_s":
                 valid += [(lo, lo), (lo, hi), (hi, hi)]
@@ -228,6 +234,8 @@ def _cross_field_cases() -> Iterator[Case]:
     yield Case(g, "ev_detection_recall", -0.5, False)
     yield Case(i, "ev_entry_time_s", (90.0, 30.0), False)
     yield Case(i, "simulation_frequency_hz", 1.5, False)
+    yield Case(i, "arm_headings_deg", (0.0, 0.0, 0.0, 0.0), False)  # each bearing fine, together no junction
+    yield Case(i, "arm_headings_deg", (0.0, 20.0, 180.0, 270.0), False)  # a left turn bending 160 degrees
     # Arterial-v2: counts follow the number of junctions (side_streets)
     yield Case(a, "arterial_lanes", (3, 3, 3), False, names=("arterial_lanes",))
     yield Case(a, "side_lanes", (2, 2), False)
