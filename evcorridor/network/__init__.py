@@ -1,7 +1,7 @@
 """Road networks: a layout as data (:mod:`.spec`), its generators, and the builder of the lane graph.
 
 A generator (:mod:`.lattice`, :mod:`.arterial`, :mod:`.roundabout`; :mod:`.intersection` for one
-junction) writes a :class:`~evcorridor.network.spec.NetworkSpec`; :func:`~evcorridor.network.build.build_network`
+junction; :mod:`.sumo` reads a SUMO network) writes a :class:`~evcorridor.network.spec.NetworkSpec`; :func:`~evcorridor.network.build.build_network`
 turns any spec into the :class:`~evcorridor.network.lane_graph.LaneGraph` the traffic core runs on.
 A T-junction, the west-east road with a stem to the south:
 

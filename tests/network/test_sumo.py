@@ -1,0 +1,163 @@
+"""The SUMO importer against what SUMO itself reports for the same file (read with sumolib): junctions, arms and
+their headings, lanes, every connection's turn and where it leads, conflicts, the signal program; and the errors
+naming what it cannot represent.
+
+The example network is netconvert's, made once (the file is in the package):
+``netconvert -n example.nod.xml -e example.edg.xml -o example.net.xml --no-turnarounds true`` (SUMO 1.29).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+sumolib = pytest.importorskip("sumolib")
+
+from evcorridor.errors import ConfigError  # noqa: E402
+from evcorridor.network.build import build_network  # noqa: E402
+from evcorridor.network.lane_graph import PERM_NORMAL  # noqa: E402
+from evcorridor.network.spec import movement_name, turn_target  # noqa: E402
+from evcorridor.network.sumo import EXAMPLE, SUMO_TURNS, read_net  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def imported():
+    return read_net(EXAMPLE, permissive="protected")
+
+
+@pytest.fixture(scope="module")
+def sumo_net():
+    return sumolib.net.readNet(str(EXAMPLE), withPrograms=True)
+
+
+def _slot_of(imported, edge_id: str) -> int:
+    return next(arm for (_, arm), edges in imported.arm_edges.items() if edge_id in edges.incoming + edges.outgoing)
+
+
+def test_arms_lanes_and_headings_are_sumos(imported, sumo_net) -> None:
+    (jn,) = imported.spec.junctions
+    centre = sumo_net.getNode("C").getCoord()
+    assert (jn.x_m, jn.y_m) == (centre[0], -centre[1])  # (the spec's y points south)
+    for far in ("N", "E", "S", "W"):
+        slot = _slot_of(imported, f"{far}_in")
+        edge_in, edge_out = sumo_net.getEdge(f"{far}_in"), sumo_net.getEdge(f"{far}_out")
+        arm = jn.arms[slot]
+        assert (arm.lanes_in, arm.lanes_out) == (edge_in.getLaneNumber(), edge_out.getLaneNumber())
+        x, y = sumo_net.getNode(far).getCoord()  # the roads are straight: the heading is the far node's bearing
+        assert abs(arm.heading_deg - math.degrees(math.atan2(x - centre[0], y - centre[1])) % 360.0) < 0.5
+    assert [jn.arms[s] is not None for s in range(4)] == [True] * 4
+    # the west road folds node W (where one road meets one road) into one arm: both edges' lengths
+    west = jn.arms[_slot_of(imported, "W_in")]
+    lengths = sum(sumo_net.getEdge(e).getLength() for e in ("W2_in", "W_in"))
+    assert west.to == -1 and abs(west.entry_length_m - lengths) < 1e-9
+    assert imported.junction_ids == ("C",)
+
+
+def test_every_connection_is_a_movement_leading_where_sumo_says(imported, sumo_net) -> None:
+    net = build_network(imported.spec)
+    g = net.graph
+    seen = set()
+    for conn in sumo_net.getNode("C").getConnections():
+        a, b = _slot_of(imported, conn.getFrom().getID()), _slot_of(imported, conn.getTo().getID())
+        turn = SUMO_TURNS[conn.getDirection()]
+        assert turn_target(a, turn) == b, (conn.getFrom().getID(), conn.getTo().getID(), conn.getDirection())
+        approach = g.approach_at(0, a)
+        exit_ = int(g.exit_index[approach, turn])
+        assert tuple(g.exit_junction_arm[exit_]) == (0, b)
+        seen.add(movement_name(a, turn))
+    assert seen == {movement_name(a, t) for a, t in imported.spec.junctions[0].movements()}  # no more, no fewer
+
+
+def test_conflicts_agree_with_sumos_foes(imported, sumo_net) -> None:
+    # SUMO's junction logic (its <request> foes) against the conflicts measured on this model's paths
+    net = build_network(imported.spec)
+    g = net.graph
+    node = sumo_net.getNode("C")
+    by_movement: dict[str, list] = {}
+    for conn in node.getConnections():
+        a = _slot_of(imported, conn.getFrom().getID())
+        by_movement.setdefault(movement_name(a, SUMO_TURNS[conn.getDirection()]), []).append(conn)
+
+    regular = np.zeros(g.n_lanes, dtype=bool)  # the paths ordinary traffic drives (not ambulance-only or wide ones)
+    regular[g.conn[g.conn >= 0]] = True
+
+    def paths(m: str) -> np.ndarray:
+        return np.flatnonzero(regular & (g.movement == net.movement_id(0, m)) & (g.perm == PERM_NORMAL))
+
+    def ours(x: str, y: str) -> bool:
+        return bool(g.conflict[np.ix_(paths(x), paths(y))].any())
+
+    def sumos(x: str, y: str) -> bool:
+        return any(
+            node.areFoes(node.getLinkIndex(p), node.getLinkIndex(q)) for p in by_movement[x] for q in by_movement[y]
+        )
+
+    names = sorted(by_movement)
+    disagree = [(x, y) for x in names for y in names if x[0] != y[0] and x < y and ours(x, y) != sumos(x, y)]
+    assert not disagree, disagree
+
+
+def test_the_signal_program_becomes_the_phase_plan(imported, sumo_net) -> None:
+    (program,) = sumo_net.getTrafficLights()[0].getPrograms().values()
+    greens = [p for p in program.getPhases() if "y" not in p.state]
+    assert imported.green_s == (tuple(float(p.duration) for p in greens),)
+    # every movement green in a phase of ours shows 'G' on all its links in SUMO's phase
+    node = sumo_net.getNode("C")
+    for phase, sumo_phase in zip(imported.spec.junctions[0].phases, greens, strict=True):
+        for conn in node.getConnections():
+            name = movement_name(_slot_of(imported, conn.getFrom().getID()), SUMO_TURNS[conn.getDirection()])
+            state = sumo_phase.state[conn.getTLLinkIndex()]
+            assert (name in phase) == (state == "G"), (name, state)
+    # the left turns SUMO lets go permissively ('g') are named, each once
+    permissive = [n for n in imported.notes if "permissive green 'g'" in n]
+    assert sorted(n.split(" turn ")[1].split()[0] for n in permissive) == ["EL", "NL", "SL", "WL"]
+
+
+def test_permissive_green_is_an_error_unless_asked_to_protect() -> None:
+    with pytest.raises(ConfigError, match=r"traffic light C, phase 0: the left turn EL \(link 3\) has permissive"):
+        read_net(EXAMPLE)
+    with pytest.raises(ConfigError, match="permissive = 'sometimes'"):
+        read_net(EXAMPLE, permissive="sometimes")  # type: ignore[arg-type]
+
+
+def _edited(tmp_path, old: str, new: str, count: int = 1):
+    text = EXAMPLE.read_text()
+    assert old in text
+    path = tmp_path / "edited.net.xml"
+    path.write_text(text.replace(old, new, count))
+    return path
+
+
+def test_what_it_cannot_represent_is_named(tmp_path) -> None:
+    with pytest.raises(ConfigError, match="no SUMO network at"):
+        read_net(tmp_path / "missing.net.xml")
+    unsignalized = _edited(tmp_path, 'id="C" type="traffic_light"', 'id="C" type="priority"')
+    with pytest.raises(ConfigError, match="node C: type 'priority' .* is not imported yet"):
+        read_net(unsignalized, permissive="protected")
+    u_turn = _edited(tmp_path, 'linkIndex="0" dir="r"', 'linkIndex="0" dir="t"')
+    with pytest.raises(ConfigError, match="node C: connection E_in lane 0 -> N_out has dir 't'; only left, through"):
+        read_net(u_turn, permissive="protected")
+
+
+def test_the_imported_network_runs_and_the_checker_finds_nothing() -> None:
+    from evcorridor.safety.checker import SafetyMonitor
+    from evcorridor.sim.core import CoreSettings, TrafficCore
+    from evcorridor.sim.demand import poisson_arrivals
+    from evcorridor.sim.params import PRESETS
+
+    graph = build_network(read_net(EXAMPLE, permissive="protected").spec).graph
+    core = TrafficCore(graph, PRESETS["urban"], CoreSettings())
+    demand = np.full(len(graph.entry_approach), 700.0)  # veh/h per entry
+    core.reset(poisson_arrivals(np.random.default_rng(0), demand, np.array([0.15, 0.7, 0.15]), 900.0), 60.0, 0)
+    monitor = SafetyMonitor(graph)
+    core.attach_monitor(monitor)
+    monitor.start(core)
+    for k in range(600):
+        if k % 30 == 0:
+            core.request_phase(0, (k // 30) % 2)  # the program's two phases in turn
+        core.advance(1.0)
+    report = monitor.finish(core)
+    assert report.findings == 0, report.summary()
+    assert report.crossings > 200
