@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
@@ -43,6 +43,7 @@ from evcorridor.network.spec import (
     ArmSpec,
     JunctionSpec,
     NetworkSpec,
+    bearing_direction,
     direction_bearing,
     movement_name,
     turn_target,
@@ -96,6 +97,27 @@ def read_net(path: str | Path, *, permissive: Permissive = "error", name: str | 
     return _Importer(net, permissive, name or Path(str(path)).name).run()
 
 
+@dataclass
+class _Road:
+    """One road of a node while importing: its heading and edges at the node, and where each direction leads."""
+
+    bearing: float  # [deg] the road leaves the node along
+    inc: Any = None  # the edge arriving at the node (None: one-way, leaving only)
+    out: Any = None  # the edge leaving it
+    inc_chain: list[Any] = field(default_factory=list)  # edges towards the node, in driving order
+    out_chain: list[Any] = field(default_factory=list)  # edges away from it
+    ends: tuple[Any, ...] = ()  # the nodes the two directions reach (a junction or the network's edge)
+
+    def edge(self, kind: str) -> Any:
+        return self.inc if kind == "inc" else self.out
+
+
+def _mean_bearing(a: float, b: float) -> float:
+    """Return the bearing halfway between bearings a and b [deg]."""
+    (x0, y0), (x1, y1) = bearing_direction(a), bearing_direction(b)
+    return direction_bearing(_unit(x0 + x1, y0 + y1))
+
+
 def _unit(dx: float, dy: float) -> tuple[float, float]:
     n = math.hypot(dx, dy)
     return (dx / n, dy / n) if n > 0 else (0.0, 0.0)
@@ -113,7 +135,7 @@ class _Importer:
     def __init__(self, net: Any, permissive: Permissive, name: str) -> None:
         self.net, self.permissive, self.name = net, permissive, name
         self.notes: list[str] = []
-        self._arm_cache: dict[str, list[dict[str, Any]]] = {}
+        self._arm_cache: dict[str, list[_Road]] = {}
 
     # ---- topology
     def _bearing(self, node: Any, edge: Any) -> float:
@@ -126,7 +148,7 @@ class _Importer:
         x, y = positionAtShapeOffset(edge.getShape(), at)
         return direction_bearing(_unit(x - x0, y0 - y))  # (SUMO's y points north, the spec's screen y south)
 
-    def _arms(self, node: Any) -> list[dict[str, Any]]:
+    def _arms(self, node: Any) -> list[_Road]:
         """Return the roads of ``node``: its edges grouped by heading, at most one arriving and one leaving per
         road (a divided road's two edges may come from different nodes), clockwise from north."""
         if node.getID() in self._arm_cache:
@@ -136,37 +158,38 @@ class _Importer:
             + [(self._bearing(node, e), "out", e) for e in node.getOutgoing() if self._lanes(e)],
             key=lambda x: x[0],
         )
-        arms: list[dict[str, Any]] = []
+        roads: list[_Road] = []
         for bearing, kind, edge in ends:
-            near = [a for a in arms if a[kind] is None and _angle_deg(a["bearing"], bearing) <= ARM_SPREAD_DEG]
+            near = [r for r in roads if r.edge(kind) is None and _angle_deg(r.bearing, bearing) <= ARM_SPREAD_DEG]
             if near:
-                arm = min(near, key=lambda a: _angle_deg(a["bearing"], bearing))
-                arm[kind] = edge
-                d = [_unit(*(lambda r: (math.sin(r), math.cos(r)))(math.radians(b))) for b in (arm["bearing"], bearing)]
-                arm["bearing"] = direction_bearing(_unit(d[0][0] + d[1][0], -(d[0][1] + d[1][1])))
+                road = min(near, key=lambda r: _angle_deg(r.bearing, bearing))
+                road.bearing = _mean_bearing(road.bearing, bearing)
             else:
-                arms.append(
-                    {"bearing": bearing, "inc": edge if kind == "inc" else None, "out": edge if kind == "out" else None}
-                )
-        arms.sort(key=lambda a: a["bearing"])
-        self._arm_cache[node.getID()] = arms
-        return arms
+                road = _Road(bearing)
+                roads.append(road)
+            setattr(road, kind, edge)
+        roads.sort(key=lambda r: r.bearing)
+        self._arm_cache[node.getID()] = roads
+        return roads
 
-    def _follow(self, junction: Any, edge: Any, arriving: bool) -> tuple[list[Any], Any]:
-        """Follow one direction of a road from ``junction``'s ``edge`` (arriving: back against the traffic) through
+    def _follow(self, edge: Any, arriving: bool) -> tuple[list[Any], Any]:
+        """Follow one direction of a junction's road from its ``edge`` (arriving: back against the traffic) through
         nodes of two roads; return its edges in driving order and the node where it ends (a junction or dead end)."""
-        chain, node, e = [edge], junction, edge
+        chain, e = [edge], edge
         while True:
             node = e.getFromNode() if arriving else e.getToNode()
-            arms = self._arms(node)
-            if len(arms) != 2 or _angle_deg(arms[0]["bearing"], arms[1]["bearing"]) < PASS_THROUGH_DEG:
+            roads = self._arms(node)
+            if len(roads) != 2 or _angle_deg(roads[0].bearing, roads[1].bearing) < PASS_THROUGH_DEG:
                 return chain, node  # a junction, or a dead end (where a divided road turns round too)
-            here = next(a for a in arms if a["out" if arriving else "inc"] is e)
-            other = next(a for a in arms if a is not here)
-            e = other["inc" if arriving else "out"]
+            here = next(r for r in roads if (r.out if arriving else r.inc) is e)
+            other = next(r for r in roads if r is not here)
+            e = other.inc if arriving else other.out
             if e is None or e in chain:  # a one-way road begins or ends here
                 return chain, node
-            chain.insert(0, e) if arriving else chain.append(e)
+            if arriving:
+                chain.insert(0, e)
+            else:
+                chain.append(e)
 
     def _lanes(self, edge: Any | None) -> int:
         return 0 if edge is None else sum(1 for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS))
@@ -178,7 +201,7 @@ class _Importer:
         if not junctions:
             raise ConfigError(f"{self.name}: no node joins three or more roads: there is no junction to import")
         index = {n.getID(): j for j, n in enumerate(junctions)}
-        arms_of: list[list[dict[str, Any]]] = []
+        arms_of: list[list[_Road]] = []
         for node in junctions:
             arms = self._arms(node)
             if len(arms) > 4:
@@ -188,12 +211,16 @@ class _Importer:
                     f"node {node.getID()}: type {node.getType()!r} (right of way without signals) is not imported "
                     "yet; only traffic-light junctions are"
                 )
-            for arm in arms:
-                arm["inc_chain"], arm["inc_end"] = self._follow(node, arm["inc"], True) if arm["inc"] else ([], None)
-                arm["out_chain"], arm["out_end"] = self._follow(node, arm["out"], False) if arm["out"] else ([], None)
+            for road in arms:
+                inc_end = out_end = None
+                if road.inc is not None:
+                    road.inc_chain, inc_end = self._follow(road.inc, True)
+                if road.out is not None:
+                    road.out_chain, out_end = self._follow(road.out, False)
+                road.ends = tuple(n for n in (inc_end, out_end) if n is not None)
             arms_of.append(arms)
         slots = [self._slots(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
-        speeds = {e.getSpeed() for arms in arms_of for arm in arms for e in arm["inc_chain"] + arm["out_chain"]}
+        speeds = {e.getSpeed() for arms in arms_of for arm in arms for e in arm.inc_chain + arm.out_chain}
         vmax = max(speeds)
         if len(speeds) > 1:
             self.notes.append(
@@ -205,7 +232,7 @@ class _Importer:
             for arm, slot in zip(arms, slots[j], strict=True):
                 arm_specs[slot] = self._arm_spec(node, arm, index)
                 arm_edges[(j, slot)] = ArmEdges(
-                    tuple(e.getID() for e in arm["inc_chain"]), tuple(e.getID() for e in arm["out_chain"])
+                    tuple(e.getID() for e in arm.inc_chain), tuple(e.getID() for e in arm.out_chain)
                 )
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
@@ -228,10 +255,10 @@ class _Importer:
             raise ConfigError(f"{self.name}: {err} (junctions: {ids})") from err
         return SumoNetwork(spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes))
 
-    def _slots(self, node: Any, arms: list[dict[str, Any]]) -> list[int]:
+    def _slots(self, node: Any, arms: list[_Road]) -> list[int]:
         """Return the slot (N 0, E 1, S 2, W 3) of each arm: in clockwise order, nearest the compass, and such
         that every connection's turn is the one its slots name; raises ConfigError if no assignment is."""
-        order = sorted(range(len(arms)), key=lambda k: arms[k]["bearing"])
+        order = sorted(range(len(arms)), key=lambda k: arms[k].bearing)
         turns = self._turns(node, arms)
         best: tuple[float, list[int]] | None = None
         for chosen in itertools.combinations(range(4), len(arms)):
@@ -239,7 +266,7 @@ class _Importer:
                 slots = [0] * len(arms)
                 for pos, k in enumerate(order):
                     slots[k] = chosen[(pos + r) % len(arms)]
-                cost = sum(_angle_deg(arms[k]["bearing"], 90.0 * slots[k]) for k in range(len(arms)))
+                cost = sum(_angle_deg(arms[k].bearing, 90.0 * slots[k]) for k in range(len(arms)))
                 if all(turn_target(slots[a], t) == slots[b] for a, b, t, _ in turns) and (
                     best is None or cost < best[0]
                 ):
@@ -252,11 +279,11 @@ class _Importer:
             )
         return best[1]
 
-    def _turns(self, node: Any, arms: list[dict[str, Any]]) -> list[tuple[int, int, int, Any]]:
+    def _turns(self, node: Any, arms: list[_Road]) -> list[tuple[int, int, int, Any]]:
         """Return (from arm, to arm, turn, connection) of every connection through ``node``; raises ConfigError on a
         U-turn or a direction with no turn."""
-        arm_in = {arm["inc"].getID(): k for k, arm in enumerate(arms) if arm["inc"] is not None}
-        arm_out = {arm["out"].getID(): k for k, arm in enumerate(arms) if arm["out"] is not None}
+        arm_in = {arm.inc.getID(): k for k, arm in enumerate(arms) if arm.inc is not None}
+        arm_out = {arm.out.getID(): k for k, arm in enumerate(arms) if arm.out is not None}
         out = []
         for conn in node.getConnections():
             f, t, d = conn.getFrom().getID(), conn.getTo().getID(), conn.getDirection()
@@ -270,19 +297,19 @@ class _Importer:
             out.append((arm_in[f], arm_out[t], SUMO_TURNS[d], conn))
         return out
 
-    def _arm_spec(self, node: Any, arm: dict[str, Any], index: dict[str, int]) -> ArmSpec:
+    def _arm_spec(self, node: Any, arm: _Road, index: dict[str, int]) -> ArmSpec:
         """Return the spec of one arm: a boundary road (its lengths) or a straight link to another junction."""
-        inc, out = arm["inc_chain"], arm["out_chain"]
-        lanes_in, lanes_out = self._lanes(arm["inc"]), self._lanes(arm["out"])
+        inc, out = arm.inc_chain, arm.out_chain
+        lanes_in, lanes_out = self._lanes(arm.inc), self._lanes(arm.out)
         for e, n in [(e, lanes_in) for e in inc[:-1]] + [(e, lanes_out) for e in out[1:]]:
             if self._lanes(e) != n:
                 self.notes.append(
                     f"edge {e.getID()}: {self._lanes(e)} lanes; its road has {n} at junction {node.getID()}, "
                     "which it keeps"
                 )
-        ends = {end.getID() for end in (arm["inc_end"], arm["out_end"]) if end is not None}
+        ends = {end.getID() for end in arm.ends}
         far = [e for e in ends if e in index]
-        heading = arm["bearing"]
+        heading = arm.bearing
         if not far:  # dead ends (or where a one-way road begins): the boundary
             if lanes_in < 1 or lanes_out < 1:
                 raise ConfigError(
@@ -314,7 +341,7 @@ class _Importer:
         return ArmSpec(lanes_in, lanes_out, index[end.getID()], heading_deg=line)
 
     def _program(
-        self, node: Any, arms: list[dict[str, Any]], slots: list[int]
+        self, node: Any, arms: list[_Road], slots: list[int]
     ) -> tuple[tuple[tuple[str, ...], ...], tuple[float, ...]]:
         """Return the phase plan and the green durations [s] of ``node``'s traffic light (its first program)."""
         conns = self._turns(node, arms)
@@ -377,7 +404,7 @@ class _Importer:
             out.extend(c for c in in_lane.getOutgoing() if c.getToLane() is out_lane)
         return out
 
-    def _check_lanes(self, node: Any, arms: list[dict[str, Any]], slots: list[int], jn: JunctionSpec) -> None:
+    def _check_lanes(self, node: Any, arms: list[_Road], slots: list[int], jn: JunctionSpec) -> None:
         """Note every approach whose lanes SUMO lets make other turns than this model's lane rule does."""
         sumo: dict[tuple[int, int], set[int]] = {}
         for a, _, t, c in self._turns(node, arms):
