@@ -13,20 +13,30 @@ What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming 
 traffic light or phase: junctions of more than four roads, junctions without a traffic light
 (their right-of-way rules are not imported yet), U-turns, a road between two junctions that bends,
 a movement green on some of its lanes only, and permissive green (``g``: a turn yielding to
-oncoming traffic inside its phase) unless ``permissive="protected"`` makes such turns wait for a
-phase of their own. What it approximates is listed in ``notes``: the lanes each turn may use
+oncoming traffic inside its phase) unless ``permissive="protected"``: then such a turn goes only
+where it is protected, and one that never is gets a protected phase appended to the cycle (with
+the others compatible with it under SUMO's junction logic, at the duration of the phase it went
+in). What it approximates is listed in ``notes``: the lanes each turn may use
 (this model's rule, when SUMO's connections differ), one speed limit for the network, the lane
 count of a folded road at its junction end.
+
+:func:`read_routes` reads a ``.rou.xml`` on an imported network: every vehicle's route (its edges)
+becomes its entry and the turn it takes at each junction; a trip (``from`` and ``to`` only) is
+routed at import by the shortest free-flow time on the network (SUMO routes it at departure by
+the travel times it measures, so the two may differ under congestion: replay SUMO's
+``--vehroute-output`` to compare like with like). Vehicles this model cannot carry (departing or
+arriving inside the network, a U-turn, a route off the imported roads) are counted in ``notes``
+by reason, with an example id.
 
 >>> net = read_net(EXAMPLE, permissive="protected")  # a skewed crossroads made by netconvert
 >>> net.junction_ids, [round(net.spec.junctions[0].arms[a].heading_deg) for a in range(4)]
 (('C',), [342, 84, 169, 261])
->>> net.spec.junctions[0].phases, net.green_s
-((('ER', 'ET', 'WR', 'WT'), ('NR', 'NT', 'SR', 'ST')), ((42.0, 42.0),))
+>>> net.spec.junctions[0].phases  # SUMO's two green phases, then protected phases for its permissive lefts
+(('ER', 'ET', 'WR', 'WT'), ('NR', 'NT', 'SR', 'ST'), ('EL', 'WL'), ('NL', 'SL'))
 >>> net.arm_edges[(0, 3)]  # the west road: two edges each way, folded at node W
 ArmEdges(incoming=('W2_in', 'W_in'), outgoing=('W_out', 'W2_out'))
 >>> print(net.notes[1])
-traffic light C, phase 0: the left turn EL (link 3) has permissive green 'g'; it goes in no phase of its own
+traffic light C: EL, NL, SL, WL are green only permissively ('g'); each group [('EL', 'WL'), ('NL', 'SL')] gets a protected phase appended to the cycle (42 s, 42 s)
 """
 
 from __future__ import annotations
@@ -37,9 +47,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
+import numpy as np
+
 from evcorridor.errors import ConfigError
 from evcorridor.network.build import permitted_lanes
+from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.spec import (
+    TURN_NAMES,
     ArmSpec,
     JunctionSpec,
     NetworkSpec,
@@ -48,6 +62,7 @@ from evcorridor.network.spec import (
     movement_name,
     turn_target,
 )
+from evcorridor.sim.demand import THROUGH, ArrivalSchedule
 
 SUMO_TURNS = {"l": 0, "L": 0, "s": 1, "r": 2, "R": 2}  # a connection's dir -> turn (0 left, 1 through, 2 right)
 HEADING_PROBE_M = 15.0  # an arm's heading is taken this far along its road from the junction [m]
@@ -355,47 +370,81 @@ class _Importer:
         if any(c.getFrom().getToNode() is not node for c in self._tl_connections(tl)):
             raise ConfigError(f"traffic light {tl_id} drives several nodes; one light per junction is imported")
         program = next(iter(tl.getPrograms().values()))
-        links: dict[str, list[int]] = {}
+        links: dict[str, list[Any]] = {}
         for a, _, t, c in conns:
-            links.setdefault(movement_name(slots[a], t), []).append(c.getTLLinkIndex())
+            links.setdefault(movement_name(slots[a], t), []).append(c)
         plan, green = [], []
         right_on_red: dict[str, list[int]] = {}
+        permissive: dict[str, list[int]] = {}  # movement -> phases it is green in permissively
         for p, phase in enumerate(program.getPhases()):
             state = phase.state
             if "y" in state or "Y" in state:
                 continue  # a transition: the core's own yellow and all-red
             on = []
-            for mv, idx in sorted(links.items()):
+            for mv, cs in sorted(links.items()):
+                idx = [c.getTLLinkIndex() for c in cs]
                 chars = {state[i] for i in idx}
                 if chars <= {"G"}:
                     on.append(mv)
                 elif "g" in chars and chars <= {"G", "g"}:
-                    first = next(i for i in idx if state[i] == "g")
-                    msg = (
-                        f"traffic light {tl_id}, phase {p}: the {('left', 'through', 'right')[_turn_of(mv)]} turn "
-                        f"{mv} (link {first}) has permissive green 'g'"
-                    )
                     if self.permissive == "error":
+                        first = next(i for i in idx if state[i] == "g")
                         raise ConfigError(
-                            msg + "; a phase's movements may not conflict here (permissive='protected' makes the "
-                            "turn wait for a phase of its own)"
+                            f"traffic light {tl_id}, phase {p}: the {TURN_NAMES[_turn_of(mv)]} turn {mv} (link {first}) "
+                            "has permissive green 'g'; a phase's movements may not conflict here (permissive="
+                            "'protected' makes the turn wait for a protected phase)"
                         )
-                    self.notes.append(msg + "; it goes in no phase of its own")
+                    permissive.setdefault(mv, []).append(p)
                 elif not chars <= {"r", "s"}:
                     raise ConfigError(
-                        f"traffic light {tl_id}, phase {p}: movement {mv} (links {idx}) shows {''.join(state[i] for i in idx)!r}"
-                        "; a movement is green or red on all its lanes"
+                        f"traffic light {tl_id}, phase {p}: movement {mv} (links {idx}) shows "
+                        f"{''.join(state[i] for i in idx)!r}; a movement is green or red on all its lanes"
                     )
                 elif "s" in chars:
                     right_on_red.setdefault(mv, []).append(p)
             if on:
                 plan.append(tuple(on))
                 green.append(float(phase.duration))
-        for mv, phases in sorted(right_on_red.items()):
-            self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
         if not plan:
             raise ConfigError(f"traffic light {tl_id}: no phase shows green to a whole movement")
+        served = {mv for phase in plan for mv in phase}
+        for mv, phases in sorted(permissive.items()):
+            if mv in served:
+                self.notes.append(
+                    f"traffic light {tl_id}: the permissive green 'g' of {mv} (phases {phases}) is red here; it goes "
+                    "in its protected phases"
+                )
+        never = sorted(mv for mv in permissive if mv not in served)
+        groups = self._compatible_groups(node, never, links)
+        for group in groups:  # turns SUMO only lets go permissively: a protected phase of their own
+            plan.append(tuple(group))
+            green.append(min(float(program.getPhases()[p].duration) for mv in group for p in permissive[mv]))
+        if groups:
+            self.notes.append(
+                f"traffic light {tl_id}: {', '.join(never)} are green only permissively ('g'); each group "
+                f"{[tuple(g) for g in groups]} gets a protected phase appended to the cycle "
+                f"({', '.join(f'{x:.0f} s' for x in green[-len(groups) :])})"
+            )
+        for mv, phases in sorted(right_on_red.items()):
+            self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
         return tuple(plan), tuple(green)
+
+    def _compatible_groups(self, node: Any, movements: list[str], links: dict[str, list[Any]]) -> list[list[str]]:
+        """Return ``movements`` in groups none of whose links SUMO's junction logic makes foes (first fit)."""
+        groups: list[list[str]] = []
+        for mv in movements:
+            for group in groups:
+                if not any(
+                    node.areFoes(node.getLinkIndex(c), node.getLinkIndex(d))
+                    for other in group
+                    for c in links[mv]
+                    for d in links[other]
+                ):
+                    group.append(mv)
+                    break
+            else:
+                groups.append([mv])
+        return groups
 
     def _tl_connections(self, tl: Any) -> list[Any]:
         """Return the connections traffic light ``tl`` drives."""
@@ -421,4 +470,155 @@ class _Importer:
 
 
 def _turn_of(movement: str) -> int:
+    """Return the turn (0 left, 1 through, 2 right) of a movement name like ``"NL"``."""
     return "LTR".index(movement[1])
+
+
+@dataclass(frozen=True)
+class SumoDemand:
+    """The vehicles of a route file on an imported network, in departure order."""
+
+    ids: tuple[str, ...]  # SUMO vehicle ids
+    depart_s: np.ndarray  # float64 [V] departure times [s]
+    entry: np.ndarray  # int64 [V] the entry each enters by (a row of ``graph.entry_approach``)
+    route: np.ndarray  # int64 [V, R] the turn at each junction on the way (THROUGH past the route's end)
+    notes: tuple[str, ...]  # the vehicles left out, counted by reason
+
+    def schedule(self, begin_s: float, end_s: float, n_entries: int) -> ArrivalSchedule:
+        """Return the arrivals of the vehicles departing in ``[begin_s, end_s)``, times from ``begin_s``, as the core
+        loads them (every vehicle at its desired speed: the replay draws nothing)."""
+        keep = (self.depart_s >= begin_s) & (self.depart_s < end_s)
+        counts = np.bincount(self.entry[keep], minlength=n_entries)
+        width = max(int(counts.max(initial=0)), 1)
+        time = np.full((n_entries, width), np.inf)
+        route = np.full((n_entries, width, self.route.shape[1]), THROUGH, dtype=np.int64)
+        for a in range(n_entries):
+            rows = np.flatnonzero(keep & (self.entry == a))
+            time[a, : len(rows)] = self.depart_s[rows] - begin_s
+            route[a, : len(rows)] = self.route[rows]
+        return ArrivalSchedule(time, route, np.ones((n_entries, width)), counts.astype(np.int64))
+
+
+def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDemand:
+    """Return the vehicles and trips of the SUMO route file at ``path`` on ``net`` (built as ``graph``); raises
+    ConfigError if the file is missing or names an edge the network does not have."""
+    import sumolib
+
+    if not Path(str(path)).is_file():
+        raise ConfigError(f"no SUMO route file at {path}")
+    where: dict[str, tuple[int, int, str]] = {}  # edge -> (junction, arm, "inc" | "out")
+    for (j, arm), edges in net.arm_edges.items():
+        for e in edges.incoming:
+            where[e] = (j, arm, "inc")
+        for e in edges.outgoing:
+            where.setdefault(e, (j, arm, "out"))  # (a link's edges leave one junction and arrive at the next)
+    width = net.spec.max_route_junctions
+    ids, departs, entries, routes = [], [], [], []
+    skipped: dict[str, list[str]] = {}
+    later: list[str] = []  # vehicles departing on a later edge of their entry road
+    for veh in sumolib.xml.parse(str(path), ["vehicle", "trip"]):
+        if veh.name == "vehicle" and veh.hasChild("route"):
+            first = veh.route[0].edges.split()[0]
+            walk = _walk(veh.route[0].edges.split(), where, net, graph)
+        elif veh.name == "trip":
+            first = veh.attr_from
+            walk = _route_trip(first, veh.to, where, net, graph)
+        else:
+            walk = "a vehicle without a route of its own (a route id or a flow) is not read yet"
+        if isinstance(walk, str):
+            skipped.setdefault(walk, []).append(veh.id)
+            continue
+        entry, turns = walk
+        if len(turns) > width:
+            skipped.setdefault(f"its route crosses more than {width} junctions", []).append(veh.id)
+            continue
+        j, arm, _ = where[first]
+        if first != net.arm_edges[(j, arm)].incoming[0]:
+            later.append(veh.id)
+        ids.append(veh.id)
+        departs.append(float(veh.depart))
+        entries.append(entry)
+        routes.append(turns + [THROUGH] * (width - len(turns)))
+    order = np.argsort(np.array(departs, dtype=np.float64), kind="stable")
+    notes = tuple(f"{len(v)} vehicles left out: {why} (e.g. {v[0]})" for why, v in skipped.items())
+    if later:
+        notes += (
+            f"{len(later)} vehicles depart on a later edge of their entry road and enter at its start (e.g. {later[0]})",
+        )
+    return SumoDemand(
+        tuple(ids[i] for i in order),
+        np.array(departs, dtype=np.float64)[order],
+        np.array(entries, dtype=np.int64)[order],
+        np.array(routes, dtype=np.int64).reshape(-1, width)[order],
+        notes,
+    )
+
+
+def _entry_of(edge: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph) -> int | str:
+    """Return the entry row of a route's first edge, or why it is none."""
+    if edge not in where:
+        raise ConfigError(f"edge {edge!r} is not on the imported network")
+    j, arm, kind = where[edge]
+    spec = net.spec.junctions[j].arms[arm]
+    if kind != "inc" or spec is None or spec.to >= 0:
+        return "it departs inside the network, not at its boundary"
+    return int(np.flatnonzero(graph.entry_approach == graph.approach_at(j, arm))[0])
+
+
+def _walk(
+    edges: list[str], where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph
+) -> tuple[int, list[int]] | str:
+    """Return (entry, turns) of a route given as its edges, or why it cannot be driven here."""
+    entry = _entry_of(edges[0], where, net, graph)
+    if isinstance(entry, str):
+        return entry
+    for e in edges:
+        if e not in where:
+            raise ConfigError(f"edge {e!r} is not on the imported network")
+    j, arm, _ = where[edges[0]]
+    turns: list[int] = []
+    k = 0
+    while True:
+        chain = net.arm_edges[(j, arm)].incoming
+        while k < len(edges) and edges[k] in chain:
+            k += 1
+        if k == len(edges):
+            return "it arrives inside the network, not at its boundary"
+        out_arms = [a for (jj, a), ed in net.arm_edges.items() if jj == j and edges[k] in ed.outgoing]
+        if not out_arms:
+            return "its route leaves the imported roads"
+        b = out_arms[0]
+        turn = next((t for t in range(3) if turn_target(arm, t) == b), None)
+        if turn is None or turn not in net.spec.junctions[j].turns(arm):
+            return "it makes a U-turn or a turn the junction does not have"
+        turns.append(turn)
+        spec = net.spec.junctions[j].arms[b]
+        assert spec is not None
+        if spec.to < 0:  # out of the network: the rest of the route must be that exit road
+            if set(edges[k:]) <= set(net.arm_edges[(j, b)].outgoing):
+                return entry, turns
+            return "its route leaves the imported roads"
+        j, arm = spec.to, net.spec.junctions[j].far_arm(b)
+
+
+def _route_trip(
+    origin: str, destination: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph
+) -> tuple[int, list[int]] | str:
+    """Return (entry, turns) of the fastest free-flow route of a trip, or why it has none here."""
+    from evcorridor.sim.routing import cost_to_go, plan_from
+
+    entry = _entry_of(origin, where, net, graph)
+    if isinstance(entry, str):
+        return entry
+    if destination not in where:
+        raise ConfigError(f"edge {destination!r} is not on the imported network")
+    j, arm, kind = where[destination]
+    spec = net.spec.junctions[j].arms[arm]
+    if kind != "out" or spec is None or spec.to >= 0:
+        return "it arrives inside the network, not at its boundary"
+    exit_ = graph.exit_at(j, arm)
+    start = int(graph.entry_approach[entry])
+    ctg = cost_to_go(graph, exit_)
+    if not np.isfinite(ctg[start]):
+        return "no route leads from its origin to its destination"
+    return entry, [t for _, t in plan_from(graph, start, ctg, exit_)]

@@ -19,7 +19,7 @@ from evcorridor.errors import ConfigError  # noqa: E402
 from evcorridor.network.build import build_network  # noqa: E402
 from evcorridor.network.lane_graph import PERM_NORMAL  # noqa: E402
 from evcorridor.network.spec import movement_name, turn_target  # noqa: E402
-from evcorridor.network.sumo import EXAMPLE, SUMO_TURNS, read_net  # noqa: E402
+from evcorridor.network.sumo import EXAMPLE, SUMO_TURNS, read_net, read_routes  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -102,17 +102,41 @@ def test_conflicts_agree_with_sumos_foes(imported, sumo_net) -> None:
 def test_the_signal_program_becomes_the_phase_plan(imported, sumo_net) -> None:
     (program,) = sumo_net.getTrafficLights()[0].getPrograms().values()
     greens = [p for p in program.getPhases() if "y" not in p.state]
-    assert imported.green_s == (tuple(float(p.duration) for p in greens),)
-    # every movement green in a phase of ours shows 'G' on all its links in SUMO's phase
+    phases = imported.spec.junctions[0].phases
+    # SUMO's green phases first, with their durations; every movement green in one of them shows 'G' on all its
+    # links in SUMO's phase
+    assert imported.green_s[0][: len(greens)] == tuple(float(p.duration) for p in greens)
     node = sumo_net.getNode("C")
-    for phase, sumo_phase in zip(imported.spec.junctions[0].phases, greens, strict=True):
+    for phase, sumo_phase in zip(phases, greens, strict=False):
         for conn in node.getConnections():
             name = movement_name(_slot_of(imported, conn.getFrom().getID()), SUMO_TURNS[conn.getDirection()])
-            state = sumo_phase.state[conn.getTLLinkIndex()]
-            assert (name in phase) == (state == "G"), (name, state)
-    # the left turns SUMO lets go permissively ('g') are named, each once
-    permissive = [n for n in imported.notes if "permissive green 'g'" in n]
-    assert sorted(n.split(" turn ")[1].split()[0] for n in permissive) == ["EL", "NL", "SL", "WL"]
+            assert (name in phase) == (sumo_phase.state[conn.getTLLinkIndex()] == "G"), name
+    # the left turns SUMO lets go only permissively ('g') get protected phases of their own, grouped so that none
+    # of SUMO's foes go together, at the duration of the phase they went in; the note says so
+    assert phases[len(greens) :] == (("EL", "WL"), ("NL", "SL"))
+    assert imported.green_s[0][len(greens) :] == (42.0, 42.0)
+    (note,) = [n for n in imported.notes if "permissively" in n]
+    assert note.startswith("traffic light C: EL, NL, SL, WL are green only permissively ('g')")
+    assert build_network(imported.spec).phase_plans == (phases,)  # and the builder finds no conflict within them
+
+
+def test_routes_become_entries_and_turns_and_trips_are_routed(imported) -> None:
+    graph = build_network(imported.spec).graph
+    demand = read_routes(EXAMPLE.with_name("example.rou.xml"), imported, graph)
+    assert demand.ids == ("n_to_s", "w_to_n", "e_to_w", "s_to_e", "w_later_edge")
+    entry_arm = [int(graph.approach_arm[graph.entry_approach[e]]) for e in demand.entry]
+    assert entry_arm == [_slot_of(imported, e) for e in ("N_in", "W_in", "E_in", "S_in", "W_in")]
+    assert demand.route[:, 0].tolist() == [1, 0, 1, 2, 1]  # N->S through, W->N left, E->W, S->E right, W->E
+    assert demand.depart_s.tolist() == [0.0, 2.0, 3.0, 5.0, 6.0]
+    assert set(demand.notes) == {
+        "1 vehicles left out: it departs inside the network, not at its boundary (e.g. on_exit)",
+        "1 vehicles left out: it makes a U-turn or a turn the junction does not have (e.g. back)",
+        "1 vehicles depart on a later edge of their entry road and enter at its start (e.g. w_later_edge)",
+    }
+    schedule = demand.schedule(1.0, 6.0, len(graph.entry_approach))  # departures in [1, 6) s, times from 1 s
+    assert schedule.count.sum() == 3 and sorted(schedule.time[np.isfinite(schedule.time)].tolist()) == [1.0, 2.0, 4.0]
+    with pytest.raises(ConfigError, match="no SUMO route file at"):
+        read_routes(EXAMPLE.with_name("missing.rou.xml"), imported, graph)
 
 
 def test_permissive_green_is_an_error_unless_asked_to_protect() -> None:

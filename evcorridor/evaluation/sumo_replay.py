@@ -1,0 +1,179 @@
+"""RESCO's SUMO scenarios replayed in this core: the same network, the same vehicles, SUMO's own fixed-time programs.
+
+:func:`replay` imports a scenario's ``.net.xml`` and ``.rou.xml`` (:mod:`evcorridor.network.sumo`), loads every
+vehicle departing in the scenario's window at its departure time on its route, runs each traffic light's
+program (its green phases for their durations, then the core's 3 s yellow; SUMO's programs here have no
+all-red) and measures what SUMO's ``--duration-log.statistics`` reports for the window: the trips finished by
+its end, their mean travel time (arrival minus insertion) and mean time loss. :data:`SUMO_REFERENCE` holds
+SUMO's own figures for the same files (SUMO 1.29, ``sumo -n NET -r ROUTES --begin B --end E --seed 0
+--duration-log.statistics``). The files are read from the installed ``sumo-rl`` package (the ``[sumo]`` extra),
+not copied here. ``python -m evcorridor.evaluation.sumo_replay`` prints the docs' table.
+
+>>> result = replay("grid4x4")
+>>> result.finished, SUMO_REFERENCE["grid4x4"].finished
+(1438, 1439)
+>>> bool(abs(result.mean_travel_time_s / SUMO_REFERENCE["grid4x4"].mean_travel_time_s - 1) < 0.05)
+True
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from evcorridor.network.build import build_network
+from evcorridor.network.sumo import read_net, read_routes
+from evcorridor.sim import kernel as K
+from evcorridor.sim.core import CoreSettings, TrafficCore
+from evcorridor.sim.params import PRESETS
+
+YELLOW_S = 3.0  # every RESCO program's yellow [s]
+DRAIN_S = 3600.0  # after the window, how long the replay may run on for its last vehicles [s]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """One RESCO scenario: its files in sumo-rl's ``nets/RESCO/<name>/`` and the window sumo-rl runs [s]."""
+
+    net: str
+    routes: str
+    begin_s: float
+    end_s: float
+
+
+RESCO: dict[str, Scenario] = {
+    "cologne1": Scenario("cologne1.net.xml", "cologne1.rou.xml", 25200.0, 28800.0),
+    "cologne3": Scenario("cologne3.net.xml", "cologne3.rou.xml", 25200.0, 28800.0),
+    "cologne8": Scenario("cologne8.net.xml", "cologne8.rou.xml", 25200.0, 28800.0),
+    "ingolstadt1": Scenario("ingolstadt1.net.xml", "ingolstadt1.rou.xml", 57600.0, 61200.0),
+    "ingolstadt7": Scenario("ingolstadt7.net.xml", "ingolstadt7.rou.xml", 57600.0, 61200.0),
+    "ingolstadt21": Scenario("ingolstadt21.net.xml", "ingolstadt21.rou.xml", 57600.0, 61200.0),
+    "arterial4x4": Scenario("arterial4x4.net.xml", "arterial4x4_1.rou.xml", 0.0, 3600.0),
+    "grid4x4": Scenario("grid4x4.net.xml", "grid4x4_1.rou.xml", 0.0, 3600.0),
+}
+
+
+@dataclass(frozen=True)
+class WindowFigures:
+    """What one run of a scenario's window gives: trips finished within it, their mean travel time and time
+    loss [s]."""
+
+    finished: int
+    mean_travel_time_s: float
+    mean_time_loss_s: float
+
+
+# SUMO 1.29 on the same files, seed 0 (the figures its --duration-log.statistics prints for the window)
+SUMO_REFERENCE: dict[str, WindowFigures] = {
+    "grid4x4": WindowFigures(1439, 204.04, 91.96),
+    "arterial4x4": WindowFigures(1138, 822.74, 734.77),  # oversaturated: 898 of 2,484 never inserted
+}
+
+
+@dataclass(frozen=True)
+class ReplayResult(WindowFigures):
+    """A replay in this core: the window's figures, how many vehicles it loaded, and its speed."""
+
+    loaded: int = 0
+    sim_s_per_wall_s: float = 0.0
+    notes: tuple[str, ...] = ()  # the importer's approximations and the vehicles it left out
+    findings: int | None = None  # the safety checker's, when asked for (every substep checked)
+
+
+def resco_dir(name: str) -> Path:
+    """Return the directory of RESCO scenario ``name`` in the installed sumo-rl package; raises KeyError on an
+    unknown name, ImportError without sumo-rl (``pip install "evcorridor[sumo]"``)."""
+    if name not in RESCO:
+        raise KeyError(f"unknown RESCO scenario {name!r}; known: {', '.join(RESCO)}")
+    spec = importlib.util.find_spec("sumo_rl")  # (found, not imported: importing it needs SUMO_HOME)
+    if spec is None or not spec.submodule_search_locations:
+        raise ImportError('RESCO scenarios come with sumo-rl: pip install "evcorridor[sumo]"')
+    return Path(next(iter(spec.submodule_search_locations))) / "nets" / "RESCO" / name
+
+
+def replay(name: str, preset: str = "urban", check: bool = False) -> ReplayResult:
+    """Return the figures of RESCO scenario ``name``'s window replayed in this core with driver ``preset`` (with
+    ``check``, every substep through the safety checker); raises ConfigError if its network cannot be imported
+    (naming what)."""
+    folder = resco_dir(name)
+    scenario = RESCO[name]
+    net = read_net(folder / scenario.net, permissive="protected")
+    graph = build_network(net.spec).graph
+    demand = read_routes(folder / scenario.routes, net, graph)
+    window = scenario.end_s - scenario.begin_s
+    schedule = demand.schedule(scenario.begin_s, scenario.end_s, len(graph.entry_approach))
+    core = TrafficCore(
+        graph,
+        PRESETS[preset],
+        CoreSettings(yellow_s=YELLOW_S, all_red_s=0.0),
+        capacity=int(schedule.count.sum()) + 64,
+        route_len=net.spec.max_route_junctions,
+        trip_records=True,
+    )
+    core.reset(schedule, np.inf, 0)
+    monitor = None
+    if check:
+        from evcorridor.safety.checker import SafetyMonitor
+
+        monitor = SafetyMonitor(graph)
+        core.attach_monitor(monitor)
+        monitor.start(core)
+    phase = [0] * graph.n_junctions
+    change_at = [float(net.green_s[j][0]) for j in range(graph.n_junctions)]
+    t0 = time.perf_counter()
+    for second in range(int(window + DRAIN_S)):
+        for j in range(graph.n_junctions):
+            if second >= change_at[j]:  # the program's next green, after the core's yellow
+                phase[j] = (phase[j] + 1) % len(net.green_s[j])
+                core.request_phase(j, phase[j])
+                change_at[j] = second + YELLOW_S + net.green_s[j][phase[j]]
+        core.advance(1.0)
+        if second >= window and core.alive().size == 0:
+            break
+    wall = time.perf_counter() - t0
+    f, _ = core.trip_table()
+    done = (f[K.TR_CLASS] == K.CLASS_CAR) & (f[K.TR_EXIT] <= window)
+    return ReplayResult(
+        finished=int(done.sum()),
+        mean_travel_time_s=float(np.mean(f[K.TR_EXIT, done] - f[K.TR_DEPART, done])),
+        mean_time_loss_s=float(np.mean(f[K.TR_LOSS, done])),
+        loaded=int(schedule.count.sum()),
+        sim_s_per_wall_s=core.time / wall,
+        notes=net.notes + demand.notes,
+        findings=None if monitor is None else monitor.finish(core).findings,
+    )
+
+
+def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
+    """Return the Markdown table of every scenario: this core against SUMO, or why a scenario does not import."""
+    from evcorridor.errors import ConfigError
+
+    rows = [
+        "| scenario | trips finished in the window (SUMO) | mean travel time [s] (SUMO) | mean time loss [s] (SUMO) |",
+        "| --- | --- | --- | --- |",
+    ]
+    for name in names:
+        try:
+            ours = replay(name)
+        except ConfigError as err:
+            rows.append(f"| {name} | not imported: {str(err).split(' (junctions')[0]} | | |")
+            continue
+        ref = SUMO_REFERENCE.get(name)
+
+        def pair(x: float, y: float | None, fmt: str = ".1f") -> str:
+            return f"{x:{fmt}}" if y is None else f"{x:{fmt}} ({y:{fmt}}, {x / y - 1:+.1%})"
+
+        rows.append(
+            f"| {name} | {pair(ours.finished, ref.finished if ref else None, '.0f')} | "
+            f"{pair(ours.mean_travel_time_s, ref.mean_travel_time_s if ref else None)} | "
+            f"{pair(ours.mean_time_loss_s, ref.mean_time_loss_s if ref else None)} |"
+        )
+    return "\n".join(rows)
+
+
+if __name__ == "__main__":  # pragma: no cover - prints the docs' table
+    print(replay_table())

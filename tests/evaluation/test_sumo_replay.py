@@ -1,0 +1,55 @@
+"""RESCO's scenarios from the installed sumo-rl package, replayed in this core against SUMO's own figures for the
+same files (SUMO 1.29, seed 0), and the city networks' first unsupported element, named."""
+
+from __future__ import annotations
+
+import importlib.util
+
+import pytest
+
+if importlib.util.find_spec("sumo_rl") is None or importlib.util.find_spec("sumolib") is None:
+    pytest.skip("RESCO's scenarios need the sumo extra", allow_module_level=True)
+
+from evcorridor.errors import ConfigError  # noqa: E402
+from evcorridor.evaluation.sumo_replay import RESCO, SUMO_REFERENCE, replay, resco_dir  # noqa: E402
+
+TOLERANCE = 0.15  # the issue's bar for mean travel time against SUMO; here for time loss too
+
+
+def test_grid4x4_replays_as_sumo_runs_it() -> None:
+    # measured: 1,438 trips (SUMO 1,439), 210.0 s mean travel time (204.0: +2.9%), 100.7 s time loss (92.0: +9.5%)
+    ours, sumo = replay("grid4x4"), SUMO_REFERENCE["grid4x4"]
+    assert ours.loaded == 1473 and not [n for n in ours.notes if "left out" in n]  # every vehicle of the file
+    assert abs(ours.finished / sumo.finished - 1) < 0.02
+    assert abs(ours.mean_travel_time_s / sumo.mean_travel_time_s - 1) < TOLERANCE
+    assert abs(ours.mean_time_loss_s / sumo.mean_time_loss_s - 1) < TOLERANCE
+
+
+@pytest.mark.slow  # every substep checked: about 12 s and 21 s
+@pytest.mark.parametrize("name", ["grid4x4", "arterial4x4"])
+def test_the_replays_find_nothing_under_the_safety_checker(name: str) -> None:
+    # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there
+    ours = replay(name, check=True)
+    assert ours.findings == 0 and ours.finished > 500
+
+
+@pytest.mark.parametrize(
+    ("name", "why"),
+    [
+        ("cologne1", "node 364075: type 'priority'"),
+        ("cologne3", "roads meet there; a junction has at most four"),
+        ("cologne8", "node 252016278: type 'right_before_left'"),
+        ("ingolstadt1", "type 'priority'"),
+        ("ingolstadt7", "node 1200363969: type 'priority'"),
+        ("ingolstadt21", "node 1200363969: type 'priority'"),
+    ],
+)
+def test_the_city_networks_name_what_is_not_imported_yet(name: str, why: str) -> None:
+    assert (resco_dir(name) / RESCO[name].net).is_file()
+    with pytest.raises(ConfigError, match=why):
+        replay(name)
+
+
+def test_an_unknown_scenario_is_named() -> None:
+    with pytest.raises(KeyError, match="unknown RESCO scenario 'cologne2'; known: cologne1"):
+        resco_dir("cologne2")
