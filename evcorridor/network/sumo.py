@@ -11,14 +11,14 @@ transitions the core makes itself, and the green durations are kept for a fixed-
 
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
 traffic light or phase: junctions of more than four roads, junctions without a traffic light
-(their right-of-way rules are not imported yet), U-turns, a road between two junctions that bends,
+(their right-of-way rules are not imported yet), a road between two junctions that bends,
 a movement green on some of its lanes only, and permissive green (``g``: a turn yielding to
 oncoming traffic inside its phase) unless ``permissive="protected"``: then such a turn goes only
 where it is protected, and one that never is gets a protected phase appended to the cycle (with
 the others compatible with it under SUMO's junction logic, at the duration of the phase it went
 in). What it approximates is listed in ``notes``: the lanes each turn may use
 (this model's rule, when SUMO's connections differ), one speed limit for the network, the lane
-count of a folded road at its junction end.
+count of a folded road at its junction end, U-turn connections (left out).
 
 :func:`read_routes` reads a ``.rou.xml`` on an imported network: every vehicle's route (its edges)
 becomes its entry and the turn it takes at each junction; a trip (``from`` and ``to`` only) is
@@ -151,6 +151,7 @@ class _Importer:
         self.net, self.permissive, self.name = net, permissive, name
         self.notes: list[str] = []
         self._arm_cache: dict[str, list[_Road]] = {}
+        self._u_turns: dict[str, dict[str, None]] = {}  # node -> its U-turn connections (ordered, once each)
 
     # ---- topology
     def _bearing(self, node: Any, edge: Any) -> float:
@@ -255,6 +256,11 @@ class _Importer:
             self._check_lanes(node, arms, slots[j], jn)
             specs.append(JunctionSpec(x, -y, jn.arms, plan))
             greens.append(green)
+        for node_id, names in self._u_turns.items():
+            self.notes.append(
+                f"node {node_id}: {len(names)} U-turn connections are left out (e.g. {next(iter(names))}); "
+                "routes through them are not read"
+            )
         spec = NetworkSpec(
             tuple(specs),
             vmax,
@@ -295,8 +301,8 @@ class _Importer:
         return best[1]
 
     def _turns(self, node: Any, arms: list[_Road]) -> list[tuple[int, int, int, Any]]:
-        """Return (from arm, to arm, turn, connection) of every connection through ``node``; raises ConfigError on a
-        U-turn or a direction with no turn."""
+        """Return (from arm, to arm, turn, connection) of every connection through ``node`` but its U-turns (noted);
+        raises ConfigError on a direction with no turn."""
         arm_in = {arm.inc.getID(): k for k, arm in enumerate(arms) if arm.inc is not None}
         arm_out = {arm.out.getID(): k for k, arm in enumerate(arms) if arm.out is not None}
         out = []
@@ -304,10 +310,14 @@ class _Importer:
             f, t, d = conn.getFrom().getID(), conn.getTo().getID(), conn.getDirection()
             if f not in arm_in or t not in arm_out or not conn.getFromLane().allows(VEHICLE_CLASS):
                 continue
+            name = f"{f} lane {conn.getFromLane().getIndex()} -> {t}"
+            if d == "t":
+                self._u_turns.setdefault(node.getID(), {}).setdefault(name, None)
+                continue
             if d not in SUMO_TURNS:
                 raise ConfigError(
-                    f"node {node.getID()}: connection {f} lane {conn.getFromLane().getIndex()} -> {t} has dir {d!r}; "
-                    "only left, through and right turns are imported (U-turns are not)"
+                    f"node {node.getID()}: connection {name} has dir {d!r}; only left, through and right turns "
+                    "(and U-turns, left out) are imported"
                 )
             out.append((arm_in[f], arm_out[t], SUMO_TURNS[d], conn))
         return out
@@ -460,6 +470,11 @@ class _Importer:
             n = self._lanes(c.getFrom())
             median_first = n - 1 - c.getFromLane().getIndex()  # SUMO counts from the curb
             sumo.setdefault((slots[a], t), set()).add(median_first)
+        for slot, t in jn.movements():
+            if (slot, t) not in sumo:
+                self.notes.append(
+                    f"node {node.getID()}: SUMO has no connection for {movement_name(slot, t)}; here it is allowed"
+                )
         for (slot, t), lanes in sorted(sumo.items()):
             ours = set(permitted_lanes(jn.arms[slot].lanes_in, t, jn.turns(slot)))  # type: ignore[union-attr]
             if ours != lanes:

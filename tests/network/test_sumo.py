@@ -160,9 +160,15 @@ def test_what_it_cannot_represent_is_named(tmp_path) -> None:
     unsignalized = _edited(tmp_path, 'id="C" type="traffic_light"', 'id="C" type="priority"')
     with pytest.raises(ConfigError, match="node C: type 'priority' .* is not imported yet"):
         read_net(unsignalized, permissive="protected")
-    u_turn = _edited(tmp_path, 'linkIndex="0" dir="r"', 'linkIndex="0" dir="t"')
-    with pytest.raises(ConfigError, match="node C: connection E_in lane 0 -> N_out has dir 't'; only left, through"):
-        read_net(u_turn, permissive="protected")
+    u_turn = _edited(tmp_path, 'linkIndex="0" dir="r"', 'linkIndex="0" dir="t"')  # (marked so, whatever its path)
+    notes = read_net(u_turn, permissive="protected").notes
+    assert (
+        "node C: 1 U-turn connections are left out (e.g. E_in lane 0 -> N_out); routes through them are not read"
+        in notes
+    )
+    invalid = _edited(tmp_path, 'linkIndex="0" dir="r"', 'linkIndex="0" dir="invalid"')
+    with pytest.raises(ConfigError, match="node C: connection E_in lane 0 -> N_out has dir 'invalid'; only left"):
+        read_net(invalid, permissive="protected")
 
 
 def test_the_imported_network_runs_and_the_checker_finds_nothing() -> None:
