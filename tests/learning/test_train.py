@@ -40,6 +40,7 @@ def _evaluations(out: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+@pytest.mark.slow  # two training runs, about 30 s (the default suite keeps under 5 minutes)
 def test_same_seed_same_run(tmp_path) -> None:
     cards = [train(_spec(), tmp_path / name) for name in ("a", "b")]
 
@@ -68,6 +69,7 @@ def test_a_saved_model_acts_in_a_fresh_process_and_is_refused_on_another_env(tmp
     assert wrong.returncode == 2 and "was trained on observation" in wrong.stderr, wrong.stderr
 
 
+@pytest.mark.slow  # two training runs, about 25 s
 def test_an_interrupted_run_resumes_from_its_last_checkpoint(tmp_path) -> None:
     out = tmp_path / "run"
     first = train(_spec(), out)
