@@ -212,6 +212,7 @@ class _Importer:
 
     # ---- the import
     def run(self) -> SumoNetwork:
+        """Return the imported network; raises ConfigError naming the first thing it cannot represent."""
         nodes = self.net.getNodes()
         junctions = [n for n in nodes if len(self._arms(n)) >= 3]
         if not junctions:
@@ -569,15 +570,26 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
     )
 
 
-def _entry_of(edge: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph) -> int | str:
-    """Return the entry row of a route's first edge, or why it is none."""
+def _boundary_arm(
+    edge: str, kind: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork
+) -> tuple[int, int] | str:
+    """Return (junction, arm) of the boundary road whose ``kind`` ("inc": entry, "out": exit) ``edge`` lies on, or
+    why it is none; raises ConfigError on an edge the network does not have."""
     if edge not in where:
         raise ConfigError(f"edge {edge!r} is not on the imported network")
-    j, arm, kind = where[edge]
+    j, arm, on = where[edge]
     spec = net.spec.junctions[j].arms[arm]
-    if kind != "inc" or spec is None or spec.to >= 0:
-        return "it departs inside the network, not at its boundary"
-    return int(np.flatnonzero(graph.entry_approach == graph.approach_at(j, arm))[0])
+    if on != kind or spec is None or spec.to >= 0:
+        return f"it {'departs' if kind == 'inc' else 'arrives'} inside the network, not at its boundary"
+    return j, arm
+
+
+def _entry_of(edge: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph) -> int | str:
+    """Return the entry row of a route's first edge, or why it is none."""
+    at = _boundary_arm(edge, "inc", where, net)
+    if isinstance(at, str):
+        return at
+    return int(np.flatnonzero(graph.entry_approach == graph.approach_at(*at))[0])
 
 
 def _walk(
@@ -625,13 +637,10 @@ def _route_trip(
     entry = _entry_of(origin, where, net, graph)
     if isinstance(entry, str):
         return entry
-    if destination not in where:
-        raise ConfigError(f"edge {destination!r} is not on the imported network")
-    j, arm, kind = where[destination]
-    spec = net.spec.junctions[j].arms[arm]
-    if kind != "out" or spec is None or spec.to >= 0:
-        return "it arrives inside the network, not at its boundary"
-    exit_ = graph.exit_at(j, arm)
+    at = _boundary_arm(destination, "out", where, net)
+    if isinstance(at, str):
+        return at
+    exit_ = graph.exit_at(*at)
     start = int(graph.entry_approach[entry])
     ctg = cost_to_go(graph, exit_)
     if not np.isfinite(ctg[start]):
