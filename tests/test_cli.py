@@ -60,6 +60,7 @@ def test_default_controller_is_the_envs_baseline(tmp_path) -> None:
     assert "actuated on EVCorridor/Grid-v2 (short)" in result.output
 
 
+@pytest.mark.slow  # about 6 s; the other evaluate tests stay in the default suite
 def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
     suite = short_suite(tmp_path, "EVCorridor/Corridor-v2", seeds="[2, 0, 1]")
     result = runner.invoke(app, ["evaluate", "--controller", "green-wave", "--suite", suite], env=WIDE)

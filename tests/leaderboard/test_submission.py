@@ -109,6 +109,7 @@ def test_truncated_json_is_rejected(genuine, tmp_path) -> None:
         verify(path)
 
 
+@pytest.mark.slow  # about 9 s; the default suite keeps the genuine and tampered submission cases
 def test_the_leaderboard_takes_verified_files_only(genuine, tiny, tmp_path) -> None:
     from evcorridor.leaderboard.run import verified_submissions
 

@@ -80,7 +80,7 @@ def _run(env, seed: int, policy) -> dict:
         ("corridor", None, 400),
         ("corridor", (0.8, 0.6), 200),
         pytest.param("intersection", None, 600, marks=pytest.mark.slow),  # 8 s: the config case covers the path
-        ("intersection", (0.8, 0.6), 300),
+        pytest.param("intersection", (0.8, 0.6), 300, marks=pytest.mark.slow),  # 9 s; the corridor cases stay
     ],
     ids=["corridor-preset-0.98-0.98", "corridor-config-0.8-0.6", "intersection-preset", "intersection-config"],
 )
