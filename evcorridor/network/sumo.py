@@ -151,7 +151,7 @@ class _Importer:
         self.net, self.permissive, self.name = net, permissive, name
         self.notes: list[str] = []
         self._arm_cache: dict[str, list[_Road]] = {}
-        self._u_turns: dict[str, dict[str, None]] = {}  # node -> its U-turn connections (ordered, once each)
+        self._u_turns: dict[str, list[str]] = {}  # node -> its U-turn connections
 
     # ---- topology
     def _bearing(self, node: Any, edge: Any) -> float:
@@ -236,7 +236,8 @@ class _Importer:
                     road.out_chain, out_end = self._follow(road.out, False)
                 road.ends = tuple(n for n in (inc_end, out_end) if n is not None)
             arms_of.append(arms)
-        slots = [self._slots(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
+        turns_of = [self._turns(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
+        slots = [self._slots(node, arms, turns) for node, arms, turns in zip(junctions, arms_of, turns_of, strict=True)]
         speeds = {e.getSpeed() for arms in arms_of for arm in arms for e in arm.inc_chain + arm.out_chain}
         vmax = max(speeds)
         if len(speeds) > 1:
@@ -253,13 +254,13 @@ class _Importer:
                 )
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
-            plan, green = self._program(node, arms, slots[j])
-            self._check_lanes(node, arms, slots[j], jn)
+            plan, green = self._program(node, turns_of[j], slots[j])
+            self._check_lanes(node, turns_of[j], slots[j], jn)
             specs.append(JunctionSpec(x, -y, jn.arms, plan))
             greens.append(green)
         for node_id, names in self._u_turns.items():
             self.notes.append(
-                f"node {node_id}: {len(names)} U-turn connections are left out (e.g. {next(iter(names))}); "
+                f"node {node_id}: {len(names)} U-turn connections are left out (e.g. {names[0]}); "
                 "routes through them are not read"
             )
         spec = NetworkSpec(
@@ -277,11 +278,10 @@ class _Importer:
             raise ConfigError(f"{self.name}: {err} (junctions: {ids})") from err
         return SumoNetwork(spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes))
 
-    def _slots(self, node: Any, arms: list[_Road]) -> list[int]:
+    def _slots(self, node: Any, arms: list[_Road], turns: list[tuple[int, int, int, Any]]) -> list[int]:
         """Return the slot (N 0, E 1, S 2, W 3) of each arm: in clockwise order, nearest the compass, and such
         that every connection's turn is the one its slots name; raises ConfigError if no assignment is."""
         order = sorted(range(len(arms)), key=lambda k: arms[k].bearing)
-        turns = self._turns(node, arms)
         best: tuple[float, list[int]] | None = None
         for chosen in itertools.combinations(range(4), len(arms)):
             for r in range(len(arms)):
@@ -313,7 +313,7 @@ class _Importer:
                 continue
             name = f"{f} lane {conn.getFromLane().getIndex()} -> {t}"
             if d == "t":
-                self._u_turns.setdefault(node.getID(), {}).setdefault(name, None)
+                self._u_turns.setdefault(node.getID(), []).append(name)
                 continue
             if d not in SUMO_TURNS:
                 raise ConfigError(
@@ -367,10 +367,10 @@ class _Importer:
         return ArmSpec(lanes_in, lanes_out, index[end.getID()], heading_deg=line)
 
     def _program(
-        self, node: Any, arms: list[_Road], slots: list[int]
+        self, node: Any, conns: list[tuple[int, int, int, Any]], slots: list[int]
     ) -> tuple[tuple[tuple[str, ...], ...], tuple[float, ...]]:
-        """Return the phase plan and the green durations [s] of ``node``'s traffic light (its first program)."""
-        conns = self._turns(node, arms)
+        """Return the phase plan and the green durations [s] of ``node``'s traffic light (its first program), from
+        its connections ``conns`` (:meth:`_turns`)."""
         owners = sorted({c.getTLSID() for *_, c in conns})
         if len(owners) != 1 or not owners[0]:
             raise ConfigError(
@@ -464,10 +464,12 @@ class _Importer:
             out.extend(c for c in in_lane.getOutgoing() if c.getToLane() is out_lane)
         return out
 
-    def _check_lanes(self, node: Any, arms: list[_Road], slots: list[int], jn: JunctionSpec) -> None:
+    def _check_lanes(
+        self, node: Any, turns: list[tuple[int, int, int, Any]], slots: list[int], jn: JunctionSpec
+    ) -> None:
         """Note every approach whose lanes SUMO lets make other turns than this model's lane rule does."""
         sumo: dict[tuple[int, int], set[int]] = {}
-        for a, _, t, c in self._turns(node, arms):
+        for a, _, t, c in turns:
             n = self._lanes(c.getFrom())
             median_first = n - 1 - c.getFromLane().getIndex()  # SUMO counts from the curb
             sumo.setdefault((slots[a], t), set()).add(median_first)
