@@ -122,6 +122,8 @@ class _Road:
     inc_chain: list[Any] = field(default_factory=list)  # edges towards the node, in driving order
     out_chain: list[Any] = field(default_factory=list)  # edges away from it
     ends: tuple[Any, ...] = ()  # the nodes the two directions reach (a junction or the network's edge)
+    feeders: list[list[Any]] = field(default_factory=list)  # a folded edge node's branches into inc_chain
+    exits: list[list[Any]] = field(default_factory=list)  # ... and out of out_chain
 
     def edge(self, kind: str) -> Any:
         return self.inc if kind == "inc" else self.out
@@ -211,12 +213,49 @@ class _Importer:
         return 0 if edge is None else sum(1 for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS))
 
     # ---- the import
+    def _ends_of(self, node: Any) -> set[str]:
+        """Return the ids of the nodes ``node``'s roads lead to (through nodes of two roads), itself left out."""
+        ends = set()
+        for road in self._arms(node):
+            if road.inc is not None:
+                ends.add(self._follow(road.inc, True)[1].getID())
+            if road.out is not None:
+                ends.add(self._follow(road.out, False)[1].getID())
+        return ends - {node.getID()}
+
+    def _edge_nodes(self, candidates: list[Any]) -> dict[str, Any]:
+        """Return the unsignalized nodes of three or more roads at the network's edge (every road but one leads
+        to a dead end, that one to a signalized junction), by id: they fold into that junction's boundary road."""
+        ids = {n.getID() for n in candidates}
+        signalized = {n.getID() for n in candidates if n.getType() in SIGNAL_TYPES}
+        out = {}
+        for node in candidates:
+            if node.getID() in signalized:
+                continue
+            inner = self._ends_of(node) & ids
+            if len(inner) == 1 and inner <= signalized:
+                out[node.getID()] = node
+        return out
+
+    def _branches(self, node: Any, arriving: bool, skip: Any) -> list[list[Any]]:
+        """Return the chains of edges arriving at (``arriving``) or leaving folded edge node ``node``, each in
+        driving order, but the one of edge ``skip`` (its road to the junction)."""
+        edges = node.getIncoming() if arriving else node.getOutgoing()
+        return [self._follow(e, arriving)[0] for e in edges if e is not skip and self._lanes(e)]
+
     def run(self) -> SumoNetwork:
         """Return the imported network; raises ConfigError naming the first thing it cannot represent."""
         nodes = self.net.getNodes()
-        junctions = [n for n in nodes if len(self._arms(n)) >= 3]
+        candidates = [n for n in nodes if len(self._arms(n)) >= 3]
+        self._folded = self._edge_nodes(candidates)
+        junctions = [n for n in candidates if n.getID() not in self._folded]
         if not junctions:
             raise ConfigError(f"{self.name}: no node joins three or more roads: there is no junction to import")
+        for node_id, node in sorted(self._folded.items()):
+            self.notes.append(
+                f"node {node_id} ({node.getType()}, {len(self._arms(node))} roads, at the network's edge): folded into "
+                "the boundary road it joins; its roads enter and leave there, its right of way is not modelled"
+            )
         index = {n.getID(): j for j, n in enumerate(junctions)}
         arms_of: list[list[_Road]] = []
         for node in junctions:
@@ -232,9 +271,13 @@ class _Importer:
                 inc_end = out_end = None
                 if road.inc is not None:
                     road.inc_chain, inc_end = self._follow(road.inc, True)
+                    if inc_end.getID() in self._folded:  # its branches feed the boundary entry
+                        road.feeders = self._branches(inc_end, True, road.inc_chain[0])
                 if road.out is not None:
                     road.out_chain, out_end = self._follow(road.out, False)
-                road.ends = tuple(n for n in (inc_end, out_end) if n is not None)
+                    if out_end.getID() in self._folded:
+                        road.exits = self._branches(out_end, False, road.out_chain[-1])
+                road.ends = tuple(n for n in (inc_end, out_end) if n is not None and n.getID() not in self._folded)
             arms_of.append(arms)
         turns_of = [self._turns(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
         slots = [self._slots(node, arms, turns) for node, arms, turns in zip(junctions, arms_of, turns_of, strict=True)]
@@ -250,7 +293,8 @@ class _Importer:
             for arm, slot in zip(arms, slots[j], strict=True):
                 arm_specs[slot] = self._arm_spec(node, arm, index)
                 arm_edges[(j, slot)] = ArmEdges(
-                    tuple(e.getID() for e in arm.inc_chain), tuple(e.getID() for e in arm.out_chain)
+                    tuple(e.getID() for chain in arm.feeders for e in chain) + tuple(e.getID() for e in arm.inc_chain),
+                    tuple(e.getID() for e in arm.out_chain) + tuple(e.getID() for chain in arm.exits for e in chain),
                 )
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
@@ -342,12 +386,13 @@ class _Importer:
                     f"node {node.getID()}: its road at {heading:.0f} deg is one-way out of the network; a boundary "
                     "road needs lanes both ways here"
                 )
+            # (a folded edge node's longest branch counts: the queue it can store)
             return ArmSpec(
                 lanes_in,
                 lanes_out,
                 -1,
-                sum(e.getLength() for e in inc),
-                sum(e.getLength() for e in out),
+                sum(e.getLength() for e in inc) + max((_length(c) for c in arm.feeders), default=0.0),
+                sum(e.getLength() for e in out) + max((_length(c) for c in arm.exits), default=0.0),
                 heading_deg=heading,
             )
         if len(ends) != 1:
@@ -470,8 +515,8 @@ class _Importer:
         """Note every approach whose lanes SUMO lets make other turns than this model's lane rule does."""
         sumo: dict[tuple[int, int], set[int]] = {}
         for a, _, t, c in turns:
-            n = self._lanes(c.getFrom())
-            median_first = n - 1 - c.getFromLane().getIndex()  # SUMO counts from the curb
+            usable = [lane for lane in c.getFrom().getLanes() if lane.allows(VEHICLE_CLASS)]  # SUMO: curb first
+            median_first = len(usable) - 1 - usable.index(c.getFromLane())
             sumo.setdefault((slots[a], t), set()).add(median_first)
         for slot, t in jn.movements():
             if (slot, t) not in sumo:
@@ -485,6 +530,11 @@ class _Importer:
                     f"node {node.getID()}: {movement_name(slot, t)} uses lanes {sorted(ours)} (counted from the median); "
                     f"SUMO's connections use {sorted(lanes)}"
                 )
+
+
+def _length(chain: list[Any]) -> float:
+    """Return the length of a chain of edges [m]."""
+    return float(sum(e.getLength() for e in chain))
 
 
 def _turn_of(movement: str) -> int:
