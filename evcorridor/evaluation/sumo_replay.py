@@ -101,7 +101,7 @@ def replay(name: str, preset: str = "urban", check: bool = False) -> ReplayResul
     (naming what)."""
     folder = resco_dir(name)
     scenario = RESCO[name]
-    net = read_net(folder / scenario.net, permissive="protected")
+    net = read_net(folder / scenario.net, permissive="yield")
     graph = build_network(net.spec).graph
     demand = read_routes(folder / scenario.routes, net, graph)
     window = scenario.end_s - scenario.begin_s

@@ -388,6 +388,7 @@ def build_network(spec: NetworkSpec) -> Network:
     # one measurement per junction shape, in the junction's own creation order of connectors
     shapes: dict[tuple, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
     plans: list[tuple[tuple[str, ...], ...]] = []
+    permitted_plans: list[tuple[tuple[str, ...], ...]] = []  # per junction and phase, its permitted movements
     local_mov: list[np.ndarray] = []
     for j, jn in enumerate(juncs):
         ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))
@@ -409,14 +410,19 @@ def build_network(spec: NetworkSpec) -> Network:
         local, starts, mov_conflict = shapes[key]
         conflict[np.ix_(ids, ids)] = local
         shared[ids] = starts
-        plans.append(_check_phases(j, jn, mov_conflict))
+        plan, permitted = _check_phases(j, jn, mov_conflict)
+        plans.append(plan)
+        permitted_plans.append(permitted)
         if jn.give_way:
             _give_way(hw, jn, ids, movement - movement_start[j], mov_conflict, give_way, yields)
+        elif any(permitted):
+            _permitted(hw, jn, plan, permitted, ids, movement - movement_start[j], mov_conflict, yields)
         local_mov.append(mov_conflict)
 
     p_max = max(len(p) for p in plans)
     m_max = int(np.diff(movement_start).max())
     phase_mov = np.zeros((n_j, p_max, m_max), dtype=bool)
+    phase_permitted = np.zeros((n_j, p_max, m_max), dtype=bool)
     ped_guard = np.full(int(movement_start[-1]), -1, dtype=np.int64)
     phase_walk = np.zeros((n_j, p_max), dtype=bool)
     for j, jn in enumerate(juncs):
@@ -425,6 +431,8 @@ def build_network(spec: NetworkSpec) -> Network:
         for p, phase in enumerate(plans[j]):
             for name in phase:
                 phase_mov[j, p, index[movement_code(name)]] = True
+            for name in permitted_plans[j][p]:
+                phase_permitted[j, p, index[movement_code(name)]] = True
         # pedestrians cross the arm a turn enters while that arm's traffic is red (its through movement,
         # or on a T's stem its first movement); a phase walks when it has through traffic or serves a stem
         for k, (arm, turn) in enumerate(movements):
@@ -485,6 +493,7 @@ def build_network(spec: NetworkSpec) -> Network:
         entry_lanes=approach_lanes[np.array(entries, dtype=np.int64)],
         exit_lanes=padded(exit_lanes_list),
         phase_movements=phase_mov,
+        phase_permitted=phase_permitted,
         n_phases=np.array([len(p) for p in plans], dtype=np.int64),
         movement_start=movement_start,
         ped_guard=ped_guard,
@@ -513,31 +522,49 @@ def build_network(spec: NetworkSpec) -> Network:
     return Network(graph, net, hw, spec, tuple(plans), half, centres)
 
 
-def _check_phases(j: int, jn: JunctionSpec, mov_conflict: np.ndarray) -> tuple[tuple[str, ...], ...]:
-    """Return junction ``j``'s phase plan (its own or the default); raises ConfigError on a movement it does not
-    have or two conflicting movements in one phase."""
+def _check_phases(
+    j: int, jn: JunctionSpec, mov_conflict: np.ndarray
+) -> tuple[tuple[tuple[str, ...], ...], tuple[tuple[str, ...], ...]]:
+    """Return junction ``j``'s phase plan (its own or the default; each phase with every movement green in it,
+    its permitted ones last) and each phase's permitted movements; raises ConfigError on a movement it does
+    not have, two conflicting protected (or two conflicting permitted) movements in one phase, or a permitted
+    plan that does not match the phases."""
     index = {mv: k for k, mv in enumerate(jn.movements())}
     if jn.give_way:
-        if jn.phases:
+        if jn.phases or jn.permitted:
             raise ConfigError(f"config field 'phases': junction {j} gives way (no signals) and takes no phase plan")
-        return (tuple(movement_name(*mv) for mv in index),)  # one "phase": everyone may go, giving way
+        return (tuple(movement_name(*mv) for mv in index),), ((),)  # one "phase": everyone may go, giving way
     phases = jn.phases or default_phases(jn)
-    for p, phase in enumerate(phases):
-        ids = []
-        for name in phase:
+    permitted = jn.permitted or tuple(() for _ in phases)
+    if len(permitted) != len(phases):
+        raise ConfigError(
+            f"junction {j}: {len(permitted)} lists of permitted movements for {len(phases)} phases; one per phase"
+        )
+
+    def ids_of(names: tuple[str, ...], p: int) -> list[int]:
+        out = []
+        for name in names:
             code = movement_code(name)
             if code not in index:
                 raise ConfigError(f"config field 'phases': junction {j} has no movement {name} (phase {p})")
-            ids.append(index[code])
-        for x in ids:
-            for y in ids:
-                if mov_conflict[x, y]:
-                    mx, my = jn.movements()[x], jn.movements()[y]
-                    raise ConfigError(
-                        f"config field 'phases': phase {p} {tuple(phase)!r} contains conflicting movements "
-                        f"{movement_name(*mx)} and {movement_name(*my)}"
-                    )
-    return tuple(tuple(p) for p in phases)
+            out.append(index[code])
+        return out
+
+    for p, (phase, allowed) in enumerate(zip(phases, permitted, strict=True)):
+        both = set(phase) & set(allowed)
+        if both:
+            raise ConfigError(f"junction {j}, phase {p}: {sorted(both)} both protected and permitted")
+        for group, kind in ((phase, "conflicting movements"), (allowed, "conflicting permitted movements")):
+            ids = ids_of(group, p)
+            for x in ids:
+                for y in ids:
+                    if mov_conflict[x, y]:
+                        mx, my = jn.movements()[x], jn.movements()[y]
+                        raise ConfigError(
+                            f"config field 'phases': phase {p} {tuple(group)!r} contains {kind} "
+                            f"{movement_name(*mx)} and {movement_name(*my)}"
+                        )
+    return tuple(tuple(p) + tuple(a) for p, a in zip(phases, permitted, strict=True)), tuple(map(tuple, permitted))
 
 
 def _box_half(jn: JunctionSpec, lane_width_m: float) -> float:
@@ -621,6 +648,53 @@ def _give_way_lanes(jn: JunctionSpec, arm: int, turn: int, n: int) -> tuple[int,
     return tuple(range(n))
 
 
+def _meeting_points(
+    lanes: list[AbstractLane], own: np.ndarray, others: list[int]
+) -> list[tuple[int, float]]:
+    """Return, for each connector of ``others``, the distance along it to where it first comes closer than
+    ``CONFLICT_DISTANCE`` to any of the paths ``own`` (0 if it never does) [m]."""
+    step = 0.5
+
+    def points(c: int) -> np.ndarray:
+        return np.array([lanes[c].position(x, 0) for x in np.arange(0.0, lanes[c].length + step, step)])
+
+    mine = np.concatenate([points(int(c)) for c in own])
+    out = []
+    for o in others:
+        near = np.linalg.norm(points(o)[:, None, :] - mine[None, :, :], axis=-1).min(axis=1) < CONFLICT_DISTANCE
+        out.append((int(o), float(np.argmax(near) * step) if near.any() else 0.0))
+    return out
+
+
+def _permitted(
+    lanes: list[AbstractLane],
+    jn: JunctionSpec,
+    plan: tuple[tuple[str, ...], ...],
+    permitted: tuple[tuple[str, ...], ...],
+    ids: np.ndarray,
+    local_movement: np.ndarray,
+    mov_conflict: np.ndarray,
+    yields: dict[int, list[tuple[int, float]]],
+) -> None:
+    """List, for each connector of signalized junction ``jn`` whose movement is permitted in some phase, the
+    connectors it gives way to there (those of the phase's protected movements it crosses or merges with)
+    with the distance along each to where the paths meet. Returns None."""
+    index = {mv: k for k, mv in enumerate(jn.movements())}
+    for m in sorted({index[movement_code(n)] for names in permitted for n in names}):
+        protected_with = {
+            index[movement_code(n)]
+            for phase, allowed in zip(plan, permitted, strict=True)
+            if any(index[movement_code(a)] == m for a in allowed)
+            for n in phase
+            if n not in allowed
+        }
+        own = ids[local_movement[ids] == m]
+        others = [int(o) for o in ids if local_movement[o] in protected_with and mov_conflict[m, local_movement[o]]]
+        pairs = _meeting_points(lanes, own, others)
+        for c in own:
+            yields[int(c)] = pairs
+
+
 def _give_way(
     lanes: list[AbstractLane],
     jn: JunctionSpec,
@@ -636,24 +710,13 @@ def _give_way(
     merges with its movement (HCM's circulating flow: all its lanes). Returns None."""
     movements = jn.movements()
     major = np.array([jn.arms[a].priority for a, _ in movements], dtype=bool)  # type: ignore[union-attr]
-    step = 0.5
-    pts = {
-        int(c): np.array([lanes[c].position(x, 0) for x in np.arange(0.0, lanes[c].length + step, step)]) for c in ids
-    }
     for c in ids:
         m = local_movement[c]
         if major[m]:
             continue
-        own = np.concatenate([pts[int(x)] for x in ids if local_movement[x] == m])
-        out = []
-        for o in ids:
-            if major[local_movement[o]] and mov_conflict[m, local_movement[o]]:
-                near = (
-                    np.linalg.norm(pts[int(o)][:, None, :] - own[None, :, :], axis=-1).min(axis=1) < CONFLICT_DISTANCE
-                )
-                out.append((int(o), float(np.argmax(near) * step) if near.any() else 0.0))
+        others = [int(o) for o in ids if major[local_movement[o]] and mov_conflict[m, local_movement[o]]]
         give_way[c] = True
-        yields[int(c)] = out
+        yields[int(c)] = _meeting_points(lanes, ids[local_movement[ids] == m], others)
 
 
 def _csr(groups: list[list[int]], parent: np.ndarray | None = None, mask: np.ndarray | None = None):

@@ -68,6 +68,7 @@ class LaneGraph:
     entry_lanes: np.ndarray  # int64 [E, n_max] approach lanes of each network entry (boundary approach), -1 padded
     exit_lanes: np.ndarray  # int64 [X, n_max] lanes of each network exit, -1 padded
     phase_movements: np.ndarray  # bool [J, P_max, M_max] local movements green in each phase
+    phase_permitted: np.ndarray  # bool [J, P_max, M_max] ... of them, those permitted (giving way: yield_idx)
     n_phases: np.ndarray  # int64 [J] phases of each junction (rows of phase_movements past it are unused)
     movement_start: np.ndarray  # int64 [J + 1] first movement id of each junction
     ped_guard: np.ndarray  # int64 [M] local movement whose red lets pedestrians cross where movement m enters, -1
@@ -83,7 +84,7 @@ class LaneGraph:
     exit_junction_arm: np.ndarray  # int64 [X, 2] junction and arm of each exit
     junction_give_way: np.ndarray  # bool [J] give-way junction (no signals; its one "phase" lets everyone go)
     give_way: np.ndarray  # bool [L] connectors that give way (from an arm without priority at a give-way junction)
-    yield_ptr: np.ndarray  # int64 [L + 1] connector c gives way to connectors yield_idx[yield_ptr[c]:yield_ptr[c + 1]]
+    yield_ptr: np.ndarray  # int64 [L + 1] connector c gives way (always, or while permitted) to yield_idx[ptr[c]:ptr[c+1]]
     yield_idx: np.ndarray  # int64 the priority connectors crossing or merging with its movement
     yield_at_m: np.ndarray  # float64 (as yield_idx) how far along that connector the two movements meet [m]
     merge_ptr: np.ndarray  # int64 [L + 1] give-way junctions: connectors of the other priority merging into the

@@ -19,7 +19,10 @@ ring) is drawn as an arc.
 
 A junction is signalized (``control="signal"``: its phase plan says who may go) or a give-way
 junction (``control="yield"``: no signals; movements from its ``priority`` arms go first,
-the others enter only into a gap in every priority movement they cross or merge with).
+the others enter only into a gap in every priority movement they cross or merge with). A phase
+may also let movements go *permitted* (``permitted``, e.g. a left turn across oncoming traffic):
+green, but giving way, by the same gap acceptance, to the phase's protected movements they cross
+or merge with.
 
 A movement is an approach and a turn (0 left, 1 through, 2 right): it exists where the arm it
 turns into exists. Its name is the arm letter and the turn letter, ``"NT"``, ``"WL"``.
@@ -115,6 +118,9 @@ class JunctionSpec:
     arms: tuple[ArmSpec | None, ArmSpec | None, ArmSpec | None, ArmSpec | None]
     phases: tuple[tuple[str, ...], ...] = ()  # movement names green in each phase; (): the default plan
     control: str = "signal"  # "signal" or "yield" (give way, see the module docstring)
+    # per phase of ``phases``, movements also green in it but permitted, not protected: they give way to the
+    # phase's movements they cross or merge with (HCM's permitted left turn); (): none
+    permitted: tuple[tuple[str, ...], ...] = ()
 
     @property
     def give_way(self) -> bool:

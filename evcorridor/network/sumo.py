@@ -73,7 +73,7 @@ STRAIGHT_DEG = 2.0  # a road between two junctions may deviate this much from th
 VEHICLE_CLASS = "passenger"  # lanes this class may not use (sidewalks, bike and bus lanes) are not counted
 EV_SPEED_FACTOR = 1.3  # the ambulance's desired speed over the limit, as in the built-in envs
 TURN_LATERAL_ACCEL_MPS2 = 3.0  # turning speed sqrt(a * radius), as in the built-in envs' default [m/s2]
-Permissive = Literal["error", "protected"]
+Permissive = Literal["error", "protected", "yield"]
 EXAMPLE = Path(__file__).with_name("sumo_example") / "example.net.xml"  # made by netconvert: see its .nod.xml
 
 
@@ -104,8 +104,8 @@ def read_net(path: str | Path, *, permissive: Permissive = "error", name: str | 
         import sumolib
     except ImportError as err:  # pragma: no cover - the extra is installed in the test environment
         raise ImportError('reading SUMO networks needs sumolib: pip install "evcorridor[sumo]"') from err
-    if permissive not in ("error", "protected"):
-        raise ConfigError(f"permissive = {permissive!r}: 'error' or 'protected'")
+    if permissive not in ("error", "protected", "yield"):
+        raise ConfigError(f"permissive = {permissive!r}: 'error', 'protected' or 'yield'")
     if not Path(str(path)).is_file():
         raise ConfigError(f"no SUMO network at {path}")
     net = sumolib.net.readNet(str(path), withPrograms=True)
@@ -298,9 +298,9 @@ class _Importer:
                 )
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
-            plan, green = self._program(node, turns_of[j], slots[j])
+            plan, permitted, green = self._program(node, turns_of[j], slots[j])
             self._check_lanes(node, turns_of[j], slots[j], jn)
-            specs.append(JunctionSpec(x, -y, jn.arms, plan))
+            specs.append(JunctionSpec(x, -y, jn.arms, plan, permitted=permitted))
             greens.append(green)
         for node_id, names in self._u_turns.items():
             self.notes.append(
@@ -413,9 +413,9 @@ class _Importer:
 
     def _program(
         self, node: Any, conns: list[tuple[int, int, int, Any]], slots: list[int]
-    ) -> tuple[tuple[tuple[str, ...], ...], tuple[float, ...]]:
-        """Return the phase plan and the green durations [s] of ``node``'s traffic light (its first program), from
-        its connections ``conns`` (:meth:`_turns`)."""
+    ) -> tuple[tuple[tuple[str, ...], ...], tuple[tuple[str, ...], ...], tuple[float, ...]]:
+        """Return the phase plan, each phase's permitted movements (``permissive="yield"``) and the green durations
+        [s] of ``node``'s traffic light (its first program), from its connections ``conns`` (:meth:`_turns`)."""
         owners = sorted({c.getTLSID() for *_, c in conns})
         if len(owners) != 1 or not owners[0]:
             raise ConfigError(
@@ -429,14 +429,14 @@ class _Importer:
         links: dict[str, list[Any]] = {}
         for a, _, t, c in conns:
             links.setdefault(movement_name(slots[a], t), []).append(c)
-        plan, green = [], []
+        plan, allowed, green = [], [], []
         right_on_red: dict[str, list[int]] = {}
         permissive: dict[str, list[int]] = {}  # movement -> phases it is green in permissively
         for p, phase in enumerate(program.getPhases()):
             state = phase.state
             if "y" in state or "Y" in state:
                 continue  # a transition: the core's own yellow and all-red
-            on = []
+            on, yielding = [], []
             for mv, cs in sorted(links.items()):
                 idx = [c.getTLLinkIndex() for c in cs]
                 chars = {state[i] for i in idx}
@@ -451,6 +451,8 @@ class _Importer:
                             "'protected' makes the turn wait for a protected phase)"
                         )
                     permissive.setdefault(mv, []).append(p)
+                    if self.permissive == "yield":
+                        yielding.append(mv)
                 elif not chars <= {"r", "s"}:
                     raise ConfigError(
                         f"traffic light {tl_id}, phase {p}: movement {mv} (links {idx}) shows "
@@ -458,11 +460,21 @@ class _Importer:
                     )
                 elif "s" in chars:
                     right_on_red.setdefault(mv, []).append(p)
-            if on:
+            if on or yielding:
                 plan.append(tuple(on))
+                allowed.append(tuple(yielding))
                 green.append(float(phase.duration))
         if not plan:
             raise ConfigError(f"traffic light {tl_id}: no phase shows green to a whole movement")
+        if self.permissive == "yield":
+            if permissive:
+                self.notes.append(
+                    f"traffic light {tl_id}: {', '.join(sorted(permissive))} go permitted in their 'g' phases, giving "
+                    "way (by the critical headway) to the phase's protected movements they cross"
+                )
+            for mv, phases in sorted(right_on_red.items()):
+                self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
+            return tuple(plan), tuple(allowed), tuple(green)
         served = {mv for phase in plan for mv in phase}
         for mv, phases in sorted(permissive.items()):
             if mv in served:
@@ -483,7 +495,7 @@ class _Importer:
             )
         for mv, phases in sorted(right_on_red.items()):
             self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
-        return tuple(plan), tuple(green)
+        return tuple(plan), (), tuple(green)
 
     def _compatible_groups(self, node: Any, movements: list[str], links: dict[str, list[Any]]) -> list[list[str]]:
         """Return ``movements`` in groups none of whose links SUMO's junction logic makes foes (first fit)."""

@@ -29,7 +29,8 @@ called around every substep and records, as readable strings:
   for a path it yields to could reach the point where the paths meet sooner than
   ``GIVE_WAY_MARGIN_S`` less than the critical headway (accelerating as hard as its driver
   would, to its speed on that path): the margin allows for a driver who committed while still
-  rolling up to the line;
+  rolling up to the line; a permitted turn at a signal likewise, against the permitted turn's
+  lag, and of a movement facing red only vehicles that could not stop before their line count;
 - ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
   taken from the backlogs + the ambulance;
 - ``bad_state``: a non-finite or negative speed, a position off its lane;
@@ -153,6 +154,7 @@ class SafetyMonitor:
         self._lane0 = np.zeros(0, dtype=np.int64)
         self._alive0 = np.zeros(0, dtype=bool)
         self._ms0 = np.zeros(0, dtype=np.int64)
+        self._yield0 = np.zeros(0, dtype=bool)
         self._x0 = np.zeros(0)
         self._ev0 = -1
         self._counters0 = dict.fromkeys(KERNEL_COUNTERS, 0)
@@ -194,6 +196,7 @@ class SafetyMonitor:
         self._x0 = core.vf[K.F_POS].copy()
         self._ev0 = int(core.si[K.SI_EV_SLOT])
         self._ms0 = core.mov_state.copy()
+        self._yield0 = core.mov_yield.copy()
         self._note_making_way(core)
         em = core.em_lane
         self._note_corridor(core)
@@ -234,9 +237,11 @@ class SafetyMonitor:
                 rep.ev_crossings += 1
                 continue
             rep.crossings += 1
-            if g.give_way[c]:
-                self._check_give_way(core, t, int(s), int(c))
             m = g.movement[c]
+            if g.give_way[c]:
+                self._check_give_way(core, t, int(s), int(c), self._gap_s(core, False))
+            elif self._yield0[m] and ms0[m] != SIG_RED:
+                self._check_give_way(core, t, int(s), int(c), self._gap_s(core, True), ms0)
             if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
                 if self._making_way(s):
                     rep.make_way += 1
@@ -304,14 +309,25 @@ class SafetyMonitor:
                 f"(metres before the end of connectors {ca if foll == a else cb} / {cb if foll == a else ca})",
             )
 
-    def _check_give_way(self, core, t: float, s: int, c: int) -> None:
-        """Record ``failed_to_give_way`` if vehicle s took give-way connector c in front of a priority vehicle that
-        could reach the meeting point within the critical headway less ``GIVE_WAY_MARGIN_S``."""
+    def _gap_s(self, core, permitted: bool) -> float:
+        """Return the lag an entry must leave [s]: a permitted turn's at signals, else the critical headway (the
+        checker's own if set, else the core's)."""
+        if permitted:
+            return float(core.sf[K.SF_PERMITTED_GAP])
+        return self.critical_gap_s if self.critical_gap_s is not None else float(core.sf[K.SF_CRITICAL_GAP])
+
+    def _check_give_way(
+        self, core, t: float, s: int, c: int, gap: float, signals: np.ndarray | None = None
+    ) -> None:
+        """Record ``failed_to_give_way`` if vehicle s took give-way (or permitted) connector c in front of a priority
+        vehicle that could reach the meeting point within ``gap`` less ``GIVE_WAY_MARGIN_S``; with ``signals``
+        (movement states before the substep), on an approach facing red only one that could not stop comfortably
+        before its line counts."""
         g = self.graph
         vi, vf = core.vi, core.vf
-        gap = self.critical_gap_s if self.critical_gap_s is not None else float(core.sf[K.SF_CRITICAL_GAP])
         need = gap - GIVE_WAY_MARGIN_S
         a_max = float(core.params[P_A])  # the driver model's acceleration [m/s2]
+        b = float(core.params[P_B])
         alive = np.flatnonzero(vi[K.I_ALIVE] == 1)
         for k in range(g.yield_ptr[c], g.yield_ptr[c + 1]):
             cm, at = int(g.yield_idx[k]), float(g.yield_at_m[k])
@@ -320,6 +336,9 @@ class SafetyMonitor:
             on_path = alive[(vi[K.I_LANE, alive] == cm) & (vf[K.F_POS, alive] < at)]
             on_src = alive[vi[K.I_LANE, alive] == src]
             on_src = on_src[g.conn[src, vi[K.I_TURN, on_src]] == cm]
+            if signals is not None and signals[g.movement[cm]] == SIG_RED:
+                v = vf[K.F_SPEED, on_src]
+                on_src = on_src[v * v / (2.0 * b) > g.length[src] - vf[K.F_POS, on_src]]
             dist = np.concatenate([at - vf[K.F_POS, on_path], g.length[src] - vf[K.F_POS, on_src] + at])
             who = np.concatenate([on_path, on_src])
             for o, d in zip(who, dist, strict=True):

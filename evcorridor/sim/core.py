@@ -62,6 +62,9 @@ class CoreSettings:
     vehicle_length_m: float = 5.0
     ped_block_s: float = 0.0  # turning traffic yields to a walk interval this long at green start; 0: off
     critical_gap_s: float = 4.98  # give-way junctions: lag an entering driver needs to the next priority vehicle [s]
+    # signals: lag a permitted turn needs to the next vehicle of a movement it crosses (HCM 6th ed.'s permitted
+    # left turn, Ch. 31: 4.5 s) [s]
+    permitted_gap_s: float = 4.5
     ped_exclusive: bool = False  # the walk interval holds every movement of the junction (not only turning traffic)
 
     @classmethod
@@ -166,6 +169,7 @@ class TrafficCore:
         self.sig_i = np.zeros((n_junc, 4), dtype=np.int64)
         self.sig_f = np.zeros((n_junc, 1))
         self.mov_state = np.zeros(n_mov, dtype=np.int64)
+        self.mov_yield = np.zeros(n_mov, dtype=np.bool_)  # the movement is permitted now: it gives way
         self.em_lane = np.zeros(n_lanes, dtype=np.bool_)
         n_app = graph.entry_lanes.shape[0]
         self.em_approach_open = np.zeros(graph.approach_lanes.shape[0], dtype=np.bool_)
@@ -238,6 +242,7 @@ class TrafficCore:
         self.sf[K.SF_EV_DEST_POS] = ev_dest_pos_m
         self.sf[K.SF_PED_BLOCK] = s.ped_block_s
         self.sf[K.SF_CRITICAL_GAP] = s.critical_gap_s
+        self.sf[K.SF_PERMITTED_GAP] = s.permitted_gap_s
         self.sf[K.SF_PED_EXCLUSIVE] = float(s.ped_exclusive)
         self.jf[:] = 0.0
         self.ev_path[:] = -1
@@ -245,6 +250,7 @@ class TrafficCore:
         self.sig_i[:] = 0
         self.sig_f[:] = 0.0
         self.mov_state[:] = 0
+        self.mov_yield[:] = False
         self.em_lane[:] = False
         self.em_approach_open[:] = False
         self.last_entrant[:] = -1
@@ -470,12 +476,14 @@ class TrafficCore:
             "conf_idx": self.conf_idx,
             "g_entry": g.entry_lanes,
             "phase_mov": g.phase_movements,
+            "phase_permitted": g.phase_permitted,
             "g_mov_start": g.movement_start,
             "g_ped_guard": g.ped_guard,
             "g_phase_walk": g.phase_walk,
             "sig_i": self.sig_i,
             "sig_f": self.sig_f,
             "mov_state": self.mov_state,
+            "mov_yield": self.mov_yield,
             "em_lane": self.em_lane,
             "em_approach_open": self.em_approach_open,
             "arr_t": a.time,

@@ -89,7 +89,8 @@ SF_CRAWL, SF_YIELD_DIST, SF_HALT, SF_LOSS_STEP, SF_EV_LOSS_STEP, SF_VLEN = range
 SF_EV_DEST_POS, SF_PED_BLOCK, SF_FUEL, SF_CO2 = range(14, 18)
 SF_CRITICAL_GAP = 18  # give-way junctions: the lag an entering driver needs to the next priority vehicle [s]
 SF_PED_EXCLUSIVE = 19  # 1: during a walk interval every movement of the junction has red (0: turning traffic only)
-NSF = SF_PED_EXCLUSIVE + 1
+SF_PERMITTED_GAP = 20  # signals: the lag a permitted turn needs to the next vehicle of a protected movement [s]
+NSF = SF_PERMITTED_GAP + 1
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
@@ -554,12 +555,14 @@ def advance(
     conf_idx,
     g_entry,
     phase_mov,
+    phase_permitted,
     g_mov_start,
     g_ped_guard,
     g_phase_walk,
     sig_i,
     sig_f,
     mov_state,
+    mov_yield,
     em_lane,
     em_approach_open,
     arr_t,
@@ -620,12 +623,14 @@ def advance(
             sf,
             si,
             phase_mov,
+            phase_permitted,
             g_mov_start,
             g_ped_guard,
             g_phase_walk,
             sig_i,
             sig_f,
             mov_state,
+            mov_yield,
         )
         # ---- ambulance claim on its junction
         ev, ev_lane = _ev_claim(
@@ -724,6 +729,7 @@ def advance(
             conf_idx,
             sig_f,
             mov_state,
+            mov_yield,
             em_lane,
             em_approach_open,
             lane_start,
@@ -733,6 +739,13 @@ def advance(
             last_entrant,
             vr,
             jf,
+            t,
+            g_entry,
+            arr_t,
+            arr_route,
+            arr_v0f,
+            arr_n,
+            arr_ptr,
         )
         # ---- integration, lane transitions, time loss, emissions
         loss = _integrate(
@@ -861,15 +874,18 @@ def _signals(
     sf,
     si,
     phase_mov,
+    phase_permitted,
     g_mov_start,
     g_ped_guard,
     g_phase_walk,
     sig_i,
     sig_f,
     mov_state,
+    mov_yield,
 ):
     """Advance every junction's signal state machine by dt and set the state of each of its own
-    movements (``g_mov_start[j]`` on; ``phase_mov[j, phase, m]`` for its local movement m)."""
+    movements (``g_mov_start[j]`` on; ``phase_mov[j, phase, m]`` for its local movement m), and whether it
+    goes permitted (``mov_yield``: the current phase only permits it)."""
     for j in range(n_junc):
         sig_f[j, 0] += dt
         st = sig_i[j, G_STATE]
@@ -893,6 +909,9 @@ def _signals(
         for g in range(g_mov_start[j], g_mov_start[j + 1]):
             m = g - g_mov_start[j]
             a_cur = phase_mov[j, cur, m]
+            # (through a change of phase a permitted movement still gives way to the current phase's
+            # movements, whose last vehicles may be crossing; the next phase's have red until it starts)
+            mov_yield[g] = phase_permitted[j, cur, m]
             if st == GS_GREEN:
                 mov_state[g] = SIG_GREEN if a_cur else SIG_RED
                 b = g_ped_guard[g]
@@ -1332,6 +1351,7 @@ def _accelerations(
     conf_idx,
     sig_f,
     mov_state,
+    mov_yield,
     em_lane,
     em_approach_open,
     lane_start,
@@ -1341,6 +1361,13 @@ def _accelerations(
     last_entrant,
     vr,
     jf,
+    t,
+    g_entry,
+    arr_t,
+    arr_route,
+    arr_v0f,
+    arr_n,
+    arr_ptr,
 ):
     """Every vehicle's acceleration, and whether the front vehicle of each approach lane may cross."""
     ev_lane = vi[I_LANE, ev] if ev >= 0 else -1
@@ -1493,13 +1520,16 @@ def _accelerations(
                         ln,
                         g_length,
                     )
-                if not stop and g_give_way[c] and not (committed and not can_stop):
-                    # a give-way junction (a roundabout's entry): only into a gap in the priority stream (looked
-                    # at again by a committed driver held up so that it could stop after all)
+                permitted = mov_yield[g_movement[c]] and ms != SIG_RED
+                if not stop and (g_give_way[c] or permitted) and not (committed and not can_stop):
+                    # a give-way junction (a roundabout's entry), or a permitted turn at a signal: only into a
+                    # gap in the priority stream (looked at again by a committed driver held up so that it
+                    # could stop after all)
                     stop = not _gap_accepted(
                         c,
                         # (the lag it will have at its line: its own soonest arrival there added)
-                        sf[SF_CRITICAL_GAP] + earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)),
+                        sf[SF_PERMITTED_GAP if permitted else SF_CRITICAL_GAP]
+                        + earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)),
                         order,
                         vi,
                         vf,
@@ -1516,6 +1546,15 @@ def _accelerations(
                         yield_at_m,
                         feed_ptr,
                         feed_idx,
+                        mov_state,
+                        g_movement,
+                        t,
+                        g_entry,
+                        arr_t,
+                        arr_route,
+                        arr_v0f,
+                        arr_n,
+                        arr_ptr,
                         p[P_A],
                         p[P_B],
                     )
@@ -2060,13 +2099,17 @@ def _lag_short(d, v, need, a, v_max, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _too_close(lane, via, ahead_m, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b):
+def _too_close(
+    lane, via, ahead_m, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b, held
+):
     """Could a vehicle on ``lane`` bound for priority connector ``cm`` from lane ``src`` be ``ahead_m`` metres past
     the end of ``lane`` within ``need`` seconds (accelerating at ``a`` up to ``v_max``), or not stop before that
     (braking at ``b``)? ``via`` >= 0: only vehicles taking that connector from ``lane`` (then their turn at cm's
-    junction is the next on their route)."""
+    junction is the next on their route). ``held`` (cm has red): only vehicles committed to cross anyway."""
     for k in range(lane_start[lane], lane_start[lane] + lane_n[lane]):
         o = order[k]
+        if held and vi[I_RESERVED, o] < 0 and vi[I_COMMIT, o] == COMMIT_NONE:
+            continue
         turn = vi[I_TURN, o]
         if via >= 0:
             r = vi[I_RIDX, o] + 1
@@ -2078,6 +2121,26 @@ def _too_close(lane, via, ahead_m, need, src, cm, order, vi, vf, vr, lane_start,
         d = ahead_m + g_length[lane] - vf[F_POS, o]
         if _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
             return True
+    return False
+
+
+@njit(cache=True, error_model="numpy")
+def _arrival_too_close(
+    src, cm, at, need, t, g_entry, g_length, g_speed, g_conn, arr_t, arr_route, arr_v0f, arr_n, arr_ptr, a, b
+):
+    """Is the next vehicle due at the network entry whose lane ``src`` is, bound for connector ``cm``, too close
+    (``_lag_short``) to the point ``at`` metres along cm, counted from where it is due at the entry (at its desired
+    speed; one waiting for room there counts as at the entry now)? False if ``src`` is no entry lane."""
+    for e in range(g_entry.shape[0]):
+        for i in range(g_entry.shape[1]):
+            if g_entry[e, i] != src:
+                continue
+            k = arr_ptr[e]
+            if k >= arr_n[e] or g_conn[src, arr_route[e, k, 0]] != cm:
+                return False
+            v = g_speed[src] * arr_v0f[e, k]
+            d = g_length[src] + at + max(arr_t[e, k] - t, 0.0) * v
+            return _lag_short(d, v, need, a, g_speed[cm], b)
     return False
 
 
@@ -2101,6 +2164,15 @@ def _gap_accepted(
     yield_at_m,
     feed_ptr,
     feed_idx,
+    mov_state,
+    g_movement,
+    t,
+    g_entry,
+    arr_t,
+    arr_route,
+    arr_v0f,
+    arr_n,
+    arr_ptr,
     a,
     b,
 ):
@@ -2109,13 +2181,17 @@ def _gap_accepted(
     lag of ``need`` seconds (the critical headway, judged at its speed, with ``SPEED_UP_ALLOWANCE_S`` should it
     speed up at ``a``): looked for on that path, on its lane, on the paths into that lane and on the priority
     lanes before them (who still has to give way before them has no priority yet). Whatever the critical
-    headway, never in front of one that could not stop comfortably (braking at ``b``) before that point."""
+    headway, never in front of one that could not stop comfortably (braking at ``b``) before that point. A path
+    whose signal is red (a permitted turn's opposing traffic at the change of phase) counts only vehicles on it
+    and those committed to it. Where the priority lane begins at the network's edge, the next vehicle to arrive
+    there (``arr_*``, bound for that path) counts too, as if already on its way at its desired speed."""
     for ci in range(yield_ptr[c], yield_ptr[c + 1]):
         cm = yield_idx[ci]
         src = g_source[cm]
         at = yield_at_m[ci]  # the lag counts to where the paths meet
         v_max = g_speed[cm]  # (the soonest a priority vehicle could get there: at its top speed on the way)
-        if lane_n[src] > 0:
+        held = mov_state[g_movement[cm]] == SIG_RED
+        if lane_n[src] > 0 and not held:
             f = order[lane_start[src] + lane_n[src] - 1]  # waiting at its line for that path: it goes first
             waiting = g_length[src] - vf[F_POS, f] < WAITING_AT_LINE_M and vf[F_SPEED, f] < STUCK_SPEED
             if waiting and g_conn[src, vi[I_TURN, f]] == cm:
@@ -2125,7 +2201,15 @@ def _gap_accepted(
             d = at - vf[F_POS, o]
             if d > 0.0 and _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
                 return False
-        if _too_close(src, -1, at, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b):
+        if _too_close(
+            src, -1, at, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b, held
+        ):
+            return False
+        if held:
+            continue
+        if feed_ptr[src] == feed_ptr[src + 1] and _arrival_too_close(
+            src, cm, at, need, t, g_entry, g_length, g_speed, g_conn, arr_t, arr_route, arr_v0f, arr_n, arr_ptr, a, b
+        ):
             return False
         for fi in range(feed_ptr[src], feed_ptr[src + 1]):
             f = feed_idx[fi]  # on a path into the priority lane, the turn at cm's junction is the current one
@@ -2147,6 +2231,7 @@ def _gap_accepted(
                 v_max,
                 a,
                 b,
+                False,
             ):
                 return False
             if not g_give_way[f] and _too_close(
@@ -2167,6 +2252,7 @@ def _gap_accepted(
                 v_max,
                 a,
                 b,
+                False,
             ):
                 return False
     return True

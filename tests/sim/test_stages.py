@@ -34,12 +34,14 @@ def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> No
             core.sf,
             core.si,
             g.phase_movements,
+            g.phase_permitted,
             g.movement_start,
             g.ped_guard,
             g.phase_walk,
             sig_i,
             sig_f,
             mov_state,
+            core.mov_yield.copy(),
         )
         states.append(int(sig_i[0, K.G_STATE]))
         greens.append(mov_state[:12][served].copy())
