@@ -11,7 +11,7 @@ not copied here. ``python -m evcorridor.evaluation.sumo_replay`` prints the docs
 
 >>> result = replay("grid4x4")
 >>> result.finished, SUMO_REFERENCE["grid4x4"].finished
-(1438, 1439)
+(1440, 1439)
 >>> bool(abs(result.mean_travel_time_s / SUMO_REFERENCE["grid4x4"].mean_travel_time_s - 1) < 0.05)
 True
 """
@@ -69,6 +69,8 @@ class WindowFigures:
 
 # SUMO 1.29 on the same files, seed 0 (the figures its --duration-log.statistics prints for the window)
 SUMO_REFERENCE: dict[str, WindowFigures] = {
+    "cologne1": WindowFigures(1998, 60.63, 37.79),
+    "ingolstadt1": WindowFigures(1696, 48.61, 27.63),
     "grid4x4": WindowFigures(1439, 204.04, 91.96),
     "arterial4x4": WindowFigures(1138, 822.74, 734.77),  # oversaturated: 898 of 2,484 never inserted
 }

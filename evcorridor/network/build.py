@@ -648,9 +648,7 @@ def _give_way_lanes(jn: JunctionSpec, arm: int, turn: int, n: int) -> tuple[int,
     return tuple(range(n))
 
 
-def _meeting_points(
-    lanes: list[AbstractLane], own: np.ndarray, others: list[int]
-) -> list[tuple[int, float]]:
+def _meeting_points(lanes: list[AbstractLane], own: np.ndarray, others: list[int]) -> list[tuple[int, float]]:
     """Return, for each connector of ``others``, the distance along it to where it first comes closer than
     ``CONFLICT_DISTANCE`` to any of the paths ``own`` (0 if it never does) [m]."""
     step = 0.5

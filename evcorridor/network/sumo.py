@@ -2,23 +2,33 @@
 
 The importer reads the file with ``sumolib`` (the ``[sumo]`` extra), SUMO's own reader. Nodes with
 three or four roads are junctions; a node where one road meets one road (it changes shape or lane
-count there) folds into the road, and a dead end is the network boundary. Each road of a junction
+count there) folds into the road, and a dead end is the network boundary. An unsignalized node of
+three or more roads at the network's edge (every road of it but one ends at dead ends, that one
+leads to a traffic light: a merge or a fork just outside the junction) folds into that junction's
+boundary road: its roads enter and leave the network there, the boundary road's entry as long as
+its longest feeding branch (the queue it can hold), and its right of way is not modelled (noted).
+Each road of a junction
 is an arm at the heading it leaves the junction by (``ArmSpec.heading_deg``); the arms take the
 slots N, E, S, W whose turns are SUMO's own (every connection's ``dir``: the slot of the road it
 leads into must be the one the turn names). A traffic light's program becomes the junction's phase
 plan: a phase lists the movements all of whose links are green, yellow and all-red phases are the
 transitions the core makes itself, and the green durations are kept for a fixed-time controller.
 
+Permissive green (``g``: a turn giving way to oncoming traffic inside its phase) is imported as
+``permissive`` says: ``"yield"`` makes the turn permitted in that phase
+(``JunctionSpec.permitted``: green, giving way by gap acceptance to the phase's protected movements
+it crosses or merges with, as SUMO's junction logic has it); ``"protected"`` lets it go only where
+it is protected, and one that never is gets a protected phase appended to the cycle (with the
+others compatible with it under SUMO's junction logic, at the duration of the phase it went in);
+``"error"`` (the default) refuses it, naming the light, phase and link.
+
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
 traffic light or phase: junctions of more than four roads, junctions without a traffic light
-(their right-of-way rules are not imported yet), a road between two junctions that bends,
-a movement green on some of its lanes only, and permissive green (``g``: a turn yielding to
-oncoming traffic inside its phase) unless ``permissive="protected"``: then such a turn goes only
-where it is protected, and one that never is gets a protected phase appended to the cycle (with
-the others compatible with it under SUMO's junction logic, at the duration of the phase it went
-in). What it approximates is listed in ``notes``: the lanes each turn may use
-(this model's rule, when SUMO's connections differ), one speed limit for the network, the lane
-count of a folded road at its junction end, U-turn connections (left out).
+inside the network (their right-of-way rules are not imported yet), a road between two junctions
+that bends, a movement green on some of its lanes only. What it approximates is listed in
+``notes``: the folded edge nodes, the lanes each turn may use (this model's rule, when SUMO's
+connections differ), one speed limit for the network, the lane count of a folded road at its
+junction end, right on red (``s``, red here), U-turn connections (left out).
 
 :func:`read_routes` reads a ``.rou.xml`` on an imported network: every vehicle's route (its edges)
 becomes its entry and the turn it takes at each junction; a trip (``from`` and ``to`` only) is
@@ -37,6 +47,9 @@ by reason, with an example id.
 ArmEdges(incoming=('W2_in', 'W_in'), outgoing=('W_out', 'W2_out'))
 >>> print(net.notes[1])
 traffic light C: EL, NL, SL, WL are green only permissively ('g'); each group [('EL', 'WL'), ('NL', 'SL')] gets a protected phase appended to the cycle (42 s, 42 s)
+>>> permitted = read_net(EXAMPLE, permissive="yield").spec.junctions[0]
+>>> permitted.phases, permitted.permitted  # SUMO's two phases, their lefts permitted
+((('ER', 'ET', 'WR', 'WT'), ('NR', 'NT', 'SR', 'ST')), (('EL', 'WL'), ('NL', 'SL')))
 """
 
 from __future__ import annotations
@@ -72,7 +85,8 @@ SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node type
 STRAIGHT_DEG = 2.0  # a road between two junctions may deviate this much from the line joining them [deg]
 VEHICLE_CLASS = "passenger"  # lanes this class may not use (sidewalks, bike and bus lanes) are not counted
 EV_SPEED_FACTOR = 1.3  # the ambulance's desired speed over the limit, as in the built-in envs
-TURN_LATERAL_ACCEL_MPS2 = 3.0  # turning speed sqrt(a * radius), as in the built-in envs' default [m/s2]
+TURN_LATERAL_ACCEL_MPS2 = 3.0  # turning speed sqrt(a * radius) where SUMO's file has no turn to learn it from [m/s2]
+MIN_TURN_ANGLE_RAD = 0.3  # a path through a junction turning less than this is no turn (for its radius) [rad]
 Permissive = Literal["error", "protected", "yield"]
 EXAMPLE = Path(__file__).with_name("sumo_example") / "example.net.xml"  # made by netconvert: see its .nod.xml
 
@@ -108,7 +122,7 @@ def read_net(path: str | Path, *, permissive: Permissive = "error", name: str | 
         raise ConfigError(f"permissive = {permissive!r}: 'error', 'protected' or 'yield'")
     if not Path(str(path)).is_file():
         raise ConfigError(f"no SUMO network at {path}")
-    net = sumolib.net.readNet(str(path), withPrograms=True)
+    net = sumolib.net.readNet(str(path), withPrograms=True, withInternal=True)
     return _Importer(net, permissive, name or Path(str(path)).name).run()
 
 
@@ -210,7 +224,10 @@ class _Importer:
                 chain.append(e)
 
     def _lanes(self, edge: Any | None) -> int:
-        return 0 if edge is None else sum(1 for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS))
+        """Return the lanes of ``edge`` cars may use (0 for none, or for a path inside a junction)."""
+        if edge is None or edge.getFunction() == "internal":
+            return 0
+        return sum(1 for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS))
 
     # ---- the import
     def _ends_of(self, node: Any) -> set[str]:
@@ -310,7 +327,7 @@ class _Importer:
         spec = NetworkSpec(
             tuple(specs),
             vmax,
-            TURN_LATERAL_ACCEL_MPS2,
+            self._turn_lateral_accel(junctions),
             EV_SPEED_FACTOR,
             max_route_junctions=len(specs) + 2,
             name=self.name,
@@ -321,6 +338,39 @@ class _Importer:
             ids = ", ".join(f"{j} = node {n.getID()}" for j, n in enumerate(junctions))
             raise ConfigError(f"{self.name}: {err} (junctions: {ids})") from err
         return SumoNetwork(spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes))
+
+    def _turn_lateral_accel(self, junctions: list[Any]) -> float:
+        """Return the lateral acceleration [m/s2] SUMO's turn speeds imply (its internal lanes' speed limits, set
+        by netconvert's ``junctions.limit-turn-speed`` or not at all): the median of v^2 / radius over the
+        junctions' left and right turns, the radius their paths' length over the angle they turn (noted)."""
+        from sumolib.geomhelper import angleTo2D
+
+        implied = []
+        for node in junctions:
+            for conn in node.getConnections():
+                if conn.getDirection() not in ("l", "L", "r", "R") or not conn.getViaLaneID():
+                    continue
+                lane, length, shape = self.net.getLane(conn.getViaLaneID()), 0.0, []
+                speed = lane.getSpeed()
+                while lane is not None and lane.getEdge().getFunction() == "internal":  # (a left may wait midway)
+                    length += lane.getLength()
+                    shape += lane.getShape()
+                    nxt = [c.getToLane() for c in lane.getOutgoing()]
+                    lane = nxt[0] if nxt else None
+                if len(shape) < 3 or length <= 0:
+                    continue
+                turned = angleTo2D(shape[-2], shape[-1]) - angleTo2D(shape[0], shape[1])
+                angle = abs((turned + math.pi) % (2 * math.pi) - math.pi)
+                if angle >= MIN_TURN_ANGLE_RAD:
+                    implied.append(speed * speed * angle / length)
+        if not implied:
+            return TURN_LATERAL_ACCEL_MPS2
+        value = float(np.median(implied))
+        self.notes.append(
+            f"turn speeds: SUMO's internal lanes imply a lateral acceleration of {value:.1f} m/s2 (median of "
+            f"{len(implied)} turns); turns here go at sqrt({value:.1f} x radius), at most the speed limit"
+        )
+        return value
 
     def _slots(self, node: Any, arms: list[_Road], turns: list[tuple[int, int, int, Any]]) -> list[int]:
         """Return the slot (N 0, E 1, S 2, W 3) of each arm: in clockwise order, nearest the compass, and such
@@ -447,8 +497,8 @@ class _Importer:
                         first = next(i for i in idx if state[i] == "g")
                         raise ConfigError(
                             f"traffic light {tl_id}, phase {p}: the {TURN_NAMES[_turn_of(mv)]} turn {mv} (link {first}) "
-                            "has permissive green 'g'; a phase's movements may not conflict here (permissive="
-                            "'protected' makes the turn wait for a protected phase)"
+                            "has permissive green 'g' (permissive='yield' lets it go permitted, giving way; "
+                            "'protected' makes it wait for a protected phase)"
                         )
                     permissive.setdefault(mv, []).append(p)
                     if self.permissive == "yield":

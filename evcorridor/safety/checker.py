@@ -149,6 +149,7 @@ class SafetyMonitor:
     def __init__(self, graph: LaneGraph) -> None:
         self.graph = graph
         self.critical_gap_s: float | None = None  # give-way entries are judged by this (None: the core's own)
+        self.permitted_gap_s: float | None = None  # ... and permitted turns at signals by this
         self.report = SafetyReport()
         self._pairs: set[tuple[int, int]] = set()  # conflicting pairs in the box at the last substep
         self._lane0 = np.zeros(0, dtype=np.int64)
@@ -310,15 +311,14 @@ class SafetyMonitor:
             )
 
     def _gap_s(self, core, permitted: bool) -> float:
-        """Return the lag an entry must leave [s]: a permitted turn's at signals, else the critical headway (the
-        checker's own if set, else the core's)."""
-        if permitted:
-            return float(core.sf[K.SF_PERMITTED_GAP])
-        return self.critical_gap_s if self.critical_gap_s is not None else float(core.sf[K.SF_CRITICAL_GAP])
+        """Return the lag an entry must leave [s]: a permitted turn's at signals, else the critical headway (each
+        the checker's own if set, else the core's)."""
+        own, core_s = (
+            (self.permitted_gap_s, K.SF_PERMITTED_GAP) if permitted else (self.critical_gap_s, K.SF_CRITICAL_GAP)
+        )
+        return own if own is not None else float(core.sf[core_s])
 
-    def _check_give_way(
-        self, core, t: float, s: int, c: int, gap: float, signals: np.ndarray | None = None
-    ) -> None:
+    def _check_give_way(self, core, t: float, s: int, c: int, gap: float, signals: np.ndarray | None = None) -> None:
         """Record ``failed_to_give_way`` if vehicle s took give-way (or permitted) connector c in front of a priority
         vehicle that could reach the meeting point within ``gap`` less ``GIVE_WAY_MARGIN_S``; with ``signals``
         (movement states before the substep), on an approach facing red only one that could not stop comfortably

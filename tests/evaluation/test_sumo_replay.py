@@ -17,7 +17,7 @@ TOLERANCE = 0.15  # the issue's bar for mean travel time against SUMO; here for 
 
 
 def test_grid4x4_replays_as_sumo_runs_it() -> None:
-    # measured: 1,438 trips (SUMO 1,439), 210.0 s mean travel time (204.0: +2.9%), 100.7 s time loss (92.0: +9.5%)
+    # measured: 1,440 trips (SUMO 1,439), 208.2 s mean travel time (204.0: +2.1%), 99.8 s time loss (92.0: +8.5%)
     ours, sumo = replay("grid4x4"), SUMO_REFERENCE["grid4x4"]
     assert ours.loaded == 1473 and not [n for n in ours.notes if "left out" in n]  # every vehicle of the file
     assert abs(ours.finished / sumo.finished - 1) < 0.02
@@ -25,8 +25,21 @@ def test_grid4x4_replays_as_sumo_runs_it() -> None:
     assert abs(ours.mean_time_loss_s / sumo.mean_time_loss_s - 1) < TOLERANCE
 
 
-@pytest.mark.slow  # every substep checked: about 12 s and 21 s
-@pytest.mark.parametrize("name", ["grid4x4", "arterial4x4"])
+@pytest.mark.parametrize("name", ["cologne1", "ingolstadt1"])
+def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
+    # measured: cologne1 52.6 s mean travel time (SUMO 60.6: -13.2%), time loss 33.8 (37.8); ingolstadt1 48.8
+    # (48.6: +0.4%), 28.3 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
+    # internal lanes imply; the vehicles left out need U-turns
+    ours, sumo = replay(name), SUMO_REFERENCE[name]
+    assert abs(ours.mean_travel_time_s / sumo.mean_travel_time_s - 1) < TOLERANCE
+    left_out = sum(int(n.split()[0]) for n in ours.notes if "vehicles left out" in n)
+    assert left_out < 0.12 * (ours.loaded + left_out)
+    assert any("folded into the boundary road" in n for n in ours.notes)
+    assert ours.finished > 0.97 * ours.loaded  # (the window's last departures finish after it)
+
+
+@pytest.mark.slow  # every substep checked: about 12 s and 21 s (the cities about 5 s each)
+@pytest.mark.parametrize("name", ["grid4x4", "arterial4x4", "cologne1", "ingolstadt1"])
 def test_the_replays_find_nothing_under_the_safety_checker(name: str) -> None:
     # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there
     ours = replay(name, check=True)
@@ -36,12 +49,10 @@ def test_the_replays_find_nothing_under_the_safety_checker(name: str) -> None:
 @pytest.mark.parametrize(
     ("name", "why"),
     [
-        ("cologne1", "node 364075: type 'priority'"),
-        ("cologne3", "roads meet there; a junction has at most four"),
-        ("cologne8", "node 252016278: type 'right_before_left'"),
-        ("ingolstadt1", "type 'priority'"),
-        ("ingolstadt7", "node 1200363969: type 'priority'"),
-        ("ingolstadt21", "node 1200363969: type 'priority'"),
+        ("cologne3", "node 33202549: type 'priority'"),
+        ("cologne8", "node 247380547: type 'right_before_left'"),
+        ("ingolstadt7", "node 1200363932: type 'priority'"),
+        ("ingolstadt21", "node 1137585389: type 'priority'"),
     ],
 )
 def test_the_city_networks_name_what_is_not_imported_yet(name: str, why: str) -> None:

@@ -10,7 +10,7 @@ from evcorridor.errors import ConfigError
 from evcorridor.network.arterial import arterial_spec
 from evcorridor.network.build import build_network, default_phases, permitted_lanes
 from evcorridor.network.lane_graph import KIND_CONNECTOR, PERM_EV, PERM_NORMAL
-from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec, movement_code
+from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec, movement_code, movement_name
 from evcorridor.scenario.config import ArterialConfig
 
 N, E, S, W = range(4)
@@ -256,3 +256,55 @@ def test_a_road_between_skewed_junctions_runs_along_both_arms() -> None:
     bent = JunctionSpec(300.0 * dx, 300.0 * dy + 30.0, b_arms)
     with pytest.raises(ConfigError, match="junction 0 arm E: junction 1 does not lie straight along that arm"):
         build_network(_spec(a, bent))
+
+
+def _permitted_cross(lanes: int = 2) -> NetworkSpec:
+    # a crossroads of two-lane approaches: each phase lets one road go, its left turns permitted
+    arms = (_boundary(lanes),) * 4
+    phases = (("NT", "NR", "ST", "SR"), ("ET", "ER", "WT", "WR"))
+    return _spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NL", "SL"), ("EL", "WL"))))  # type: ignore[arg-type]
+
+
+def test_a_permitted_turn_is_green_and_gives_way_to_the_phase_it_crosses() -> None:
+    net = build_network(_permitted_cross())
+    g = net.graph
+    jn = net.spec.junctions[0]
+    movements = jn.movements()
+    index = {movement_name(*mv): k for k, mv in enumerate(movements)}
+    assert net.phase_plans == ((("NT", "NR", "ST", "SR", "NL", "SL"), ("ET", "ER", "WT", "WR", "EL", "WL")),)
+    for p, permitted in enumerate(jn.permitted):
+        assert {movement_name(*movements[m]) for m in np.flatnonzero(g.phase_permitted[0, p])} == set(permitted)
+        assert not (g.phase_permitted[0, p] & ~g.phase_movements[0, p]).any()  # permitted ones are green too
+    wide = set(g.conn_wide[g.conn_wide >= 0].tolist())  # (paths into the next lane over, for emergency lanes)
+    usual = [int(q) for q in np.flatnonzero((g.kind == KIND_CONNECTOR) & (g.perm == PERM_NORMAL)) if q not in wide]
+    checked = 0
+    for p, name in ((0, "NL"), (0, "SL"), (1, "EL"), (1, "WL")):
+        a, t = movement_code(name)
+        for lane in g.approach_lanes[g.approach_at(0, a), : g.approach_n[g.approach_at(0, a)]]:
+            c = int(g.conn[lane, t])
+            if c not in usual:
+                continue  # (no path, or one only the ambulance may take)
+            yields = set(g.yield_idx[g.yield_ptr[c] : g.yield_ptr[c + 1]].tolist())
+            # it gives way to every usual path of the phase's protected movements that crosses or merges with it
+            # (and to their wide paths), met some metres along each, and to nothing else
+            protected = {index[n] for n in net.spec.junctions[0].phases[p]}
+            expected = {q for q in usual if g.conflict[c, q] and g.movement[q] - g.movement_start[0] in protected}
+            movements_of = {int(g.movement[q]) for q in expected}
+            assert expected and expected <= yields and {int(g.movement[q]) for q in yields} == movements_of, name
+            opposing = "NESW"[(a + 2) % 4] + "T"
+            assert index[opposing] in movements_of
+            assert (g.yield_at_m[g.yield_ptr[c] : g.yield_ptr[c + 1]] > 0).all()
+            assert not g.give_way[c]  # (a give-way junction's connectors give way always; this one while permitted)
+            checked += 1
+    assert checked == 4  # (each left turn from its median lane)
+
+
+def test_permitted_plans_are_checked() -> None:
+    arms = (_boundary(2),) * 4
+    phases = (("NT", "ST"), ("ET", "WT"))
+    with pytest.raises(ConfigError, match="1 lists of permitted movements for 2 phases"):
+        build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NL",),))))  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match=r"phase 0: \['NT'\] both protected and permitted"):
+        build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NT",), ()))))  # type: ignore[arg-type]
+    with pytest.raises(ConfigError, match="conflicting permitted movements"):
+        build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NL", "EL"), ()))))  # type: ignore[arg-type]

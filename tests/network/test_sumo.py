@@ -171,23 +171,75 @@ def test_what_it_cannot_represent_is_named(tmp_path) -> None:
         read_net(invalid, permissive="protected")
 
 
-def test_the_imported_network_runs_and_the_checker_finds_nothing() -> None:
+def test_permissive_green_can_go_permitted_giving_way_as_sumo_says(sumo_net) -> None:
+    imported = read_net(EXAMPLE, permissive="yield")
+    (jn,) = imported.spec.junctions
+    # SUMO's two green phases, nothing appended: the lefts ('g') go in them, permitted
+    assert jn.phases == (("ER", "ET", "WR", "WT"), ("NR", "NT", "SR", "ST"))
+    assert jn.permitted == (("EL", "WL"), ("NL", "SL")) and imported.green_s == ((42.0, 42.0),)
+    graph = build_network(imported.spec).graph
+    node = sumo_net.getNode("C")
+    by_name = {}
+    for conn in node.getConnections():
+        name = movement_name(_slot_of(imported, conn.getFrom().getID()), SUMO_TURNS[conn.getDirection()])
+        by_name.setdefault(name, []).append(conn)
+    movements = jn.movements()
+    for p, permitted in enumerate(jn.permitted):
+        for name in permitted:
+            a, t = movements[[movement_name(*m) for m in movements].index(name)]
+            lane = graph.approach_lanes[graph.approach_at(0, a), 0]
+            c = int(graph.conn[lane, t])
+            ours = {
+                movement_name(*movements[int(graph.movement[q] - graph.movement_start[0])])
+                for q in graph.yield_idx[graph.yield_ptr[c] : graph.yield_ptr[c + 1]]
+            }
+            # SUMO's right of way: the phase's movements whose links forbid this one's
+            theirs = {
+                other
+                for other in jn.phases[p]
+                if any(node.forbids(x, y) for x in by_name[other] for y in by_name[name])
+            }
+            assert ours == theirs and theirs, (name, ours, theirs)
+
+
+@pytest.mark.parametrize(("permissive", "lag_s"), [("protected", 4.5), ("yield", 4.5), ("yield", 1.0)])
+def test_the_imported_network_runs_and_the_checker_finds_nothing(permissive: str, lag_s: float) -> None:
+    # (lag_s 1.0: drivers taking 1 s lags against the 4.5 s the checker is told: it must find them)
+    from evcorridor.network.lane_graph import KIND_APPROACH
     from evcorridor.safety.checker import SafetyMonitor
+    from evcorridor.sim import kernel as K
     from evcorridor.sim.core import CoreSettings, TrafficCore
     from evcorridor.sim.demand import poisson_arrivals
     from evcorridor.sim.params import PRESETS
 
-    graph = build_network(read_net(EXAMPLE, permissive="protected").spec).graph
-    core = TrafficCore(graph, PRESETS["urban"], CoreSettings())
+    imported = read_net(EXAMPLE, permissive=permissive)  # type: ignore[arg-type]
+    graph = build_network(imported.spec).graph
+    core = TrafficCore(graph, PRESETS["urban"], CoreSettings(permitted_gap_s=lag_s))
     demand = np.full(len(graph.entry_approach), 700.0)  # veh/h per entry
-    core.reset(poisson_arrivals(np.random.default_rng(0), demand, np.array([0.15, 0.7, 0.15]), 900.0), 60.0, 0)
+    ratios = np.array([0.3, 0.55, 0.15])  # (many lefts, against busy oncoming traffic)
+    core.reset(poisson_arrivals(np.random.default_rng(0), demand, ratios, 900.0), 60.0, 0)
     monitor = SafetyMonitor(graph)
+    monitor.permitted_gap_s = 4.5
     core.attach_monitor(monitor)
     monitor.start(core)
+    phases = len(imported.spec.junctions[0].phases)
+    approach_lanes = np.flatnonzero(graph.kind == KIND_APPROACH)
+    lefts = {int(c) for c in graph.conn[approach_lanes, 0].tolist() + graph.conn_wide[approach_lanes, 0].tolist()}
+    permitted_lefts = 0
     for k in range(600):
         if k % 30 == 0:
-            core.request_phase(0, (k // 30) % 2)  # the program's two phases in turn
+            core.request_phase(0, (k // 30) % phases)  # the plan's phases in turn
+        lane0 = core.vi[K.I_LANE].copy()
+        yielding = core.mov_yield.copy()
         core.advance(1.0)
+        moved = (core.vi[K.I_ALIVE] == 1) & (graph.kind[lane0] == KIND_APPROACH) & (core.vi[K.I_LANE] != lane0)
+        into = core.vi[K.I_LANE, np.flatnonzero(moved)]
+        permitted_lefts += sum(1 for c in into.tolist() if c in lefts and yielding[graph.movement[c]])
     report = monitor.finish(core)
+    if lag_s < 4.5:
+        assert report.counts["failed_to_give_way"] > 0, report.summary()
+        return
     assert report.findings == 0, report.summary()
     assert report.crossings > 200
+    # permitted lefts find gaps in the oncoming stream (none of them inside the critical headway: the checker)
+    assert (permitted_lefts > 20) == (permissive == "yield"), permitted_lefts
