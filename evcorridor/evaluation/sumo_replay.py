@@ -97,10 +97,11 @@ def resco_dir(name: str) -> Path:
     return Path(next(iter(spec.submodule_search_locations))) / "nets" / "RESCO" / name
 
 
-def replay(name: str, preset: str = "urban", check: bool = False) -> ReplayResult:
+def replay(name: str, preset: str = "urban", check: bool = False, random_phases: int | None = None) -> ReplayResult:
     """Return the figures of RESCO scenario ``name``'s window replayed in this core with driver ``preset`` (with
-    ``check``, every substep through the safety checker); raises ConfigError if its network cannot be imported
-    (naming what)."""
+    ``check``, every substep through the safety checker; with ``random_phases``, a seed: instead of its program
+    each light is asked for a random phase every 5 to 40 s, a soak for the checker); raises ConfigError if its
+    network cannot be imported (naming what)."""
     folder = resco_dir(name)
     scenario = RESCO[name]
     net = read_net(folder / scenario.net, permissive="yield")
@@ -126,10 +127,14 @@ def replay(name: str, preset: str = "urban", check: bool = False) -> ReplayResul
         monitor.start(core)
     phase = [0] * graph.n_junctions
     change_at = [float(net.green_s[j][0]) for j in range(graph.n_junctions)]
+    rng = None if random_phases is None else np.random.default_rng(random_phases)
     t0 = time.perf_counter()
     for second in range(int(window + DRAIN_S)):
         for j in range(graph.n_junctions):
-            if second >= change_at[j]:  # the program's next green, after the core's yellow
+            if second >= change_at[j] and rng is not None:
+                core.request_phase(j, int(rng.integers(len(net.green_s[j]))))
+                change_at[j] = second + float(rng.uniform(5.0, 40.0))
+            elif second >= change_at[j]:  # the program's next green, after the core's yellow
                 phase[j] = (phase[j] + 1) % len(net.green_s[j])
                 core.request_phase(j, phase[j])
                 change_at[j] = second + YELLOW_S + net.green_s[j][phase[j]]

@@ -242,7 +242,7 @@ class SafetyMonitor:
             if g.give_way[c]:
                 self._check_give_way(core, t, int(s), int(c), self._gap_s(core, False))
             elif self._yield0[m] and ms0[m] != SIG_RED:
-                self._check_give_way(core, t, int(s), int(c), self._gap_s(core, True), ms0)
+                self._check_give_way(core, t, int(s), int(c), self._gap_s(core, True), ms1)
             if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
                 if self._making_way(s):
                     rep.make_way += 1
@@ -321,7 +321,7 @@ class SafetyMonitor:
     def _check_give_way(self, core, t: float, s: int, c: int, gap: float, signals: np.ndarray | None = None) -> None:
         """Record ``failed_to_give_way`` if vehicle s took give-way (or permitted) connector c in front of a priority
         vehicle that could reach the meeting point within ``gap`` less ``GIVE_WAY_MARGIN_S``; with ``signals``
-        (movement states before the substep), on an approach facing red only one that could not stop comfortably
+        (movement states after the substep), on an approach facing red only one that could not stop comfortably
         before its line counts."""
         g = self.graph
         vi, vf = core.vi, core.vf

@@ -6,8 +6,9 @@ One call of :func:`advance` runs ``n_sub`` substeps for all vehicles in compiled
 1. sort vehicles by (lane, position) with an insertion sort on last substep's order
    (nearly sorted, so O(n)), find each lane's segment, count junction-box occupancy,
    detect collisions;
-2. advance the signal state machines (yellow and all-red inserted on every change); let the
-   ambulance claim its path at a red, and cars in an open emergency lane ahead of it pull
+2. advance the signal state machines (yellow and all-red inserted on every change; a movement a
+   phase only permits gives way, and a protected turn about to go permitted clears first); let
+   the ambulance claim its path at a red, and cars in an open emergency lane ahead of it pull
    aside (the corridor: they stop at the lane's edge and it passes them);
 3. lane changes: mandatory (route, emergency lane), yielding to the ambulance,
    discretionary MOBIL; at most one vehicle enters each lane per substep, so two
@@ -144,6 +145,8 @@ BRAKE_CURVE_MIN_M = 0.5  # ... its distance to the line counted as at least this
 YIELD_MOVING_SPEED = 0.5  # a yielding vehicle gives way to a crossing one faster than this ... [m/s]
 YIELD_MARGIN_M = 1.0  # ... that could not stop (v^2/2b plus this) before its line [m]
 WAITING_AT_LINE_M = 2.0  # ... and one slow at the front of its lane this close to its line waits to go first [m]
+PERMITTED_APPROACH_MPS = 7.0  # a permitted turn reaches its line at most this fast: first in its lane once the
+# vehicle ahead has crossed (a time gap and a jam gap behind it), it can still stop there comfortably [m/s]
 SPEED_UP_ALLOWANCE_S = 1.0  # a gap judged at the priority vehicle's speed is taken only if, speeding up as hard as
 # it can, it would still leave the critical headway less this [s]
 INSERT_ROOM_M = 0.5  # an entrant needs s0 plus this behind the lane's last vehicle [m]
@@ -923,7 +926,9 @@ def _signals(
                         # traffic has red (in a phase with crossings); the turning traffic waits
                         mov_state[g] = SIG_RED
             else:
-                both = a_cur and phase_mov[j, nxt, m]
+                # green through the change; but a protected turn about to go permitted clears like a movement
+                # ending (yellow, then red), lest the next phase's movements start against its last vehicles
+                both = a_cur and phase_mov[j, nxt, m] and (phase_permitted[j, cur, m] or not phase_permitted[j, nxt, m])
                 if both:
                     mov_state[g] = SIG_GREEN
                 elif a_cur and st == GS_YELLOW:
@@ -1405,6 +1410,10 @@ def _accelerations(
                 g_speed,
                 g_speed_ev,
             )
+        if g_kind[ln] == KIND_APPROACH:
+            cp = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
+            if mov_yield[g_movement[cp]] and mov_state[g_movement[cp]] != SIG_RED:
+                v_line = min(v_line, PERMITTED_APPROACH_MPS)  # it may have to give way at its line
         gap = BIG
         v_lead = 0.0
         has_lead = False
@@ -2128,19 +2137,24 @@ def _too_close(
 def _arrival_too_close(
     src, cm, at, need, t, g_entry, g_length, g_speed, g_conn, arr_t, arr_route, arr_v0f, arr_n, arr_ptr, a, b
 ):
-    """Is the next vehicle due at the network entry whose lane ``src`` is, bound for connector ``cm``, too close
+    """Is a vehicle due at the network entry whose lane ``src`` is, bound for connector ``cm``'s turn, too close
     (``_lag_short``) to the point ``at`` metres along cm, counted from where it is due at the entry (at its desired
-    speed; one waiting for room there counts as at the entry now)? False if ``src`` is no entry lane."""
+    speed; one waiting for room there counts as at the entry now)? Every arrival due within ``need`` seconds is
+    looked at (any lane of the entry may take it). False if ``src`` is no entry lane."""
     for e in range(g_entry.shape[0]):
         for i in range(g_entry.shape[1]):
             if g_entry[e, i] != src:
                 continue
-            k = arr_ptr[e]
-            if k >= arr_n[e] or g_conn[src, arr_route[e, k, 0]] != cm:
-                return False
-            v = g_speed[src] * arr_v0f[e, k]
-            d = g_length[src] + at + max(arr_t[e, k] - t, 0.0) * v
-            return _lag_short(d, v, need, a, g_speed[cm], b)
+            for k in range(arr_ptr[e], arr_n[e]):
+                if arr_t[e, k] - t > need:
+                    break
+                if g_conn[src, arr_route[e, k, 0]] != cm:
+                    continue
+                v = g_speed[src] * arr_v0f[e, k]
+                d = g_length[src] + at + max(arr_t[e, k] - t, 0.0) * v
+                if _lag_short(d, v, need, a, g_speed[cm], b):
+                    return True
+            return False
     return False
 
 

@@ -27,8 +27,8 @@ def test_grid4x4_replays_as_sumo_runs_it() -> None:
 
 @pytest.mark.parametrize("name", ["cologne1", "ingolstadt1"])
 def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
-    # measured: cologne1 52.6 s mean travel time (SUMO 60.6: -13.2%), time loss 33.8 (37.8); ingolstadt1 48.8
-    # (48.6: +0.4%), 28.3 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
+    # measured: cologne1 55.4 s mean travel time (SUMO 60.6: -8.7%), time loss 36.6 (37.8); ingolstadt1 49.0
+    # (48.6: +0.7%), 28.5 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
     # internal lanes imply; the vehicles left out need U-turns
     ours, sumo = replay(name), SUMO_REFERENCE[name]
     assert abs(ours.mean_travel_time_s / sumo.mean_travel_time_s - 1) < TOLERANCE
@@ -39,10 +39,16 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
 
 
 @pytest.mark.slow  # every substep checked: about 12 s and 21 s (the cities about 5 s each)
-@pytest.mark.parametrize("name", ["grid4x4", "arterial4x4", "cologne1", "ingolstadt1"])
-def test_the_replays_find_nothing_under_the_safety_checker(name: str) -> None:
-    # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there
-    ours = replay(name, check=True)
+@pytest.mark.parametrize(
+    ("name", "random_phases"),
+    [("grid4x4", None), ("arterial4x4", None), ("cologne1", None), ("ingolstadt1", None), ("cologne1", 0)]
+    + [("cologne1", 7), ("cologne1", 28), ("ingolstadt1", 0), ("grid4x4", 0)],
+)
+def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_phases: int | None) -> None:
+    # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there;
+    # random_phases: each light asked for a random phase every 5-40 s instead of its program (cologne1's seeds 7
+    # and 28 found a hard stop and an entry in front of a vehicle just arrived at the network's edge)
+    ours = replay(name, check=True, random_phases=random_phases)
     assert ours.findings == 0 and ours.finished > 500
 
 

@@ -54,6 +54,42 @@ def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> No
     assert SIG_GREEN in mov_state[:12]
 
 
+def test_a_permitted_turn_gives_way_and_a_protected_one_clears_before_it_goes_permitted() -> None:
+    from evcorridor.network.build import build_network
+    from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec
+    from evcorridor.sim.core import CoreSettings, TrafficCore
+    from evcorridor.sim.params import PRESETS
+
+    road = ArmSpec(2, 2, -1, 150.0, 100.0)
+    # phase 0: the lefts from N and S protected; phase 1: N-S through, those lefts permitted; phase 2: E-W
+    phases = (("NL", "SL"), ("NT", "ST", "NR", "SR"), ("ET", "WT", "ER", "WR"))
+    permitted = ((), ("NL", "SL"), ("EL", "WL"))
+    jn = JunctionSpec(0.0, 0.0, (road,) * 4, phases, permitted=permitted)  # type: ignore[arg-type]
+    g = build_network(NetworkSpec((jn,), 13.9, 3.0, 1.3, 3)).graph
+    core = TrafficCore(g, PRESETS["urban"], CoreSettings())
+    names = [f"{'NESW'[a]}{'LTR'[t]}" for a, t in jn.movements()]
+    nl = names.index("NL")
+    dt, yellow, all_red = core.settings.dt, core.sf[K.SF_YELLOW], core.sf[K.SF_ALL_RED]
+
+    def change(frm: int, to: int) -> list[tuple[int, bool]]:
+        sig_i, sig_f = np.array([[K.GS_GREEN, frm, frm, to]], dtype=np.int64), np.array([[100.0]])
+        mov_state, mov_yield = np.zeros(len(names), dtype=np.int64), np.zeros(len(names), dtype=bool)
+        out = []
+        for _ in range(int(round((yellow + all_red) / dt)) + 2):
+            K._signals(
+                dt, 1, core.sf, core.si, g.phase_movements, g.phase_permitted, g.movement_start, g.ped_guard,
+                g.phase_walk, sig_i, sig_f, mov_state, mov_yield,
+            )  # fmt: skip
+            out.append((int(mov_state[nl]), bool(mov_yield[nl])))
+        return out
+
+    n_yellow, n_red = int(round(yellow / dt)), int(round(all_red / dt))
+    # protected -> permitted: NL clears like an ending movement (yellow, red), then goes green, giving way
+    assert change(0, 1) == [(SIG_YELLOW, False)] * n_yellow + [(SIG_RED, False)] * n_red + [(SIG_GREEN, True)] * 2
+    # permitted -> protected: green through the change, giving way to phase 1's last vehicles, then protected
+    assert change(1, 0) == [(SIG_GREEN, True)] * (n_yellow + n_red) + [(SIG_GREEN, False)] * 2
+
+
 def test_occupancy_counts_the_box_and_the_vehicles_bound_for_each_lane() -> None:
     core = _busy_core()
     g = core.graph
