@@ -599,6 +599,7 @@ def advance(
     n_app = g_entry.shape[0]
     claim = np.full(n_junc, -1, dtype=np.int64)
     emis_on = np.any(emis != 0.0)
+    any_permitted = np.any(phase_permitted)  # (else no vehicle needs its path's permitted state looked up)
     si[SI_EXITED_STEP] = 0
     sf[SF_LOSS_STEP] = 0.0
     sf[SF_EV_LOSS_STEP] = 0.0
@@ -749,6 +750,7 @@ def advance(
             arr_v0f,
             arr_n,
             arr_ptr,
+            any_permitted,
         )
         # ---- integration, lane transitions, time loss, emissions
         loss = _integrate(
@@ -1373,6 +1375,7 @@ def _accelerations(
     arr_v0f,
     arr_n,
     arr_ptr,
+    any_permitted,
 ):
     """Every vehicle's acceleration, and whether the front vehicle of each approach lane may cross."""
     ev_lane = vi[I_LANE, ev] if ev >= 0 else -1
@@ -1410,7 +1413,7 @@ def _accelerations(
                 g_speed,
                 g_speed_ev,
             )
-        if g_kind[ln] == KIND_APPROACH:
+        if any_permitted and g_kind[ln] == KIND_APPROACH:
             cp = _conn_for(ln, vi[I_TURN, s], cls, g_conn, g_conn_wide, g_next, em_lane, vi[I_WIDE, s])
             if mov_yield[g_movement[cp]] and mov_state[g_movement[cp]] != SIG_RED:
                 v_line = min(v_line, PERMITTED_APPROACH_MPS)  # it may have to give way at its line
