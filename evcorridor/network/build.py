@@ -708,13 +708,13 @@ def _give_way(
     merges with its movement (HCM's circulating flow: all its lanes). Returns None."""
     movements = jn.movements()
     major = np.array([jn.arms[a].priority for a, _ in movements], dtype=bool)  # type: ignore[union-attr]
-    for c in ids:
-        m = local_movement[c]
-        if major[m]:
-            continue
+    for m in sorted({int(x) for x in local_movement[ids]} - set(np.flatnonzero(major).tolist())):
+        own = ids[local_movement[ids] == m]  # (one movement's paths share their list: measured once)
         others = [int(o) for o in ids if major[local_movement[o]] and mov_conflict[m, local_movement[o]]]
-        give_way[c] = True
-        yields[int(c)] = _meeting_points(lanes, ids[local_movement[ids] == m], others)
+        pairs = _meeting_points(lanes, own, others)
+        for c in own:
+            give_way[c] = True
+            yields[int(c)] = pairs
 
 
 def _csr(groups: list[list[int]], parent: np.ndarray | None = None, mask: np.ndarray | None = None):

@@ -441,8 +441,8 @@ class _Importer:
                 lanes_in,
                 lanes_out,
                 -1,
-                sum(e.getLength() for e in inc) + max((_length(c) for c in arm.feeders), default=0.0),
-                sum(e.getLength() for e in out) + max((_length(c) for c in arm.exits), default=0.0),
+                _length(inc) + max((_length(c) for c in arm.feeders), default=0.0),
+                _length(out) + max((_length(c) for c in arm.exits), default=0.0),
                 heading_deg=heading,
             )
         if len(ends) != 1:
@@ -522,9 +522,26 @@ class _Importer:
                     f"traffic light {tl_id}: {', '.join(sorted(permissive))} go permitted in their 'g' phases, giving "
                     "way (by the critical headway) to the phase's protected movements they cross"
                 )
-            for mv, phases in sorted(right_on_red.items()):
-                self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
-            return tuple(plan), tuple(allowed), tuple(green)
+        else:
+            self._protect(tl_id, node, program, plan, green, permissive, links)
+            allowed = []  # (nothing permitted: SUMO's permissive turns wait for protected phases)
+        for mv, phases in sorted(right_on_red.items()):
+            self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
+        return tuple(plan), tuple(allowed), tuple(green)
+
+    def _protect(
+        self,
+        tl_id: str,
+        node: Any,
+        program: Any,
+        plan: list[tuple[str, ...]],
+        green: list[float],
+        permissive: dict[str, list[int]],
+        links: dict[str, list[Any]],
+    ) -> None:
+        """Make ``permissive`` turns (movement -> the phases they are green in permissively) go only where they are
+        protected: appends to ``plan`` and ``green`` a protected phase for each group of those that never are
+        (grouped so that none of SUMO's foes go together, at the shortest duration they went in), noted."""
         served = {mv for phase in plan for mv in phase}
         for mv, phases in sorted(permissive.items()):
             if mv in served:
@@ -543,9 +560,6 @@ class _Importer:
                 f"{[tuple(g) for g in groups]} gets a protected phase appended to the cycle "
                 f"({', '.join(f'{x:.0f} s' for x in green[-len(groups) :])})"
             )
-        for mv, phases in sorted(right_on_red.items()):
-            self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
-        return tuple(plan), (), tuple(green)
 
     def _compatible_groups(self, node: Any, movements: list[str], links: dict[str, list[Any]]) -> list[list[str]]:
         """Return ``movements`` in groups none of whose links SUMO's junction logic makes foes (first fit)."""

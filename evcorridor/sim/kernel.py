@@ -2200,8 +2200,9 @@ def _gap_accepted(
     lanes before them (who still has to give way before them has no priority yet). Whatever the critical
     headway, never in front of one that could not stop comfortably (braking at ``b``) before that point. A path
     whose signal is red (a permitted turn's opposing traffic at the change of phase) counts only vehicles on it
-    and those committed to it. Where the priority lane begins at the network's edge, the next vehicle to arrive
-    there (``arr_*``, bound for that path) counts too, as if already on its way at its desired speed."""
+    and those committed to it. Where the priority lane begins at the network's edge, the vehicles due to arrive
+    there within the lag (``arr_*``, bound for that path) count too, as if already on their way at their desired
+    speed (``_arrival_too_close``)."""
     for ci in range(yield_ptr[c], yield_ptr[c + 1]):
         cm = yield_idx[ci]
         src = g_source[cm]
