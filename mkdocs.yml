@@ -21,6 +21,10 @@ nav:
       - Grid: environments/grid.md
       - Arterial: environments/arterial.md
       - Roundabout: environments/roundabout.md
+      - "RESCO: cologne1": environments/resco-cologne1.md
+      - "RESCO: ingolstadt1": environments/resco-ingolstadt1.md
+      - "RESCO: grid4x4": environments/resco-grid4x4.md
+      - "RESCO: arterial4x4": environments/resco-arterial4x4.md
   - Traffic model: traffic-model.md
   - Metrics: metrics.md
   - Controllers and recommendations: controllers.md

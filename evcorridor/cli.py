@@ -182,8 +182,8 @@ def evaluate(
     if online:
         results = _evaluate_online(controller, env_id, list(range(first_seed, first_seed + seeds)), suite)
     elif suite is None:
-        if env_id not in evcorridor.ENV_IDS:
-            raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ENV_IDS)}")
+        if env_id not in evcorridor.ALL_IDS:
+            raise _fail(f"unknown env {env_id!r}; registered: {', '.join(evcorridor.ALL_IDS)}")
         results = _evaluate_seeds(controller, env_id, list(range(first_seed, first_seed + seeds)))
     else:
         results = _evaluate_suite(controller, suite, private_seeds, backend, workers, address, log, time_limit)

@@ -32,7 +32,7 @@ from typing import Any
 import gymnasium as gym
 
 from evcorridor.controllers.base import Controller
-from evcorridor.envs.registration import ENV_IDS, env_class
+from evcorridor.envs.registration import ALL_IDS, RESCO_IDS, env_class
 
 ENTRY_POINT_GROUP = "evcorridor.controllers"
 
@@ -117,7 +117,7 @@ class ControllerEntry:
             if isinstance(item, str):
                 names.append(item)
             else:
-                ids = [i for i in ENV_IDS if issubclass(env_class(i), item)]
+                ids = [i for i in ALL_IDS if issubclass(env_class(i), item)]
                 names += ids or [item.__qualname__]
         return names
 
@@ -129,7 +129,7 @@ class ControllerEntry:
         else:
             names = self.env_names()
             one_space = [
-                n for n in names if n in ENV_IDS and "action_mode" not in env_class(n).config_class.model_fields
+                n for n in names if n in ALL_IDS and "action_mode" not in env_class(n).config_class.model_fields
             ]
         if self.action_modes is None:
             return f"it supports {', '.join(names)}"
@@ -244,7 +244,7 @@ def baseline_name(env: gym.Env | str) -> str:
     return "fixed-time" if issubclass(cls, IntersectionEnv) else "actuated"
 
 
-_NETWORK_ENVS = ("EVCorridor/Corridor-v2", "EVCorridor/Grid-v2", "EVCorridor/Arterial-v2")
+_NETWORK_ENVS = ("EVCorridor/Corridor-v2", "EVCorridor/Grid-v2", "EVCorridor/Arterial-v2", *RESCO_IDS)
 register(
     ControllerEntry(
         "fixed-time",

@@ -1,7 +1,7 @@
 """The benchmark's gymnasium environments, registered as ``EVCorridor/...`` when evcorridor is imported.
 
 One module per env (``intersection.py``, ``corridor.py``, ``grid.py``, ``arterial.py``,
-``roundabout.py``) on a shared base (``base.py``, ``network_env.py``); every episode reports its
+``roundabout.py``; RESCO's scenarios read from SUMO files, ``resco.py``) on a shared base (``base.py``, ``network_env.py``); every episode reports its
 metrics (:mod:`evcorridor.envs.metrics`) in the last step's ``info``.
 
 >>> import gymnasium as gym, evcorridor

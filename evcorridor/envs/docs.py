@@ -23,7 +23,7 @@ from evcorridor.envs.metrics import HCM_LOS
 from evcorridor.envs.metrics import __doc__ as METRICS_DOC
 from evcorridor.envs.network_observation import __doc__ as NETWORK_OBSERVATION_DOC
 from evcorridor.envs.observation import __doc__ as OBSERVATION_DOC
-from evcorridor.envs.registration import ENV_IDS, VERSIONS, env_class
+from evcorridor.envs.registration import ALL_IDS, VERSIONS, env_class
 from evcorridor.scenario.config import __doc__ as CONFIG_DOC
 from evcorridor.scenario.config import json_schema
 
@@ -97,7 +97,7 @@ def render() -> str:
         "| env | what it is |",
         "| --- | --- |",
     ]
-    for env_id in ENV_IDS:
+    for env_id in ALL_IDS:
         out.append(f"| [`{env_id}`](environments/{page_name(env_id)}.md) | {_summary(env_class(env_id))} |")
     out += [
         "",

@@ -1,4 +1,4 @@
-"""PettingZoo ``ParallelEnv`` views of Corridor-v2 and Grid-v2: every signal is an agent.
+"""PettingZoo ``ParallelEnv`` views of the multi-junction envs (and RESCO's scenarios): every signal is an agent.
 
 The view wraps the single-agent env built with ``action_mode="raw"`` and splits its
 ``MultiDiscrete`` action, its flat observation and its reward between the junctions.
@@ -297,10 +297,23 @@ class RoundaboutParallelEnv(SignalsParallelEnv):
         super().__init__("EVCorridor/Roundabout-v2", config=config, render_mode=render_mode)
 
 
+class RescoParallelEnv(SignalsParallelEnv):
+    """A RESCO scenario (``EVCorridor/RESCO-<scenario>-v0``, e.g. ``scenario="grid4x4"``) with one agent per traffic
+    light; see :class:`SignalsParallelEnv`."""
+
+    def __init__(self, scenario: str, config: dict | None = None, render_mode: str | None = None) -> None:
+        env_id = f"EVCorridor/RESCO-{scenario}-v0"
+        if env_id not in evcorridor.RESCO_IDS:
+            names = [i.split("-")[1] for i in evcorridor.RESCO_IDS]
+            raise ValueError(f"unknown RESCO scenario {scenario!r}; the ones that import: {', '.join(names)}")
+        super().__init__(env_id, config=config, render_mode=render_mode)
+
+
 __all__ = [
     "ArterialParallelEnv",
     "CorridorParallelEnv",
     "GridParallelEnv",
+    "RescoParallelEnv",
     "RoundaboutParallelEnv",
     "SignalsParallelEnv",
 ]

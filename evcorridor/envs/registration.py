@@ -1,6 +1,7 @@
 """The one place where evcorridor's environments are registered with gymnasium.
 
-Ids follow ``EVCorridor/<Task>-v<N>``: a change to dynamics, reward or defaults gets
+Ids follow ``EVCorridor/<Task>-v<N>`` (RESCO's scenarios ``EVCorridor/RESCO-<scenario>-v<N>``,
+``RESCO_IDS``): a change to dynamics, reward or defaults gets
 a new version and the old id stays registered. ``ENV_IDS`` are the current ids;
 ``LEGACY_IDS`` the older ones still registered:
 
@@ -29,6 +30,17 @@ _ENTRY_POINTS = {
     "EVCorridor/Roundabout-v2": "evcorridor.envs.roundabout:RoundaboutEnv",
 }
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
+_RESCO_ENTRY_POINTS = {
+    "EVCorridor/RESCO-cologne1-v0": "evcorridor.envs.resco:Cologne1Env",
+    "EVCorridor/RESCO-ingolstadt1-v0": "evcorridor.envs.resco:Ingolstadt1Env",
+    "EVCorridor/RESCO-grid4x4-v0": "evcorridor.envs.resco:Grid4x4Env",
+    "EVCorridor/RESCO-arterial4x4-v0": "evcorridor.envs.resco:Arterial4x4Env",
+}
+RESCO_IDS: tuple[str, ...] = tuple(_RESCO_ENTRY_POINTS)
+"""RESCO's scenarios that import, as ``EVCorridor/RESCO-<scenario>-v0`` (RESCO's own scenario names; they need
+the ``[sumo]`` extra, whose sumo-rl package holds the files)."""
+ALL_IDS: tuple[str, ...] = ENV_IDS + RESCO_IDS
+"""Every current id: the built-in networks, then the RESCO scenarios."""
 
 
 class Version(NamedTuple):
@@ -53,6 +65,10 @@ VERSIONS: dict[str, tuple[Version, ...]] = {
     "Grid": (Version("v1", "0.2.0", "first release"), Version("v2", "0.4.0", _V2)),
     "Arterial": (Version("v1", "0.3.0", "first release"), Version("v2", "0.4.0", _V2)),
     "Roundabout": (Version("v1", "0.3.0", "first release"), Version("v2", "0.4.0", _V2)),
+    **{
+        env_id.split("/", 1)[1].rsplit("-v", 1)[0]: (Version("v0", "unreleased", "first release"),)
+        for env_id in RESCO_IDS
+    },
 }
 """The version history of each env task (``EVCorridor/<Task>-v<N>``), oldest first; the last is the current id."""
 LEGACY_IDS: dict[str, str] = {env_id.replace("-v2", "-v1"): env_id for env_id in ENV_IDS}
@@ -79,9 +95,9 @@ def _make_v1(current_id: str):
 
 def register_envs() -> None:
     """Register every evcorridor env id, current and legacy (idempotent)."""
-    for env_id in ENV_IDS:
+    for env_id, entry_point in {**_ENTRY_POINTS, **_RESCO_ENTRY_POINTS}.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=_ENTRY_POINTS[env_id])
+            gym.register(id=env_id, entry_point=entry_point)
     for old, current in LEGACY_IDS.items():
         if old not in gym.registry:
             gym.register(id=old, entry_point=_make_v1(current))
@@ -93,6 +109,6 @@ def env_class(env_id: str) -> type:
     if env_id in LEGACY_IDS:
         return _v1_class(LEGACY_IDS[env_id])
     if env_id not in gym.registry:
-        raise ValueError(f"unknown env id {env_id!r}; evcorridor ids: {', '.join(ENV_IDS)}")
+        raise ValueError(f"unknown env id {env_id!r}; evcorridor ids: {', '.join(ALL_IDS)}")
     entry_point = gym.spec(env_id).entry_point
     return load_env_creator(entry_point) if isinstance(entry_point, str) else entry_point

@@ -18,14 +18,13 @@ True
 
 from __future__ import annotations
 
-import importlib.util
 import time
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from evcorridor.network.build import build_network
+from evcorridor.network.resco import RESCO, resco_dir
 from evcorridor.network.sumo import read_net, read_routes
 from evcorridor.sim import kernel as K
 from evcorridor.sim.core import CoreSettings, TrafficCore
@@ -33,28 +32,6 @@ from evcorridor.sim.params import PRESETS
 
 YELLOW_S = 3.0  # every RESCO program's yellow [s]
 DRAIN_S = 3600.0  # after the window, how long the replay may run on for its last vehicles [s]
-
-
-@dataclass(frozen=True)
-class Scenario:
-    """One RESCO scenario: its files in sumo-rl's ``nets/RESCO/<name>/`` and the window sumo-rl runs [s]."""
-
-    net: str
-    routes: str
-    begin_s: float
-    end_s: float
-
-
-RESCO: dict[str, Scenario] = {
-    "cologne1": Scenario("cologne1.net.xml", "cologne1.rou.xml", 25200.0, 28800.0),
-    "cologne3": Scenario("cologne3.net.xml", "cologne3.rou.xml", 25200.0, 28800.0),
-    "cologne8": Scenario("cologne8.net.xml", "cologne8.rou.xml", 25200.0, 28800.0),
-    "ingolstadt1": Scenario("ingolstadt1.net.xml", "ingolstadt1.rou.xml", 57600.0, 61200.0),
-    "ingolstadt7": Scenario("ingolstadt7.net.xml", "ingolstadt7.rou.xml", 57600.0, 61200.0),
-    "ingolstadt21": Scenario("ingolstadt21.net.xml", "ingolstadt21.rou.xml", 57600.0, 61200.0),
-    "arterial4x4": Scenario("arterial4x4.net.xml", "arterial4x4_1.rou.xml", 0.0, 3600.0),
-    "grid4x4": Scenario("grid4x4.net.xml", "grid4x4_1.rou.xml", 0.0, 3600.0),
-}
 
 
 @dataclass(frozen=True)
@@ -84,17 +61,6 @@ class ReplayResult(WindowFigures):
     sim_s_per_wall_s: float = 0.0
     notes: tuple[str, ...] = ()  # the importer's approximations and the vehicles it left out
     findings: int | None = None  # the safety checker's, when asked for (every substep checked)
-
-
-def resco_dir(name: str) -> Path:
-    """Return the directory of RESCO scenario ``name`` in the installed sumo-rl package; raises KeyError on an
-    unknown name, ImportError without sumo-rl (``pip install "evcorridor[sumo]"``)."""
-    if name not in RESCO:
-        raise KeyError(f"unknown RESCO scenario {name!r}; known: {', '.join(RESCO)}")
-    spec = importlib.util.find_spec("sumo_rl")  # (found, not imported: importing it needs SUMO_HOME)
-    if spec is None or not spec.submodule_search_locations:
-        raise ImportError('RESCO scenarios come with sumo-rl: pip install "evcorridor[sumo]"')
-    return Path(next(iter(spec.submodule_search_locations))) / "nets" / "RESCO" / name
 
 
 def replay(name: str, preset: str = "urban", check: bool = False, random_phases: int | None = None) -> ReplayResult:

@@ -75,7 +75,7 @@ from evcorridor.network.spec import (
     movement_name,
     turn_target,
 )
-from evcorridor.sim.demand import THROUGH, ArrivalSchedule
+from evcorridor.sim.demand import THROUGH, V0_FACTOR_RANGE, ArrivalSchedule
 
 SUMO_TURNS = {"l": 0, "L": 0, "s": 1, "r": 2, "R": 2}  # a connection's dir -> turn (0 left, 1 through, 2 right)
 HEADING_PROBE_M = 15.0  # an arm's heading is taken this far along its road from the junction [m]
@@ -628,9 +628,12 @@ class SumoDemand:
     route: np.ndarray  # int64 [V, R] the turn at each junction on the way (THROUGH past the route's end)
     notes: tuple[str, ...]  # the vehicles left out, counted by reason
 
-    def schedule(self, begin_s: float, end_s: float, n_entries: int) -> ArrivalSchedule:
+    def schedule(
+        self, begin_s: float, end_s: float, n_entries: int, rng: np.random.Generator | None = None
+    ) -> ArrivalSchedule:
         """Return the arrivals of the vehicles departing in ``[begin_s, end_s)``, times from ``begin_s``, as the core
-        loads them (every vehicle at its desired speed: the replay draws nothing)."""
+        loads them: every driver at the speed limit, or, with ``rng``, at a desired speed drawn as the built-in envs
+        draw it (``V0_FACTOR_RANGE``)."""
         keep = (self.depart_s >= begin_s) & (self.depart_s < end_s)
         counts = np.bincount(self.entry[keep], minlength=n_entries)
         width = max(int(counts.max(initial=0)), 1)
@@ -640,7 +643,11 @@ class SumoDemand:
             rows = np.flatnonzero(keep & (self.entry == a))
             time[a, : len(rows)] = self.depart_s[rows] - begin_s
             route[a, : len(rows)] = self.route[rows]
-        return ArrivalSchedule(time, route, np.ones((n_entries, width)), counts.astype(np.int64))
+        v0f = np.ones((n_entries, width))
+        if rng is not None:
+            for a in range(n_entries):
+                v0f[a, : counts[a]] = rng.uniform(*V0_FACTOR_RANGE, size=int(counts[a]))
+        return ArrivalSchedule(time, route, v0f, counts.astype(np.int64))
 
 
 def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDemand:
@@ -650,12 +657,7 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
 
     if not Path(str(path)).is_file():
         raise ConfigError(f"no SUMO route file at {path}")
-    where: dict[str, tuple[int, int, str]] = {}  # edge -> (junction, arm, "inc" | "out")
-    for (j, arm), edges in net.arm_edges.items():
-        for e in edges.incoming:
-            where[e] = (j, arm, "inc")
-        for e in edges.outgoing:
-            where.setdefault(e, (j, arm, "out"))  # (a link's edges leave one junction and arrive at the next)
+    where = _edge_places(net)
     width = net.spec.max_route_junctions
     ids, departs, entries, routes = [], [], [], []
     skipped: dict[str, list[str]] = {}
@@ -696,6 +698,47 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
         np.array(routes, dtype=np.int64).reshape(-1, width)[order],
         notes,
     )
+
+
+def _edge_places(net: SumoNetwork) -> dict[str, tuple[int, int, str]]:
+    """Return, per edge of ``net``'s roads, (junction, arm, "inc" | "out"): the arm it lies on, towards the junction
+    or away from it (a link's edges: where they arrive)."""
+    where: dict[str, tuple[int, int, str]] = {}
+    for (j, arm), edges in net.arm_edges.items():
+        for e in edges.incoming:
+            where[e] = (j, arm, "inc")
+        for e in edges.outgoing:
+            where.setdefault(e, (j, arm, "out"))  # (a link's edges leave one junction and arrive at the next)
+    return where
+
+
+def trip_ends(net: SumoNetwork, graph: LaneGraph, origin: str, destination: str) -> tuple[int, int]:
+    """Return (entry row, exit id) of ``graph`` (``net`` built) for a trip from SUMO edge ``origin`` (on a boundary
+    road, towards the network) to ``destination`` (on one, leaving it); raises ConfigError naming an edge that is
+    neither, with the edges that are."""
+    where = _edge_places(net)
+    ends = []
+    for edge, kind in ((origin, "inc"), (destination, "out")):
+        if edge not in where:
+            at: tuple[int, int] | str = "it is not on the imported network"
+        elif net.spec.junctions[where[edge][0]].arms[where[edge][1]].to >= 0:  # type: ignore[union-attr]
+            at = "it lies on a road between two junctions"
+        elif where[edge][2] != kind:
+            at = f"it leads {'out of' if kind == 'inc' else 'into'} the network"
+        else:
+            at = where[edge][:2]
+        if isinstance(at, str):
+            valid = sorted(
+                e
+                for (j, a), edges in net.arm_edges.items()
+                if net.spec.junctions[j].arms[a].to < 0  # type: ignore[union-attr]
+                for e in (edges.incoming[:1] if kind == "inc" else edges.outgoing[-1:])
+            )
+            role = "an origin" if kind == "inc" else "a destination"
+            raise ConfigError(f"edge {edge!r} cannot be {role}: {at}; the network's are {', '.join(valid)}")
+        ends.append(at)
+    entry = int(np.flatnonzero(graph.entry_approach == graph.approach_at(*ends[0]))[0])
+    return entry, graph.exit_at(*ends[1])
 
 
 def _boundary_arm(

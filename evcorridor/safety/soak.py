@@ -23,6 +23,7 @@ from typing import Any
 
 import gymnasium as gym
 
+from evcorridor.envs.registration import RESCO_IDS
 from evcorridor.safety.checker import SafetyMonitor, SafetyReport
 
 # The largest demand each env's config allows [veh/h], and the lane counts and action modes it offers.
@@ -32,6 +33,7 @@ MAX_DEMAND: dict[str, dict[str, Any]] = {
     "EVCorridor/Grid-v2": {"demand_vph": (2000.0,)},
     "EVCorridor/Arterial-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
     "EVCorridor/Roundabout-v2": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
+    **{env_id: {"demand_scale": 3.0} for env_id in RESCO_IDS},  # the route file's hour in 20 min
 }
 LANES = (2, 3, 4)
 ACTIONS = ("all", "signals")  # uniform over the whole action space, or over the signal commands only
@@ -64,6 +66,16 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
         {"lanes": n, "island_radius_m": r, "action_mode": m, "actions": "all"}
         for n, r, m in itertools.product((1, 2), (0.0, 40.0), ("operator", "raw"))
     ],
+    # the file's network and programs: the start of its hour (filling) and later on, both action modes
+    **{
+        env_id: [
+            {"window_offset_s": 0.0, "action_mode": "operator", "actions": "all"},
+            {"window_offset_s": 0.0, "action_mode": "raw", "actions": "signals"},
+            {"window_offset_s": 400.0, "action_mode": "raw", "actions": "all"},
+            {"window_offset_s": 400.0, "action_mode": "operator", "actions": "signals"},
+        ]
+        for env_id in RESCO_IDS
+    },
 }
 SIGNAL_OPERATOR_ACTIONS = 4  # operator actions 0-3 (none, hold, preempt, green wave) only touch signals
 

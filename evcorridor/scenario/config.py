@@ -828,6 +828,91 @@ class RoundaboutConfig(NetworkConfig):
         return self.island_radius_m or self.smallest_island_m
 
 
+RESCO_WINDOW_S = 3600.0  # every RESCO scenario's window: one hour [s]
+_RESCO_FIXED = ("spacing_m", "exit_length_m", "phases", "turn_lateral_accel_mps2", "demand_profile")
+
+
+class RescoConfig(NetworkConfig):
+    """Fields of the ``EVCorridor/RESCO-<scenario>-v0`` envs: a RESCO scenario's network, programs and demand from
+    sumo-rl's files; each scenario's config (below) sets its speed limit and ambulance trip."""
+
+    horizon_s: float = Field(
+        3480.0,
+        ge=10.0,
+        le=RESCO_WINDOW_S,
+        description="decisions, one simulated second apart; default: the rest of RESCO's hour after the warm-up [s]",
+    )
+    window_offset_s: float = Field(
+        0.0,
+        ge=0.0,
+        le=RESCO_WINDOW_S - 10.0,
+        description="where in RESCO's window the episode (its warm-up first) "
+        "starts, in the episode's clock (at demand_scale 2, 600 s is 20 min into the route file's hour) [s]",
+    )
+    demand_scale: float = Field(
+        1.0,
+        ge=0.25,
+        le=3.0,
+        description="the route file's departures played this many times faster: this many "
+        "times its flow, the same routes (2: its hour in 30 min)",
+    )
+    ev_from_edge: str = Field("", description="SUMO edge the ambulance enters by (on a boundary road, inbound)")
+    ev_to_edge: str = Field("", description="SUMO edge it leaves by (on a boundary road, outbound)")
+
+    @model_validator(mode="after")
+    def _resco_rules(self) -> RescoConfig:
+        fixed = sorted(set(_RESCO_FIXED) & self.model_fields_set)
+        if fixed:
+            _fail(
+                f"config field(s) {', '.join(repr(k) for k in fixed)} do not apply to a RESCO scenario: its network "
+                "file sets the geometry, signal programs and turn speeds, its route file the demand"
+            )
+        end = self.window_offset_s + self.warmup_s + self.horizon_s
+        if end > RESCO_WINDOW_S / self.demand_scale:
+            _fail(
+                f"config fields 'window_offset_s' + 'warmup_s' + 'horizon_s' = {end:g}: the episode must fit in "
+                f"RESCO's {RESCO_WINDOW_S:g} s window played {self.demand_scale:g} times faster ('demand_scale'), "
+                f"{RESCO_WINDOW_S / self.demand_scale:g} s: the route file's demand ends there"
+            )
+        return self
+
+
+_RESCO_SPEED = "speed limit; default: the fastest in the network file (the network runs at one) [m/s]"
+
+
+class Cologne1Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-cologne1-v0``: one signalized junction of Cologne, 7:00-8:00."""
+
+    speed_limit_mps: float = Field(19.44, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("-32038056#3", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("-28198821#4", description="SUMO edge it leaves by")
+
+
+class Ingolstadt1Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-ingolstadt1-v0``: one signalized junction of Ingolstadt, 16:00-17:00."""
+
+    speed_limit_mps: float = Field(13.89, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("104010354", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("124812857#0", description="SUMO edge it leaves by")
+
+
+class Grid4x4Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-grid4x4-v0``: RESCO's synthetic 4 x 4 grid, its first hour."""
+
+    speed_limit_mps: float = Field(13.89, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("bottom0A0", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("D3right3", description="SUMO edge it leaves by")
+
+
+class Arterial4x4Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-arterial4x4-v0``: RESCO's synthetic arterial grid, its first hour
+    (oversaturated, in SUMO too)."""
+
+    speed_limit_mps: float = Field(20.0, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("np1_nt1", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("nt16_np8", description="SUMO edge it leaves by")
+
+
 def _reachable(rows: int, cols: int, j0: int, arm0: int, j1: int, arm1: int) -> bool:
     """Return whether a vehicle entering junction ``j0`` by boundary arm ``arm0`` can leave ``j1`` by ``arm1``.
 
@@ -886,14 +971,19 @@ __all__ = [
     "TURNS",
     "V1_REWARD_WEIGHTS",
     "WEATHER",
+    "Arterial4x4Config",
     "ArterialConfig",
+    "Cologne1Config",
     "ConfigBase",
     "ConfigError",
     "CorridorConfig",
+    "Grid4x4Config",
     "GridConfig",
+    "Ingolstadt1Config",
     "IntersectionConfig",
     "LatticeConfig",
     "NetworkConfig",
+    "RescoConfig",
     "RewardWeights",
     "TrafficConfig",
     "default_entry_window",

@@ -107,6 +107,7 @@ def test_module_factory_names_a_factory_or_an_entry(plugin) -> None:
         GRID,
         ARTERIAL,
         ROUNDABOUT,
+        *evcorridor.RESCO_IDS,
     ]  # a class is shown as the ids registered for it
 
 
@@ -149,9 +150,14 @@ def test_every_rule_based_controller_records_its_decisions(env_id: str, config: 
 
 
 DECLARED = [(e.name, env_id) for e in registry.entries()[0] for env_id in (e.envs or ()) if isinstance(env_id, str)]
+# RESCO's scenarios run on the network envs' code: one of them in the default run, all in the slow one
+_SLOW_RESCO = set(evcorridor.RESCO_IDS[1:])
 
 
-@pytest.mark.parametrize(("name", "env_id"), DECLARED)
+@pytest.mark.parametrize(
+    ("name", "env_id"),
+    [pytest.param(n, e, marks=pytest.mark.slow) if e in _SLOW_RESCO else (n, e) for n, e in DECLARED],
+)
 def test_every_builtin_drives_every_env_it_declares_through_sb3_evaluate_policy(name: str, env_id: str) -> None:
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -171,8 +177,9 @@ def test_every_builtin_drives_every_env_it_declares_through_sb3_evaluate_policy(
 def test_support_text_names_the_action_modes_only_for_envs_that_have_them() -> None:
     text = registry.get("fixed-time").support_text()
     assert text == (
-        "it supports EVCorridor/Intersection-v2; EVCorridor/Corridor-v2, EVCorridor/Grid-v2, EVCorridor/Arterial-v2 "
-        "with action_mode 'raw'"
+        "it supports EVCorridor/Intersection-v2; EVCorridor/Corridor-v2, EVCorridor/Grid-v2, EVCorridor/Arterial-v2, "
+        + ", ".join(evcorridor.RESCO_IDS)
+        + " with action_mode 'raw'"
     )
 
 

@@ -57,7 +57,7 @@ def test_emergency_lane_action_opens_the_lane(env) -> None:
 
 # ---------------------------------------------------------------- every action type x every env
 MATRIX_CONFIG = {"horizon_s": 60, "warmup_s": 5, "ev_entry_time_s": (0.0, 5.0)}
-RAW_ENVS = [e for e in evcorridor.ENV_IDS if e != ENV]  # the network envs also have a MultiDiscrete mode
+RAW_ENVS = [e for e in evcorridor.ALL_IDS if e != ENV]  # the network envs also have a MultiDiscrete mode
 
 
 def _discrete_cases(n: int) -> tuple[list, list]:
@@ -93,7 +93,7 @@ def _check_matrix(env, valid: list, invalid: list, space: str) -> None:
         env.step(action)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_every_action_type_discrete(env_id: str) -> None:
     env = gym.make(env_id, config=MATRIX_CONFIG).unwrapped
     n = int(env.action_space.n)

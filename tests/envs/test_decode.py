@@ -123,7 +123,7 @@ def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None
 
 
 def test_decode_refuses_an_observation_of_the_wrong_size() -> None:
-    for env_id in evcorridor.ENV_IDS:
+    for env_id in evcorridor.ALL_IDS:
         u = gym.make(env_id).unwrapped
         with pytest.raises(ValueError, match=f"the layout expects {u.observation_space.shape[0]}"):
             u.decode(np.zeros(u.observation_space.shape[0] + 1, dtype=np.float32))

@@ -1,4 +1,4 @@
-"""Every registered env id: checkers, seeded determinism, pickling, spawn subprocess."""
+"""Every registered env id (built-in and RESCO): checkers, seeded determinism, pickling, spawn subprocess."""
 
 from __future__ import annotations
 
@@ -20,7 +20,7 @@ def _make(env_id: str, **kwargs):
     return gym.make(env_id, config=dict(SHORT), **kwargs)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_gymnasium_check_env(env_id: str) -> None:
     env = _make(env_id)
     with warnings.catch_warnings():
@@ -28,7 +28,7 @@ def test_gymnasium_check_env(env_id: str) -> None:
         check_env(env.unwrapped, skip_render_check=False)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_sb3_check_env(env_id: str) -> None:
     from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -70,7 +70,7 @@ def _rollout(env, seed: int, steps: int = 40) -> tuple[np.ndarray, list[float], 
     return np.array(trace), rewards, info
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_seeded_determinism_any_order(env_id: str) -> None:
     a = _make(env_id)
     obs_a, rew_a, info_a = _rollout(a, seed=3)
@@ -87,7 +87,7 @@ def test_seeded_determinism_any_order(env_id: str) -> None:
     assert not np.array_equal(obs_a, obs_c)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_pickle_mid_episode(env_id: str) -> None:
     env = _make(env_id).unwrapped
     env.reset(seed=5)
@@ -113,7 +113,11 @@ def _spawn_rollout(env_id: str, queue) -> None:
     queue.put(obs)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize(
+    "env_id",
+    # (a fresh interpreter imports everything again: one RESCO scenario in the default run, all in the slow one)
+    [pytest.param(e, marks=pytest.mark.slow) if e in evcorridor.RESCO_IDS[1:] else e for e in evcorridor.ALL_IDS],
+)
 def test_make_in_spawn_subprocess(env_id: str) -> None:
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
@@ -129,7 +133,7 @@ def test_make_in_spawn_subprocess(env_id: str) -> None:
     np.testing.assert_array_equal(remote, obs)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_render_rgb_array(env_id: str) -> None:
     env = _make(env_id, render_mode="rgb_array")
     env.reset(seed=0)
@@ -160,7 +164,7 @@ HIGHWAY_VEHICLE_API = {
 }
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_highway_env_vehicle_api_says_what_to_use_instead(env_id: str) -> None:
     env = _make(env_id).unwrapped
     env.reset(seed=0)

@@ -16,6 +16,7 @@ from evcorridor.envs.multi_agent import (  # noqa: E402
     ArterialParallelEnv,
     CorridorParallelEnv,
     GridParallelEnv,
+    RescoParallelEnv,
     RoundaboutParallelEnv,
 )
 from evcorridor.envs.network_env import KEEP_PLAN  # noqa: E402
@@ -42,7 +43,18 @@ def _roundabout(**extra):
     return RoundaboutParallelEnv(config={**SHORT, "lanes": 2, **extra})
 
 
-MAKERS = {"corridor": _corridor, "grid": _grid, "arterial": _arterial, "roundabout": _roundabout}
+def _resco(scenario: str):
+    return lambda **extra: RescoParallelEnv(scenario, config={**SHORT, **extra})
+
+
+MAKERS = {
+    "corridor": _corridor,
+    "grid": _grid,
+    "arterial": _arterial,
+    "roundabout": _roundabout,
+    "resco-cologne1": _resco("cologne1"),
+    "resco-grid4x4": _resco("grid4x4"),
+}
 
 
 def _api_test(env, num_cycles: int) -> None:
@@ -233,12 +245,13 @@ def test_bad_action_names_the_agent(kind: str) -> None:
     env = MAKERS[kind]()
     env.reset(seed=0)
     good = {a: 0 for a in env.agents}
-    n = env.action_space("junction_1").n
+    last = env.agents[-1]  # (a one-light scenario has junction_0 only)
+    n = env.action_space(last).n
     for bad in (n, -1, 1.5, None):
-        with pytest.raises(ValueError, match=r"agent 'junction_1': invalid action"):
-            env.step({**good, "junction_1": bad})
-    with pytest.raises(ValueError, match=r"missing actions for agent\(s\) \['junction_2'\]"):
-        env.step({a: 0 for a in env.agents if a != "junction_2"})
+        with pytest.raises(ValueError, match=rf"agent '{last}': invalid action"):
+            env.step({**good, last: bad})
+    with pytest.raises(ValueError, match=rf"missing actions for agent\(s\) \['{last}'\]"):
+        env.step({a: 0 for a in env.agents if a != last})
     with pytest.raises(ValueError, match="unknown or finished agent"):
         env.step({**good, "junction_99": 0})
     env.step(good)  # the env is still usable

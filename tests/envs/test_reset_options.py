@@ -17,6 +17,7 @@ SAME_SPACES = {
     "EVCorridor/Grid-v2": {"demand_vph": (100.0,)},
     "EVCorridor/Arterial-v2": {"arterial_demand_vph": (100.0, 100.0)},
     "EVCorridor/Roundabout-v2": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
+    **dict.fromkeys(evcorridor.RESCO_IDS, {"demand_scale": 0.5}),
 }
 NEW_SPACES = {
     "EVCorridor/Intersection-v2": {"lanes": 2},
@@ -24,6 +25,7 @@ NEW_SPACES = {
     "EVCorridor/Grid-v2": {"rows": 2},
     "EVCorridor/Arterial-v2": {"side_lanes": (3,)},
     "EVCorridor/Roundabout-v2": {"action_mode": "raw"},
+    **dict.fromkeys(evcorridor.RESCO_IDS, {"action_mode": "raw"}),
 }
 
 
@@ -31,7 +33,7 @@ def _make(env_id: str):
     return gym.make(env_id, config=dict(SHORT)).unwrapped
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_reset_config_applies_to_one_episode(env_id: str) -> None:
     env = _make(env_id)
     own = env.scenario
@@ -44,7 +46,7 @@ def test_reset_config_applies_to_one_episode(env_id: str) -> None:
     np.testing.assert_array_equal(plain, again)
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_reset_config_may_not_change_a_space(env_id: str) -> None:
     env = _make(env_id)
     env.reset(seed=0)
@@ -72,12 +74,12 @@ def test_reset_config_is_validated_like_make() -> None:
 
 def test_short_horizon_derives_the_entry_window() -> None:
     # the docs' own example: no ev_entry_time_s given, so it follows the horizon
-    for env_id in evcorridor.ENV_IDS:
+    for env_id in evcorridor.ALL_IDS:
         env = gym.make(env_id, config={"horizon_s": 60}).unwrapped
         assert env.scenario.ev_entry_time_s == pytest.approx((6.0, 18.0))
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_step_before_reset_is_a_clear_error(env_id: str) -> None:
     env = _make(env_id)
     with pytest.raises(RuntimeError, match=r"call reset\(\) before step\(\)"):

@@ -171,7 +171,7 @@ def test_a_way_on_open_for_an_instant_is_not_yet_a_stranding() -> None:
     assert monitor.report.counts["ev_stranded"] == 1
 
 
-@pytest.mark.parametrize("env_id", evcorridor.ENV_IDS)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_a_watched_env_steps_exactly_as_an_unwatched_one(env_id: str) -> None:
     # The monitor drives the core one substep per kernel call; nothing may differ.
     plain, watched = gym.make(env_id), gym.make(env_id)

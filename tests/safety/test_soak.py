@@ -15,7 +15,7 @@ import pytest
 import evcorridor
 from evcorridor.safety.soak import VARIANTS, SoakResult, checked_episode, soak, soak_episode, variant
 
-CASES = [(env_id, i) for env_id in evcorridor.ENV_IDS for i in range(len(VARIANTS[env_id]))]
+CASES = [(env_id, i) for env_id in evcorridor.ALL_IDS for i in range(len(VARIANTS[env_id]))]
 
 
 def _id(case: tuple[str, int]) -> str:
