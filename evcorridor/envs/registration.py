@@ -32,6 +32,7 @@ _ENTRY_POINTS = {
 ENV_IDS: tuple[str, ...] = tuple(_ENTRY_POINTS)
 _RESCO_ENTRY_POINTS = {
     "EVCorridor/RESCO-cologne1-v0": "evcorridor.envs.resco:Cologne1Env",
+    "EVCorridor/RESCO-cologne8-v0": "evcorridor.envs.resco:Cologne8Env",
     "EVCorridor/RESCO-ingolstadt1-v0": "evcorridor.envs.resco:Ingolstadt1Env",
     "EVCorridor/RESCO-grid4x4-v0": "evcorridor.envs.resco:Grid4x4Env",
     "EVCorridor/RESCO-arterial4x4-v0": "evcorridor.envs.resco:Arterial4x4Env",

@@ -13,8 +13,8 @@ this model cannot carry (U-turns, trips starting inside the network) are left ou
 built-in networks (``NetworkEnv``); the replay of the same files against SUMO is
 :mod:`evcorridor.evaluation.sumo_replay`.
 
-Four of RESCO's eight scenarios import (``RESCO_IDS``); cologne3, cologne8, ingolstadt7 and
-ingolstadt21 need unsignalized junctions inside the network, not imported yet.
+Five of RESCO's eight scenarios import (``RESCO_IDS``); cologne3 (a node of five roads), ingolstadt7 (a road
+bending by 74 degrees between two junctions) and ingolstadt21 (a zipper merge) not yet.
 
 >>> import gymnasium as gym, evcorridor
 >>> env = gym.make("EVCorridor/RESCO-grid4x4-v0", config={"warmup_s": 60, "horizon_s": 60})
@@ -42,6 +42,7 @@ from evcorridor.network.sumo import SumoDemand, SumoNetwork, read_net, read_rout
 from evcorridor.scenario.config import (
     Arterial4x4Config,
     Cologne1Config,
+    Cologne8Config,
     Grid4x4Config,
     Ingolstadt1Config,
     RescoConfig,
@@ -157,9 +158,10 @@ class RescoEnv(NetworkEnv):
                 a = int(g.next_approach[a, t])
                 if a < 0:
                     break
-        exists = g.approach_movement >= 0
-        ratios = np.where(counts.sum(axis=1, keepdims=True) > 0, counts, exists.astype(np.float64))
-        return vph.astype(np.float64), ratios / ratios.sum(axis=1, keepdims=True)
+        exists = (g.approach_movement >= 0).astype(np.float64)
+        ratios = np.where(counts.sum(axis=1, keepdims=True) > 0, counts, exists)
+        total = ratios.sum(axis=1, keepdims=True)
+        return vph.astype(np.float64), np.divide(ratios, total, out=np.zeros_like(ratios), where=total > 0)
 
     def _ev_trip(self) -> tuple[int, int, int, float]:
         cfg = self.scenario
@@ -195,6 +197,16 @@ class Cologne1Env(RescoEnv):
     )
     config_class = Cologne1Config
     resco_name = "cologne1"
+
+
+class Cologne8Env(RescoEnv):
+    __doc__ = _scenario_doc(
+        "RESCO's cologne8: eight signals of Cologne and the priority and right-before-left junctions between "
+        "them (TAPASCologne demand), 7:00-8:00.",
+        "cologne8",
+    )
+    config_class = Cologne8Config
+    resco_name = "cologne8"
 
 
 class Ingolstadt1Env(RescoEnv):

@@ -18,8 +18,10 @@ True
 
 from __future__ import annotations
 
+import importlib.util
 import time
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -47,9 +49,13 @@ class WindowFigures:
 # SUMO 1.29 on the same files, seed 0 (the figures its --duration-log.statistics prints for the window)
 SUMO_REFERENCE: dict[str, WindowFigures] = {
     "cologne1": WindowFigures(1998, 60.63, 37.79),
+    "cologne3": WindowFigures(2813, 71.25, 33.61),
+    "cologne8": WindowFigures(2001, 114.94, 49.36),
     "ingolstadt1": WindowFigures(1696, 48.61, 27.63),
-    "grid4x4": WindowFigures(1439, 204.04, 91.96),
+    "ingolstadt7": WindowFigures(2868, 139.34, 95.06),
+    "ingolstadt21": WindowFigures(4005, 284.04, 138.69),
     "arterial4x4": WindowFigures(1138, 822.74, 734.77),  # oversaturated: 898 of 2,484 never inserted
+    "grid4x4": WindowFigures(1439, 204.04, 91.96),
 }
 
 
@@ -61,6 +67,61 @@ class ReplayResult(WindowFigures):
     sim_s_per_wall_s: float = 0.0
     notes: tuple[str, ...] = ()  # the importer's approximations and the vehicles it left out
     findings: int | None = None  # the safety checker's, when asked for (every substep checked)
+    safety: str = ""  # ... and what they were (``SafetyReport.summary``)
+    finished_ids: tuple[str, ...] = ()  # SUMO ids of the vehicles whose trips finished in the window
+
+
+SUMO_REFERENCE_VERSION = "1.29.0"  # the SUMO release SUMO_REFERENCE was measured with
+
+
+def sumo_figures(name: str) -> tuple[WindowFigures, str]:
+    """Return SUMO's own figures for RESCO scenario ``name``'s window (the command :data:`SUMO_REFERENCE` was
+    measured with) and SUMO's version; needs SUMO (``pip install "evcorridor[sumo-compare]"``), raises
+    RuntimeError if SUMO fails or prints no statistics."""
+    import re
+    import subprocess
+
+    import sumo
+
+    folder, scenario = resco_dir(name), RESCO[name]
+    command = [str(Path(sumo.SUMO_HOME) / "bin" / "sumo"), "-n", str(folder / scenario.net)]
+    command += ["-r", str(folder / scenario.routes), "--begin", str(scenario.begin_s), "--end", str(scenario.end_s)]
+    command += ["--seed", "0", "--duration-log.statistics", "--no-step-log"]
+    done = subprocess.run(command, capture_output=True, text=True, check=False)
+    out = done.stdout + done.stderr
+    stats = re.search(r"Statistics \(avg of (\d+)\):.*?Duration: ([\d.]+).*?TimeLoss: ([\d.]+)", out, re.S)
+    version = re.search(r"Simulation version (\S+) started", out)
+    if done.returncode != 0 or stats is None or version is None:
+        raise RuntimeError(f"SUMO on {name} gave no statistics (exit code {done.returncode}): {out[-500:]}")
+    figures = WindowFigures(int(stats.group(1)), float(stats.group(2)), float(stats.group(3)))
+    return figures, version.group(1)
+
+
+def sumo_same_vehicles(name: str, ids: tuple[str, ...]) -> WindowFigures:
+    """Return SUMO's figures for the vehicles ``ids`` of RESCO scenario ``name`` (those a replay finished): how many
+    of them finish in SUMO's run of the window too, and their mean travel time and time loss there [s] (SUMO's
+    ``--tripinfo-output``); needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
+    import subprocess
+    import tempfile
+
+    import sumo
+    import sumolib
+
+    folder, scenario = resco_dir(name), RESCO[name]
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "tripinfo.xml"
+        command = [str(Path(sumo.SUMO_HOME) / "bin" / "sumo"), "-n", str(folder / scenario.net)]
+        command += ["-r", str(folder / scenario.routes), "--begin", str(scenario.begin_s)]
+        command += ["--end", str(scenario.end_s), "--seed", "0", "--no-step-log", "--tripinfo-output", str(out)]
+        subprocess.run(command, capture_output=True, check=True)
+        wanted = set(ids)
+        trips = [
+            (float(t.duration), float(t.timeLoss))
+            for t in sumolib.xml.parse(str(out), "tripinfo")
+            if t.id in wanted and float(t.arrival) <= scenario.end_s
+        ]
+    values = np.array(trips).reshape(-1, 2)
+    return WindowFigures(len(trips), float(values[:, 0].mean()), float(values[:, 1].mean()))
 
 
 def replay(name: str, preset: str = "urban", check: bool = False, random_phases: int | None = None) -> ReplayResult:
@@ -92,7 +153,8 @@ def replay(name: str, preset: str = "urban", check: bool = False, random_phases:
         core.attach_monitor(monitor)
         monitor.start(core)
     phase = [0] * graph.n_junctions
-    change_at = [float(net.green_s[j][0]) for j in range(graph.n_junctions)]
+    # (a junction without a light, np.inf: never asked)
+    change_at = [float(net.green_s[j][0]) if net.green_s[j] else np.inf for j in range(graph.n_junctions)]
     rng = None if random_phases is None else np.random.default_rng(random_phases)
     t0 = time.perf_counter()
     for second in range(int(window + DRAIN_S)):
@@ -108,8 +170,18 @@ def replay(name: str, preset: str = "urban", check: bool = False, random_phases:
         if second >= window and core.alive().size == 0:
             break
     wall = time.perf_counter() - t0
+    report = None if monitor is None else monitor.finish(core)
     f, _ = core.trip_table()
     done = (f[K.TR_CLASS] == K.CLASS_CAR) & (f[K.TR_EXIT] <= window)
+    ids_by_entry = [
+        [
+            demand.ids[k]
+            for k in np.flatnonzero(
+                (demand.depart_s >= scenario.begin_s) & (demand.depart_s < scenario.end_s) & (demand.entry == e)
+            )
+        ]
+        for e in range(len(graph.entry_approach))
+    ]
     return ReplayResult(
         finished=int(done.sum()),
         mean_travel_time_s=float(np.mean(f[K.TR_EXIT, done] - f[K.TR_DEPART, done])),
@@ -117,34 +189,43 @@ def replay(name: str, preset: str = "urban", check: bool = False, random_phases:
         loaded=int(schedule.count.sum()),
         sim_s_per_wall_s=core.time / wall,
         notes=net.notes + demand.notes,
-        findings=None if monitor is None else monitor.finish(core).findings,
+        findings=None if report is None else report.findings,
+        safety="" if report is None else report.summary(),
+        finished_ids=tuple(ids_by_entry[int(f[K.TR_ORIGIN, k])][int(f[K.TR_INDEX, k])] for k in np.flatnonzero(done)),
     )
 
 
 def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
-    """Return the Markdown table of every scenario: this core against SUMO, or why a scenario does not import."""
+    """Return the Markdown table of every scenario: this core against SUMO's whole window and, with SUMO installed,
+    against SUMO on the same vehicles, or why a scenario does not import."""
     from evcorridor.errors import ConfigError
 
+    same = importlib.util.find_spec("sumo") is not None
     rows = [
-        "| scenario | trips finished in the window (SUMO) | mean travel time [s] (SUMO) | mean time loss [s] (SUMO) |",
-        "| --- | --- | --- | --- |",
+        "| scenario | trips finished in the window (SUMO) | mean travel time [s] (SUMO) | mean time loss [s] (SUMO) |"
+        + (" mean travel time, SUMO on the same vehicles [s] |" if same else ""),
+        "| --- | --- | --- | --- |" + (" --- |" if same else ""),
     ]
     for name in names:
         try:
             ours = replay(name)
         except ConfigError as err:
-            rows.append(f"| {name} | not imported: {str(err).split(' (junctions')[0]} | | |")
+            rows.append(f"| {name} | not imported: {str(err).split(' (junctions')[0]} | | |" + (" |" if same else ""))
             continue
         ref = SUMO_REFERENCE.get(name)
 
         def pair(x: float, y: float | None, fmt: str = ".1f") -> str:
             return f"{x:{fmt}}" if y is None else f"{x:{fmt}} ({y:{fmt}}, {x / y - 1:+.1%})"
 
-        rows.append(
+        row = (
             f"| {name} | {pair(ours.finished, ref.finished if ref else None, '.0f')} | "
             f"{pair(ours.mean_travel_time_s, ref.mean_travel_time_s if ref else None)} | "
             f"{pair(ours.mean_time_loss_s, ref.mean_time_loss_s if ref else None)} |"
         )
+        if same:
+            theirs = sumo_same_vehicles(name, ours.finished_ids)
+            row += f" {pair(ours.mean_travel_time_s, theirs.mean_travel_time_s)} ({theirs.finished} trips) |"
+        rows.append(row)
     return "\n".join(rows)
 
 

@@ -3,7 +3,7 @@
 One builder for every layout. Lanes get ids in a fixed order: the approach lanes of every
 junction (arm by arm, median lane first), then the boundary exits, then the connectors
 (approach, turn, lane; the regular path, then the wide one). Path conflicts are measured on
-the connectors' geometry, once per junction shape (arms and lane counts) and shared by every
+the connectors' geometry, once per junction shape (arms, their lanes and headings) and shared by every
 junction of that shape.
 
 Who may turn from which lane (lane 0 the median lane), the rule every approach is built with:
@@ -35,6 +35,8 @@ from evcorridor.network.lane_graph import (
     LaneGraph,
 )
 from evcorridor.network.spec import (
+    BENT_DEG,
+    CONTROL_PRIORITY,
     MIN_LINK_M,
     JunctionSpec,
     NetworkSpec,
@@ -48,6 +50,8 @@ CURB_RADIUS = 3.0  # extra box half-size beyond the lanes, room for right turns 
 GIVE_WAY_CURB_M = 8.0  # ... at a give-way junction (a roundabout's entries and exits are wider curves) [m]
 CONFLICT_DISTANCE = 3.0  # two paths closer than this (centre lines) conflict [m]
 VEHICLE_WIDTH_M = 2.0  # two paths from one lane share the road until their centre lines are this far apart [m]
+SHORT_ROAD_DECEL_MPS2 = 3.0  # a road between junctions is driven no faster than one can stop on it at this [m/s2]
+SHORT_LOOKBACK_M = 50.0  # after a priority junction, a road this short: who gives way there counts as on its way
 
 
 def _right(d: np.ndarray) -> np.ndarray:
@@ -62,12 +66,12 @@ def permitted_lanes(n: int, turn: int, turns: tuple[int, ...] = (0, 1, 2)) -> tu
     With a through movement: three or more lanes give an exclusive left lane (0), through lanes and a
     shared through/right curb lane; two lanes left+through (0) and through+right (1). Without a left
     turn every lane carries through traffic. A T's stem (no through) splits its lanes: the median half
-    turns left, the curb half right.
+    turns left, the curb half right (one lane: both).
     """
     if turn not in turns:
         return ()
     if 1 not in turns:  # a stem: left and right only
-        if 0 not in turns or 2 not in turns:
+        if 0 not in turns or 2 not in turns or n == 1:
             return tuple(range(n))
         k = max(n // 2, 1)  # left from the median lanes, right from the rest
         return tuple(range(k)) if turn == 0 else tuple(range(k, n))
@@ -187,11 +191,12 @@ def build_network(spec: NetworkSpec) -> Network:
     for j, jn in enumerate(juncs):
         for a in jn.arm_ids:
             to = jn.arms[a].to  # type: ignore[union-attr]
-            straight = to >= 0 and jn.far_arm(a) == (a + 2) % 4
+            straight = to >= 0 and (jn.far_arm(a) == (a + 2) % 4 or jn.skewed or juncs[to].skewed)
             d = float(np.linalg.norm(centres[to] - centres[j])) if straight else np.inf
             if d < half[j] + half[to] + MIN_LINK_M:
                 raise ConfigError(
-                    f"junction spacing {d} m is too short: needs at least {half[j] + half[to] + MIN_LINK_M:.0f} m"
+                    f"junction spacing {d} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs at "
+                    f"least {half[j] + half[to] + MIN_LINK_M:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
                 )
     n_max = max(max(arm.lanes_in, arm.lanes_out) for jn in juncs for arm in jn.arms if arm is not None)
     solid, striped, none = LineType.CONTINUOUS, LineType.STRIPED, LineType.NONE
@@ -221,23 +226,32 @@ def build_network(spec: NetworkSpec) -> Network:
             ids.append(add(a_node, b_node, lane, **row, speed=vmax, speed_ev=vmax * spec.ev_speed_factor))
         return ids
 
-    def arc(a_node: str, b_node: str, j: int, arm: int, nb: int, nb_arm: int, n: int, **row) -> list[int]:
-        # n lanes from junction nb's box edge along its arm nb_arm to junction j's along arm (a roundabout's ring):
-        # an arc joining the two headings, lane 0 on the driver's left; its speed follows its radius
+    def arc(
+        a_node: str, b_node: str, j: int, arm: int, nb: int, nb_arm: int, n: int, bent: bool = False, **row
+    ) -> list[int]:
+        # n lanes from junction nb's box edge along its arm nb_arm to junction j's along arm: a roundabout's ring
+        # (an arc joining the two headings) or a bent road between two junctions (a curve from one heading to
+        # the other); lane 0 on the driver's left; its speed follows its radius
         d0, d1 = np.array(juncs[nb].direction(nb_arm)), -np.array(juncs[j].direction(arm))
         turn = 2 if d0[0] * d1[1] - d0[1] * d1[0] > 0 else 0  # (bending clockwise on screen: a right-hand arc)
         ids = []
         for i in range(n):
             p0 = centres[nb] + half[nb] * d0 + (i + 0.5) * w * _right(d0)
             p1 = centres[j] - half[j] * d1 + (i + 0.5) * w * _right(d1)
-            lane, radius = _turn_path(p0, d0, p1, d1, turn, lines(i, n))
+            if bent:
+                lane, radius = _bend_path(p0, d0, p1, d1, lines(i, n))
+            else:
+                lane, radius = _turn_path(p0, d0, p1, d1, turn, lines(i, n))
             if lane.length < MIN_LINK_M:
                 raise ConfigError(
                     f"junction {nb} arm {nb_arm} to junction {j}: the road is {lane.length:.0f} m long, "
                     f"needs at least {MIN_LINK_M:.0f} m"
                 )
-            speed = min(vmax, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
-            ids.append(add(a_node, b_node, lane, **row, speed=speed, speed_ev=speed))
+            bend_limit = float(np.sqrt(spec.turn_lateral_accel_mps2 * radius))
+            speed = min(vmax, bend_limit)
+            # (a bent road: the ambulance as fast as on a straight one where the bend allows; a ring: as traffic)
+            speed_ev = min(vmax * spec.ev_speed_factor, bend_limit) if bent else speed
+            ids.append(add(a_node, b_node, lane, **row, speed=speed, speed_ev=speed_ev))
         return ids
 
     # Approach lanes: every junction, every arm (from a neighbour's box or the boundary).
@@ -259,7 +273,12 @@ def build_network(spec: NetworkSpec) -> Network:
             if nb < 0:
                 entries.append(a_id)
             nodes = (f"s{j}_{arm}", f"ir{j}_{arm}")
-            if nb >= 0 and jn.far_arm(arm) != (arm + 2) % 4:
+            headed = nb >= 0 and (jn.skewed or juncs[nb].skewed)  # (a road between headings: straight or bent)
+            if headed and spec.link_bend_deg(j, arm) > BENT_DEG:
+                ids = arc(
+                    *nodes, j, arm, nb, jn.far_arm(arm), n, kind=KIND_APPROACH, approach=a_id, junction=j, bent=True
+                )
+            elif nb >= 0 and not headed and jn.far_arm(arm) != (arm + 2) % 4:
                 ids = arc(*nodes, j, arm, nb, jn.far_arm(arm), n, kind=KIND_APPROACH, approach=a_id, junction=j)
             else:
                 start_dist = (
@@ -277,8 +296,8 @@ def build_network(spec: NetworkSpec) -> Network:
         for arm in jn.arm_ids:
             spec_arm = jn.arms[arm]
             assert spec_arm is not None
-            if spec_arm.to >= 0:
-                continue
+            if spec_arm.to >= 0 or spec_arm.lanes_out < 1:
+                continue  # (a link, or a one-way road into the network)
             u = np.array(jn.direction(arm))
             end_m = half[j] + spec_arm.exit_length_m
             ids = road(f"il{j}_{arm}", f"x{j}_{arm}", j, u, spec_arm.lanes_out, half[j], end_m, kind=KIND_EXIT)
@@ -312,7 +331,7 @@ def build_network(spec: NetworkSpec) -> Network:
                 target = exit_lanes_list[exit_of_arm[(j, b)]]
                 exit_index[a_id, turn] = exit_of_arm[(j, b)]
             n, m = len(app_lanes[a_id]), len(target)
-            normal = _give_way_lanes(jn, arm, turn, n) if jn.give_way else permitted_lanes(n, turn, jn.turns(arm))
+            normal = _give_way_lanes(jn, arm, turn, n) if jn.yield_entry else permitted_lanes(n, turn, jn.turns(arm))
             # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
             # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
             shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
@@ -331,7 +350,7 @@ def build_network(spec: NetworkSpec) -> Network:
                     p1 = hw[target[tgt]].position(0, 0)
                     lane, radius = _turn_path(p0, d0, p1, d1, turn)
                     speed = vmax if turn == 1 else min(vmax, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
-                    if jn.give_way and turn == 1:
+                    if jn.yield_entry and turn == 1:
                         # a roundabout's ring between its arcs: no faster than the arcs either side
                         speed = min(speed, rows_data[src]["speed"], rows_data[target[tgt]]["speed"])
                     cid = add(
@@ -392,7 +411,11 @@ def build_network(spec: NetworkSpec) -> Network:
     local_mov: list[np.ndarray] = []
     for j, jn in enumerate(juncs):
         ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))
-        key = (jn.control, *((a, arm.lanes_in, arm.lanes_out) if arm else None for a, arm in enumerate(jn.arms)))
+        # (the shape: lanes, control and where each arm points, which moves the paths of a skewed junction)
+        key = (
+            jn.control,
+            *((a, arm.lanes_in, arm.lanes_out, arm.heading_deg) if arm else None for a, arm in enumerate(jn.arms)),
+        )
         if key not in shapes:
             local = _path_conflicts(hw, ids, source)
             starts = _shared_starts(hw, ids, source)
@@ -465,7 +488,7 @@ def build_network(spec: NetworkSpec) -> Network:
     next_serves = np.ones((n_total, 3), dtype=bool)
     for c in np.flatnonzero(kind == KIND_CONNECTOR):
         nl = next_lane[c]
-        if nl >= 0 and kind[nl] == KIND_APPROACH and juncs[junction[nl]].give_way:
+        if nl >= 0 and kind[nl] == KIND_APPROACH and juncs[junction[nl]].yield_entry:
             nc = conn[nl]
             next_serves[c] = (nc >= 0) & (perm[np.maximum(nc, 0)] == PERM_NORMAL)
     # the approach lanes where that matters: every lane of an approach one of whose paths leads to such a lane
@@ -473,10 +496,12 @@ def build_network(spec: NetworkSpec) -> Network:
     limited = np.flatnonzero((kind == KIND_CONNECTOR) & ~next_serves.all(axis=1))
     for a_id in set(col("approach", -1, np.int64)[limited].tolist()):
         looks_ahead[app_lanes[a_id]] = True
+    speed, speed_ev = col("speed", vmax, np.float64), col("speed_ev", vmax, np.float64)
+    _slow_short_roads(hw, app_rows, app_lanes, juncs, next_lane, kind, speed, speed_ev)
     graph = LaneGraph(
         length=np.array([ln.length for ln in hw], dtype=np.float64),
-        speed=col("speed", vmax, np.float64),
-        speed_ev=col("speed_ev", vmax, np.float64),
+        speed=speed,
+        speed_ev=speed_ev,
         kind=kind,
         left=left,
         right=right,
@@ -509,6 +534,9 @@ def build_network(spec: NetworkSpec) -> Network:
         exit_junction_arm=np.array(exit_rows, dtype=np.int64).reshape(-1, 2),
         junction_give_way=np.array([jn.give_way for jn in juncs], dtype=bool),
         give_way=give_way,
+        look_back=give_way
+        & np.array([juncs[int(j)].control == CONTROL_PRIORITY if j >= 0 else False for j in junction], dtype=bool)
+        & (np.array([hw[int(x)].length if x >= 0 else np.inf for x in next_lane]) < SHORT_LOOKBACK_M),
         yield_ptr=yield_ptr,
         yield_idx=yield_idx,
         yield_at_m=yield_at,
@@ -527,7 +555,7 @@ def _check_phases(
 ) -> tuple[tuple[tuple[str, ...], ...], tuple[tuple[str, ...], ...]]:
     """Return junction ``j``'s phase plan (its own or the default; each phase with every movement green in it,
     its permitted ones last) and each phase's permitted movements; raises ConfigError on a movement it does
-    not have, two conflicting protected (or two conflicting permitted) movements in one phase, or a permitted
+    not have, two conflicting protected movements in one phase, or a permitted
     plan that does not match the phases."""
     index = {mv: k for k, mv in enumerate(jn.movements())}
     if jn.give_way:
@@ -554,16 +582,19 @@ def _check_phases(
         both = set(phase) & set(allowed)
         if both:
             raise ConfigError(f"junction {j}, phase {p}: {sorted(both)} both protected and permitted")
-        for group, kind in ((phase, "conflicting movements"), (allowed, "conflicting permitted movements")):
-            ids = ids_of(group, p)
-            for x in ids:
-                for y in ids:
-                    if mov_conflict[x, y]:
-                        mx, my = jn.movements()[x], jn.movements()[y]
-                        raise ConfigError(
-                            f"config field 'phases': phase {p} {tuple(group)!r} contains {kind} "
-                            f"{movement_name(*mx)} and {movement_name(*my)}"
-                        )
+        # (two permitted movements that cross take turns, whoever reaches the crossing first; so do opposing left
+        # turns, which real junctions run together, where their paths cross on a small or skewed junction)
+        ids_of(allowed, p)
+        ids = ids_of(phase, p)
+        for x in ids:
+            for y in ids:
+                mx, my = jn.movements()[x], jn.movements()[y]
+                opposing_lefts = mx[1] == my[1] == 0 and mx[0] == (my[0] + 2) % 4
+                if mov_conflict[x, y] and not opposing_lefts:
+                    raise ConfigError(
+                        f"config field 'phases': phase {p} {tuple(phase)!r} contains conflicting movements "
+                        f"{movement_name(*mx)} and {movement_name(*my)}"
+                    )
     return tuple(tuple(p) + tuple(a) for p, a in zip(phases, permitted, strict=True)), tuple(map(tuple, permitted))
 
 
@@ -571,7 +602,7 @@ def _box_half(jn: JunctionSpec, lane_width_m: float) -> float:
     """Return how far from junction ``jn``'s centre its approaches end and its exits begin [m]: its widest road,
     and where two arms meet at less than a right angle, as far out as their roads need to clear each other
     (half-width / tan(angle / 2)), plus the curb."""
-    curb = GIVE_WAY_CURB_M if jn.give_way else CURB_RADIUS
+    curb = GIVE_WAY_CURB_M if jn.yield_entry else CURB_RADIUS
     if not jn.skewed:
         return jn.max_lanes * lane_width_m + curb
     spread = max(1.0, 1.0 / np.tan(np.radians(jn.smallest_angle_deg()) / 2.0))
@@ -597,14 +628,58 @@ def _turn_path(
     if abs(abs(t) - abs(u)) < 1e-6:
         centre, radius = p0 + t * n0, abs(t)
         phi0 = float(np.arctan2(*(p0 - centre)[::-1]))
-        clockwise = turn == 2  # right turns sweep clockwise on screen
-        phi1 = phi0 + (np.pi / 2 if clockwise else -np.pi / 2)
+        clockwise = turn == 2  # right turns sweep clockwise on screen (the phase grows)
+        # (to where p1 lies: a quarter circle at a right angle, more or less on a skewed junction)
+        sweep = (float(np.arctan2(*(p1 - centre)[::-1])) - phi0) % (2 * np.pi)
+        phi1 = phi0 + (sweep if clockwise else sweep - 2 * np.pi)
         return CircularLane(centre, radius, phi0, phi1, clockwise=clockwise, line_types=line_types), radius
     a, _ = np.linalg.solve(np.column_stack([d0, -d1]), p1 - p0)
     corner = p0 + a * d0
     s = np.linspace(0.0, 1.0, 16)[:, None]
     pts = (1 - s) ** 2 * p0 + 2 * (1 - s) * s * corner + s**2 * p1
     return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=line_types), min(abs(t), abs(u))
+
+
+def _slow_short_roads(
+    lanes: list[AbstractLane],
+    app_rows: list[tuple[int, int]],
+    app_lanes: list[list[int]],
+    juncs: tuple[JunctionSpec, ...],
+    next_lane: np.ndarray,
+    kind: np.ndarray,
+    speed: np.ndarray,
+    speed_ev: np.ndarray,
+) -> None:
+    """Lower, in ``speed`` and ``speed_ev``, the speed of every road between two junctions too short to stop on from
+    it at ``SHORT_ROAD_DECEL_MPS2`` and of the paths into it, so that a driver leaving one junction can always
+    stop at the next one's line. Returns None."""
+    feeding: dict[int, list[int]] = {}
+    for c in np.flatnonzero(kind == KIND_CONNECTOR):
+        feeding.setdefault(int(next_lane[c]), []).append(int(c))
+    for (j, arm), ids in zip(app_rows, app_lanes, strict=True):
+        if juncs[j].arms[arm].to < 0:  # type: ignore[union-attr]
+            continue
+        for ln in ids:
+            cap = float(np.sqrt(2.0 * SHORT_ROAD_DECEL_MPS2 * lanes[ln].length))
+            for lane in [ln, *feeding.get(ln, [])]:
+                speed[lane] = min(speed[lane], cap)
+                speed_ev[lane] = min(speed_ev[lane], cap)
+
+
+def _bend_path(
+    p0: np.ndarray, d0: np.ndarray, p1: np.ndarray, d1: np.ndarray, line_types: tuple[LineType, LineType]
+) -> tuple[AbstractLane, float]:
+    """Return a bent road from p0 (heading d0) to p1 (heading d1), a cubic Bezier whose control points lie a third
+    of the way along each heading, and its smallest radius of curvature [m]."""
+    k = float(np.linalg.norm(p1 - p0)) / 3.0
+    c0, c1 = p0 + k * d0, p1 - k * d1
+    s = np.linspace(0.0, 1.0, 33)[:, None]
+    pts = (1 - s) ** 3 * p0 + 3 * (1 - s) ** 2 * s * c0 + 3 * (1 - s) * s**2 * c1 + s**3 * p1
+    first = 3 * ((1 - s) ** 2 * (c0 - p0) + 2 * (1 - s) * s * (c1 - c0) + s**2 * (p1 - c1))
+    second = 6 * ((1 - s) * (c1 - 2 * c0 + p0) + s * (p1 - 2 * c1 + c0))
+    cross = np.abs(first[:, 0] * second[:, 1] - first[:, 1] * second[:, 0])
+    radius = float(np.min(np.linalg.norm(first, axis=1) ** 3 / np.maximum(cross, 1e-12)))
+    return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=line_types), radius
 
 
 def _path_conflicts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarray) -> np.ndarray:
@@ -702,16 +777,33 @@ def _give_way(
     give_way: np.ndarray,
     yields: dict[int, list[tuple[int, float]]],
 ) -> None:
-    """Mark the connectors ``ids`` of give-way junction ``jn`` that give way (movements from arms without
-    priority) and list, for each, the priority connectors it yields to, with the distance along each to where
-    the paths first meet (closer than ``CONFLICT_DISTANCE``): every path of a priority movement that crosses or
-    merges with its movement (HCM's circulating flow: all its lanes). Returns None."""
+    """Mark the connectors ``ids`` of unsignalized junction ``jn`` that give way and list, for each, the
+    connectors it yields to, with the distance along each to where the paths first meet (closer than
+    ``CONFLICT_DISTANCE``): every path of a movement it gives way to (``jn.gives_way``, else every priority
+    arm's movement) that crosses or merges with its own (HCM's circulating flow: all its lanes). Returns None."""
     movements = jn.movements()
-    major = np.array([jn.arms[a].priority for a, _ in movements], dtype=bool)  # type: ignore[union-attr]
-    for m in sorted({int(x) for x in local_movement[ids]} - set(np.flatnonzero(major).tolist())):
+    index = {mv: k for k, mv in enumerate(movements)}
+    yields_to = np.zeros((len(movements), len(movements)), dtype=bool)  # [minor, major]
+    if jn.gives_way:
+        for minor, major in jn.gives_way:
+            yields_to[index[movement_code(minor)], index[movement_code(major)]] = True
+    else:
+        major = np.array([jn.arms[a].priority for a, _ in movements], dtype=bool)  # type: ignore[union-attr]
+        yields_to[np.ix_(~major, major)] = True
+    minor = yields_to.any(axis=1)  # (marked even where no path of theirs meets one they give way to)
+    yields_to &= mov_conflict
+    for m in sorted({int(x) for x in local_movement[ids]} & set(np.flatnonzero(minor).tolist())):
         own = ids[local_movement[ids] == m]  # (one movement's paths share their list: measured once)
-        others = [int(o) for o in ids if major[local_movement[o]] and mov_conflict[m, local_movement[o]]]
+        others = [int(o) for o in ids if yields_to[m, local_movement[o]]]
         pairs = _meeting_points(lanes, own, others)
+        if jn.control == CONTROL_PRIORITY:
+            # a path merging into the lane own enters meets it where they join, at its end, wherever they first
+            # come close on a skewed junction: its vehicles count until they have left it
+            ends = {tuple(np.round(lanes[int(c)].position(lanes[int(c)].length, 0), 3)) for c in own}
+            pairs = [
+                (o, lanes[o].length if tuple(np.round(lanes[o].position(lanes[o].length, 0), 3)) in ends else at)
+                for o, at in pairs
+            ]
         for c in own:
             give_way[c] = True
             yields[int(c)] = pairs

@@ -84,6 +84,9 @@ class LaneGraph:
     exit_junction_arm: np.ndarray  # int64 [X, 2] junction and arm of each exit
     junction_give_way: np.ndarray  # bool [J] give-way junction (no signals; its one "phase" lets everyone go)
     give_way: np.ndarray  # bool [L] connectors that give way (from an arm without priority at a give-way junction)
+    # bool [L] give-way connectors of priority junctions into a road shorter than SHORT_LOOKBACK_M: their drivers count
+    # as priority traffic for the junction after it already (from their line they may be there within the lag)
+    look_back: np.ndarray
     yield_ptr: np.ndarray  # int64 [L + 1] connector c gives way (always, or while permitted) to yield_idx[...]
     yield_idx: np.ndarray  # int64 the priority connectors crossing or merging with its movement
     yield_at_m: np.ndarray  # float64 (as yield_idx) how far along that connector the two movements meet [m]

@@ -17,9 +17,13 @@ emergency lane; on a one-way road the leftmost), the last one the curb lane. A r
 arms that do not face each other along one straight line (``to_arm`` set, e.g. a roundabout's
 ring) is drawn as an arc.
 
-A junction is signalized (``control="signal"``: its phase plan says who may go) or a give-way
-junction (``control="yield"``: no signals; movements from its ``priority`` arms go first,
-the others enter only into a gap in every priority movement they cross or merge with). A phase
+A junction is signalized (``control="signal"``: its phase plan says who may go) or gives way
+without signals: a give-way entry (``control="yield"``, where a roundabout's arm meets its ring:
+movements from its ``priority`` arms go first, the others enter only into a gap in every
+priority movement they cross or merge with; every lane lane to lane, a priority road's curb lane
+only leaving), or a priority junction (``control="priority"``, an unsignalized crossroads: the
+lanes as at a signal, and the movements that give way and to which in ``gives_way``, pairs of
+movement names, else as at a give-way entry from the arms' ``priority``). A phase
 may also let movements go *permitted* (``permitted``, e.g. a left turn across oncoming traffic):
 green, but giving way, by the same gap acceptance, to the phase's protected movements they cross
 or merge with.
@@ -59,11 +63,13 @@ ARM_DIRECTION: dict[int, tuple[float, float]] = {0: (0.0, -1.0), 1: (1.0, 0.0), 
 """Outward unit vector of each arm (screen coordinates)."""
 TURN_TARGET: tuple[int, ...] = (1, 2, 3)
 """Turn -> arm offset: from arm ``a`` a left turn leaves by arm ``a + 1``, through ``a + 2``, right ``a + 3`` (mod 4)."""
-MIN_LINK_M = 20.0  # shortest road between two junction boxes [m]
+MIN_LINK_M = 8.0  # shortest road between two junction boxes: room for one car standing [m]
+MAX_BEND_DEG = 60.0  # a road between two junctions leaves each at most this far off the line joining them [deg]
+BENT_DEG = 1e-4  # ... and above this, it bends: drawn as a curve between the two ends' headings [deg]
 TURN_ANGLE_DEG = (30.0, 150.0)  # a left or right turn bends by this much at least and at most [deg]
 THROUGH_BEND_DEG = 60.0  # a through movement bends by at most this much [deg]
 STRAIGHT_TOL = 1e-6  # a road between junctions lies along its arms: sine of the angle allowed
-CONTROL_SIGNAL, CONTROL_YIELD = "signal", "yield"
+CONTROL_SIGNAL, CONTROL_YIELD, CONTROL_PRIORITY = "signal", "yield", "priority"
 TURN_NAMES = ("left", "through", "right")
 
 
@@ -121,10 +127,18 @@ class JunctionSpec:
     # per phase of ``phases``, movements also green in it but permitted, not protected: they give way to the
     # phase's movements they cross or merge with (HCM's permitted left turn); (): none
     permitted: tuple[tuple[str, ...], ...] = ()
+    # unsignalized junctions: (minor, major) pairs, movement ``minor`` gives way to ``major`` where their paths
+    # cross or merge; (): every movement of an arm without priority to every movement of a priority arm
+    gives_way: tuple[tuple[str, str], ...] = ()
 
     @property
     def give_way(self) -> bool:
-        """Whether this is a give-way (unsignalized) junction."""
+        """Whether this junction has no signals (a give-way entry or a priority junction)."""
+        return self.control in (CONTROL_YIELD, CONTROL_PRIORITY)
+
+    @property
+    def yield_entry(self) -> bool:
+        """Whether this is a give-way entry (``control="yield"``: a roundabout's lanes, lane to lane)."""
         return self.control == CONTROL_YIELD
 
     @property
@@ -193,15 +207,17 @@ class NetworkSpec:
 
     def validate(self) -> None:
         """Raise ConfigError naming the first inconsistency: a junction with fewer than three arms or an unknown
-        control, a road with no lanes or a boundary road one-way, a link whose two ends disagree (lanes,
-        geometry), a boundary arm without lengths, a give-way junction without priority arms."""
+        control, a road with no lanes, a link whose two ends disagree (lanes, geometry), a boundary arm without
+        the lengths of its directions, a give-way entry without priority arms, a bad ``gives_way``."""
         for j, jn in enumerate(self.junctions):
             if len(jn.arm_ids) < 3:
                 raise ConfigError(f"junction {j} has {len(jn.arm_ids)} arms: a junction needs three or four")
-            if jn.control not in (CONTROL_SIGNAL, CONTROL_YIELD):
-                raise ConfigError(f"junction {j}: control {jn.control!r} is not 'signal' or 'yield'")
-            if jn.give_way and not any(jn.arms[a].priority and jn.turns(a) for a in jn.arm_ids):  # type: ignore[union-attr]
+            if jn.control not in (CONTROL_SIGNAL, CONTROL_YIELD, CONTROL_PRIORITY):
+                raise ConfigError(f"junction {j}: control {jn.control!r} is not 'signal', 'yield' or 'priority'")
+            has_major = any(jn.arms[a].priority and jn.turns(a) for a in jn.arm_ids)  # type: ignore[union-attr]
+            if jn.yield_entry and not has_major:
                 raise ConfigError(f"junction {j}: a give-way junction needs an arm with priority traffic")
+            check_gives_way(f"junction {j}", jn)
             if jn.skewed:
                 check_headings(f"junction {j}", jn)
             for a in jn.arm_ids:
@@ -211,9 +227,7 @@ class NetworkSpec:
                 if arm.lanes_in < 0 or arm.lanes_out < 0 or arm.lanes_in + arm.lanes_out < 1:
                     raise ConfigError(f"{where}: a road needs at least one lane (lanes_in, lanes_out >= 0)")
                 if arm.to < 0:
-                    if arm.lanes_in < 1 or arm.lanes_out < 1:
-                        raise ConfigError(f"{where}: a boundary arm needs lanes in both directions")
-                    if arm.entry_length_m <= 0 or arm.exit_length_m <= 0:
+                    if (arm.lanes_in > 0 and arm.entry_length_m <= 0) or (arm.lanes_out > 0 and arm.exit_length_m <= 0):
                         raise ConfigError(f"{where}: a boundary arm needs positive entry and exit lengths")
                     continue
                 if not 0 <= arm.to < len(self.junctions) or arm.to == j:
@@ -227,7 +241,14 @@ class NetworkSpec:
                 nb = self.junctions[arm.to]
                 dx, dy = jn.direction(a)
                 along = (nb.x_m - jn.x_m) * dx + (nb.y_m - jn.y_m) * dy
-                if b == (a + 2) % 4:
+                if jn.skewed or nb.skewed:  # a road between headings: straight, or bending from one to the other
+                    if self.link_bend_deg(j, a) > MAX_BEND_DEG:
+                        raise ConfigError(
+                            f"{where}: junction {arm.to} does not lie along that arm: the road would leave an end "
+                            f"{self.link_bend_deg(j, a):.0f} deg off the line joining them (at most "
+                            f"{MAX_BEND_DEG:.0f} deg)"
+                        )
+                elif b == (a + 2) % 4:
                     across = (nb.x_m - jn.x_m) * dy - (nb.y_m - jn.y_m) * dx
                     ex, ey = nb.direction(b)
                     tol = (
@@ -237,11 +258,78 @@ class NetworkSpec:
                     )
                     if along <= 0 or abs(across) > tol or abs(ex + dx) + abs(ey + dy) > 2 * STRAIGHT_TOL:
                         raise ConfigError(
-                            f"{where}: junction {arm.to} does not lie straight along that arm "
-                            f"(a straight road: both ends' arms point along it, at opposite headings)"
+                            f"{where}: junction {arm.to} does not lie along that arm (between compass arms a road is "
+                            "straight, both ends' arms along it at opposite headings; where an end has a heading of "
+                            f"its own it may bend, leaving each end at most {MAX_BEND_DEG:.0f} deg off the line "
+                            "joining them)"
                         )
                 elif b == a or along <= 0:
                     raise ConfigError(f"{where}: an arc to junction {arm.to}'s arm {ARMS[b]} must turn, outwards")
+
+    def link_bend_deg(self, j: int, arm: int) -> float:
+        """Return how far the road along junction ``j``'s ``arm`` (to the junction opposite) leaves either end off
+        the line joining the two junctions [deg]: 0 for a straight road, else it bends (a curve between the
+        two ends' headings)."""
+        jn = self.junctions[j]
+        spec = jn.arms[arm]
+        assert spec is not None and spec.to >= 0
+        nb = self.junctions[spec.to]
+        chord = (nb.x_m - jn.x_m, nb.y_m - jn.y_m)
+        worst = 0.0
+        for (x, y), (cx, cy) in ((jn.direction(arm), chord), (nb.direction(jn.far_arm(arm)), (-chord[0], -chord[1]))):
+            cos = (x * cx + y * cy) / max(math.hypot(cx, cy), 1e-12)
+            worst = max(worst, math.degrees(math.acos(max(-1.0, min(1.0, cos)))))
+        return worst
+
+
+def check_gives_way(where: str, jn: JunctionSpec) -> None:
+    """Raise ConfigError (starting with ``where``) unless ``jn.gives_way`` pairs movements the junction has, on an
+    unsignalized junction, with no circle of movements each giving way to the next (two giving way to each
+    other, or one to itself, among them)."""
+    if not jn.gives_way:
+        return
+    if not jn.give_way:
+        raise ConfigError(f"{where}: 'gives_way' is for junctions without signals; a signal's phases say who goes")
+    names = {movement_name(*mv) for mv in jn.movements()}
+    for minor, major in jn.gives_way:
+        for name in (minor, major):
+            if name not in names:
+                raise ConfigError(f"{where}: gives_way names movement {name!r}, which it does not have")
+    cycle = gives_way_cycle(jn.gives_way)
+    if cycle:
+        raise ConfigError(
+            f"{where}: gives_way goes round in a circle ({' -> '.join(cycle)}: each gives way to the next), "
+            "which could leave them all waiting"
+        )
+
+
+def gives_way_cycle(pairs: tuple[tuple[str, str], ...]) -> list[str] | None:
+    """Return a circle of movements in (minor, major) ``pairs``, each giving way to the next, the first repeated
+    at the end (``["NT", "WT", "NT"]``), or None if there is none.
+
+    >>> gives_way_cycle((("NT", "ET"), ("ET", "WL"), ("WL", "NT")))  # (from the first name in sorted order)
+    ['ET', 'WL', 'NT', 'ET']
+    >>> gives_way_cycle((("NT", "ET"), ("ET", "WL"))) is None
+    True
+    """
+    ahead: dict[str, list[str]] = {}
+    for minor, major in pairs:
+        ahead.setdefault(minor, []).append(major)
+
+    def cycle_from(path: list[str]) -> list[str] | None:
+        for nxt in ahead.get(path[-1], []):
+            if nxt in path:
+                return path[path.index(nxt) :] + [nxt]
+            found = cycle_from([*path, nxt])
+            if found:
+                return found
+        return None
+
+    for start in sorted(ahead):
+        cycle = cycle_from([start])
+        if cycle:
+            return cycle
+    return None
 
 
 def check_headings(where: str, jn: JunctionSpec) -> None:

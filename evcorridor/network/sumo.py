@@ -2,17 +2,27 @@
 
 The importer reads the file with ``sumolib`` (the ``[sumo]`` extra), SUMO's own reader. Nodes with
 three or four roads are junctions; a node where one road meets one road (it changes shape or lane
-count there) folds into the road, and a dead end is the network boundary. An unsignalized node of
-three or more roads at the network's edge (every road of it but one ends at dead ends, that one
-leads to a traffic light: a merge or a fork just outside the junction) folds into that junction's
-boundary road: its roads enter and leave the network there, the boundary road's entry as long as
-its longest feeding branch (the queue it can hold), and its right of way is not modelled (noted).
-Each road of a junction
-is an arm at the heading it leaves the junction by (``ArmSpec.heading_deg``); the arms take the
-slots N, E, S, W whose turns are SUMO's own (every connection's ``dir``: the slot of the road it
-leads into must be the one the turn names). A traffic light's program becomes the junction's phase
-plan: a phase lists the movements all of whose links are green, yellow and all-red phases are the
-transitions the core makes itself, and the green durations are kept for a fixed-time controller.
+count there) folds into the road, and a dead end is the network boundary (a boundary road may be
+one-way). An unsignalized node of three or more roads at the network's edge, one of its roads
+one-way (every road of it but one ends at dead ends, that one leads to a traffic light: a merge or
+a fork just outside the junction), folds into that junction's boundary road: its roads enter and
+leave the network there, the boundary road's entry as long as its longest feeding branch (the
+queue it can hold), and its right of way is not modelled (noted). Each road of a junction is an
+arm at the heading it leaves the junction by (``ArmSpec.heading_deg``); the arms take the slots
+N, E, S, W whose turns are SUMO's own (every connection's ``dir``: the slot of the road it leads
+into is the one the turn names), or where no naming allows that (a road merging into a through
+road, both ``s`` in SUMO), the naming that renames the fewest connections, each noted. A road
+between two junctions leaves each along its own heading: straight, or bending between them (each
+end at most ``MAX_BEND_DEG`` off the line joining the two); where its lane count changes on the
+way it has the arriving end's (noted).
+
+A traffic light's program becomes the junction's phase plan: a phase lists the movements all of
+whose links are green, yellow and all-red phases are the transitions the core makes itself, and
+the green durations are kept for a fixed-time controller. A priority or right-before-left node
+becomes a priority junction (``control="priority"``): no signals, and each movement gives way to
+those whose links SUMO's junction logic lets forbid one of its own (``JunctionSpec.gives_way``,
+SUMO's ``<request>`` foes and responses); where those go round in a circle (each giving way to the
+next, possible at right-before-left nodes) one pair is dropped, noted.
 
 Permissive green (``g``: a turn giving way to oncoming traffic inside its phase) is imported as
 ``permissive`` says: ``"yield"`` makes the turn permitted in that phase
@@ -23,12 +33,12 @@ others compatible with it under SUMO's junction logic, at the duration of the ph
 ``"error"`` (the default) refuses it, naming the light, phase and link.
 
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
-traffic light or phase: junctions of more than four roads, junctions without a traffic light
-inside the network (their right-of-way rules are not imported yet), a road between two junctions
-that bends, a movement green on some of its lanes only. What it approximates is listed in
-``notes``: the folded edge nodes, the lanes each turn may use (this model's rule, when SUMO's
-connections differ), one speed limit for the network, the lane count of a folded road at its
-junction end, right on red (``s``, red here), U-turn connections (left out).
+traffic light or phase: junctions of more than four roads, other node types (``zipper``,
+``allway_stop``, ...), a road bending more than ``MAX_BEND_DEG``, the two directions of a road
+ending at different nodes, a movement green on some of its lanes only. What it approximates is
+listed in ``notes``: the folded edge nodes, the lanes each turn may use (this model's rule, when
+SUMO's connections differ), one speed limit for the network, the lane count of a folded road at
+its junction end, right on red (``s``, red here), U-turn connections (left out).
 
 :func:`read_routes` reads a ``.rou.xml`` on an imported network: every vehicle's route (its edges)
 becomes its entry and the turn it takes at each junction; a trip (``from`` and ``to`` only) is
@@ -54,6 +64,7 @@ traffic light C: EL, NL, SL, WL are green only permissively ('g'); each group [(
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from dataclasses import dataclass, field
@@ -66,12 +77,15 @@ from evcorridor.errors import ConfigError
 from evcorridor.network.build import permitted_lanes
 from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.spec import (
+    CONTROL_PRIORITY,
+    MAX_BEND_DEG,
     TURN_NAMES,
     ArmSpec,
     JunctionSpec,
     NetworkSpec,
     bearing_direction,
     direction_bearing,
+    gives_way_cycle,
     movement_name,
     turn_target,
 )
@@ -82,6 +96,8 @@ HEADING_PROBE_M = 15.0  # an arm's heading is taken this far along its road from
 ARM_SPREAD_DEG = 45.0  # an arriving and a leaving edge this close in heading are one road's two directions [deg]
 PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one road; closer, a dead end [deg]
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
+# ... as priority junctions, the right of way from SUMO's junction logic (at right-before-left nodes: the right's)
+PRIORITY_TYPES = ("priority", "priority_stop", "right_before_left")
 STRAIGHT_DEG = 2.0  # a road between two junctions may deviate this much from the line joining them [deg]
 VEHICLE_CLASS = "passenger"  # lanes this class may not use (sidewalks, bike and bus lanes) are not counted
 EV_SPEED_FACTOR = 1.3  # the ambulance's desired speed over the limit, as in the built-in envs
@@ -249,6 +265,9 @@ class _Importer:
         for node in candidates:
             if node.getID() in signalized:
                 continue
+            roads = self._arms(node)
+            if node.getType() in PRIORITY_TYPES and all(r.inc is not None and r.out is not None for r in roads):
+                continue  # (a priority junction of two-way roads is imported as one)
             inner = self._ends_of(node) & ids
             if len(inner) == 1 and inner <= signalized:
                 out[node.getID()] = node
@@ -279,10 +298,10 @@ class _Importer:
             arms = self._arms(node)
             if len(arms) > 4:
                 raise ConfigError(f"node {node.getID()}: {len(arms)} roads meet there; a junction has at most four")
-            if node.getType() not in SIGNAL_TYPES:
+            if node.getType() not in SIGNAL_TYPES + PRIORITY_TYPES:
                 raise ConfigError(
-                    f"node {node.getID()}: type {node.getType()!r} (right of way without signals) is not imported "
-                    "yet; only traffic-light junctions are"
+                    f"node {node.getID()}: type {node.getType()!r} is not imported yet; traffic-light and priority "
+                    "junctions are"
                 )
             for road in arms:
                 inc_end = out_end = None
@@ -298,6 +317,11 @@ class _Importer:
             arms_of.append(arms)
         turns_of = [self._turns(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
         slots = [self._slots(node, arms, turns) for node, arms, turns in zip(junctions, arms_of, turns_of, strict=True)]
+        # (each connection's turn as its slots name it: SUMO's, but where no naming could keep it)
+        turns_of = [
+            [(a, b, _slot_turn(s[a], s[b]), c) for a, b, _, c in turns]
+            for turns, s in zip(turns_of, slots, strict=True)
+        ]
         speeds = {e.getSpeed() for arms in arms_of for arm in arms for e in arm.inc_chain + arm.out_chain}
         vmax = max(speeds)
         if len(speeds) > 1:
@@ -308,15 +332,20 @@ class _Importer:
         for j, (node, arms) in enumerate(zip(junctions, arms_of, strict=True)):
             arm_specs: list[ArmSpec | None] = [None] * 4
             for arm, slot in zip(arms, slots[j], strict=True):
-                arm_specs[slot] = self._arm_spec(node, arm, index)
+                arm_specs[slot] = self._arm_spec(node, arm, index, slot, arms_of, slots)
                 arm_edges[(j, slot)] = ArmEdges(
                     tuple(e.getID() for chain in arm.feeders for e in chain) + tuple(e.getID() for e in arm.inc_chain),
                     tuple(e.getID() for e in arm.out_chain) + tuple(e.getID() for chain in arm.exits for e in chain),
                 )
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
-            plan, permitted, green = self._program(node, turns_of[j], slots[j])
             self._check_lanes(node, turns_of[j], slots[j], jn)
+            if node.getType() in PRIORITY_TYPES:
+                pairs = self._right_of_way(node, turns_of[j], slots[j])
+                specs.append(JunctionSpec(x, -y, jn.arms, control=CONTROL_PRIORITY, gives_way=pairs))
+                greens.append(())
+                continue
+            plan, permitted, green = self._program(node, turns_of[j], slots[j])
             specs.append(JunctionSpec(x, -y, jn.arms, plan, permitted=permitted))
             greens.append(green)
         for node_id, names in self._u_turns.items():
@@ -324,6 +353,7 @@ class _Importer:
                 f"node {node_id}: {len(names)} U-turn connections are left out (e.g. {names[0]}); "
                 "routes through them are not read"
             )
+        specs = self._match_link_lanes(specs, junctions)
         spec = NetworkSpec(
             tuple(specs),
             vmax,
@@ -338,6 +368,28 @@ class _Importer:
             ids = ", ".join(f"{j} = node {n.getID()}" for j, n in enumerate(junctions))
             raise ConfigError(f"{self.name}: {err} (junctions: {ids})") from err
         return SumoNetwork(spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes))
+
+    def _match_link_lanes(self, specs: list[JunctionSpec], junctions: list[Any]) -> list[JunctionSpec]:
+        """Return ``specs`` with every road between two junctions leaving one with the lanes it arrives at the other
+        with (where its lane count changes on the way: the arriving end's, where the queue forms; noted)."""
+        out = []
+        for j, jn in enumerate(specs):
+            arms = list(jn.arms)
+            for a in jn.arm_ids:
+                arm = arms[a]
+                assert arm is not None
+                if arm.to < 0:
+                    continue
+                other = specs[arm.to].arms[jn.far_arm(a)]
+                assert other is not None
+                if other.lanes_in != arm.lanes_out:
+                    self.notes.append(
+                        f"the road from node {junctions[j].getID()} to node {junctions[arm.to].getID()} leaves with "
+                        f"{arm.lanes_out} lanes and arrives with {other.lanes_in}; here it has {other.lanes_in}"
+                    )
+                    arms[a] = dataclasses.replace(arm, lanes_out=other.lanes_in)
+            out.append(dataclasses.replace(jn, arms=tuple(arms)))
+        return out
 
     def _turn_lateral_accel(self, junctions: list[Any]) -> float:
         """Return the lateral acceleration [m/s2] SUMO's turn speeds imply (its internal lanes' speed limits, set
@@ -373,27 +425,34 @@ class _Importer:
         return value
 
     def _slots(self, node: Any, arms: list[_Road], turns: list[tuple[int, int, int, Any]]) -> list[int]:
-        """Return the slot (N 0, E 1, S 2, W 3) of each arm: in clockwise order, nearest the compass, and such
-        that every connection's turn is the one its slots name; raises ConfigError if no assignment is."""
+        """Return the slot (N 0, E 1, S 2, W 3) of each arm: in clockwise order, such that the fewest connections
+        get another turn than SUMO's ``dir`` (none, where an assignment allows), then nearest the compass. Where
+        some must (a road merging into a through road: SUMO calls both ``s``), each is noted; the junction's
+        geometry checks that its turns bend as their names say."""
         order = sorted(range(len(arms)), key=lambda k: arms[k].bearing)
-        best: tuple[float, list[int]] | None = None
+        best: tuple[int, float, list[int]] | None = None
         for chosen in itertools.combinations(range(4), len(arms)):
             for r in range(len(arms)):
                 slots = [0] * len(arms)
                 for pos, k in enumerate(order):
                     slots[k] = chosen[(pos + r) % len(arms)]
                 cost = sum(_angle_deg(arms[k].bearing, 90.0 * slots[k]) for k in range(len(arms)))
-                if all(turn_target(slots[a], t) == slots[b] for a, b, t, _ in turns) and (
-                    best is None or cost < best[0]
-                ):
-                    best = (cost, slots)
-        if best is None:
-            a, b, t, conn = turns[0]
-            raise ConfigError(
-                f"node {node.getID()}: no naming of its roads as N, E, S, W gives every connection its SUMO turn "
-                f"(e.g. {conn.getFrom().getID()} -> {conn.getTo().getID()}, dir {conn.getDirection()!r})"
-            )
-        return best[1]
+                renamed = len({(a, b) for a, b, t, _ in turns if turn_target(slots[a], t) != slots[b]})
+                if best is None or (renamed, cost) < best[:2]:
+                    best = (renamed, cost, slots)
+        assert best is not None
+        slots = best[2]
+        seen = set()
+        for a, b, t, conn in turns:
+            ours = _slot_turn(slots[a], slots[b])
+            if ours != t and (a, b) not in seen:
+                seen.add((a, b))
+                self.notes.append(
+                    f"node {node.getID()}: {conn.getFrom().getID()} -> {conn.getTo().getID()} (SUMO's dir "
+                    f"{conn.getDirection()!r}) is a {TURN_NAMES[ours]} turn here, {movement_name(slots[a], ours)}: "
+                    "no naming of the roads as N, E, S, W gives every connection its SUMO turn"
+                )
+        return slots
 
     def _turns(self, node: Any, arms: list[_Road]) -> list[tuple[int, int, int, Any]]:
         """Return (from arm, to arm, turn, connection) of every connection through ``node`` but its U-turns (noted);
@@ -417,8 +476,17 @@ class _Importer:
             out.append((arm_in[f], arm_out[t], SUMO_TURNS[d], conn))
         return out
 
-    def _arm_spec(self, node: Any, arm: _Road, index: dict[str, int]) -> ArmSpec:
-        """Return the spec of one arm: a boundary road (its lengths) or a straight link to another junction."""
+    def _arm_spec(
+        self,
+        node: Any,
+        arm: _Road,
+        index: dict[str, int],
+        slot: int,
+        arms_of: list[list[_Road]],
+        slots: list[list[int]],
+    ) -> ArmSpec:
+        """Return the spec of one arm (in ``slot``): a boundary road (its lengths) or a link to another junction
+        (arriving there in the slot its road has at that end; straight, or bending between its ends' headings)."""
         inc, out = arm.inc_chain, arm.out_chain
         lanes_in, lanes_out = self._lanes(arm.inc), self._lanes(arm.out)
         for e, n in [(e, lanes_in) for e in inc[:-1]] + [(e, lanes_out) for e in out[1:]]:
@@ -431,18 +499,13 @@ class _Importer:
         far = [e for e in ends if e in index]
         heading = arm.bearing
         if not far:  # dead ends (or where a one-way road begins): the boundary
-            if lanes_in < 1 or lanes_out < 1:
-                raise ConfigError(
-                    f"node {node.getID()}: its road at {heading:.0f} deg is one-way out of the network; a boundary "
-                    "road needs lanes both ways here"
-                )
-            # (a folded edge node's longest branch counts: the queue it can store)
+            # (a folded edge node's longest branch counts: the queue it can store; a one-way road, 0 the other way)
             return ArmSpec(
                 lanes_in,
                 lanes_out,
                 -1,
-                _length(inc) + max((_length(c) for c in arm.feeders), default=0.0),
-                _length(out) + max((_length(c) for c in arm.exits), default=0.0),
+                _length(inc) + max((_length(c) for c in arm.feeders), default=0.0) if lanes_in else 0.0,
+                _length(out) + max((_length(c) for c in arm.exits), default=0.0) if lanes_out else 0.0,
                 heading_deg=heading,
             )
         if len(ends) != 1:
@@ -454,12 +517,50 @@ class _Importer:
         x0, y0 = node.getCoord()
         x1, y1 = end.getCoord()
         line = direction_bearing(_unit(x1 - x0, y0 - y1))
-        if _angle_deg(line, heading) > STRAIGHT_DEG:
+        off = _angle_deg(line, heading)
+        if off > MAX_BEND_DEG:
             raise ConfigError(
-                f"the road from node {node.getID()} to node {end.getID()} bends (it leaves at {heading:.1f} deg, "
-                f"the nodes lie at {line:.1f} deg); roads between junctions must be straight"
+                f"the road from node {node.getID()} to node {end.getID()} leaves it at {heading:.1f} deg, "
+                f"{off:.0f} deg off the line to that node ({line:.1f} deg); a road between junctions bends by at "
+                f"most {MAX_BEND_DEG:.0f} deg"
             )
-        return ArmSpec(lanes_in, lanes_out, index[end.getID()], heading_deg=line)
+        k = index[end.getID()]
+        mine = {e.getID() for e in inc + out}
+        far = next(
+            s
+            for road, s in zip(arms_of[k], slots[k], strict=True)
+            if mine & {e.getID() for e in (road.inc, road.out) if e}
+        )
+        # (nearly straight: along the line, as drawn; else it bends, a curve between the ends' headings)
+        return ArmSpec(
+            lanes_in,
+            lanes_out,
+            k,
+            to_arm=-1 if far == (slot + 2) % 4 else far,
+            heading_deg=line if off <= STRAIGHT_DEG else heading,
+        )
+
+    def _right_of_way(
+        self, node: Any, conns: list[tuple[int, int, int, Any]], slots: list[int]
+    ) -> tuple[tuple[str, str], ...]:
+        """Return priority node ``node``'s right of way as (minor, major) movement pairs: a movement gives way to
+        another where SUMO's junction logic lets a link of that one forbid a link of this one."""
+        links: dict[str, list[Any]] = {}
+        for a, _, t, c in conns:
+            links.setdefault(movement_name(slots[a], t), []).append(c)
+        pairs = [
+            (minor, major)
+            for minor, mine in sorted(links.items())
+            for major, theirs in sorted(links.items())
+            if major != minor and any(node.forbids(p, q) for p in theirs for q in mine)
+        ]
+        while cycle := gives_way_cycle(tuple(pairs)):  # (SUMO resolves such circles as they occur; here, dropped)
+            pairs.remove((cycle[-2], cycle[-1]))
+            self.notes.append(
+                f"node {node.getID()}: its right of way goes round in a circle ({' -> '.join(cycle)}); here "
+                f"{cycle[-2]} does not give way to {cycle[-1]} (whoever reaches their crossing first goes)"
+            )
+        return tuple(pairs)
 
     def _program(
         self, node: Any, conns: list[tuple[int, int, int, Any]], slots: list[int]
@@ -608,6 +709,11 @@ class _Importer:
                 )
 
 
+def _slot_turn(from_slot: int, to_slot: int) -> int:
+    """Return the turn (0 left, 1 through, 2 right) from arm slot ``from_slot`` into ``to_slot`` (another slot)."""
+    return next(t for t in range(3) if turn_target(from_slot, t) == to_slot)
+
+
 def _length(chain: list[Any]) -> float:
     """Return the length of a chain of edges [m]."""
     return float(sum(e.getLength() for e in chain))
@@ -652,12 +758,13 @@ class SumoDemand:
 
 def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDemand:
     """Return the vehicles and trips of the SUMO route file at ``path`` on ``net`` (built as ``graph``); raises
-    ConfigError if the file is missing or names an edge the network does not have."""
+    ConfigError if the file is missing (a vehicle on edges the import has not is left out, counted in ``notes``)."""
     import sumolib
 
     if not Path(str(path)).is_file():
         raise ConfigError(f"no SUMO route file at {path}")
     where = _edge_places(net)
+    to_exit: dict[int, np.ndarray] = {}
     width = net.spec.max_route_junctions
     ids, departs, entries, routes = [], [], [], []
     skipped: dict[str, list[str]] = {}
@@ -668,7 +775,7 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
             walk = _walk(veh.route[0].edges.split(), where, net, graph)
         elif veh.name == "trip":
             first = veh.attr_from
-            walk = _route_trip(first, veh.to, where, net, graph)
+            walk = _route_trip(first, veh.to, where, net, graph, to_exit)
         else:
             walk = "a vehicle without a route of its own (a route id or a flow) is not read yet"
         if isinstance(walk, str):
@@ -741,13 +848,16 @@ def trip_ends(net: SumoNetwork, graph: LaneGraph, origin: str, destination: str)
     return entry, graph.exit_at(*ends[1])
 
 
+OFF_ROADS = "its route uses an edge off the imported roads (a dead-end spur, or beyond the network's junctions)"
+
+
 def _boundary_arm(
     edge: str, kind: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork
 ) -> tuple[int, int] | str:
     """Return (junction, arm) of the boundary road whose ``kind`` ("inc": entry, "out": exit) ``edge`` lies on, or
-    why it is none; raises ConfigError on an edge the network does not have."""
+    why it is none."""
     if edge not in where:
-        raise ConfigError(f"edge {edge!r} is not on the imported network")
+        return OFF_ROADS
     j, arm, on = where[edge]
     spec = net.spec.junctions[j].arms[arm]
     if on != kind or spec is None or spec.to >= 0:
@@ -770,9 +880,8 @@ def _walk(
     entry = _entry_of(edges[0], where, net, graph)
     if isinstance(entry, str):
         return entry
-    for e in edges:
-        if e not in where:
-            raise ConfigError(f"edge {e!r} is not on the imported network")
+    if any(e not in where for e in edges):
+        return OFF_ROADS
     j, arm, _ = where[edges[0]]
     turns: list[int] = []
     k = 0
@@ -800,9 +909,15 @@ def _walk(
 
 
 def _route_trip(
-    origin: str, destination: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph
+    origin: str,
+    destination: str,
+    where: dict[str, tuple[int, int, str]],
+    net: SumoNetwork,
+    graph: LaneGraph,
+    to_exit: dict[int, np.ndarray],
 ) -> tuple[int, list[int]] | str:
-    """Return (entry, turns) of the fastest free-flow route of a trip, or why it has none here."""
+    """Return (entry, turns) of the fastest free-flow route of a trip, or why it has none here (``to_exit``: the
+    cost to go to each exit routed to so far, kept for the next trip)."""
     from evcorridor.sim.routing import cost_to_go, plan_from
 
     entry = _entry_of(origin, where, net, graph)
@@ -813,7 +928,9 @@ def _route_trip(
         return at
     exit_ = graph.exit_at(*at)
     start = int(graph.entry_approach[entry])
-    ctg = cost_to_go(graph, exit_)
+    if exit_ not in to_exit:
+        to_exit[exit_] = cost_to_go(graph, exit_)
+    ctg = to_exit[exit_]
     if not np.isfinite(ctg[start]):
         return "no route leads from its origin to its destination"
     return entry, [t for _, t in plan_from(graph, start, ctg, exit_)]

@@ -153,9 +153,13 @@ class SafetyMonitor:
         self.report = SafetyReport()
         self._pairs: set[tuple[int, int]] = set()  # conflicting pairs in the box at the last substep
         self._lane0 = np.zeros(0, dtype=np.int64)
+        self._turn0 = np.zeros(0, dtype=np.int64)
         self._alive0 = np.zeros(0, dtype=bool)
         self._ms0 = np.zeros(0, dtype=np.int64)
         self._yield0 = np.zeros(0, dtype=bool)
+        self._permitted_go = np.zeros(0, dtype=bool)  # movements going permitted (not red) at the last substep
+        # slot -> (movement, lane) it was committed to when that movement went permitted
+        self._from_before: dict[int, tuple[int, int]] = {}
         self._x0 = np.zeros(0)
         self._ev0 = -1
         self._counters0 = dict.fromkeys(KERNEL_COUNTERS, 0)
@@ -194,10 +198,17 @@ class SafetyMonitor:
         """Remember the state the substep starts from."""
         self._alive0 = core.vi[K.I_ALIVE] == 1
         self._lane0 = core.vi[K.I_LANE].copy()
+        self._turn0 = core.vi[K.I_TURN].copy()
         self._x0 = core.vf[K.F_POS].copy()
         self._ev0 = int(core.si[K.SI_EV_SLOT])
         self._ms0 = core.mov_state.copy()
+        if self._permitted_go.shape != core.mov_yield.shape:
+            self._permitted_go = np.zeros_like(core.mov_yield)
+        went_permitted = core.mov_yield & (core.mov_state != SIG_RED) & ~self._permitted_go
         self._yield0 = core.mov_yield.copy()
+        self._permitted_go = self._yield0 & (self._ms0 != SIG_RED)
+        if went_permitted.any():
+            self._note_crossing_from_before(core, went_permitted)
         self._note_making_way(core)
         em = core.em_lane
         self._note_corridor(core)
@@ -212,6 +223,20 @@ class SafetyMonitor:
             for lane in np.flatnonzero(~em & self._em0):
                 self._committed.pop(int(lane), None)
             self._em0 = em.copy()
+
+    def _note_crossing_from_before(self, core, went_permitted: np.ndarray) -> None:
+        """Remember the vehicles that could no longer stop comfortably before their line when their movement went
+        permitted: they cross from the phase before, not into a gap of this one."""
+        g, vi, vf = self.graph, core.vi, core.vf
+        b = float(core.params[P_B])
+        al = np.flatnonzero(self._alive0)
+        al = al[g.kind[self._lane0[al]] == KIND_APPROACH]
+        for s in al:
+            lane = int(self._lane0[s])
+            c = int(g.conn[lane, vi[K.I_TURN, s]])
+            v = float(vf[K.F_SPEED, s])
+            if c >= 0 and went_permitted[g.movement[c]] and v * v / (2.0 * b) > g.length[lane] - vf[K.F_POS, s]:
+                self._from_before[int(s)] = (int(g.movement[c]), lane)
 
     def after_substep(self, core) -> None:
         """Check the substep just simulated."""
@@ -241,8 +266,10 @@ class SafetyMonitor:
             m = g.movement[c]
             if g.give_way[c]:
                 self._check_give_way(core, t, int(s), int(c), self._gap_s(core, False))
-            elif self._yield0[m] and ms0[m] != SIG_RED:
-                self._check_give_way(core, t, int(s), int(c), self._gap_s(core, True), ms1)
+            elif self._yield0[m] and ms0[m] != SIG_RED and self._from_before.pop(int(s), None) != (m, lane0[s]):
+                # (red before or after the substep: the signal the entering driver decided on, or the new one)
+                red = (ms0 == SIG_RED) | (ms1 == SIG_RED)
+                self._check_give_way(core, t, int(s), int(c), self._gap_s(core, True), red)
             if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
                 if self._making_way(s):
                     rep.make_way += 1
@@ -318,11 +345,11 @@ class SafetyMonitor:
         )
         return own if own is not None else float(core.sf[core_s])
 
-    def _check_give_way(self, core, t: float, s: int, c: int, gap: float, signals: np.ndarray | None = None) -> None:
+    def _check_give_way(self, core, t: float, s: int, c: int, gap: float, red: np.ndarray | None = None) -> None:
         """Record ``failed_to_give_way`` if vehicle s took give-way (or permitted) connector c in front of a priority
-        vehicle that could reach the meeting point within ``gap`` less ``GIVE_WAY_MARGIN_S``; with ``signals``
-        (movement states after the substep), on an approach facing red only one that could not stop comfortably
-        before its line counts."""
+        vehicle that could reach the meeting point within ``gap`` less ``GIVE_WAY_MARGIN_S``; with ``red`` (per
+        movement, red before or after the substep), on an approach facing red only one that could not stop
+        comfortably before its line counts (a queue that starts at green starts behind whoever is in the box)."""
         g = self.graph
         vi, vf = core.vi, core.vf
         need = gap - GIVE_WAY_MARGIN_S
@@ -335,8 +362,10 @@ class SafetyMonitor:
             v_max = float(g.speed[cm])
             on_path = alive[(vi[K.I_LANE, alive] == cm) & (vf[K.F_POS, alive] < at)]
             on_src = alive[vi[K.I_LANE, alive] == src]
-            on_src = on_src[g.conn[src, vi[K.I_TURN, on_src]] == cm]
-            if signals is not None and signals[g.movement[cm]] == SIG_RED:
+            # bound for cm as they were when s decided to enter (one stuck at its line in a lane that does not serve
+            # its turn may take another there: it then waits for the box s is in)
+            on_src = on_src[g.conn[src, self._turn0[on_src]] == cm]
+            if red is not None and red[g.movement[cm]]:
                 v = vf[K.F_SPEED, on_src]
                 on_src = on_src[v * v / (2.0 * b) > g.length[src] - vf[K.F_POS, on_src]]
             dist = np.concatenate([at - vf[K.F_POS, on_path], g.length[src] - vf[K.F_POS, on_src] + at])

@@ -544,6 +544,7 @@ def advance(
     g_conflict,
     g_shared,
     g_give_way,
+    g_look_back,
     g_junction_give_way,
     yield_ptr,
     yield_idx,
@@ -693,6 +694,8 @@ def advance(
             last_entrant,
             lc_into,
             vr,
+            g_give_way,
+            mov_yield,
         )
         # ---- 4. accelerations (positions are read before any is moved)
         _accelerations(
@@ -721,6 +724,7 @@ def advance(
             g_conflict,
             g_shared,
             g_give_way,
+            g_look_back,
             g_junction_give_way,
             yield_ptr,
             yield_idx,
@@ -1052,6 +1056,8 @@ def _lane_changes(
     last_entrant,
     lc_into,
     vr,
+    g_give_way,
+    mov_yield,
 ):
     """Change lanes (mandatory, yielding to the ambulance, MOBIL; at most one entrant per lane);
     return the number of vehicles."""
@@ -1146,9 +1152,20 @@ def _lane_changes(
         ):
             if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
                 # stuck at the line in a lane that does not serve its turn (no gap
-                # came): the driver takes a turn this lane serves and drives on
+                # came): the driver takes a turn this lane serves and drives on, once
+                # no one giving way is in or bound into a path that turn crosses (who
+                # gave way to the old turn must not find a new priority vehicle in front)
                 for alt in (1, 0, 2):
                     if _turn_allowed(ln, alt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
+                        c_alt = g_conn[ln, alt]
+                        busy = False
+                        for ci in range(conf_ptr[c_alt], conf_ptr[c_alt + 1]):
+                            q = conf_idx[ci]
+                            if occ[q] > 0 and (g_give_way[q] or mov_yield[g_movement[q]]):
+                                busy = True
+                                break
+                        if busy:
+                            break
                         vi[I_TURN, s] = alt
                         vr[vi[I_RIDX, s], s] = alt
                         vi[I_WIDE, s] = -1  # a new turn is a new path: choose it afresh
@@ -1346,6 +1363,7 @@ def _accelerations(
     g_conflict,
     g_shared,
     g_give_way,
+    g_look_back,
     g_junction_give_way,
     yield_ptr,
     yield_idx,
@@ -1553,6 +1571,7 @@ def _accelerations(
                         g_conn,
                         g_source,
                         g_give_way,
+                        g_look_back,
                         yield_ptr,
                         yield_idx,
                         yield_at_m,
@@ -2176,6 +2195,7 @@ def _gap_accepted(
     g_conn,
     g_source,
     g_give_way,
+    g_look_back,
     yield_ptr,
     yield_idx,
     yield_at_m,
@@ -2252,7 +2272,9 @@ def _gap_accepted(
                 False,
             ):
                 return False
-            if not g_give_way[f] and _too_close(
+            # (who still gives way before them has no priority yet, unless the road between is short, after a
+            # priority junction: from its line there a driver may be here within the lag)
+            if (not g_give_way[f] or g_look_back[f]) and _too_close(
                 g_source[f],
                 f,
                 at + g_length[f] + g_length[src],

@@ -150,14 +150,9 @@ def test_every_rule_based_controller_records_its_decisions(env_id: str, config: 
 
 
 DECLARED = [(e.name, env_id) for e in registry.entries()[0] for env_id in (e.envs or ()) if isinstance(env_id, str)]
-# RESCO's scenarios run on the network envs' code: one of them in the default run, all in the slow one
-_SLOW_RESCO = set(evcorridor.RESCO_IDS[1:])
 
 
-@pytest.mark.parametrize(
-    ("name", "env_id"),
-    [pytest.param(n, e, marks=pytest.mark.slow) if e in _SLOW_RESCO else (n, e) for n, e in DECLARED],
-)
+@pytest.mark.parametrize(("name", "env_id"), DECLARED)  # (RESCO's scenarios but one: slow, tests/conftest.py)
 def test_every_builtin_drives_every_env_it_declares_through_sb3_evaluate_policy(name: str, env_id: str) -> None:
     from stable_baselines3.common.evaluation import evaluate_policy
     from stable_baselines3.common.vec_env import DummyVecEnv

@@ -122,8 +122,8 @@ def test_intersection_decode_is_the_ground_truth_under_perfect_sensing() -> None
     assert m["ev_completed"] and (m["ev_detection_precision"], m["ev_detection_recall"]) == (1.0, 1.0)
 
 
-def test_decode_refuses_an_observation_of_the_wrong_size() -> None:
-    for env_id in evcorridor.ALL_IDS:
+def test_decode_refuses_an_observation_of_the_wrong_size(default_ids: tuple[str, ...]) -> None:
+    for env_id in default_ids:
         u = gym.make(env_id).unwrapped
         with pytest.raises(ValueError, match=f"the layout expects {u.observation_space.shape[0]}"):
             u.decode(np.zeros(u.observation_space.shape[0] + 1, dtype=np.float32))

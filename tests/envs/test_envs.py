@@ -1,4 +1,4 @@
-"""Every registered env id (built-in and RESCO): checkers, seeded determinism, pickling, spawn subprocess."""
+"""Every registered env id (built-in and RESCO; RESCO's but one in the slow run, tests/conftest.py): checkers, seeded determinism, pickling, spawn subprocess."""
 
 from __future__ import annotations
 
@@ -113,11 +113,7 @@ def _spawn_rollout(env_id: str, queue) -> None:
     queue.put(obs)
 
 
-@pytest.mark.parametrize(
-    "env_id",
-    # (a fresh interpreter imports everything again: one RESCO scenario in the default run, all in the slow one)
-    [pytest.param(e, marks=pytest.mark.slow) if e in evcorridor.RESCO_IDS[1:] else e for e in evcorridor.ALL_IDS],
-)
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
 def test_make_in_spawn_subprocess(env_id: str) -> None:
     ctx = mp.get_context("spawn")
     queue = ctx.Queue()
@@ -172,3 +168,13 @@ def test_highway_env_vehicle_api_says_what_to_use_instead(env_id: str) -> None:
         with pytest.raises(NotImplementedError, match=rf"{name}\(\) is highway-env's vehicle-object API"):
             getattr(env, name)(*args)
     assert env.get_available_actions() == list(range(env.action_space.n))
+
+
+@pytest.mark.parametrize("env_id", evcorridor.ALL_IDS)
+def test_every_path_ends_where_the_lane_after_it_begins(env_id: str) -> None:
+    # (a turn's arc on a skewed junction once swept a quarter circle whatever its angle: 25 m off on cologne8)
+    net = gym.make(env_id).unwrapped.network
+    g = net.graph
+    for c in np.flatnonzero(g.next >= 0):
+        end, start = net.lanes[c].position(net.lanes[c].length, 0), net.lanes[g.next[c]].position(0, 0)
+        assert np.linalg.norm(end - start) < 0.05, (c, end, start)

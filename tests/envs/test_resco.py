@@ -31,8 +31,9 @@ def test_defaults_are_the_files(env_id: str) -> None:
     assert cfg.warmup_s + cfg.horizon_s == RESCO[name].end_s - RESCO[name].begin_s  # RESCO's hour
     env = gym.make(env_id, config=SHORT).unwrapped
     assert env.n_junctions == len(imported.net.junction_ids)
-    # each light's phases are its program's green phases
-    assert env.junction_phases.tolist() == [len(g) for g in imported.net.green_s]
+    # each light's phases are its program's green phases; a junction without a light has one "phase": go, giving way
+    assert env.junction_phases.tolist() == [len(g) or 1 for g in imported.net.green_s]
+    assert [bool(g) for g in imported.net.green_s] == [not u for u in env.network.graph.junction_give_way]
     assert env.import_notes == imported.notes and any("U-turn" in n or "speed" in n for n in env.import_notes)
 
 

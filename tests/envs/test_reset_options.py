@@ -72,9 +72,9 @@ def test_reset_config_is_validated_like_make() -> None:
         env.reset(options={"seed": 1})
 
 
-def test_short_horizon_derives_the_entry_window() -> None:
+def test_short_horizon_derives_the_entry_window(default_ids: tuple[str, ...]) -> None:
     # the docs' own example: no ev_entry_time_s given, so it follows the horizon
-    for env_id in evcorridor.ALL_IDS:
+    for env_id in default_ids:
         env = gym.make(env_id, config={"horizon_s": 60}).unwrapped
         assert env.scenario.ev_entry_time_s == pytest.approx((6.0, 18.0))
 

@@ -11,7 +11,15 @@ if importlib.util.find_spec("sumo_rl") is None or importlib.util.find_spec("sumo
     pytest.skip("RESCO's scenarios need the sumo extra", allow_module_level=True)
 
 from evcorridor.errors import ConfigError  # noqa: E402
-from evcorridor.evaluation.sumo_replay import RESCO, SUMO_REFERENCE, replay, resco_dir  # noqa: E402
+from evcorridor.evaluation.sumo_replay import (  # noqa: E402
+    RESCO,
+    SUMO_REFERENCE,
+    SUMO_REFERENCE_VERSION,
+    replay,
+    resco_dir,
+    sumo_figures,
+    sumo_same_vehicles,
+)
 
 TOLERANCE = 0.15  # the issue's bar for mean travel time against SUMO; here for time loss too
 
@@ -38,11 +46,26 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
     assert ours.finished > 0.97 * ours.loaded  # (the window's last departures finish after it)
 
 
+def test_cologne8_replays_within_the_bar_against_the_same_vehicles_in_sumo() -> None:
+    # measured: 1,162 trips finished, 94.9 s mean travel time; SUMO, the same vehicles: 106.2 s (-10.6%); SUMO's
+    # whole window 114.9 s over 2,001 trips: 865 of its vehicles start or end inside the network (not carried)
+    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
+    ours = replay("cologne8")
+    theirs = sumo_same_vehicles("cologne8", ours.finished_ids)
+    assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
+    assert theirs.finished > 0.98 * ours.finished  # (nearly all of them finish in SUMO's window too)
+    inside = sum(int(n.split()[0]) for n in ours.notes if "inside the network" in n)
+    assert inside > 800  # stated, not hidden
+    # its unsignalized junctions give way as SUMO's junction logic says (circles of right of way noted)
+    assert sum("goes round in a circle" in n for n in ours.notes) == 2
+
+
 @pytest.mark.slow  # every substep checked: about 12 s and 21 s (the cities about 5 s each)
 @pytest.mark.parametrize(
     ("name", "random_phases"),
     [("grid4x4", None), ("arterial4x4", None), ("cologne1", None), ("ingolstadt1", None), ("cologne1", 0)]
-    + [("cologne1", 7), ("cologne1", 28), ("ingolstadt1", 0), ("grid4x4", 0)],
+    + [("cologne1", 7), ("cologne1", 28), ("ingolstadt1", 0), ("grid4x4", 0), ("cologne8", None), ("cologne8", 0)]
+    + [("cologne8", 1)],
 )
 def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_phases: int | None) -> None:
     # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there;
@@ -55,10 +78,9 @@ def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_pha
 @pytest.mark.parametrize(
     ("name", "why"),
     [
-        ("cologne3", "node 33202549: type 'priority'"),
-        ("cologne8", "node 247380547: type 'right_before_left'"),
-        ("ingolstadt7", "node 1200363932: type 'priority'"),
-        ("ingolstadt21", "node 1137585389: type 'priority'"),
+        ("cologne3", "node cluster_2415878664_254486231_359566_359576: 5 roads meet there"),
+        ("ingolstadt7", "leaves it at 266.6 deg, 74 deg off the line to that node"),
+        ("ingolstadt21", "node 1840464316i: type 'zipper' is not imported yet"),
     ],
 )
 def test_the_city_networks_name_what_is_not_imported_yet(name: str, why: str) -> None:
@@ -70,3 +92,31 @@ def test_the_city_networks_name_what_is_not_imported_yet(name: str, why: str) ->
 def test_an_unknown_scenario_is_named() -> None:
     with pytest.raises(KeyError, match="unknown RESCO scenario 'cologne2'; known: cologne1"):
         resco_dir("cologne2")
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        n if n in ("cologne1", "ingolstadt1", "cologne8") else pytest.param(n, marks=pytest.mark.slow)
+        for n in SUMO_REFERENCE
+    ],
+)
+def test_the_sumo_reference_is_what_sumo_gives(name: str) -> None:
+    # the figures the replay is held to are SUMO's own, run here on the same files
+    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
+    figures, version = sumo_figures(name)
+    if version != SUMO_REFERENCE_VERSION:
+        pytest.skip(f"SUMO {version} installed; the reference is SUMO {SUMO_REFERENCE_VERSION}'s")
+    assert figures == SUMO_REFERENCE[name]
+
+
+@pytest.mark.slow
+def test_speed_against_sumo_is_measured_side_by_side() -> None:
+    pytest.importorskip("libsumo", reason="SUMO through libsumo comes with the sumo-compare extra")
+    from evcorridor.evaluation.sumo_speed import WAYS, measure, table
+
+    (row,) = measure(["ingolstadt1"], repeats=1)
+    assert set(row.runs) == set(WAYS) and all(v[0] > 0 for v in row.runs.values())
+    low, high = row.ratio("core", "sumo")
+    assert low == high > 1.0  # (one repeat; the core replays faster than SUMO runs, measured 4.7-5.2x)
+    assert table([row]).splitlines()[2].startswith("| ingolstadt1 | ")

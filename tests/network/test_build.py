@@ -39,7 +39,7 @@ def test_spec_rules_name_the_inconsistency() -> None:
     with pytest.raises(ConfigError, match="junction 0 arm E: lane counts disagree with junction 1"):
         build_network(_spec(a, b))
     crooked = JunctionSpec(300.0, 40.0, (_boundary(2), _boundary(3), _boundary(2), ArmSpec(3, 3, 0)))
-    with pytest.raises(ConfigError, match="does not lie straight along that arm"):
+    with pytest.raises(ConfigError, match="does not lie along that arm .between compass arms a road is straight"):
         build_network(_spec(a, crooked))
     with pytest.raises(ConfigError, match="needs positive entry and exit lengths"):
         build_network(_spec(JunctionSpec(0.0, 0.0, (ArmSpec(2, 2), _boundary(2), _boundary(2), _boundary(2)))))
@@ -253,9 +253,19 @@ def test_a_road_between_skewed_junctions_runs_along_both_arms() -> None:
     link = g.approach_at(1, W)  # arriving at b from a
     lane = net.lanes[int(g.approach_lanes[link, 0])]
     assert np.allclose(_heading(lane), [dx, dy]) and 200.0 < lane.length < 300.0  # from a towards b
+    straight_m = lane.length
+    # b moved 30 m off a's heading: the road bends, leaving each end along its arm (a curve, longer than the chord)
     bent = JunctionSpec(300.0 * dx, 300.0 * dy + 30.0, b_arms)
-    with pytest.raises(ConfigError, match="junction 0 arm E: junction 1 does not lie straight along that arm"):
-        build_network(_spec(a, bent))
+    assert _spec(a, bent).link_bend_deg(0, E) == pytest.approx(5.0, abs=0.5)
+    net = build_network(_spec(a, bent))
+    lane = net.lanes[int(net.graph.approach_lanes[net.graph.approach_at(1, W), 0])]
+    start, middle, end = (lane.heading_at(x * lane.length) for x in (0.0, 0.5, 1.0))
+    chord = np.hypot(300.0 * dx, 300.0 * dy + 30.0) - (300.0 - straight_m)  # box to box, were it straight
+    assert abs(middle - start) > 0.05 and chord < lane.length < chord + 5.0  # an S, a little longer
+    assert np.allclose([np.cos(end), np.sin(end)], [dx, dy], atol=0.02)  # arriving along b's arm
+    far = JunctionSpec(300.0 * dx, 300.0 * dy + 400.0, b_arms)
+    with pytest.raises(ConfigError, match="junction 0 arm E: junction 1 does not lie along that arm.*at most 60 deg"):
+        build_network(_spec(a, far))
 
 
 def _permitted_cross(lanes: int = 2) -> NetworkSpec:
@@ -306,5 +316,8 @@ def test_permitted_plans_are_checked() -> None:
         build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NL",),))))  # type: ignore[arg-type]
     with pytest.raises(ConfigError, match=r"phase 0: \['NT'\] both protected and permitted"):
         build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NT",), ()))))  # type: ignore[arg-type]
-    with pytest.raises(ConfigError, match="conflicting permitted movements"):
-        build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NL", "EL"), ()))))  # type: ignore[arg-type]
+    # two permitted movements that cross (NL, EL) take turns; each gives way to the protected ones it crosses
+    g = build_network(_spec(JunctionSpec(0.0, 0.0, arms, phases, permitted=(("NL", "EL"), ())))).graph  # type: ignore[arg-type]
+    east_left = int(g.conn[g.approach_lanes[g.approach_at(0, E), 0], 0])
+    names = {int(g.movement[q]) for q in g.yield_idx[g.yield_ptr[east_left] : g.yield_ptr[east_left + 1]]}
+    assert names == {int(g.approach_movement[g.approach_at(0, arm), 1]) for arm in (0, 2)}  # NT and ST

@@ -157,8 +157,8 @@ def _edited(tmp_path, old: str, new: str, count: int = 1):
 def test_what_it_cannot_represent_is_named(tmp_path) -> None:
     with pytest.raises(ConfigError, match="no SUMO network at"):
         read_net(tmp_path / "missing.net.xml")
-    unsignalized = _edited(tmp_path, 'id="C" type="traffic_light"', 'id="C" type="priority"')
-    with pytest.raises(ConfigError, match="node C: type 'priority' .* is not imported yet"):
+    unsignalized = _edited(tmp_path, 'id="C" type="traffic_light"', 'id="C" type="zipper"')
+    with pytest.raises(ConfigError, match="node C: type 'zipper' is not imported yet"):
         read_net(unsignalized, permissive="protected")
     u_turn = _edited(tmp_path, 'linkIndex="0" dir="r"', 'linkIndex="0" dir="t"')  # (marked so, whatever its path)
     notes = read_net(u_turn, permissive="protected").notes
@@ -243,3 +243,124 @@ def test_the_imported_network_runs_and_the_checker_finds_nothing(permissive: str
     assert report.crossings > 200
     # permitted lefts find gaps in the oncoming stream (none of them inside the critical headway: the checker)
     assert (permitted_lefts > 20) == (permissive == "yield"), permitted_lefts
+
+
+# a light C and, 250 m east, a priority crossroads P: the W-E road (2 lanes, priority 3) has the right of way,
+# the side roads (1 lane, priority 1) give way; C's north road is one-way, into the network, and the road from C
+# to P bends (a shape through (125, 35)); made by netconvert in the test
+PRIORITY_NODES = """<nodes>
+  <node id="C" x="0" y="0" type="traffic_light"/> <node id="P" x="250" y="0" type="priority"/>
+  <node id="W" x="-200" y="0"/> <node id="E" x="450" y="0"/> <node id="CN" x="0" y="200"/>
+  <node id="CS" x="0" y="-200"/> <node id="PN" x="250" y="200"/> <node id="PS" x="250" y="-200"/>
+</nodes>"""
+PRIORITY_ROADS = [("W", "C", 2, 3), ("C", "P", 2, 3), ("P", "E", 2, 3), ("CN", "C", 1, 1), ("CS", "C", 1, 1)]
+PRIORITY_ROADS += [("PN", "P", 1, 1), ("PS", "P", 1, 1)]
+
+
+@pytest.fixture(scope="module")
+def priority_net(tmp_path_factory):
+    import subprocess
+    from pathlib import Path
+
+    sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
+    folder = tmp_path_factory.mktemp("priority")
+    edges = "".join(
+        f'<edge id="{x}_{y}" from="{x}" to="{y}" numLanes="{n}" speed="13.89" priority="{p}"'
+        + (
+            ' shape="0,0 125,35 250,0"/>'
+            if (x, y) == ("C", "P")
+            else ' shape="250,0 125,35 0,0"/>'
+            if (x, y) == ("P", "C")
+            else "/>"
+        )
+        for a, b, n, p in PRIORITY_ROADS
+        for x, y in ((a, b), (b, a))
+        if (x, y) != ("C", "CN")
+    )
+    (folder / "p.nod.xml").write_text(PRIORITY_NODES)
+    (folder / "p.edg.xml").write_text(f"<edges>{edges}</edges>")
+    netconvert = str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
+    command = [netconvert, "-n", "p.nod.xml", "-e", "p.edg.xml", "-o", "p.net.xml", "--no-turnarounds", "true"]
+    subprocess.run(command, cwd=folder, check=True, capture_output=True)
+    return folder / "p.net.xml"
+
+
+def _slot_of_edge(imported, edge_id: str) -> int:
+    return next(a for (_, a), e in imported.arm_edges.items() if edge_id in e.incoming)
+
+
+def test_a_priority_junction_gives_way_as_sumos_junction_logic_says(priority_net) -> None:
+    imported = read_net(priority_net, permissive="yield")
+    assert imported.junction_ids == ("C", "P")
+    light, jn = imported.spec.junctions
+    assert (light.control, jn.control, imported.green_s[1]) == ("signal", "priority", ())
+    north = light.arms[_slot_of_edge(imported, "CN_C")]
+    assert (north.lanes_in, north.lanes_out, north.to) == (1, 0, -1)  # one-way, into the network
+    node = sumolib.net.readNet(str(priority_net)).getNode("P")
+    by_name: dict[str, list] = {}
+    for conn in node.getConnections():
+        arm = next(a for (j, a), e in imported.arm_edges.items() if j == 1 and conn.getFrom().getID() in e.incoming)
+        by_name.setdefault(movement_name(arm, SUMO_TURNS[conn.getDirection()]), []).append(conn)
+    minor = {m for m, _ in jn.gives_way}
+    # the movements SUMO makes wait ('m') give way to some, those with the right of way ('M') to none
+    assert minor == {m for m, cs in by_name.items() if any(c.getState() == "m" for c in cs)}
+    assert not minor & {m for m, cs in by_name.items() if all(c.getState() == "M" for c in cs)}
+    # the side roads give way to the main road's through traffic; a main-road left to the oncoming through
+    assert {("NT", "ET"), ("NT", "WT"), ("ST", "ET"), ("ST", "WT"), ("EL", "WT"), ("WL", "ET")} <= set(jn.gives_way)
+    assert not minor & {"ET", "WT"}  # the main road's through traffic gives way to no one
+    graph = build_network(imported.spec).graph
+    connectors = np.flatnonzero(graph.junction == 1)
+    waiting = {
+        movement_name(*jn.movements()[int(graph.movement[c] - graph.movement_start[1])])
+        for c in connectors[graph.give_way[connectors]]
+    }
+    assert waiting == minor
+
+
+def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -> None:
+    from evcorridor.network.lane_graph import KIND_APPROACH
+    from evcorridor.safety.checker import SafetyMonitor
+    from evcorridor.sim import kernel as K
+    from evcorridor.sim.core import CoreSettings, TrafficCore
+    from evcorridor.sim.demand import poisson_arrivals
+    from evcorridor.sim.params import PRESETS
+
+    graph = build_network(read_net(priority_net, permissive="yield").spec).graph
+    core = TrafficCore(graph, PRESETS["urban"], CoreSettings())
+    demand = np.full(len(graph.entry_approach), 900.0)  # veh/h per entry: the side roads saturate
+    arrivals = poisson_arrivals(
+        np.random.default_rng(0),
+        demand,
+        np.array([0.25, 0.5, 0.25]),
+        900.0,
+        entry_approach=graph.entry_approach,
+        next_approach=graph.next_approach,
+        route_len=core.route_len,
+    )
+    core.reset(arrivals, 60.0, 0)
+    monitor = SafetyMonitor(graph)
+    core.attach_monitor(monitor)
+    monitor.start(core)
+    rng, gave_way = np.random.default_rng(1), 0
+    for k in range(600):
+        if k % 20 == 0:
+            core.request_phase(0, int(rng.integers(graph.n_phases[0])))  # the light: random phases
+        lane0 = core.vi[K.I_LANE].copy()
+        core.advance(1.0)
+        moved = (core.vi[K.I_ALIVE] == 1) & (graph.kind[lane0] == KIND_APPROACH) & (core.vi[K.I_LANE] != lane0)
+        gave_way += int(graph.give_way[core.vi[K.I_LANE, np.flatnonzero(moved)]].sum())
+    report = monitor.finish(core)
+    assert report.findings == 0, report.summary()
+    assert report.crossings > 250 and gave_way > 100, (report.crossings, gave_way)
+
+
+def test_a_bent_road_is_a_curve_between_its_ends_headings(priority_net) -> None:
+    imported = read_net(priority_net, permissive="yield")
+    spec = imported.spec
+    east = _slot_of_edge(imported, "P_C")  # C's arm towards P
+    # SUMO's shape leaves C at 15.6 deg north of east (atan(35 / 125)); each end's arm points along it
+    assert spec.link_bend_deg(0, east) == pytest.approx(math.degrees(math.atan2(35, 125)), abs=0.5)
+    graph = build_network(spec).graph
+    lane = graph.approach_lanes[graph.approach_at(1, spec.junctions[0].far_arm(east)), 0]  # C -> P, lane 0
+    chord = 250.0 - 2 * 12.0  # between the two boxes, were it straight (2 lanes + curb: 11 m; skewed: more)
+    assert chord < graph.length[lane] < chord * 1.1

@@ -195,7 +195,7 @@ def test_lane_count_noise_has_the_configured_size(kind):
     assert u.core.si[K.SI_COLLISIONS] == 0
 
 
-def test_sensing_configs_apply_the_overrides_to_the_preset():
+def test_sensing_configs_apply_the_overrides_to_the_preset(default_ids: tuple[str, ...]):
     det, ev = sensing_configs(IntersectionConfig(sensing="camera"))
     assert (det, ev) == SENSING_PRESETS["camera"]
     cfg = IntersectionConfig(
@@ -213,7 +213,7 @@ def test_sensing_configs_apply_the_overrides_to_the_preset():
     assert (ev.precision, ev.recall, ev.range_m, ev.latency_s) == (0.5, 0.7, 80.0, 3.0)
     assert ev.distance_noise_std_m == preset_ev.distance_noise_std_m
     # every env builds its detectors from these configs
-    for env_id in evcorridor.ALL_IDS:
+    for env_id in default_ids:
         u = gym.make(env_id, config=cfg.to_dict() if env_id.endswith("Intersection-v2") else {"sensing": "v2i"})
         u = u.unwrapped
         assert u.sensor_configs == sensing_configs(u.scenario)
