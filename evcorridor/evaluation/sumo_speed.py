@@ -15,8 +15,8 @@ slower moment of the machine hits all four alike), each as simulated seconds per
 
 SUMO and sumo-rl need ``pip install "evcorridor[sumo-compare]"`` (eclipse-sumo and libsumo; the
 ``[sumo]`` extra alone reads the files). ``python -m evcorridor.evaluation.sumo_speed [scenario ...]``
-prints the docs' table (import this module before ``libsumo`` or ``traci``: sumo-rl drives SUMO through
-libsumo only if ``traci`` is first imported with ``LIBSUMO_AS_TRACI`` set, which this module sets).
+prints the docs' table (sumo-rl is measured in a fresh interpreter: it drives SUMO through libsumo only if
+``traci`` is first imported with ``LIBSUMO_AS_TRACI`` set).
 
 >>> row = SpeedRow("grid4x4", {"sumo": (2000.0, 1800.0), "sumo_rl": (600.0, 500.0), "core": (10000.0, 9900.0),
 ...                            "env": (6000.0, 6100.0)})
@@ -40,8 +40,6 @@ from evcorridor.evaluation.sumo_replay import replay
 from evcorridor.network.resco import RESCO, resco_dir
 
 WAYS = ("sumo", "sumo_rl", "core", "env")
-# sumo-rl drives SUMO through libsumo only if this is set when traci is first imported (before libsumo is)
-os.environ.setdefault("LIBSUMO_AS_TRACI", "1")
 
 
 def _sumo_home() -> None:
@@ -54,7 +52,6 @@ def _sumo_home() -> None:
 
 def sumo_speed(name: str) -> float:
     """Return SUMO's simulated s per wall s on scenario ``name`` through libsumo, reading every light each second."""
-    import traci  # noqa: I001, F401  (first: with LIBSUMO_AS_TRACI set, traci becomes libsumo, as sumo-rl needs)
     import libsumo
 
     scenario, folder = RESCO[name], resco_dir(name)
@@ -74,7 +71,19 @@ def sumo_speed(name: str) -> float:
 
 
 def sumo_rl_speed(name: str) -> float:
-    """Return sumo-rl's simulated s per wall s on scenario ``name`` (libsumo, every light acting each second)."""
+    """Return sumo-rl's simulated s per wall s on scenario ``name`` (libsumo, every light acting each second),
+    measured in a fresh interpreter: sumo-rl drives SUMO through libsumo only if ``traci`` is first imported
+    with ``LIBSUMO_AS_TRACI`` set, which a process that has imported sumolib or libsumo is past."""
+    import subprocess
+
+    code = f"from evcorridor.evaluation.sumo_speed import _sumo_rl_here; print(_sumo_rl_here({name!r}))"
+    env = {**os.environ, "LIBSUMO_AS_TRACI": "1"}
+    done = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    return float(done.stdout.strip().splitlines()[-1])
+
+
+def _sumo_rl_here(name: str) -> float:
+    """Return sumo-rl's speed on scenario ``name`` measured in this process (see :func:`sumo_rl_speed`)."""
     import traci  # noqa: I001  (first: with LIBSUMO_AS_TRACI set, traci becomes libsumo, as sumo-rl needs)
     import libsumo
 
@@ -84,7 +93,7 @@ def sumo_rl_speed(name: str) -> float:
         from sumo_rl import SumoEnvironment
 
     if getattr(traci, "start", None) is not libsumo.start:
-        raise RuntimeError("sumo-rl would drive SUMO through TraCI sockets: import this module before libsumo or traci")
+        raise RuntimeError("sumo-rl would drive SUMO through TraCI sockets: set LIBSUMO_AS_TRACI=1 before traci")
 
     scenario, folder = RESCO[name], resco_dir(name)
     window = scenario.end_s - scenario.begin_s

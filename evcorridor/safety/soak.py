@@ -66,13 +66,12 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
         {"lanes": n, "island_radius_m": r, "action_mode": m, "actions": "all"}
         for n, r, m in itertools.product((1, 2), (0.0, 40.0), ("operator", "raw"))
     ],
-    # the file's network and programs: the start of its hour (filling) and later on, both action modes
+    # the file's network and programs: the start of its hour (filling) and later on, both action modes, every
+    # kind of action (signal commands only are a subset; `evcorridor soak --env` runs these at length)
     **{
         env_id: [
             {"window_offset_s": 0.0, "action_mode": "operator", "actions": "all"},
-            {"window_offset_s": 0.0, "action_mode": "raw", "actions": "signals"},
             {"window_offset_s": 400.0, "action_mode": "raw", "actions": "all"},
-            {"window_offset_s": 400.0, "action_mode": "operator", "actions": "signals"},
         ]
         for env_id in RESCO_IDS
     },
