@@ -482,6 +482,9 @@ def build_network(spec: NetworkSpec) -> Network:
                 merges[c].append(o)
                 merges[o].append(c)
     merge_ptr, merge_idx = _csr(merges)
+    at_priority = np.array(
+        [juncs[int(j)].control == CONTROL_PRIORITY if j >= 0 else False for j in junction], dtype=bool
+    )
     feed_ptr, feed_idx = _csr([[] for _ in range(n_total)], next_lane, kind == KIND_CONNECTOR)
     # lane choice looks one junction ahead where the lane a path leads to limits the turns there (a give-way
     # junction's spiral lanes): whether connector c's next lane serves each turn
@@ -535,8 +538,9 @@ def build_network(spec: NetworkSpec) -> Network:
         junction_give_way=np.array([jn.give_way for jn in juncs], dtype=bool),
         give_way=give_way,
         look_back=give_way
-        & np.array([juncs[int(j)].control == CONTROL_PRIORITY if j >= 0 else False for j in junction], dtype=bool)
+        & at_priority
         & (np.array([hw[int(x)].length if x >= 0 else np.inf for x in next_lane]) < SHORT_LOOKBACK_M),
+        merge_ahead=at_priority & (np.diff(merge_ptr) > 0),
         yield_ptr=yield_ptr,
         yield_idx=yield_idx,
         yield_at_m=yield_at,

@@ -463,6 +463,7 @@ class TrafficCore:
             "g_shared": g.shared_m,
             "g_give_way": g.give_way,
             "g_look_back": g.look_back,
+            "g_merge_ahead": g.merge_ahead,
             "g_junction_give_way": g.junction_give_way,
             "yield_ptr": g.yield_ptr,
             "yield_idx": g.yield_idx,

@@ -545,6 +545,7 @@ def advance(
     g_shared,
     g_give_way,
     g_look_back,
+    g_merge_ahead,
     g_junction_give_way,
     yield_ptr,
     yield_idx,
@@ -725,6 +726,7 @@ def advance(
             g_shared,
             g_give_way,
             g_look_back,
+            g_merge_ahead,
             g_junction_give_way,
             yield_ptr,
             yield_idx,
@@ -1364,6 +1366,7 @@ def _accelerations(
     g_shared,
     g_give_way,
     g_look_back,
+    g_merge_ahead,
     g_junction_give_way,
     yield_ptr,
     yield_idx,
@@ -1669,6 +1672,14 @@ def _accelerations(
             gs, vs = _sibling_gap(
                 -1, ln, x - g_length[ln], order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p
             )
+            if nl >= 0 and g_merge_ahead[nl]:
+                # its path merges at a priority junction: a vehicle already on a merging path nearer the merge
+                # (one that took its gap earlier and now waits inside for room ahead) is ahead of it too
+                gm, vm = _merge_gap(
+                    nl, x - g_length[ln], order, lane_start, lane_n, vf, g_length, merge_ptr, merge_idx, p
+                )
+                if gm < gs:
+                    gs, vs = gm, vm
         if g_kind[ln] == KIND_CONNECTOR and merge_ptr[ln + 1] > merge_ptr[ln]:
             # merging at a give-way junction: keep behind whoever is nearer the merge on the other path
             gm, vm = _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_idx, p)

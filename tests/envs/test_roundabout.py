@@ -39,6 +39,8 @@ def test_ring_of_give_way_nodes():
         assert 0 < g.yield_at_m[g.yield_ptr[c]] < g.length[through]
         assert g.next[c] == g.next[through]  # a merge: car following orders it (both ways)
         assert through in g.merge_idx[g.merge_ptr[c] : g.merge_ptr[c + 1]]
+    # (only once on its path: Roundabout-v2's released dynamics, unlike a priority junction's merge_ahead)
+    assert not g.merge_ahead.any()
 
 
 @pytest.mark.parametrize("turn, quarters", [(0, 3), (1, 2), (2, 1)])

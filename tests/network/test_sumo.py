@@ -315,6 +315,11 @@ def test_a_priority_junction_gives_way_as_sumos_junction_logic_says(priority_net
         for c in connectors[graph.give_way[connectors]]
     }
     assert waiting == minor
+    # a driver before its line there keeps behind a vehicle already on a path merging with its own (the soak's
+    # cologne8 finding: one waiting inside its path 10 m before the merge); not at the light
+    merging = np.diff(graph.merge_ptr) > 0
+    assert graph.merge_ahead[connectors].any()
+    np.testing.assert_array_equal(graph.merge_ahead, merging & (graph.junction == 1))
 
 
 def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -> None:

@@ -16,19 +16,6 @@ import evcorridor
 from evcorridor.safety.soak import VARIANTS, SoakResult, checked_episode, soak, soak_episode, variant
 
 CASES = [(env_id, i) for env_id in evcorridor.ALL_IDS for i in range(len(VARIANTS[env_id]))]
-# Open findings, kept failing until fixed (strict: an unexpected pass fails too): on cologne8 with raw actions of
-# every kind from 400 s into the hour, two paths merging at one of its junctions (connectors 235 and 240) overlap
-# (seeds 1001, 600 s; 3001, 300 s at the coarsest substep). Not fixed at this stop.
-OPEN = {("EVCorridor/RESCO-cologne8-v0", 1): "cologne8: merging paths 235 / 240 overlap (open finding)"}
-
-
-def _cases(open_findings: bool) -> list:
-    return [
-        pytest.param(*c, id=_id(c), marks=pytest.mark.xfail(strict=True, reason=OPEN[c]))
-        if open_findings and c in OPEN
-        else pytest.param(*c, id=_id(c))
-        for c in CASES
-    ]
 
 
 def _id(case: tuple[str, int]) -> str:
@@ -54,7 +41,7 @@ def test_random_actions_at_maximum_demand_find_nothing(env_id: str, index: int) 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("env_id", "index"), _cases(open_findings=True))
+@pytest.mark.parametrize(("env_id", "index"), CASES, ids=[_id(c) for c in CASES])
 def test_long_random_episodes_find_nothing(env_id: str, index: int) -> None:
     r = _episode(env_id, index, seed=1000 + index, horizon_s=600.0)  # twice the default episode
     assert not r.exceptions, r.exceptions[0]
@@ -106,7 +93,7 @@ def test_other_network_sizes_find_nothing(env_id: str, size: dict, action_mode: 
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize(("env_id", "index"), _cases(open_findings=True))
+@pytest.mark.parametrize(("env_id", "index"), CASES, ids=[_id(c) for c in CASES])
 def test_the_coarsest_allowed_substep_finds_nothing(env_id: str, index: int) -> None:
     # simulation_frequency_hz = 2 (0.5 s substeps), the smallest the config allows
     result = SoakResult(env_id)
