@@ -79,7 +79,7 @@ class RescoEnv(NetworkEnv):
     ## Description
     The network, the traffic lights' phase plans and the demand are the scenario's files in
     sumo-rl (see the module docstring); ``imported_scenario(name).notes`` lists every
-    approximation the import made (one speed limit, lanes per turn, vehicles left out). Every
+    approximation the import made (lanes per turn where SUMO's leave a turn without a lane, vehicles left out). Every
     episode replays the same vehicles at the same times; the seed draws each driver's desired
     speed (0.85-1.0 of the limit, as in the built-in envs), the ambulance's entry time and the
     sensors' errors. Junctions run a gap-out/max-out actuated timing over the file's phases

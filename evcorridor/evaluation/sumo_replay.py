@@ -11,7 +11,7 @@ not copied here. ``python -m evcorridor.evaluation.sumo_replay`` prints the docs
 
 >>> result = replay("grid4x4")
 >>> result.finished, SUMO_REFERENCE["grid4x4"].finished
-(1440, 1439)
+(1439, 1439)
 >>> bool(abs(result.mean_travel_time_s / SUMO_REFERENCE["grid4x4"].mean_travel_time_s - 1) < 0.05)
 True
 """

@@ -84,14 +84,22 @@ def permitted_lanes(n: int, turn: int, turns: tuple[int, ...] = (0, 1, 2)) -> tu
     return tuple(range(1, n)) if n >= 3 else (0, 1)
 
 
+def ordinary_lanes(jn: JunctionSpec, arm: int, turn: int) -> tuple[int, ...]:
+    """Return the lanes of ``arm``'s approach from which ordinary traffic may make ``turn``: the arm's own
+    ``lane_turns`` if it states them, else :func:`permitted_lanes`."""
+    spec = jn.arms[arm]
+    assert spec is not None
+    if spec.lane_turns:
+        return tuple(i for i, turns in enumerate(spec.lane_turns) if turn in turns)
+    return permitted_lanes(spec.lanes_in, turn, jn.turns(arm))
+
+
 def _has_exclusive_lefts(jn: JunctionSpec) -> bool:
     """Whether every approach with both a left and a through movement has an exclusive left lane."""
     for a in jn.arm_ids:
         turns = jn.turns(a)
         if 0 in turns and 1 in turns:
-            arm = jn.arms[a]
-            assert arm is not None
-            if set(permitted_lanes(arm.lanes_in, 0, turns)) & set(permitted_lanes(arm.lanes_in, 1, turns)):
+            if set(ordinary_lanes(jn, a, 0)) & set(ordinary_lanes(jn, a, 1)):
                 return False
     return True
 
@@ -214,20 +222,32 @@ def build_network(spec: NetworkSpec) -> Network:
     def lines(i: int, n: int) -> tuple[LineType, LineType]:
         return (solid if i == 0 else striped, solid if i == n - 1 else none)
 
-    def road(a_node: str, b_node: str, j: int, u: np.ndarray, n: int, d0: float, d1: float, **row) -> list[int]:
+    def road(
+        a_node: str, b_node: str, j: int, u: np.ndarray, n: int, d0: float, d1: float, limit: float, **row
+    ) -> list[int]:
         # n straight lanes along arm direction u of junction j, from d0 to d1 metres out from its centre,
-        # driving towards the centre (an approach) or away (an exit); lane 0 on the driver's left
+        # driving towards the centre (an approach) or away (an exit), at speed limit `limit`; lane 0 on the
+        # driver's left
         heading = u if d1 > d0 else -u
         ids = []
         for i in range(n):
             off = (i + 0.5) * w * _right(heading)
             start, end = centres[j] + d0 * u + off, centres[j] + d1 * u + off
-            lane = StraightLane(start, end, line_types=lines(i, n), speed_limit=vmax)
-            ids.append(add(a_node, b_node, lane, **row, speed=vmax, speed_ev=vmax * spec.ev_speed_factor))
+            lane = StraightLane(start, end, line_types=lines(i, n), speed_limit=limit)
+            ids.append(add(a_node, b_node, lane, **row, speed=limit, speed_ev=limit * spec.ev_speed_factor))
         return ids
 
     def arc(
-        a_node: str, b_node: str, j: int, arm: int, nb: int, nb_arm: int, n: int, bent: bool = False, **row
+        a_node: str,
+        b_node: str,
+        j: int,
+        arm: int,
+        nb: int,
+        nb_arm: int,
+        n: int,
+        limit: float,
+        bent: bool = False,
+        **row,
     ) -> list[int]:
         # n lanes from junction nb's box edge along its arm nb_arm to junction j's along arm: a roundabout's ring
         # (an arc joining the two headings) or a bent road between two junctions (a curve from one heading to
@@ -248,9 +268,9 @@ def build_network(spec: NetworkSpec) -> Network:
                     f"needs at least {MIN_LINK_M:.0f} m"
                 )
             bend_limit = float(np.sqrt(spec.turn_lateral_accel_mps2 * radius))
-            speed = min(vmax, bend_limit)
+            speed = min(limit, bend_limit)
             # (a bent road: the ambulance as fast as on a straight one where the bend allows; a ring: as traffic)
-            speed_ev = min(vmax * spec.ev_speed_factor, bend_limit) if bent else speed
+            speed_ev = min(limit * spec.ev_speed_factor, bend_limit) if bent else speed
             ids.append(add(a_node, b_node, lane, **row, speed=speed, speed_ev=speed_ev))
         return ids
 
@@ -273,20 +293,31 @@ def build_network(spec: NetworkSpec) -> Network:
             if nb < 0:
                 entries.append(a_id)
             nodes = (f"s{j}_{arm}", f"ir{j}_{arm}")
+            limit = vmax * spec_arm.speed_in_share
             headed = nb >= 0 and (jn.skewed or juncs[nb].skewed)  # (a road between headings: straight or bent)
             if headed and spec.link_bend_deg(j, arm) > BENT_DEG:
                 ids = arc(
-                    *nodes, j, arm, nb, jn.far_arm(arm), n, kind=KIND_APPROACH, approach=a_id, junction=j, bent=True
+                    *nodes,
+                    j,
+                    arm,
+                    nb,
+                    jn.far_arm(arm),
+                    n,
+                    limit,
+                    kind=KIND_APPROACH,
+                    approach=a_id,
+                    junction=j,
+                    bent=True,
                 )
             elif nb >= 0 and not headed and jn.far_arm(arm) != (arm + 2) % 4:
-                ids = arc(*nodes, j, arm, nb, jn.far_arm(arm), n, kind=KIND_APPROACH, approach=a_id, junction=j)
+                ids = arc(*nodes, j, arm, nb, jn.far_arm(arm), n, limit, kind=KIND_APPROACH, approach=a_id, junction=j)
             else:
                 start_dist = (
                     np.linalg.norm(centres[nb] - centres[j]) - half[nb]
                     if nb >= 0
                     else half[j] + spec_arm.entry_length_m
                 )
-                ids = road(*nodes, j, u, n, start_dist, half[j], kind=KIND_APPROACH, approach=a_id, junction=j)
+                ids = road(*nodes, j, u, n, start_dist, half[j], limit, kind=KIND_APPROACH, approach=a_id, junction=j)
             app_lanes.append(ids)
     # Boundary exits.
     exit_rows: list[tuple[int, int]] = []
@@ -300,7 +331,8 @@ def build_network(spec: NetworkSpec) -> Network:
                 continue  # (a link, or a one-way road into the network)
             u = np.array(jn.direction(arm))
             end_m = half[j] + spec_arm.exit_length_m
-            ids = road(f"il{j}_{arm}", f"x{j}_{arm}", j, u, spec_arm.lanes_out, half[j], end_m, kind=KIND_EXIT)
+            limit = vmax * spec_arm.speed_out_share
+            ids = road(f"il{j}_{arm}", f"x{j}_{arm}", j, u, spec_arm.lanes_out, half[j], end_m, limit, kind=KIND_EXIT)
             exit_of_arm[(j, arm)] = len(exit_rows)
             exit_rows.append((j, arm))
             exit_lanes_list.append(ids)
@@ -327,11 +359,15 @@ def build_network(spec: NetworkSpec) -> Network:
                 nxt = approach_of[(nb, jn.far_arm(b))]
                 target = app_lanes[nxt]
                 next_approach[a_id, turn] = nxt
+                share_out = juncs[nb].arms[jn.far_arm(b)].speed_in_share  # type: ignore[union-attr]
             else:
                 target = exit_lanes_list[exit_of_arm[(j, b)]]
                 exit_index[a_id, turn] = exit_of_arm[(j, b)]
+                share_out = jn.arms[b].speed_out_share  # type: ignore[union-attr]
+            # a path is no faster than the roads it joins (the lower limit where they differ)
+            limit = vmax * min(jn.arms[arm].speed_in_share, share_out)  # type: ignore[union-attr]
             n, m = len(app_lanes[a_id]), len(target)
-            normal = _give_way_lanes(jn, arm, turn, n) if jn.yield_entry else permitted_lanes(n, turn, jn.turns(arm))
+            normal = _give_way_lanes(jn, arm, turn, n) if jn.yield_entry else ordinary_lanes(jn, arm, turn)
             # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
             # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
             shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
@@ -349,7 +385,7 @@ def build_network(spec: NetworkSpec) -> Network:
                         continue
                     p1 = hw[target[tgt]].position(0, 0)
                     lane, radius = _turn_path(p0, d0, p1, d1, turn)
-                    speed = vmax if turn == 1 else min(vmax, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
+                    speed = limit if turn == 1 else min(limit, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
                     if jn.yield_entry and turn == 1:
                         # a roundabout's ring between its arcs: no faster than the arcs either side
                         speed = min(speed, rows_data[src]["speed"], rows_data[target[tgt]]["speed"])

@@ -73,6 +73,21 @@ CONTROL_SIGNAL, CONTROL_YIELD, CONTROL_PRIORITY = "signal", "yield", "priority"
 TURN_NAMES = ("left", "through", "right")
 
 
+def check_lane_turns(where: str, arm: ArmSpec, turns: tuple[int, ...]) -> None:
+    """Raise ConfigError unless ``arm.lane_turns`` is empty or gives every approach lane some of the arm's
+    ``turns`` and every one of them some lane (``where`` names the arm)."""
+    if not arm.lane_turns:
+        return
+    if len(arm.lane_turns) != arm.lanes_in:
+        raise ConfigError(f"{where}: lane_turns lists {len(arm.lane_turns)} lanes; the arm has {arm.lanes_in} arriving")
+    for i, lane in enumerate(arm.lane_turns):
+        if not lane or not set(lane) <= set(turns):
+            raise ConfigError(f"{where}: lane {i} serves turns {lane}; each lane needs some of the arm's turns {turns}")
+    missing = set(turns) - {t for lane in arm.lane_turns for t in lane}
+    if missing:
+        raise ConfigError(f"{where}: no lane serves {[TURN_NAMES[t] for t in sorted(missing)]}")
+
+
 def bearing_direction(bearing_deg: float) -> tuple[float, float]:
     """Return the outward unit vector (screen coordinates) of a compass bearing [deg, clockwise from north]."""
     rad = math.radians(bearing_deg)
@@ -113,6 +128,11 @@ class ArmSpec:
     to_arm: int = -1  # the arm of junction ``to`` this road ends at; -1: the opposite arm (a straight road)
     priority: bool = False  # give-way junctions: traffic arriving along this arm has the right of way
     heading_deg: float | None = None  # compass bearing the arm points along [deg]; None: its slot's (N 0, E 90, ...)
+    # per approach lane (median first), the turns ordinary traffic may make from it; (): the lane rule of
+    # evcorridor.network.build.permitted_lanes (an imported network states its own, as its connections are)
+    lane_turns: tuple[tuple[int, ...], ...] = ()
+    speed_in_share: float = 1.0  # speed limit of the lanes arriving along this arm, a share of the network's (0, 1]
+    speed_out_share: float = 1.0  # ... of the lanes leaving along it to the boundary (a link: the far arm's _in)
 
 
 @dataclass(frozen=True)
@@ -226,6 +246,9 @@ class NetworkSpec:
                 where = f"junction {j} arm {ARMS[a]}"
                 if arm.lanes_in < 0 or arm.lanes_out < 0 or arm.lanes_in + arm.lanes_out < 1:
                     raise ConfigError(f"{where}: a road needs at least one lane (lanes_in, lanes_out >= 0)")
+                if not (0.0 < arm.speed_in_share <= 1.0 and 0.0 < arm.speed_out_share <= 1.0):
+                    raise ConfigError(f"{where}: speed shares must be in (0, 1], the network's limit the highest")
+                check_lane_turns(where, arm, jn.turns(a))
                 if arm.to < 0:
                     if (arm.lanes_in > 0 and arm.entry_length_m <= 0) or (arm.lanes_out > 0 and arm.exit_length_m <= 0):
                         raise ConfigError(f"{where}: a boundary arm needs positive entry and exit lengths")

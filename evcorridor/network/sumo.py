@@ -36,9 +36,11 @@ What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming 
 traffic light or phase: junctions of more than four roads, other node types (``zipper``,
 ``allway_stop``, ...), a road bending more than ``MAX_BEND_DEG``, the two directions of a road
 ending at different nodes, a movement green on some of its lanes only. What it approximates is
-listed in ``notes``: the folded edge nodes, the lanes each turn may use (this model's rule, when
-SUMO's connections differ), one speed limit for the network, the lane count of a folded road at
-its junction end, right on red (``s``, red here), U-turn connections (left out).
+listed in ``notes``: the folded edge nodes, the lanes each turn may use (SUMO's connections per lane,
+``ArmSpec.lane_turns``, unless they leave a lane without a turn or a turn without a lane: then this
+model's rule), the lane count of a folded road at its junction end, right on red (``s``, red here),
+U-turn connections (left out). Each road keeps its own speed limit (``ArmSpec.speed_in_share``, a share
+of the network's fastest; a road of several edges at their travel-time mean).
 
 :func:`read_routes` reads a ``.rou.xml`` on an imported network: every vehicle's route (its edges)
 becomes its entry and the turn it takes at each junction; a trip (``from`` and ``to`` only) is
@@ -55,7 +57,7 @@ by reason, with an example id.
 (('ER', 'ET', 'WR', 'WT'), ('NR', 'NT', 'SR', 'ST'), ('EL', 'WL'), ('NL', 'SL'))
 >>> net.arm_edges[(0, 3)]  # the west road: two edges each way, folded at node W
 ArmEdges(incoming=('W2_in', 'W_in'), outgoing=('W_out', 'W2_out'))
->>> print(net.notes[1])
+>>> print(net.notes[0])
 traffic light C: EL, NL, SL, WL are green only permissively ('g'); each group [('EL', 'WL'), ('NL', 'SL')] gets a protected phase appended to the cycle (42 s, 42 s)
 >>> permitted = read_net(EXAMPLE, permissive="yield").spec.junctions[0]
 >>> permitted.phases, permitted.permitted  # SUMO's two phases, their lefts permitted
@@ -239,6 +241,13 @@ class _Importer:
             else:
                 chain.append(e)
 
+    def _speed_share(self, chain: list[Any]) -> float:
+        """Return the speed limit of a road of edges ``chain`` (their travel-time mean) as a share of the
+        network's fastest (1 for no edges)."""
+        if not chain:
+            return 1.0
+        return min(_length(chain) / _free_flow_s(chain) / self._vmax, 1.0)
+
     def _lanes(self, edge: Any | None) -> int:
         """Return the lanes of ``edge`` cars may use (0 for none, or for a path inside a junction)."""
         if edge is None or edge.getFunction() == "internal":
@@ -322,12 +331,9 @@ class _Importer:
             [(a, b, _slot_turn(s[a], s[b]), c) for a, b, _, c in turns]
             for turns, s in zip(turns_of, slots, strict=True)
         ]
-        speeds = {e.getSpeed() for arms in arms_of for arm in arms for e in arm.inc_chain + arm.out_chain}
-        vmax = max(speeds)
-        if len(speeds) > 1:
-            self.notes.append(
-                f"speed limits {sorted(round(s, 2) for s in speeds)} m/s: the network runs at one, {vmax:.2f} m/s"
-            )
+        # each road at its own limit, a share of the fastest (a road of several edges: their travel-time mean)
+        vmax = max(e.getSpeed() for arms in arms_of for arm in arms for e in arm.inc_chain + arm.out_chain)
+        self._vmax = vmax
         specs, arm_edges, greens = [], {}, []
         for j, (node, arms) in enumerate(zip(junctions, arms_of, strict=True)):
             arm_specs: list[ArmSpec | None] = [None] * 4
@@ -339,7 +345,7 @@ class _Importer:
                 )
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
-            self._check_lanes(node, turns_of[j], slots[j], jn)
+            jn = self._lane_turns(node, turns_of[j], slots[j], jn)
             if node.getType() in PRIORITY_TYPES:
                 pairs = self._right_of_way(node, turns_of[j], slots[j])
                 specs.append(JunctionSpec(x, -y, jn.arms, control=CONTROL_PRIORITY, gives_way=pairs))
@@ -420,7 +426,7 @@ class _Importer:
         value = float(np.median(implied))
         self.notes.append(
             f"turn speeds: SUMO's internal lanes imply a lateral acceleration of {value:.1f} m/s2 (median of "
-            f"{len(implied)} turns); turns here go at sqrt({value:.1f} x radius), at most the speed limit"
+            f"{len(implied)} turns); turns here go at sqrt({value:.1f} x radius), at most the limit of the roads they join"
         )
         return value
 
@@ -489,6 +495,7 @@ class _Importer:
         (arriving there in the slot its road has at that end; straight, or bending between its ends' headings)."""
         inc, out = arm.inc_chain, arm.out_chain
         lanes_in, lanes_out = self._lanes(arm.inc), self._lanes(arm.out)
+        shares = {"speed_in_share": self._speed_share(inc), "speed_out_share": self._speed_share(out)}
         for e, n in [(e, lanes_in) for e in inc[:-1]] + [(e, lanes_out) for e in out[1:]]:
             if self._lanes(e) != n:
                 self.notes.append(
@@ -507,6 +514,7 @@ class _Importer:
                 _length(inc) + max((_length(c) for c in arm.feeders), default=0.0) if lanes_in else 0.0,
                 _length(out) + max((_length(c) for c in arm.exits), default=0.0) if lanes_out else 0.0,
                 heading_deg=heading,
+                **shares,
             )
         if len(ends) != 1:
             raise ConfigError(
@@ -538,6 +546,7 @@ class _Importer:
             k,
             to_arm=-1 if far == (slot + 2) % 4 else far,
             heading_deg=line if off <= STRAIGHT_DEG else heading,
+            **shares,
         )
 
     def _right_of_way(
@@ -686,32 +695,49 @@ class _Importer:
             out.extend(c for c in in_lane.getOutgoing() if c.getToLane() is out_lane)
         return out
 
-    def _check_lanes(
+    def _lane_turns(
         self, node: Any, turns: list[tuple[int, int, int, Any]], slots: list[int], jn: JunctionSpec
-    ) -> None:
-        """Note every approach whose lanes SUMO lets make other turns than this model's lane rule does."""
+    ) -> JunctionSpec:
+        """Return ``jn`` with each approach's turns per lane as SUMO's connections have them (``lane_turns``); an
+        approach where they leave a lane without a turn or a turn without a lane keeps the lane rule (noted)."""
         sumo: dict[tuple[int, int], set[int]] = {}
         for a, _, t, c in turns:
             usable = [lane for lane in c.getFrom().getLanes() if lane.allows(VEHICLE_CLASS)]  # SUMO: curb first
             median_first = len(usable) - 1 - usable.index(c.getFromLane())
             sumo.setdefault((slots[a], t), set()).add(median_first)
-        for slot, t in jn.movements():
-            if (slot, t) not in sumo:
+        arms = list(jn.arms)
+        for slot in jn.arm_ids:
+            arm = arms[slot]
+            assert arm is not None
+            lane_turns = tuple(
+                tuple(t for t in jn.turns(slot) if i in sumo.get((slot, t), ())) for i in range(arm.lanes_in)
+            )
+            served = {t for lane in lane_turns for t in lane}
+            if all(lane_turns) and served == set(jn.turns(slot)):
+                arms[slot] = dataclasses.replace(arm, lane_turns=lane_turns)
+                continue
+            for t in sorted(set(jn.turns(slot)) - served):
                 self.notes.append(
                     f"node {node.getID()}: SUMO has no connection for {movement_name(slot, t)}; here it is allowed"
                 )
-        for (slot, t), lanes in sorted(sumo.items()):
-            ours = set(permitted_lanes(jn.arms[slot].lanes_in, t, jn.turns(slot)))  # type: ignore[union-attr]
-            if ours != lanes:
-                self.notes.append(
-                    f"node {node.getID()}: {movement_name(slot, t)} uses lanes {sorted(ours)} (counted from the median); "
-                    f"SUMO's connections use {sorted(lanes)}"
-                )
+            for t in sorted(served):
+                ours = set(permitted_lanes(arm.lanes_in, t, jn.turns(slot)))
+                if ours != sumo[(slot, t)]:
+                    self.notes.append(
+                        f"node {node.getID()}: {movement_name(slot, t)} uses lanes {sorted(ours)} (counted from the "
+                        f"median); SUMO's connections use {sorted(sumo[(slot, t)])}"
+                    )
+        return dataclasses.replace(jn, arms=tuple(arms))
 
 
 def _slot_turn(from_slot: int, to_slot: int) -> int:
     """Return the turn (0 left, 1 through, 2 right) from arm slot ``from_slot`` into ``to_slot`` (another slot)."""
     return next(t for t in range(3) if turn_target(from_slot, t) == to_slot)
+
+
+def _free_flow_s(chain: list[Any]) -> float:
+    """Return the time to drive a chain of edges at their speed limits [s]."""
+    return float(sum(e.getLength() / e.getSpeed() for e in chain))
 
 
 def _length(chain: list[Any]) -> float:

@@ -877,7 +877,10 @@ class RescoConfig(NetworkConfig):
         return self
 
 
-_RESCO_SPEED = "speed limit; default: the fastest in the network file (the network runs at one) [m/s]"
+_RESCO_SPEED = (
+    "the network's top speed limit, default the fastest in its file; every road keeps its own share of it from the "
+    "file [m/s]"
+)
 
 
 class Cologne1Config(RescoConfig):

@@ -25,7 +25,7 @@ TOLERANCE = 0.15  # the issue's bar for mean travel time against SUMO; here for 
 
 
 def test_grid4x4_replays_as_sumo_runs_it() -> None:
-    # measured: 1,440 trips (SUMO 1,439), 208.2 s mean travel time (204.0: +2.1%), 99.8 s time loss (92.0: +8.5%)
+    # measured: 1,439 trips (SUMO 1,439), 213.9 s mean travel time (204.0: +4.8%), 103.4 s time loss (92.0: +12.4%)
     ours, sumo = replay("grid4x4"), SUMO_REFERENCE["grid4x4"]
     assert ours.loaded == 1473 and not [n for n in ours.notes if "left out" in n]  # every vehicle of the file
     assert abs(ours.finished / sumo.finished - 1) < 0.02
@@ -35,9 +35,9 @@ def test_grid4x4_replays_as_sumo_runs_it() -> None:
 
 @pytest.mark.parametrize("name", ["cologne1", "ingolstadt1"])
 def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
-    # measured: cologne1 55.4 s mean travel time (SUMO 60.6: -8.7%), time loss 36.6 (37.8); ingolstadt1 49.0
-    # (48.6: +0.7%), 28.5 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
-    # internal lanes imply; the vehicles left out need U-turns
+    # measured: cologne1 61.0 s mean travel time (SUMO 60.6: +0.7%), time loss 37.6 (37.8); ingolstadt1 48.6
+    # (48.6: -0.0%), 28.3 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
+    # internal lanes imply, each road at its own limit; the vehicles left out need U-turns
     ours, sumo = replay(name), SUMO_REFERENCE[name]
     assert abs(ours.mean_travel_time_s / sumo.mean_travel_time_s - 1) < TOLERANCE
     left_out = sum(int(n.split()[0]) for n in ours.notes if "vehicles left out" in n)
@@ -46,11 +46,13 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
     assert ours.finished > 0.97 * ours.loaded  # (the window's last departures finish after it)
 
 
-def test_cologne8_replays_within_the_bar_against_the_same_vehicles_in_sumo() -> None:
-    # measured: 1,162 trips finished, 94.9 s mean travel time; SUMO, the same vehicles: 106.2 s (-10.6%); SUMO's
-    # whole window 114.9 s over 2,001 trips: 865 of its vehicles start or end inside the network (not carried)
+def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehicles_in_sumo() -> None:
+    # measured: 1,155 trips finished, 105.1 s mean travel time against SUMO's whole window 114.9 s (-8.5%; 2,001
+    # trips: 865 of its vehicles start or end inside the network, not carried) and SUMO's for the same vehicles
+    # 106.2 s (-1.0%); its roads' limits differ (2.8 to 13.9 m/s), each kept
     pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
     ours = replay("cologne8")
+    assert abs(ours.mean_travel_time_s / SUMO_REFERENCE["cologne8"].mean_travel_time_s - 1) < TOLERANCE
     theirs = sumo_same_vehicles("cologne8", ours.finished_ids)
     assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
     assert theirs.finished > 0.98 * ours.finished  # (nearly all of them finish in SUMO's window too)

@@ -71,6 +71,35 @@ def test_permitted_lanes_follow_the_turns_an_approach_has() -> None:
     assert permitted_lanes(3, 0, (1, 2)) == ()
 
 
+def test_an_arm_may_state_its_lanes_turns_and_its_speed_limit() -> None:
+    from dataclasses import replace
+
+    # W: a left-only median lane and a through+right curb lane (the rule would give the median lane through too),
+    # at 60% of the network's limit
+    west = replace(_boundary(2), lane_turns=((0,), (1, 2)), speed_in_share=0.6)
+    g = build_network(_spec(JunctionSpec(0.0, 0.0, (_boundary(2), _boundary(2), _boundary(2), west)))).graph
+    lanes = g.approach_lanes[g.approach_at(0, W), :2]
+    ordinary = [{t for t in range(3) if g.perm[g.conn[ln, t]] == PERM_NORMAL} for ln in lanes]
+    assert ordinary == [{0}, {1, 2}]
+    np.testing.assert_allclose(g.speed[lanes], 0.6 * 13.9)
+    assert g.speed[g.conn[lanes[1], 1]] == pytest.approx(0.6 * 13.9)  # its through path: the lower of the two
+    east = g.approach_lanes[g.approach_at(0, E), :2]
+    assert [{t for t in range(3) if g.perm[g.conn[ln, t]] == PERM_NORMAL} for ln in east] == [{0, 1}, {1, 2}]
+    bad = {
+        "lane_turns lists 1 lanes; the arm has 2": ((0, 1, 2),),
+        "lane 1 serves turns \\(\\)": ((0, 1, 2), ()),
+        "no lane serves \\['right'\\]": ((0,), (1,)),
+    }
+    for message, lane_turns in bad.items():
+        arm = replace(_boundary(2), lane_turns=lane_turns)
+        with pytest.raises(ConfigError, match=f"junction 0 arm W: {message}"):
+            build_network(_spec(JunctionSpec(0.0, 0.0, (_boundary(2), _boundary(2), _boundary(2), arm))))
+    with pytest.raises(ConfigError, match="junction 0 arm W: speed shares must be in"):
+        build_network(
+            _spec(JunctionSpec(0.0, 0.0, (_boundary(2), _boundary(2), _boundary(2), replace(west, speed_in_share=1.5))))
+        )
+
+
 def test_a_dropped_lane_ends_at_the_median() -> None:
     # the W approach has 4 lanes (a left-turn bay), the road it enters E 3: its through lanes 1-3 go on
     # into lanes 0-2; left from lane 0 into the N road's median lane, right from the curb into the S road's curb

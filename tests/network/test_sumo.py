@@ -70,6 +70,54 @@ def test_every_connection_is_a_movement_leading_where_sumo_says(imported, sumo_n
     assert seen == {movement_name(a, t) for a, t in imported.spec.junctions[0].movements()}  # no more, no fewer
 
 
+def test_each_lane_makes_the_turns_sumos_connections_give_it(imported, sumo_net) -> None:
+    g = build_network(imported.spec).graph
+    for edge in sumo_net.getNode("C").getIncoming():
+        a = _slot_of(imported, edge.getID())
+        lanes = [lane for lane in edge.getLanes() if lane.allows("passenger")]  # SUMO counts from the curb
+        for k, lane in enumerate(lanes):
+            ours = g.approach_lanes[g.approach_at(0, a), len(lanes) - 1 - k]  # here from the median
+            sumo_turns = {SUMO_TURNS[c.getDirection()] for c in lane.getOutgoing()}
+            assert {t for t in range(3) if g.conn[ours, t] >= 0 and g.perm[g.conn[ours, t]] == PERM_NORMAL} == (
+                sumo_turns
+            ), (edge.getID(), k)
+
+
+def test_every_road_keeps_its_own_speed_limit() -> None:
+    # a 4-lane avenue at 50 km/h crossing a street at 30 km/h: each road, and the paths joining them, at its own
+    import subprocess
+    import tempfile
+    from pathlib import Path
+
+    sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
+    with tempfile.TemporaryDirectory() as folder:
+        nodes = '<nodes><node id="C" x="0" y="0" type="traffic_light"/><node id="W" x="-200" y="0"/>'
+        nodes += '<node id="E" x="200" y="0"/><node id="N" x="0" y="200"/><node id="S" x="0" y="-200"/></nodes>'
+        roads = [("W", "C", 13.89), ("E", "C", 13.89), ("N", "C", 8.33), ("S", "C", 8.33)]
+        edges = "".join(
+            f'<edge id="{x}_{y}" from="{x}" to="{y}" numLanes="2" speed="{v}"/>'
+            for a, b, v in roads
+            for x, y in ((a, b), (b, a))
+        )
+        Path(folder, "n.nod.xml").write_text(nodes)
+        Path(folder, "n.edg.xml").write_text(f"<edges>{edges}</edges>")
+        netconvert = str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
+        command = [netconvert, "-n", "n.nod.xml", "-e", "n.edg.xml", "-o", "n.net.xml", "--no-turnarounds", "true"]
+        subprocess.run(command, cwd=folder, check=True, capture_output=True)
+        imported = read_net(Path(folder, "n.net.xml"), permissive="yield")
+    assert imported.spec.speed_limit_mps == pytest.approx(13.89)
+    g = build_network(imported.spec).graph
+    jn = imported.spec.junctions[0]
+    for a in jn.arm_ids:
+        street = "N" in imported.arm_edges[(0, a)].incoming[0] or "S" in imported.arm_edges[(0, a)].incoming[0]
+        limit = 8.33 if street else 13.89
+        assert jn.arms[a].speed_in_share == pytest.approx(limit / 13.89)
+        np.testing.assert_allclose(g.speed[g.approach_lanes[g.approach_at(0, a), :2]], limit, rtol=1e-9)
+        through = g.conn[g.approach_lanes[g.approach_at(0, a), 1], 1]
+        assert g.speed[through] == pytest.approx(limit)  # (into the road opposite, at the same limit)
+    assert not [n for n in imported.notes if n.startswith("speed limits")]  # (no longer one limit for all)
+
+
 def test_conflicts_agree_with_sumos_foes(imported, sumo_net) -> None:
     # SUMO's junction logic (its <request> foes) against the conflicts measured on this model's paths
     net = build_network(imported.spec)
