@@ -572,6 +572,8 @@ def build_network(spec: NetworkSpec) -> Network:
         exit_index=exit_index,
         exit_junction_arm=np.array(exit_rows, dtype=np.int64).reshape(-1, 2),
         junction_give_way=np.array([jn.give_way for jn in juncs], dtype=bool),
+        junction_room_by_length=np.full(n_j, spec.exit_room_by_length, dtype=bool)
+        & ~np.array([jn.give_way for jn in juncs], dtype=bool),
         give_way=give_way,
         look_back=give_way
         & at_priority

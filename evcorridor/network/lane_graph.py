@@ -83,6 +83,9 @@ class LaneGraph:
     exit_index: np.ndarray  # int64 [A, 3] exit reached by a turn, -1 if it stays in the network or is none
     exit_junction_arm: np.ndarray  # int64 [X, 2] junction and arm of each exit
     junction_give_way: np.ndarray  # bool [J] give-way junction (no signals; its one "phase" lets everyone go)
+    # bool [J] signals whose drivers enter only with room on the lane after by the lengths on it (NetworkSpec's
+    # exit_room_by_length)
+    junction_room_by_length: np.ndarray
     give_way: np.ndarray  # bool [L] connectors that give way (from an arm without priority at a give-way junction)
     # bool [L] give-way connectors of priority junctions into a road shorter than SHORT_LOOKBACK_M: their drivers count
     # as priority traffic for the junction after it already (from their line they may be there within the lag)

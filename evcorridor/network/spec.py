@@ -219,6 +219,10 @@ class NetworkSpec:
     ev_speed_factor: float  # the ambulance's desired speed / limit on straight paths
     max_route_junctions: int  # longest route a vehicle may be drawn, in junctions
     name: str = field(default="network", compare=False)
+    # at a signal a driver enters only if the lane after it has room for it: True, room left by the lengths (plus
+    # gaps) of the vehicles on that lane, SUMO's rule (an imported network); False, behind its last vehicle if that
+    # one stands, else the whole lane (a moving queue makes room as fast as one follows it; the built-in networks)
+    exit_room_by_length: bool = False
 
     @property
     def n_junctions(self) -> int:

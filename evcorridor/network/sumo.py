@@ -367,6 +367,7 @@ class _Importer:
             EV_SPEED_FACTOR,
             max_route_junctions=len(specs) + 2,
             name=self.name,
+            exit_room_by_length=True,  # (SUMO's drivers do not enter a junction they could not leave)
         )
         try:
             spec.validate()

@@ -465,6 +465,7 @@ class TrafficCore:
             "g_look_back": g.look_back,
             "g_merge_ahead": g.merge_ahead,
             "g_junction_give_way": g.junction_give_way,
+            "g_room_by_length": g.junction_room_by_length,
             "yield_ptr": g.yield_ptr,
             "yield_idx": g.yield_idx,
             "yield_at_m": g.yield_at_m,

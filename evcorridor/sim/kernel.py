@@ -547,6 +547,7 @@ def advance(
     g_look_back,
     g_merge_ahead,
     g_junction_give_way,
+    g_room_by_length,
     yield_ptr,
     yield_idx,
     yield_at_m,
@@ -728,6 +729,7 @@ def advance(
             g_look_back,
             g_merge_ahead,
             g_junction_give_way,
+            g_room_by_length,
             yield_ptr,
             yield_idx,
             yield_at_m,
@@ -1368,6 +1370,7 @@ def _accelerations(
     g_look_back,
     g_merge_ahead,
     g_junction_give_way,
+    g_room_by_length,
     yield_ptr,
     yield_idx,
     yield_at_m,
@@ -1619,6 +1622,12 @@ def _accelerations(
                         if vf[F_SPEED, tail] < JAM_SPEED:
                             room = vf[F_POS, tail] - vf[F_LEN, tail]
                             standing = True
+                    if g_room_by_length[j]:
+                        # SUMO's rule (an imported network): the room the vehicles on it leave, moving or not
+                        used = 0.0
+                        for kk in range(lane_start[el], lane_start[el] + lane_n[el]):
+                            used += vf[F_LEN, order[kk]] + p[P_S0]
+                        room = min(room, g_length[el] - used)
                     if standing or not g_junction_give_way[j]:
                         # (a roundabout's ring is short and moves: who is in the box follows a moving tail)
                         room -= pend[el] * (vf[F_LEN, s] + p[P_S0])

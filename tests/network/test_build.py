@@ -82,6 +82,7 @@ def test_an_arm_may_state_its_lanes_turns_and_its_speed_limit() -> None:
     ordinary = [{t for t in range(3) if g.perm[g.conn[ln, t]] == PERM_NORMAL} for ln in lanes]
     assert ordinary == [{0}, {1, 2}]
     np.testing.assert_allclose(g.speed[lanes], 0.6 * 13.9)
+    assert not g.junction_room_by_length.any()  # (room behind a standing last car: the built-in rule)
     assert g.speed[g.conn[lanes[1], 1]] == pytest.approx(0.6 * 13.9)  # its through path: the lower of the two
     east = g.approach_lanes[g.approach_at(0, E), :2]
     assert [{t for t in range(3) if g.perm[g.conn[ln, t]] == PERM_NORMAL} for ln in east] == [{0, 1}, {1, 2}]

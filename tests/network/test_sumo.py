@@ -365,6 +365,8 @@ def test_a_priority_junction_gives_way_as_sumos_junction_logic_says(priority_net
     assert waiting == minor
     # a driver before its line there keeps behind a vehicle already on a path merging with its own (the soak's
     # cologne8 finding: one waiting inside its path 10 m before the merge); not at the light
+    # its light's drivers enter only with room on the lane after by the lengths on it (SUMO's rule), not P's
+    assert graph.junction_room_by_length.tolist() == [True, False]
     merging = np.diff(graph.merge_ptr) > 0
     assert graph.merge_ahead[connectors].any()
     np.testing.assert_array_equal(graph.merge_ahead, merging & (graph.junction == 1))
