@@ -327,7 +327,7 @@ def build_network(spec: NetworkSpec) -> Network:
         for arm in jn.arm_ids:
             spec_arm = jn.arms[arm]
             assert spec_arm is not None
-            if spec_arm.to >= 0 or spec_arm.lanes_out < 1:
+            if spec_arm.dest >= 0 or spec_arm.lanes_out < 1:
                 continue  # (a link, or a one-way road into the network)
             u = np.array(jn.direction(arm))
             end_m = half[j] + spec_arm.exit_length_m
@@ -354,12 +354,12 @@ def build_network(spec: NetworkSpec) -> Network:
             d0 = -np.array(jn.direction(arm))
             b = turn_target(arm, turn)
             d1 = np.array(jn.direction(b))
-            nb = jn.arms[b].to  # type: ignore[union-attr]
+            nb = jn.arms[b].dest  # type: ignore[union-attr]
             if nb >= 0:
-                nxt = approach_of[(nb, jn.far_arm(b))]
+                nxt = approach_of[(nb, jn.out_far_arm(b))]
                 target = app_lanes[nxt]
                 next_approach[a_id, turn] = nxt
-                share_out = juncs[nb].arms[jn.far_arm(b)].speed_in_share  # type: ignore[union-attr]
+                share_out = juncs[nb].arms[jn.out_far_arm(b)].speed_in_share  # type: ignore[union-attr]
             else:
                 target = exit_lanes_list[exit_of_arm[(j, b)]]
                 exit_index[a_id, turn] = exit_of_arm[(j, b)]

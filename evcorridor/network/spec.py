@@ -17,6 +17,9 @@ emergency lane; on a one-way road the leftmost), the last one the curb lane. A r
 arms that do not face each other along one straight line (``to_arm`` set, e.g. a roundabout's
 ring) is drawn as an arc.
 
+A divided road whose two carriageways end at different junctions is one arm whose leaving lanes
+go elsewhere (``out_to``, ``out_to_arm``) than its arriving lanes come from (``to``).
+
 A junction is signalized (``control="signal"``: its phase plan says who may go) or gives way
 without signals: a give-way entry (``control="yield"``, where a roundabout's arm meets its ring:
 movements from its ``priority`` arms go first, the others enter only into a gap in every
@@ -133,6 +136,16 @@ class ArmSpec:
     lane_turns: tuple[tuple[int, ...], ...] = ()
     speed_in_share: float = 1.0  # speed limit of the lanes arriving along this arm, a share of the network's (0, 1]
     speed_out_share: float = 1.0  # ... of the lanes leaving along it to the boundary (a link: the far arm's _in)
+    # a divided road whose two carriageways end at different junctions: where the lanes leaving along this arm
+    # go (a junction, or -1 the boundary, then ``exit_length_m``) and the arm they arrive along there (-1: the
+    # opposite one); None: where the arriving lanes come from (``to``, ``to_arm``)
+    out_to: int | None = None
+    out_to_arm: int = -1
+
+    @property
+    def dest(self) -> int:
+        """Return the junction the lanes leaving along this arm lead to (-1: the boundary)."""
+        return self.to if self.out_to is None else self.out_to
 
 
 @dataclass(frozen=True)
@@ -203,6 +216,14 @@ class JunctionSpec:
         assert spec is not None
         return (arm + 2) % 4 if spec.to_arm < 0 else spec.to_arm
 
+    def out_far_arm(self, arm: int) -> int:
+        """Return the arm of junction ``arms[arm].dest`` that the lanes leaving along ``arm`` arrive along."""
+        spec = self.arms[arm]
+        assert spec is not None
+        if spec.out_to is None:
+            return self.far_arm(arm)
+        return (arm + 2) % 4 if spec.out_to_arm < 0 else spec.out_to_arm
+
     @property
     def max_lanes(self) -> int:
         """Return the most lanes any road of this junction has in one direction."""
@@ -253,17 +274,29 @@ class NetworkSpec:
                 if not (0.0 < arm.speed_in_share <= 1.0 and 0.0 < arm.speed_out_share <= 1.0):
                     raise ConfigError(f"{where}: speed shares must be in (0, 1], the network's limit the highest")
                 check_lane_turns(where, arm, jn.turns(a))
-                if arm.to < 0:
-                    if (arm.lanes_in > 0 and arm.entry_length_m <= 0) or (arm.lanes_out > 0 and arm.exit_length_m <= 0):
-                        raise ConfigError(f"{where}: a boundary arm needs positive entry and exit lengths")
+                if (arm.to < 0 and arm.lanes_in > 0 and arm.entry_length_m <= 0) or (
+                    arm.dest < 0 and arm.lanes_out > 0 and arm.exit_length_m <= 0
+                ):
+                    raise ConfigError(f"{where}: a boundary arm needs positive entry and exit lengths")
+                for k in (arm.to, arm.dest):
+                    if k >= 0 and (k >= len(self.junctions) or k == j):
+                        raise ConfigError(f"{where}: leads to junction {k}, which does not exist")
+                # the leaving lanes: junction dest's arm there arrives from here (a one-way road: its one
+                # direction; the other end's arm may be a divided road's)
+                if arm.dest >= 0 and arm.lanes_out > 0:
+                    b = jn.out_far_arm(a)
+                    other = self.junctions[arm.dest].arms[b] if 0 <= b < 4 else None
+                    if other is None or other.to != j or self.junctions[arm.dest].far_arm(b) != a:
+                        raise ConfigError(f"{where}: junction {arm.dest} has no arm {ARMS[b % 4]} leading back")
+                    if other.lanes_in != arm.lanes_out:
+                        raise ConfigError(f"{where}: lane counts disagree with junction {arm.dest}'s end of the road")
+                if arm.to < 0 or arm.lanes_in == 0:
                     continue
-                if not 0 <= arm.to < len(self.junctions) or arm.to == j:
-                    raise ConfigError(f"{where}: leads to junction {arm.to}, which does not exist")
-                b = jn.far_arm(a)
+                b = jn.far_arm(a)  # the arriving lanes: junction to's arm there leaves towards here
                 other = self.junctions[arm.to].arms[b] if 0 <= b < 4 else None
-                if other is None or other.to != j or self.junctions[arm.to].far_arm(b) != a:
+                if other is None or other.dest != j or self.junctions[arm.to].out_far_arm(b) != a:
                     raise ConfigError(f"{where}: junction {arm.to} has no arm {ARMS[b % 4]} leading back")
-                if other.lanes_in != arm.lanes_out or other.lanes_out != arm.lanes_in:
+                if other.lanes_out != arm.lanes_in:
                     raise ConfigError(f"{where}: lane counts disagree with junction {arm.to}'s end of the road")
                 nb = self.junctions[arm.to]
                 dx, dy = jn.direction(a)

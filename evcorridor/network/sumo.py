@@ -34,8 +34,9 @@ others compatible with it under SUMO's junction logic, at the duration of the ph
 
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
 traffic light or phase: junctions of more than four roads, other node types (``zipper``,
-``allway_stop``, ...), a road bending more than ``MAX_BEND_DEG``, the two directions of a road
-ending at different nodes, a movement green on some of its lanes only. What it approximates is
+``allway_stop``, ...), a road bending more than ``MAX_BEND_DEG``, a movement green on some of its
+lanes only. A divided road whose two carriageways end at different junctions is one arm whose
+leaving lanes go elsewhere than its arriving ones come from (``ArmSpec.out_to``). What it approximates is
 listed in ``notes``: the folded edge nodes, the lanes each turn may use (SUMO's connections per lane,
 ``ArmSpec.lane_turns``, unless they leave a lane without a turn or a turn without a lane: then this
 model's rule), the lane count of a folded road at its junction end, right on red (``s``, red here),
@@ -153,7 +154,10 @@ class _Road:
     out: Any = None  # the edge leaving it
     inc_chain: list[Any] = field(default_factory=list)  # edges towards the node, in driving order
     out_chain: list[Any] = field(default_factory=list)  # edges away from it
-    ends: tuple[Any, ...] = ()  # the nodes the two directions reach (a junction or the network's edge)
+    # the nodes the two directions reach, arriving from and leaving to (a junction or the network's edge; None: no
+    # lanes that way, or a folded edge node)
+    inc_end: Any = None
+    out_end: Any = None
     feeders: list[list[Any]] = field(default_factory=list)  # a folded edge node's branches into inc_chain
     exits: list[list[Any]] = field(default_factory=list)  # ... and out of out_chain
 
@@ -322,7 +326,9 @@ class _Importer:
                     road.out_chain, out_end = self._follow(road.out, False)
                     if out_end.getID() in self._folded:
                         road.exits = self._branches(out_end, False, road.out_chain[-1])
-                road.ends = tuple(n for n in (inc_end, out_end) if n is not None and n.getID() not in self._folded)
+                road.inc_end, road.out_end = (
+                    n if n is not None and n.getID() not in self._folded else None for n in (inc_end, out_end)
+                )
             arms_of.append(arms)
         turns_of = [self._turns(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
         slots = [self._slots(node, arms, turns) for node, arms, turns in zip(junctions, arms_of, turns_of, strict=True)]
@@ -385,13 +391,13 @@ class _Importer:
             for a in jn.arm_ids:
                 arm = arms[a]
                 assert arm is not None
-                if arm.to < 0:
+                if arm.dest < 0 or arm.lanes_out == 0:
                     continue
-                other = specs[arm.to].arms[jn.far_arm(a)]
+                other = specs[arm.dest].arms[jn.out_far_arm(a)]
                 assert other is not None
                 if other.lanes_in != arm.lanes_out:
                     self.notes.append(
-                        f"the road from node {junctions[j].getID()} to node {junctions[arm.to].getID()} leaves with "
+                        f"the road from node {junctions[j].getID()} to node {junctions[arm.dest].getID()} leaves with "
                         f"{arm.lanes_out} lanes and arrives with {other.lanes_in}; here it has {other.lanes_in}"
                     )
                     arms[a] = dataclasses.replace(arm, lanes_out=other.lanes_in)
@@ -503,10 +509,11 @@ class _Importer:
                     f"edge {e.getID()}: {self._lanes(e)} lanes; its road has {n} at junction {node.getID()}, "
                     "which it keeps"
                 )
-        ends = {end.getID() for end in arm.ends}
-        far = [e for e in ends if e in index]
         heading = arm.bearing
-        if not far:  # dead ends (or where a one-way road begins): the boundary
+        # the junction each direction links to (-1: the boundary); a one-way road, its one direction's
+        ks = [index.get(end.getID(), -1) if end is not None else -1 for end in (arm.inc_end, arm.out_end)]
+        k_in, k_out = (ks[0] if lanes_in else ks[1]), (ks[1] if lanes_out else ks[0])
+        if k_in < 0 and k_out < 0:  # dead ends (or where a one-way road begins): the boundary
             # (a folded edge node's longest branch counts: the queue it can store; a one-way road, 0 the other way)
             return ArmSpec(
                 lanes_in,
@@ -517,36 +524,43 @@ class _Importer:
                 heading_deg=heading,
                 **shares,
             )
-        if len(ends) != 1:
-            raise ConfigError(
-                f"node {node.getID()}: the two directions of its road at {heading:.0f} deg end at different nodes "
-                f"{sorted(ends)}; a road links one junction to one junction"
+        # (a divided road whose carriageways end at different nodes: each direction its own; the arriving one is
+        # drawn here, along the line to its junction where nearly straight)
+        line, arms_at = heading, {}
+        ends = ((k_in, arm.inc_end if lanes_in else arm.out_end), (k_out, arm.out_end if lanes_out else arm.inc_end))
+        for k, end in ends:
+            if k < 0 or k in arms_at:
+                continue
+            x0, y0 = node.getCoord()
+            x1, y1 = end.getCoord()
+            to_end = direction_bearing(_unit(x1 - x0, y0 - y1))
+            off = _angle_deg(to_end, heading)
+            if off > MAX_BEND_DEG:
+                raise ConfigError(
+                    f"the road from node {node.getID()} to node {end.getID()} leaves it at {heading:.1f} deg, "
+                    f"{off:.0f} deg off the line to that node ({to_end:.1f} deg); a road between junctions bends by "
+                    f"at most {MAX_BEND_DEG:.0f} deg"
+                )
+            if k == k_in or k_in < 0:
+                line = to_end if off <= STRAIGHT_DEG else heading
+            mine = {e.getID() for e in inc + out}
+            far = next(
+                s
+                for road, s in zip(arms_of[k], slots[k], strict=True)
+                if mine & {e.getID() for e in (road.inc, road.out) if e}
             )
-        end = self.net.getNode(far[0])
-        x0, y0 = node.getCoord()
-        x1, y1 = end.getCoord()
-        line = direction_bearing(_unit(x1 - x0, y0 - y1))
-        off = _angle_deg(line, heading)
-        if off > MAX_BEND_DEG:
-            raise ConfigError(
-                f"the road from node {node.getID()} to node {end.getID()} leaves it at {heading:.1f} deg, "
-                f"{off:.0f} deg off the line to that node ({line:.1f} deg); a road between junctions bends by at "
-                f"most {MAX_BEND_DEG:.0f} deg"
-            )
-        k = index[end.getID()]
-        mine = {e.getID() for e in inc + out}
-        far = next(
-            s
-            for road, s in zip(arms_of[k], slots[k], strict=True)
-            if mine & {e.getID() for e in (road.inc, road.out) if e}
-        )
-        # (nearly straight: along the line, as drawn; else it bends, a curve between the ends' headings)
+            arms_at[k] = -1 if far == (slot + 2) % 4 else far
+        split = k_in != k_out
         return ArmSpec(
             lanes_in,
             lanes_out,
-            k,
-            to_arm=-1 if far == (slot + 2) % 4 else far,
-            heading_deg=line if off <= STRAIGHT_DEG else heading,
+            k_in,
+            _length(inc) + max((_length(c) for c in arm.feeders), default=0.0) if lanes_in and k_in < 0 else 0.0,
+            _length(out) + max((_length(c) for c in arm.exits), default=0.0) if lanes_out and k_out < 0 else 0.0,
+            to_arm=arms_at.get(k_in, -1),
+            heading_deg=line,
+            out_to=k_out if split else None,
+            out_to_arm=arms_at.get(k_out, -1) if split else -1,
             **shares,
         )
 
@@ -855,7 +869,7 @@ def trip_ends(net: SumoNetwork, graph: LaneGraph, origin: str, destination: str)
     for edge, kind in ((origin, "inc"), (destination, "out")):
         if edge not in where:
             at: tuple[int, int] | str = "it is not on the imported network"
-        elif net.spec.junctions[where[edge][0]].arms[where[edge][1]].to >= 0:  # type: ignore[union-attr]
+        elif _far_end(net, where[edge][0], where[edge][1], kind) >= 0:
             at = "it lies on a road between two junctions"
         elif where[edge][2] != kind:
             at = f"it leads {'out of' if kind == 'inc' else 'into'} the network"
@@ -865,7 +879,7 @@ def trip_ends(net: SumoNetwork, graph: LaneGraph, origin: str, destination: str)
             valid = sorted(
                 e
                 for (j, a), edges in net.arm_edges.items()
-                if net.spec.junctions[j].arms[a].to < 0  # type: ignore[union-attr]
+                if _far_end(net, j, a, kind) < 0
                 for e in (edges.incoming[:1] if kind == "inc" else edges.outgoing[-1:])
             )
             role = "an origin" if kind == "inc" else "a destination"
@@ -873,6 +887,14 @@ def trip_ends(net: SumoNetwork, graph: LaneGraph, origin: str, destination: str)
         ends.append(at)
     entry = int(np.flatnonzero(graph.entry_approach == graph.approach_at(*ends[0]))[0])
     return entry, graph.exit_at(*ends[1])
+
+
+def _far_end(net: SumoNetwork, j: int, arm: int, kind: str) -> int:
+    """Return the junction the ``kind`` ("inc": arriving, "out": leaving) lanes of junction ``j``'s ``arm`` link to
+    (-1: the boundary)."""
+    spec = net.spec.junctions[j].arms[arm]
+    assert spec is not None
+    return spec.to if kind == "inc" else spec.dest
 
 
 OFF_ROADS = "its route uses an edge off the imported roads (a dead-end spur, or beyond the network's junctions)"
@@ -887,7 +909,7 @@ def _boundary_arm(
         return OFF_ROADS
     j, arm, on = where[edge]
     spec = net.spec.junctions[j].arms[arm]
-    if on != kind or spec is None or spec.to >= 0:
+    if on != kind or spec is None or _far_end(net, j, arm, kind) >= 0:
         return f"it {'departs' if kind == 'inc' else 'arrives'} inside the network, not at its boundary"
     return j, arm
 
@@ -928,11 +950,11 @@ def _walk(
         turns.append(turn)
         spec = net.spec.junctions[j].arms[b]
         assert spec is not None
-        if spec.to < 0:  # out of the network: the rest of the route must be that exit road
+        if spec.dest < 0:  # out of the network: the rest of the route must be that exit road
             if set(edges[k:]) <= set(net.arm_edges[(j, b)].outgoing):
                 return entry, turns
             return "its route leaves the imported roads"
-        j, arm = spec.to, net.spec.junctions[j].far_arm(b)
+        j, arm = spec.dest, net.spec.junctions[j].out_far_arm(b)
 
 
 def _route_trip(

@@ -65,8 +65,8 @@ def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehi
 @pytest.mark.slow  # about 10 s
 def test_arterial4x4_keeps_flowing_as_in_sumo() -> None:
     # oversaturated in SUMO too (898 of 2,484 never inserted); measured: 1,295 trips finished (SUMO 1,138), 660.0 s
-    # mean travel time (822.7: -19.8%, outside the bar: the route file's cars depart anywhere free on their first
-    # edge and accelerate at 5 m/s2 in SUMO). Drivers enter a junction only with room on the lane after it by the
+    # mean travel time (822.7: -19.8%, outside the bar; docs/traffic-model.md says how the set-ups differ). Drivers
+    # enter a junction only with room on the lane after it by the
     # lengths on that lane (SUMO's rule): with room behind a moving queue's last car instead, cars stuck in the
     # boxes locked the grid (933 trips finished, 433.6 s, most of the network standing at the end)
     ours, sumo = replay("arterial4x4"), SUMO_REFERENCE["arterial4x4"]

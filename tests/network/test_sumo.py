@@ -409,6 +409,93 @@ def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -
     assert report.crossings > 250 and gave_way > 100, (report.crossings, gave_way)
 
 
+def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) -> None:
+    # the light C's east road: eastbound (2 lanes) to the priority node P, south-east, westbound (2 lanes) from the
+    # priority node Q, north-east; P and Q linked, each with two more roads to the boundary; made by netconvert
+    import subprocess
+    from pathlib import Path
+
+    from evcorridor.network.lane_graph import KIND_APPROACH
+    from evcorridor.safety.checker import SafetyMonitor
+    from evcorridor.sim import kernel as K
+    from evcorridor.sim.core import CoreSettings, TrafficCore
+    from evcorridor.sim.demand import poisson_arrivals
+    from evcorridor.sim.params import PRESETS
+
+    sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
+    nodes = {"C": (0, 0, "traffic_light"), "P": (250, -25, "priority"), "Q": (250, 25, "priority")}
+    nodes |= {"W": (-200, 0, ""), "CN": (0, 200, ""), "CS": (0, -200, "")}
+    nodes |= {"PS": (250, -175, ""), "PE": (450, -25, ""), "QN": (250, 175, ""), "QE": (450, 25, "")}
+    roads = [("W", "C"), ("CN", "C"), ("CS", "C"), ("P", "PS"), ("P", "PE"), ("Q", "QN"), ("Q", "QE"), ("P", "Q")]
+    edges = [(a, b) for x, y in roads for a, b in ((x, y), (y, x))] + [("C", "P"), ("Q", "C")]
+    (tmp_path / "d.nod.xml").write_text(
+        "<nodes>"
+        + "".join(
+            f'<node id="{n}" x="{x}" y="{y}"' + (f' type="{t}"/>' if t else "/>") for n, (x, y, t) in nodes.items()
+        )
+        + "</nodes>"
+    )
+    (tmp_path / "d.edg.xml").write_text(
+        "<edges>"
+        + "".join(f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"/>' for a, b in edges)
+        + "</edges>"
+    )
+    netconvert = str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
+    command = [netconvert, "-n", "d.nod.xml", "-e", "d.edg.xml", "-o", "d.net.xml", "--no-turnarounds", "true"]
+    subprocess.run(command, cwd=tmp_path, check=True, capture_output=True)
+    imported = read_net(tmp_path / "d.net.xml", permissive="yield")
+    c, p, q = (imported.junction_ids.index(n) for n in "CPQ")
+    east = next(a for (j, a), e in imported.arm_edges.items() if j == c and "C_P" in e.outgoing)
+    arm = imported.spec.junctions[c].arms[east]
+    assert (arm.to, arm.out_to, arm.lanes_in, arm.lanes_out) == (q, p, 2, 2)
+    assert "Q_C" in imported.arm_edges[(c, east)].incoming
+    # the two ends must agree: C's leaving lanes cannot go to Q as well (Q's road to C is one-way)
+    from dataclasses import replace
+
+    arms = list(imported.spec.junctions[c].arms)
+    arms[east] = replace(arm, out_to=None)
+    junctions = list(imported.spec.junctions)
+    junctions[c] = replace(junctions[c], arms=tuple(arms))
+    with pytest.raises(
+        ConfigError, match=f"junction {c} arm E: lane counts disagree with junction {q}'s end of the road"
+    ):
+        replace(imported.spec, junctions=tuple(junctions)).validate()
+    graph = build_network(imported.spec).graph
+    into_p = graph.approach_lanes[graph.approach_at(p, imported.spec.junctions[c].out_far_arm(east)), :2]
+    into_c = graph.approach_lanes[graph.approach_at(c, east), :2]
+    west = graph.approach_lanes[graph.approach_at(c, (east + 2) % 4), :2]
+    assert set(graph.next[graph.conn[west, 1]].tolist()) <= set(into_p.tolist())  # from the west on through to P
+    # random demand on every entry, the light on random phases: the checker finds nothing, both carriageways used
+    core = TrafficCore(graph, PRESETS["urban"], CoreSettings(), route_len=imported.spec.max_route_junctions)
+    ratios = np.where(graph.approach_movement >= 0, np.array([0.25, 0.5, 0.25]), 0.0)  # (the turns each approach has)
+    arrivals = poisson_arrivals(
+        np.random.default_rng(0),
+        np.full(len(graph.entry_approach), 600.0),
+        ratios / ratios.sum(axis=1, keepdims=True),
+        600.0,
+        entry_approach=graph.entry_approach,
+        next_approach=graph.next_approach,
+        route_len=core.route_len,
+    )
+    core.reset(arrivals, 60.0, 0)
+    monitor = SafetyMonitor(graph)
+    core.attach_monitor(monitor)
+    monitor.start(core)
+    rng, used = np.random.default_rng(1), {"P": 0, "C": 0}
+    for k in range(600):
+        if k % 20 == 0:
+            core.request_phase(c, int(rng.integers(graph.n_phases[c])))
+        lane0 = core.vi[K.I_LANE].copy()
+        core.advance(1.0)
+        lane1 = core.vi[K.I_LANE]
+        entered = (core.vi[K.I_ALIVE] == 1) & (lane1 != lane0) & (graph.kind[lane1] == KIND_APPROACH)
+        used["P"] += int(np.isin(lane1[entered], into_p).sum())
+        used["C"] += int(np.isin(lane1[entered], into_c).sum())
+    report = monitor.finish(core)
+    assert report.findings == 0, report.summary()
+    assert min(used.values()) > 20, used
+
+
 def test_a_bent_road_is_a_curve_between_its_ends_headings(priority_net) -> None:
     imported = read_net(priority_net, permissive="yield")
     spec = imported.spec
