@@ -363,31 +363,33 @@ def test_a_priority_junction_gives_way_as_sumos_junction_logic_says(priority_net
         for c in connectors[graph.give_way[connectors]]
     }
     assert waiting == minor
-    # a driver before its line there keeps behind a vehicle already on a path merging with its own (the soak's
-    # cologne8 finding: one waiting inside its path 10 m before the merge); not at the light
     # its light's drivers enter only with room on the lane after by the lengths on it (SUMO's rule), not P's
     assert graph.junction_room_by_length.tolist() == [True, False]
+    # a driver before its line there keeps behind a vehicle already on a path merging with its own (the soak's
+    # cologne8 finding: one waiting inside its path 10 m before the merge); not at the light
     merging = np.diff(graph.merge_ptr) > 0
     assert graph.merge_ahead[connectors].any()
     np.testing.assert_array_equal(graph.merge_ahead, merging & (graph.junction == 1))
 
 
-def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -> None:
-    from evcorridor.network.lane_graph import KIND_APPROACH
+def _monitored_core(imported, demand_vph: float, duration_s: float):
+    """Return (core, monitor): the ``imported`` network loaded with Poisson demand of ``demand_vph`` per entry over
+    ``duration_s`` (each approach's own turns, left:through:right 1:2:1; routes across the whole network), its safety
+    monitor started."""
     from evcorridor.safety.checker import SafetyMonitor
-    from evcorridor.sim import kernel as K
     from evcorridor.sim.core import CoreSettings, TrafficCore
     from evcorridor.sim.demand import poisson_arrivals
     from evcorridor.sim.params import PRESETS
 
-    graph = build_network(read_net(priority_net, permissive="yield").spec).graph
-    core = TrafficCore(graph, PRESETS["urban"], CoreSettings())
-    demand = np.full(len(graph.entry_approach), 900.0)  # veh/h per entry: the side roads saturate
+    graph = build_network(imported.spec).graph
+    core = TrafficCore(graph, PRESETS["urban"], CoreSettings(), route_len=imported.spec.max_route_junctions)
+    # (a turn an approach lacks would never find a lane and block its entry)
+    ratios = np.where(graph.approach_movement >= 0, np.array([0.25, 0.5, 0.25]), 0.0)
     arrivals = poisson_arrivals(
         np.random.default_rng(0),
-        demand,
-        np.array([0.25, 0.5, 0.25]),
-        900.0,
+        np.full(len(graph.entry_approach), demand_vph),
+        ratios / ratios.sum(axis=1, keepdims=True),
+        duration_s,
         entry_approach=graph.entry_approach,
         next_approach=graph.next_approach,
         route_len=core.route_len,
@@ -396,6 +398,15 @@ def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -
     monitor = SafetyMonitor(graph)
     core.attach_monitor(monitor)
     monitor.start(core)
+    return core, monitor
+
+
+def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -> None:
+    from evcorridor.network.lane_graph import KIND_APPROACH
+    from evcorridor.sim import kernel as K
+
+    core, monitor = _monitored_core(read_net(priority_net, permissive="yield"), 900.0, 900.0)  # side roads saturate
+    graph = core.graph
     rng, gave_way = np.random.default_rng(1), 0
     for k in range(600):
         if k % 20 == 0:
@@ -406,7 +417,9 @@ def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -
         gave_way += int(graph.give_way[core.vi[K.I_LANE, np.flatnonzero(moved)]].sum())
     report = monitor.finish(core)
     assert report.findings == 0, report.summary()
-    assert report.crossings > 250 and gave_way > 100, (report.crossings, gave_way)
+    # (measured: 612 crossings, 60 of them giving way: routes run on from the light into P's main road, whose
+    # stream leaves the side roads fewer gaps than when every route ended at its first junction)
+    assert report.crossings > 250 and gave_way > 40, (report.crossings, gave_way)
 
 
 def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) -> None:
@@ -416,11 +429,7 @@ def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) 
     from pathlib import Path
 
     from evcorridor.network.lane_graph import KIND_APPROACH
-    from evcorridor.safety.checker import SafetyMonitor
     from evcorridor.sim import kernel as K
-    from evcorridor.sim.core import CoreSettings, TrafficCore
-    from evcorridor.sim.demand import poisson_arrivals
-    from evcorridor.sim.params import PRESETS
 
     sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
     nodes = {"C": (0, 0, "traffic_light"), "P": (250, -25, "priority"), "Q": (250, 25, "priority")}
@@ -466,21 +475,7 @@ def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) 
     west = graph.approach_lanes[graph.approach_at(c, (east + 2) % 4), :2]
     assert set(graph.next[graph.conn[west, 1]].tolist()) <= set(into_p.tolist())  # from the west on through to P
     # random demand on every entry, the light on random phases: the checker finds nothing, both carriageways used
-    core = TrafficCore(graph, PRESETS["urban"], CoreSettings(), route_len=imported.spec.max_route_junctions)
-    ratios = np.where(graph.approach_movement >= 0, np.array([0.25, 0.5, 0.25]), 0.0)  # (the turns each approach has)
-    arrivals = poisson_arrivals(
-        np.random.default_rng(0),
-        np.full(len(graph.entry_approach), 600.0),
-        ratios / ratios.sum(axis=1, keepdims=True),
-        600.0,
-        entry_approach=graph.entry_approach,
-        next_approach=graph.next_approach,
-        route_len=core.route_len,
-    )
-    core.reset(arrivals, 60.0, 0)
-    monitor = SafetyMonitor(graph)
-    core.attach_monitor(monitor)
-    monitor.start(core)
+    core, monitor = _monitored_core(imported, 600.0, 600.0)
     rng, used = np.random.default_rng(1), {"P": 0, "C": 0}
     for k in range(600):
         if k % 20 == 0:
