@@ -518,6 +518,7 @@ def build_network(spec: NetworkSpec) -> Network:
                 merges[c].append(o)
                 merges[o].append(c)
     merge_ptr, merge_idx = _csr(merges)
+    junction_give_way = np.array([jn.give_way for jn in juncs], dtype=bool)
     at_priority = np.array(
         [juncs[int(j)].control == CONTROL_PRIORITY if j >= 0 else False for j in junction], dtype=bool
     )
@@ -571,9 +572,8 @@ def build_network(spec: NetworkSpec) -> Network:
         next_approach=next_approach,
         exit_index=exit_index,
         exit_junction_arm=np.array(exit_rows, dtype=np.int64).reshape(-1, 2),
-        junction_give_way=np.array([jn.give_way for jn in juncs], dtype=bool),
-        junction_room_by_length=np.full(n_j, spec.exit_room_by_length, dtype=bool)
-        & ~np.array([jn.give_way for jn in juncs], dtype=bool),
+        junction_give_way=junction_give_way,
+        junction_room_by_length=spec.exit_room_by_length & ~junction_give_way,
         give_way=give_way,
         look_back=give_way
         & at_priority

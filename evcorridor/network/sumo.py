@@ -510,28 +510,18 @@ class _Importer:
                     "which it keeps"
                 )
         heading = arm.bearing
-        # the junction each direction links to (-1: the boundary); a one-way road, its one direction's
+        # the junction each direction links to (-1: the boundary, a dead end or where a one-way road begins); a
+        # one-way road, its one direction's; a divided road whose carriageways end at different nodes, each its own
         ks = [index.get(end.getID(), -1) if end is not None else -1 for end in (arm.inc_end, arm.out_end)]
         k_in, k_out = (ks[0] if lanes_in else ks[1]), (ks[1] if lanes_out else ks[0])
-        if k_in < 0 and k_out < 0:  # dead ends (or where a one-way road begins): the boundary
-            # (a folded edge node's longest branch counts: the queue it can store; a one-way road, 0 the other way)
-            return ArmSpec(
-                lanes_in,
-                lanes_out,
-                -1,
-                _length(inc) + max((_length(c) for c in arm.feeders), default=0.0) if lanes_in else 0.0,
-                _length(out) + max((_length(c) for c in arm.exits), default=0.0) if lanes_out else 0.0,
-                heading_deg=heading,
-                **shares,
-            )
-        # (a divided road whose carriageways end at different nodes: each direction its own; the arriving one is
-        # drawn here, along the line to its junction where nearly straight)
+        # (the arriving road is drawn here, along the line to its junction where nearly straight)
         line, arms_at = heading, {}
         ends = ((k_in, arm.inc_end if lanes_in else arm.out_end), (k_out, arm.out_end if lanes_out else arm.inc_end))
+        x0, y0 = node.getCoord()
+        mine = {e.getID() for e in inc + out}
         for k, end in ends:
             if k < 0 or k in arms_at:
                 continue
-            x0, y0 = node.getCoord()
             x1, y1 = end.getCoord()
             to_end = direction_bearing(_unit(x1 - x0, y0 - y1))
             off = _angle_deg(to_end, heading)
@@ -543,7 +533,6 @@ class _Importer:
                 )
             if k == k_in or k_in < 0:
                 line = to_end if off <= STRAIGHT_DEG else heading
-            mine = {e.getID() for e in inc + out}
             far = next(
                 s
                 for road, s in zip(arms_of[k], slots[k], strict=True)
@@ -551,6 +540,7 @@ class _Importer:
             )
             arms_at[k] = -1 if far == (slot + 2) % 4 else far
         split = k_in != k_out
+        # (a boundary direction's length: a folded edge node's longest branch counts, the queue it can store)
         return ArmSpec(
             lanes_in,
             lanes_out,
