@@ -13,8 +13,9 @@ this model cannot carry (U-turns, trips starting inside the network) are left ou
 built-in networks (``NetworkEnv``); the replay of the same files against SUMO is
 :mod:`evcorridor.evaluation.sumo_replay`.
 
-Five of RESCO's eight scenarios import (``RESCO_IDS``); cologne3 (a node of five roads), ingolstadt7 (a road
-bending by 74 degrees between two junctions) and ingolstadt21 (a zipper merge) not yet.
+Five of RESCO's eight scenarios import (``RESCO_IDS``); cologne3 (priority nodes 5-25 m apart, too close for
+their boxes), ingolstadt7 (a road bending by 74 degrees between two junctions) and ingolstadt21 (a zipper
+merge) not yet.
 
 >>> import gymnasium as gym, evcorridor
 >>> env = gym.make("EVCorridor/RESCO-grid4x4-v0", config={"warmup_s": 60, "horizon_s": 60})

@@ -18,6 +18,7 @@ Who may turn from which lane (lane 0 the median lane), the rule every approach i
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -188,24 +189,32 @@ class Network:
         return -1 if spec is None else spec.to
 
 
+def check_spacing(spec: NetworkSpec) -> None:
+    """Raise ConfigError unless every road between two junctions is long enough for their two boxes (each as far
+    out as its widest road and its arms' angles need) and ``MIN_LINK_M`` between them, naming the first that is not."""
+    juncs = spec.junctions
+    half = [_box_half(jn, LANE_WIDTH) for jn in juncs]
+    for j, jn in enumerate(juncs):
+        for a in jn.arm_ids:
+            to = jn.arms[a].to  # type: ignore[union-attr]
+            straight = to >= 0 and (jn.far_arm(a) == (a + 2) % 4 or jn.skewed or juncs[to].skewed)
+            d = math.hypot(juncs[to].x_m - jn.x_m, juncs[to].y_m - jn.y_m) if straight else math.inf
+            if d < half[j] + half[to] + MIN_LINK_M:
+                raise ConfigError(
+                    f"junction spacing {d:.1f} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs "
+                    f"at least {half[j] + half[to] + MIN_LINK_M:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
+                )
+
+
 def build_network(spec: NetworkSpec) -> Network:
     """Return the built network for ``spec``; raises ConfigError on an inconsistent spec or a bad phase plan."""
     spec.validate()
+    check_spacing(spec)
     w, vmax = LANE_WIDTH, spec.speed_limit_mps
     juncs = spec.junctions
     n_j = len(juncs)
     half = np.array([_box_half(jn, w) for jn in juncs])
     centres = np.array([[jn.x_m, jn.y_m] for jn in juncs], dtype=np.float64).reshape(-1, 2)
-    for j, jn in enumerate(juncs):
-        for a in jn.arm_ids:
-            to = jn.arms[a].to  # type: ignore[union-attr]
-            straight = to >= 0 and (jn.far_arm(a) == (a + 2) % 4 or jn.skewed or juncs[to].skewed)
-            d = float(np.linalg.norm(centres[to] - centres[j])) if straight else np.inf
-            if d < half[j] + half[to] + MIN_LINK_M:
-                raise ConfigError(
-                    f"junction spacing {d} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs at "
-                    f"least {half[j] + half[to] + MIN_LINK_M:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
-                )
     n_max = max(max(arm.lanes_in, arm.lanes_out) for jn in juncs for arm in jn.arms if arm is not None)
     solid, striped, none = LineType.CONTINUOUS, LineType.STRIPED, LineType.NONE
 
@@ -724,19 +733,33 @@ def _bend_path(
     return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=line_types), radius
 
 
+def centre_points(lane: AbstractLane, stations: np.ndarray) -> np.ndarray:
+    """Return [n, 2] the centre line of ``lane`` at ``stations`` along it [m]: ``lane.position(s, 0)`` for each,
+    a polyline's and a straight lane's all at once (the same arithmetic, one call instead of one per point)."""
+    stations = np.asarray(stations, dtype=np.float64)
+    if isinstance(lane, PolyLaneFixedWidth):
+        return np.stack([lane.curve.x_curve(stations), lane.curve.y_curve(stations)], axis=1)
+    if isinstance(lane, StraightLane):
+        return lane.start + stations[:, None] * lane.direction + 0.0 * lane.direction_lateral
+    return np.array([lane.position(s, 0) for s in stations]).reshape(-1, 2)
+
+
 def _path_conflicts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarray) -> np.ndarray:
     """Return [k, k] booleans over connectors ``ids`` of one junction: paths that cross or merge.
 
     Connectors leaving the same approach lane share their first metres; the core keeps
     their vehicles apart by car following instead (``last_entrant`` in the kernel).
     """
-    samples = {i: np.array([lanes[i].position(s, 0) for s in np.linspace(0, lanes[i].length, 24)]) for i in ids}
+    if len(ids) == 0:
+        return np.zeros((0, 0), dtype=bool)
+    samples = np.stack([centre_points(lanes[i], np.linspace(0, lanes[i].length, 24)) for i in ids])  # [k, 24, 2]
+    src = source[ids]
     local = np.zeros((len(ids), len(ids)), dtype=bool)
-    for a, x in enumerate(ids):
-        for b, y in enumerate(ids):
-            if a < b and source[x] != source[y]:
-                d = np.linalg.norm(samples[x][:, None, :] - samples[y][None, :, :], axis=-1).min()
-                local[a, b] = local[b, a] = d < CONFLICT_DISTANCE
+    for a in range(len(ids) - 1):
+        b = a + 1 + np.flatnonzero(src[a + 1 :] != src[a])  # the later paths from another approach lane
+        # each one's closest approach to path a [m], over their 24 x 24 sample pairs
+        gaps = np.linalg.norm(samples[a][None, :, None, :] - samples[b][:, None, :, :], axis=-1).min(axis=(1, 2))
+        local[a, b] = local[b, a] = gaps < CONFLICT_DISTANCE
     return local
 
 
@@ -744,7 +767,7 @@ def _shared_starts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarra
     """Return [k] for each connector of ``ids`` the length along it [m] over which it still shares the road with
     another connector from the same approach lane (centre lines closer than a vehicle width)."""
     step = 0.25
-    pts = {int(c): np.array([lanes[c].position(s, 0) for s in np.arange(0.0, lanes[c].length, step)]) for c in ids}
+    pts = {int(c): centre_points(lanes[c], np.arange(0.0, lanes[c].length, step)) for c in ids}
     local = np.zeros(len(ids))
     for a, x in enumerate(ids):
         for y in ids:
@@ -771,7 +794,7 @@ def _meeting_points(lanes: list[AbstractLane], own: np.ndarray, others: list[int
     step = 0.5
 
     def points(c: int) -> np.ndarray:
-        return np.array([lanes[c].position(x, 0) for x in np.arange(0.0, lanes[c].length + step, step)])
+        return centre_points(lanes[c], np.arange(0.0, lanes[c].length + step, step))
 
     mine = np.concatenate([points(int(c)) for c in own])
     out = []

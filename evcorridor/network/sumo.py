@@ -70,6 +70,7 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -77,7 +78,7 @@ from typing import Any, Literal
 import numpy as np
 
 from evcorridor.errors import ConfigError
-from evcorridor.network.build import permitted_lanes
+from evcorridor.network.build import check_spacing, permitted_lanes
 from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.spec import (
     CONTROL_PRIORITY,
@@ -97,6 +98,9 @@ from evcorridor.sim.demand import THROUGH, V0_FACTOR_RANGE, ArrivalSchedule
 SUMO_TURNS = {"l": 0, "L": 0, "s": 1, "r": 2, "R": 2}  # a connection's dir -> turn (0 left, 1 through, 2 right)
 HEADING_PROBE_M = 15.0  # an arm's heading is taken this far along its road from the junction [m]
 ARM_SPREAD_DEG = 45.0  # an arriving and a leaving edge this close in heading are one road's two directions [deg]
+# ... and, where a node would otherwise have more than four roads, a one-way arriving and a one-way leaving road
+# this close are one arm whose carriageways splay apart [deg]
+ONE_WAY_PAIR_DEG = 75.0
 PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one road; closer, a dead end [deg]
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
 # ... as priority junctions, the right of way from SUMO's junction logic (at right-before-left nodes: the right's)
@@ -223,8 +227,57 @@ class _Importer:
                 roads.append(road)
             setattr(road, kind, edge)
         roads.sort(key=lambda r: r.bearing)
+        while self._pair_one_way(node, roads, same_end=len(roads) <= 4):
+            pass
         self._arm_cache[node.getID()] = roads
         return roads
+
+    def _pair_one_way(self, node: Any, roads: list[_Road], same_end: bool) -> bool:
+        """Merge the closest pair of neighbouring one-way roads, one arriving only and one leaving only, within
+        ONE_WAY_PAIR_DEG into one arm (a divided road whose carriageways splay apart at ``node``, beyond
+        ARM_SPREAD_DEG); with ``same_end``, only a pair whose far ends are one node. Note it and return True, or
+        return False when no such pair is there."""
+        n = len(roads)
+        if n < 2:
+            return False
+        pairs = [
+            (_angle_deg(a.bearing, b.bearing), a, b)
+            for a, b in ((roads[i], roads[(i + 1) % n]) for i in range(n))
+            if a is not b
+            and (a.inc is None) != (b.inc is None)
+            and (a.out is None) != (b.out is None)
+            and _angle_deg(a.bearing, b.bearing) <= ONE_WAY_PAIR_DEG
+            and (not same_end or self._one_way_end(a.inc or b.inc, True) is self._one_way_end(a.out or b.out, False))
+        ]
+        if not pairs:
+            return False
+        angle, a, b = min(pairs, key=lambda p: p[0])
+        inc, out = (a, b) if a.inc is not None else (b, a)
+        merged = _Road(_mean_bearing(a.bearing, b.bearing), inc=inc.inc, out=out.out)
+        roads[roads.index(a)] = merged
+        roads.remove(b)
+        roads.sort(key=lambda r: r.bearing)
+        self.notes.append(
+            f"node {node.getID()}: one-way edges {inc.inc.getID()} (arriving, {inc.bearing:.0f} deg) and "
+            f"{out.out.getID()} (leaving, {out.bearing:.0f} deg), {angle:.0f} deg apart, are one arm (at "
+            f"{merged.bearing:.0f} deg): a junction has at most four"
+        )
+        return True
+
+    def _one_way_end(self, edge: Any, arriving: bool) -> Any:
+        """Return the node a one-way road of ``edge`` starts at (``arriving``) or ends at: followed back or on
+        through nodes of one arriving and one leaving edge."""
+        seen = {edge}
+        while True:
+            node = edge.getFromNode() if arriving else edge.getToNode()
+            inc = [e for e in node.getIncoming() if self._lanes(e)]
+            out = [e for e in node.getOutgoing() if self._lanes(e)]
+            if len(inc) != 1 or len(out) != 1:
+                return node
+            edge = inc[0] if arriving else out[0]
+            if edge in seen:
+                return node
+            seen.add(edge)
 
     def _follow(self, edge: Any, arriving: bool) -> tuple[list[Any], Any]:
         """Follow one direction of a junction's road from its ``edge`` (arriving: back against the traffic) through
@@ -377,9 +430,12 @@ class _Importer:
         )
         try:
             spec.validate()
-        except ConfigError as err:
-            ids = ", ".join(f"{j} = node {n.getID()}" for j, n in enumerate(junctions))
-            raise ConfigError(f"{self.name}: {err} (junctions: {ids})") from err
+            check_spacing(spec)
+        except ConfigError as err:  # (each junction named by its SUMO node too)
+            named = re.sub(
+                r"junction (\d+)", lambda m: f"junction {m[1]} (node {junctions[int(m[1])].getID()})", str(err)
+            )
+            raise ConfigError(f"{self.name}: {named}") from err
         return SumoNetwork(spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes))
 
     def _match_link_lanes(self, specs: list[JunctionSpec], junctions: list[Any]) -> list[JunctionSpec]:
@@ -478,7 +534,7 @@ class _Importer:
             if f not in arm_in or t not in arm_out or not conn.getFromLane().allows(VEHICLE_CLASS):
                 continue
             name = f"{f} lane {conn.getFromLane().getIndex()} -> {t}"
-            if d == "t":
+            if d == "t" or arm_in[f] == arm_out[t]:  # (back along its own arm: a splayed divided road's 'l')
                 self._u_turns.setdefault(node.getID(), []).append(name)
                 continue
             if d not in SUMO_TURNS:

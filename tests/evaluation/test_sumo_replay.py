@@ -92,7 +92,11 @@ def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_pha
 @pytest.mark.parametrize(
     ("name", "why"),
     [
-        ("cologne3", "node cluster_2415878664_254486231_359566_359576: 5 roads meet there"),
+        # (its light's five roads import, two one-way ones as one arm; its priority nodes 5-25 m apart do not fit)
+        (
+            "cologne3",
+            r"junction spacing 17.7 m is too short \(junction 1 \(node 359583\) arm N to junction 10 \(node 409673\)\)",
+        ),
         ("ingolstadt7", "leaves it at 266.6 deg, 74 deg off the line to that node"),
         ("ingolstadt21", "node 1840464316i: type 'zipper' is not imported yet"),
     ],

@@ -253,7 +253,7 @@ def test_skewed_headings_are_checked_and_the_error_names_the_problem() -> None:
     ):
         IntersectionConfig(arm_headings_deg=(0.0, 270.0, 180.0, 90.0))
     with pytest.raises(
-        ConfigError, match=field + ".*: movement NL bends by 160 deg; a left movement must bend by 30-150"
+        ConfigError, match=field + ".*: movement NL bends by 160 deg; a left movement must bend by 10-150"
     ):
         IntersectionConfig(arm_headings_deg=(0.0, 20.0, 180.0, 270.0))
     with pytest.raises(

@@ -9,6 +9,7 @@ The example network is netconvert's, made once (the file is in the package):
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -489,6 +490,78 @@ def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) 
     report = monitor.finish(core)
     assert report.findings == 0, report.summary()
     assert min(used.values()) > 20, used
+
+
+def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]]):
+    """Return the network netconvert makes of ``nodes`` (id -> x, y, type; "" for a dead end) and one-way
+    ``edges`` (from, to, shape: "" for straight), two lanes each, read by the importer."""
+    import subprocess
+    from pathlib import Path
+
+    sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
+    (tmp_path / "s.nod.xml").write_text(
+        "<nodes>"
+        + "".join(
+            f'<node id="{n}" x="{x}" y="{y}"' + (f' type="{t}"/>' if t else "/>") for n, (x, y, t) in nodes.items()
+        )
+        + "</nodes>"
+    )
+    (tmp_path / "s.edg.xml").write_text(
+        "<edges>"
+        + "".join(
+            f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"' + (f' shape="{sh}"/>' if sh else "/>")
+            for a, b, sh in edges
+        )
+        + "</edges>"
+    )
+    netconvert = str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
+    command = [netconvert, "-n", "s.nod.xml", "-e", "s.edg.xml", "-o", "s.net.xml", "--no-turnarounds", "true"]
+    subprocess.run(command, cwd=tmp_path, check=True, capture_output=True)
+    return read_net(tmp_path / "s.net.xml", permissive="yield")
+
+
+def test_one_way_carriageways_splayed_apart_are_one_arm(tmp_path) -> None:
+    # the light C's east road is divided: C -> P leaves north-east, P -> C arrives from the south-east, 60 deg
+    # apart at C (beyond ARM_SPREAD_DEG), both to the same node: one arm; P has three more roads to the boundary
+    nodes = {"C": (0, 0, "traffic_light"), "P": (300, 0, "priority")}
+    nodes |= {"W": (-200, 0, ""), "CN": (0, 200, ""), "CS": (0, -200, ""), "PE": (500, 0, "")}
+    nodes |= {"PN": (300, 200, ""), "PS": (300, -200, "")}
+    two_way = [("W", "C"), ("CN", "C"), ("CS", "C"), ("P", "PE"), ("P", "PN"), ("P", "PS")]
+    edges = [(a, b, "") for x, y in two_way for a, b in ((x, y), (y, x))]
+    edges += [("C", "P", "0,0 60,35 150,45 240,35 300,0"), ("P", "C", "300,0 240,-35 150,-45 60,-35 0,0")]
+    imported = _netconvert(tmp_path, nodes, edges)
+    c, p = (imported.junction_ids.index(n) for n in "CP")
+    east = next(a for (j, a), e in imported.arm_edges.items() if j == c and "C_P" in e.outgoing)
+    assert "P_C" in imported.arm_edges[(c, east)].incoming
+    arm = imported.spec.junctions[c].arms[east]
+    assert (arm.to, arm.lanes_in, arm.lanes_out, len(imported.spec.junctions[c].arm_ids)) == (p, 2, 2, 4)
+    assert any(n.startswith("node C: one-way edges P_C (arriving") and "are one arm" in n for n in imported.notes)
+    core, monitor = _monitored_core(imported, 600.0, 600.0)
+    rng = np.random.default_rng(2)
+    for k in range(600):
+        if k % 20 == 0:
+            core.request_phase(c, int(rng.integers(core.graph.n_phases[c])))
+        core.advance(1.0)
+    report = monitor.finish(core)
+    assert report.findings == 0 and report.crossings > 300, report.summary()
+
+
+def test_a_node_of_five_roads_pairs_two_one_way_roads_into_one_arm(tmp_path) -> None:
+    # C has three two-way roads and two one-way ones to different dead ends about 60 deg apart: a junction has at most
+    # four arms, so the two are one arm (as at cologne3's light); two one-way roads of one direction never are
+    nodes = {"C": (0, 0, "traffic_light"), "W": (-200, 0, ""), "N": (0, 200, ""), "S": (0, -200, "")}
+    nodes |= {"EA": (200, 93, ""), "EB": (200, -93, "")}
+    edges = [(a, b, "") for x, y in (("W", "C"), ("N", "C"), ("S", "C")) for a, b in ((x, y), (y, x))]
+    imported = _netconvert(tmp_path, nodes, edges + [("EA", "C", ""), ("C", "EB", "")])
+    c = imported.junction_ids.index("C")
+    east = next(a for (j, a), e in imported.arm_edges.items() if j == c and "C_EB" in e.outgoing)
+    assert imported.arm_edges[(c, east)].incoming == ("EA_C",)
+    pattern = (
+        r"node C: one-way edges EA_C \(arriving, \d+ deg\) and C_EB \(leaving, \d+ deg\), \d+ deg apart, are one arm"
+    )
+    assert any(re.match(pattern, n) for n in imported.notes), imported.notes
+    with pytest.raises(ConfigError, match="node C: 5 roads meet there; a junction has at most four"):
+        _netconvert(tmp_path, nodes, edges + [("C", "EA", ""), ("C", "EB", "")])
 
 
 def test_a_bent_road_is_a_curve_between_its_ends_headings(priority_net) -> None:
