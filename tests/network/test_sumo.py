@@ -423,37 +423,46 @@ def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -
     assert report.crossings > 250 and gave_way > 40, (report.crossings, gave_way)
 
 
-def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) -> None:
-    # the light C's east road: eastbound (2 lanes) to the priority node P, south-east, westbound (2 lanes) from the
-    # priority node Q, north-east; P and Q linked, each with two more roads to the boundary; made by netconvert
+def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]]):
+    """Return the network netconvert makes of ``nodes`` (id -> x, y, type; "" for a dead end) and one-way
+    ``edges`` (from, to, shape: "" for straight), two lanes each, read by the importer."""
     import subprocess
     from pathlib import Path
 
-    from evcorridor.network.lane_graph import KIND_APPROACH
-    from evcorridor.sim import kernel as K
-
     sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
-    nodes = {"C": (0, 0, "traffic_light"), "P": (250, -25, "priority"), "Q": (250, 25, "priority")}
-    nodes |= {"W": (-200, 0, ""), "CN": (0, 200, ""), "CS": (0, -200, "")}
-    nodes |= {"PS": (250, -175, ""), "PE": (450, -25, ""), "QN": (250, 175, ""), "QE": (450, 25, "")}
-    roads = [("W", "C"), ("CN", "C"), ("CS", "C"), ("P", "PS"), ("P", "PE"), ("Q", "QN"), ("Q", "QE"), ("P", "Q")]
-    edges = [(a, b) for x, y in roads for a, b in ((x, y), (y, x))] + [("C", "P"), ("Q", "C")]
-    (tmp_path / "d.nod.xml").write_text(
+    (tmp_path / "s.nod.xml").write_text(
         "<nodes>"
         + "".join(
             f'<node id="{n}" x="{x}" y="{y}"' + (f' type="{t}"/>' if t else "/>") for n, (x, y, t) in nodes.items()
         )
         + "</nodes>"
     )
-    (tmp_path / "d.edg.xml").write_text(
+    (tmp_path / "s.edg.xml").write_text(
         "<edges>"
-        + "".join(f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"/>' for a, b in edges)
+        + "".join(
+            f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"' + (f' shape="{sh}"/>' if sh else "/>")
+            for a, b, sh in edges
+        )
         + "</edges>"
     )
     netconvert = str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
-    command = [netconvert, "-n", "d.nod.xml", "-e", "d.edg.xml", "-o", "d.net.xml", "--no-turnarounds", "true"]
+    command = [netconvert, "-n", "s.nod.xml", "-e", "s.edg.xml", "-o", "s.net.xml", "--no-turnarounds", "true"]
     subprocess.run(command, cwd=tmp_path, check=True, capture_output=True)
-    imported = read_net(tmp_path / "d.net.xml", permissive="yield")
+    return read_net(tmp_path / "s.net.xml", permissive="yield")
+
+
+def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) -> None:
+    # the light C's east road: eastbound (2 lanes) to the priority node P, south-east, westbound (2 lanes) from the
+    # priority node Q, north-east; P and Q linked, each with two more roads to the boundary; made by netconvert
+    from evcorridor.network.lane_graph import KIND_APPROACH
+    from evcorridor.sim import kernel as K
+
+    nodes = {"C": (0, 0, "traffic_light"), "P": (250, -25, "priority"), "Q": (250, 25, "priority")}
+    nodes |= {"W": (-200, 0, ""), "CN": (0, 200, ""), "CS": (0, -200, "")}
+    nodes |= {"PS": (250, -175, ""), "PE": (450, -25, ""), "QN": (250, 175, ""), "QE": (450, 25, "")}
+    roads = [("W", "C"), ("CN", "C"), ("CS", "C"), ("P", "PS"), ("P", "PE"), ("Q", "QN"), ("Q", "QE"), ("P", "Q")]
+    edges = [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))] + [("C", "P", ""), ("Q", "C", "")]
+    imported = _netconvert(tmp_path, nodes, edges)
     c, p, q = (imported.junction_ids.index(n) for n in "CPQ")
     east = next(a for (j, a), e in imported.arm_edges.items() if j == c and "C_P" in e.outgoing)
     arm = imported.spec.junctions[c].arms[east]
@@ -490,34 +499,6 @@ def test_a_divided_road_whose_carriageways_end_at_different_junctions(tmp_path) 
     report = monitor.finish(core)
     assert report.findings == 0, report.summary()
     assert min(used.values()) > 20, used
-
-
-def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]]):
-    """Return the network netconvert makes of ``nodes`` (id -> x, y, type; "" for a dead end) and one-way
-    ``edges`` (from, to, shape: "" for straight), two lanes each, read by the importer."""
-    import subprocess
-    from pathlib import Path
-
-    sumo = pytest.importorskip("sumo", reason="netconvert comes with the sumo-compare extra")
-    (tmp_path / "s.nod.xml").write_text(
-        "<nodes>"
-        + "".join(
-            f'<node id="{n}" x="{x}" y="{y}"' + (f' type="{t}"/>' if t else "/>") for n, (x, y, t) in nodes.items()
-        )
-        + "</nodes>"
-    )
-    (tmp_path / "s.edg.xml").write_text(
-        "<edges>"
-        + "".join(
-            f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"' + (f' shape="{sh}"/>' if sh else "/>")
-            for a, b, sh in edges
-        )
-        + "</edges>"
-    )
-    netconvert = str(Path(sumo.SUMO_HOME) / "bin" / "netconvert")
-    command = [netconvert, "-n", "s.nod.xml", "-e", "s.edg.xml", "-o", "s.net.xml", "--no-turnarounds", "true"]
-    subprocess.run(command, cwd=tmp_path, check=True, capture_output=True)
-    return read_net(tmp_path / "s.net.xml", permissive="yield")
 
 
 def test_one_way_carriageways_splayed_apart_are_one_arm(tmp_path) -> None:
