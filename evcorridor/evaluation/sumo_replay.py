@@ -210,7 +210,8 @@ def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
         try:
             ours = replay(name)
         except ConfigError as err:
-            rows.append(f"| {name} | not imported: {str(err).split(' (junctions')[0]} | | |" + (" |" if same else ""))
+            why = str(err).removeprefix(f"{RESCO[name].net}: ")
+            rows.append(f"| {name} | not imported: {why} | | |" + (" |" if same else ""))
             continue
         ref = SUMO_REFERENCE.get(name)
 

@@ -1027,5 +1027,7 @@ def _route_trip(
         to_exit[exit_] = cost_to_go(graph, exit_)
     ctg = to_exit[exit_]
     if not np.isfinite(ctg[start]):
+        if at == where[origin][:2]:
+            return "no route leads from its origin to its destination: it leaves by the road it came by (a U-turn)"
         return "no route leads from its origin to its destination"
     return entry, [t for _, t in plan_from(graph, start, ctg, exit_)]
