@@ -42,6 +42,8 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
     assert abs(ours.mean_travel_time_s / sumo.mean_travel_time_s - 1) < TOLERANCE
     left_out = sum(int(n.split()[0]) for n in ours.notes if "vehicles left out" in n)
     assert left_out < 0.12 * (ours.loaded + left_out)
+    u_turns = sum(int(n.split()[0]) for n in ours.notes if "leaves by the road it came by (a U-turn)" in n)
+    assert u_turns > 0.9 * left_out  # (nearly all of them: 179 of 184, 170 of 171)
     assert any("folded into the boundary road" in n for n in ours.notes)
     assert ours.finished > 0.97 * ours.loaded  # (the window's last departures finish after it)
 
@@ -79,12 +81,13 @@ def test_arterial4x4_keeps_flowing_as_in_sumo() -> None:
     ("name", "random_phases"),
     [("grid4x4", None), ("arterial4x4", None), ("cologne1", None), ("ingolstadt1", None), ("cologne1", 0)]
     + [("cologne1", 7), ("cologne1", 28), ("ingolstadt1", 0), ("grid4x4", 0), ("cologne8", None), ("cologne8", 0)]
-    + [("cologne8", 1)],
+    + [("cologne8", 1), ("arterial4x4", 27)],
 )
 def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_phases: int | None) -> None:
     # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there;
     # random_phases: each light asked for a random phase every 5-40 s instead of its program (cologne1's seeds 7
-    # and 28 found a hard stop and an entry in front of a vehicle just arrived at the network's edge)
+    # and 28 found a hard stop and an entry in front of a vehicle just arrived at the network's edge; arterial4x4's
+    # seed 27 a yellow commitment short of its line at red, before the room-by-lengths rule)
     ours = replay(name, check=True, random_phases=random_phases)
     assert ours.findings == 0 and ours.finished > 500
 
