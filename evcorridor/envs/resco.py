@@ -7,9 +7,9 @@ file's vehicles at their departure times in RESCO's window (Cologne 7:00-8:00, I
 the synthetic grids their first hour; ``demand_scale`` plays it faster, for more flow). An episode starts
 ``window_offset_s`` into that window, warms up
 under the actuated timing and then runs ``horizon_s`` decisions. The ambulance enters by the config's
-``ev_from_edge`` at a seeded time and leaves by ``ev_to_edge`` on the fastest free-flow route. Vehicles
-this model cannot carry (U-turns, trips starting inside the network) are left out, counted in
-``env.unwrapped.import_notes``. Every scenario runs on the same kernel, sensing and actions as the
+``ev_from_edge`` at a seeded time and leaves by ``ev_to_edge`` on the fastest free-flow route. Trips may begin and end on a road between two junctions, as
+SUMO's do (a trip begins there from standstill); vehicles this model cannot carry (U-turns, a start on
+a road leaving the network) are left out, counted in ``env.unwrapped.import_notes``. Every scenario runs on the same kernel, sensing and actions as the
 built-in networks (``NetworkEnv``); the replay of the same files against SUMO is
 :mod:`evcorridor.evaluation.sumo_replay`.
 
@@ -149,12 +149,14 @@ class RescoEnv(NetworkEnv):
         duration = cfg.warmup_s + cfg.horizon_s
         start, end = self._window(duration)
         keep = (demand.depart_s >= start) & (demand.depart_s < end)
-        entries, routes = demand.entry[keep], demand.route[keep]
+        entries, routes, dests = demand.entry[keep], demand.route[keep], demand.dest_approach[keep]
         vph = np.bincount(entries, minlength=len(g.entry_approach)) / (duration / 3600.0)
         counts = np.zeros((g.n_approaches, 3))
-        for e, route in zip(entries, routes, strict=True):
+        for e, route, dest in zip(entries, routes, dests, strict=True):
             a = int(g.entry_approach[e])
             for t in route:
+                if a == dest:
+                    break  # (a trip ending on this road, inside the network)
                 counts[a, t] += 1.0
                 a = int(g.next_approach[a, t])
                 if a < 0:

@@ -287,7 +287,7 @@ def build_network(spec: NetworkSpec) -> Network:
     approach_of: dict[tuple[int, int], int] = {}
     app_lanes: list[list[int]] = []
     app_rows: list[tuple[int, int]] = []  # (junction, arm) of each approach
-    entries: list[int] = []  # approach ids at the boundary
+    entries: list[int] = []  # approach ids vehicles enter by: at the boundary (then, inner_entries, the links')
     for j, jn in enumerate(juncs):
         for arm in jn.arm_ids:
             spec_arm = jn.arms[arm]
@@ -328,6 +328,8 @@ def build_network(spec: NetworkSpec) -> Network:
                 )
                 ids = road(*nodes, j, u, n, start_dist, half[j], limit, kind=KIND_APPROACH, approach=a_id, junction=j)
             app_lanes.append(ids)
+    if spec.inner_entries:  # every road between two junctions takes departures too, after the boundary's entries
+        entries += [a for a, (j, arm) in enumerate(app_rows) if juncs[j].arms[arm].to >= 0]  # type: ignore[union-attr]
     # Boundary exits.
     exit_rows: list[tuple[int, int]] = []
     exit_lanes_list: list[list[int]] = []

@@ -65,7 +65,9 @@ class LaneGraph:
     source: np.ndarray  # int64 [L] approach lane a connector starts from, -1
     conflict: np.ndarray  # bool [L, L] connectors of one junction whose paths cross or merge
     shared_m: np.ndarray  # float64 [L] connectors: length along which it shares the road with a sibling [m]
-    entry_lanes: np.ndarray  # int64 [E, n_max] approach lanes of each network entry (boundary approach), -1 padded
+    # int64 [E, n_max] approach lanes of each network entry (a boundary approach; with NetworkSpec.inner_entries,
+    # then every link's), -1 padded
+    entry_lanes: np.ndarray
     exit_lanes: np.ndarray  # int64 [X, n_max] lanes of each network exit, -1 padded
     phase_movements: np.ndarray  # bool [J, P_max, M_max] local movements green in each phase
     phase_permitted: np.ndarray  # bool [J, P_max, M_max] ... of them, those permitted (giving way: yield_idx)
@@ -104,6 +106,14 @@ class LaneGraph:
     next_serves: np.ndarray  # bool [L, 3] connector c's next lane serves turn t there (False only where a give-way
     # junction's lane limits its turns: lane choice looks one junction ahead there)
     looks_ahead: np.ndarray  # bool [L] approach lanes whose approach has such a path (the only ones that look ahead)
+
+    @property
+    def lane_entry(self) -> np.ndarray:
+        """Return int64 [L] the entry (row of ``entry_lanes``) each lane belongs to, -1 for none."""
+        out = np.full(self.n_lanes, -1, dtype=np.int64)
+        for e, row in enumerate(self.entry_lanes):
+            out[row[row >= 0]] = e
+        return out
 
     @property
     def n_lanes(self) -> int:

@@ -244,6 +244,9 @@ class NetworkSpec:
     # gaps) of the vehicles on that lane, SUMO's rule (an imported network); False, behind its last vehicle if that
     # one stands, else the whole lane (a moving queue makes room as fast as one follows it; the built-in networks)
     exit_room_by_length: bool = False
+    # vehicles may also depart at the start of every road between two junctions (an imported network: SUMO's trips
+    # begin on any edge); those entries follow the boundary's, in approach order
+    inner_entries: bool = False
 
     @property
     def n_junctions(self) -> int:

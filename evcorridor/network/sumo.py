@@ -107,6 +107,7 @@ SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node type
 PRIORITY_TYPES = ("priority", "priority_stop", "right_before_left")
 STRAIGHT_DEG = 2.0  # a road between two junctions may deviate this much from the line joining them [deg]
 VEHICLE_CLASS = "passenger"  # lanes this class may not use (sidewalks, bike and bus lanes) are not counted
+END_BEFORE_LINE_M = 3.0  # a trip ending on a road's last edge ends this far before the stop line [m]
 EV_SPEED_FACTOR = 1.3  # the ambulance's desired speed over the limit, as in the built-in envs
 TURN_LATERAL_ACCEL_MPS2 = 3.0  # turning speed sqrt(a * radius) where SUMO's file has no turn to learn it from [m/s2]
 MIN_TURN_ANGLE_RAD = 0.3  # a path through a junction turning less than this is no turn (for its radius) [rad]
@@ -132,6 +133,7 @@ class SumoNetwork:
     arm_edges: dict[tuple[int, int], ArmEdges]  # (junction, arm slot) -> its edges
     green_s: tuple[tuple[float, ...], ...]  # per junction, the green duration of each phase of its plan [s]
     notes: tuple[str, ...]  # every approximation, naming what it concerns
+    edge_length_m: dict[str, float] = field(default_factory=dict, compare=False)  # every arm edge's length [m]
 
 
 def read_net(path: str | Path, *, permissive: Permissive = "error", name: str | None = None) -> SumoNetwork:
@@ -427,6 +429,7 @@ class _Importer:
             max_route_junctions=len(specs) + 2,
             name=self.name,
             exit_room_by_length=True,  # (SUMO's drivers do not enter a junction they could not leave)
+            inner_entries=True,  # (SUMO's trips may begin on any edge, between junctions too)
         )
         try:
             spec.validate()
@@ -436,7 +439,12 @@ class _Importer:
                 r"junction (\d+)", lambda m: f"junction {m[1]} (node {junctions[int(m[1])].getID()})", str(err)
             )
             raise ConfigError(f"{self.name}: {named}") from err
-        return SumoNetwork(spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes))
+        lengths = {
+            e: self.net.getEdge(e).getLength() for ends in arm_edges.values() for e in ends.incoming + ends.outgoing
+        }
+        return SumoNetwork(
+            spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes), lengths
+        )
 
     def _match_link_lanes(self, specs: list[JunctionSpec], junctions: list[Any]) -> list[JunctionSpec]:
         """Return ``specs`` with every road between two junctions leaving one with the lanes it arrives at the other
@@ -820,6 +828,8 @@ class SumoDemand:
     entry: np.ndarray  # int64 [V] the entry each enters by (a row of ``graph.entry_approach``)
     route: np.ndarray  # int64 [V, R] the turn at each junction on the way (THROUGH past the route's end)
     notes: tuple[str, ...]  # the vehicles left out, counted by reason
+    dest_approach: np.ndarray  # int64 [V] the approach a trip ends on inside the network, -1: it leaves by an exit
+    dest_m: np.ndarray  # float64 [V] ... how far along it [m] (the end of SUMO's last edge, before the line)
 
     def schedule(
         self, begin_s: float, end_s: float, n_entries: int, rng: np.random.Generator | None = None
@@ -832,15 +842,18 @@ class SumoDemand:
         width = max(int(counts.max(initial=0)), 1)
         time = np.full((n_entries, width), np.inf)
         route = np.full((n_entries, width, self.route.shape[1]), THROUGH, dtype=np.int64)
+        dest, dest_m = np.full((n_entries, width), -1, dtype=np.int64), np.zeros((n_entries, width))
         for a in range(n_entries):
             rows = np.flatnonzero(keep & (self.entry == a))
             time[a, : len(rows)] = self.depart_s[rows] - begin_s
             route[a, : len(rows)] = self.route[rows]
+            dest[a, : len(rows)] = self.dest_approach[rows]
+            dest_m[a, : len(rows)] = self.dest_m[rows]
         v0f = np.ones((n_entries, width))
         if rng is not None:
             for a in range(n_entries):
                 v0f[a, : counts[a]] = rng.uniform(*V0_FACTOR_RANGE, size=int(counts[a]))
-        return ArrivalSchedule(time, route, v0f, counts.astype(np.int64))
+        return ArrivalSchedule(time, route, v0f, counts.astype(np.int64), dest, dest_m)
 
 
 def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDemand:
@@ -851,9 +864,10 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
     if not Path(str(path)).is_file():
         raise ConfigError(f"no SUMO route file at {path}")
     where = _edge_places(net)
-    to_exit: dict[int, np.ndarray] = {}
+    to_exit: dict[tuple[str, int], np.ndarray] = {}
     width = net.spec.max_route_junctions
     ids, departs, entries, routes = [], [], [], []
+    dests: list[tuple[int, float]] = []  # (approach, metres along it) where a trip ends inside, else (-1, 0)
     skipped: dict[str, list[str]] = {}
     later: list[str] = []  # vehicles departing on a later edge of their entry road
     for veh in sumolib.xml.parse(str(path), ["vehicle", "trip"]):
@@ -868,7 +882,7 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
         if isinstance(walk, str):
             skipped.setdefault(walk, []).append(veh.id)
             continue
-        entry, turns = walk
+        entry, turns, dest = walk
         if len(turns) > width:
             skipped.setdefault(f"its route crosses more than {width} junctions", []).append(veh.id)
             continue
@@ -879,6 +893,7 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
         departs.append(float(veh.depart))
         entries.append(entry)
         routes.append(turns + [THROUGH] * (width - len(turns)))
+        dests.append(dest)
     order = np.argsort(np.array(departs, dtype=np.float64), kind="stable")
     notes = tuple(f"{len(v)} vehicles left out: {why} (e.g. {v[0]})" for why, v in skipped.items())
     if later:
@@ -891,6 +906,8 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
         np.array(entries, dtype=np.int64)[order],
         np.array(routes, dtype=np.int64).reshape(-1, width)[order],
         notes,
+        np.array([d[0] for d in dests], dtype=np.int64)[order],
+        np.array([d[1] for d in dests], dtype=np.float64)[order],
     )
 
 
@@ -955,13 +972,20 @@ def _boundary_arm(
         return OFF_ROADS
     j, arm, on = where[edge]
     spec = net.spec.junctions[j].arms[arm]
+    if on != kind and _far_end(net, j, arm, on) < 0:
+        return f"it {'departs' if kind == 'inc' else 'arrives'} on a road {'out of' if on == 'out' else 'into'} the network"
     if on != kind or spec is None or _far_end(net, j, arm, kind) >= 0:
         return f"it {'departs' if kind == 'inc' else 'arrives'} inside the network, not at its boundary"
     return j, arm
 
 
 def _entry_of(edge: str, where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph) -> int | str:
-    """Return the entry row of a route's first edge, or why it is none."""
+    """Return the entry row of a route's first edge (a boundary road's, or a link's where ``graph`` has inner
+    entries), or why it is none."""
+    if edge in where and where[edge][2] == "inc":
+        rows = np.flatnonzero(graph.entry_approach == graph.approach_at(*where[edge][:2]))
+        if rows.size:
+            return int(rows[0])
     at = _boundary_arm(edge, "inc", where, net)
     if isinstance(at, str):
         return at
@@ -970,8 +994,9 @@ def _entry_of(edge: str, where: dict[str, tuple[int, int, str]], net: SumoNetwor
 
 def _walk(
     edges: list[str], where: dict[str, tuple[int, int, str]], net: SumoNetwork, graph: LaneGraph
-) -> tuple[int, list[int]] | str:
-    """Return (entry, turns) of a route given as its edges, or why it cannot be driven here."""
+) -> tuple[int, list[int], tuple[int, float]] | str:
+    """Return (entry, turns, (approach, metres) where it ends inside the network, else (-1, 0)) of a route given as
+    its edges, or why it cannot be driven here."""
     entry = _entry_of(edges[0], where, net, graph)
     if isinstance(entry, str):
         return entry
@@ -984,8 +1009,8 @@ def _walk(
         chain = net.arm_edges[(j, arm)].incoming
         while k < len(edges) and edges[k] in chain:
             k += 1
-        if k == len(edges):
-            return "it arrives inside the network, not at its boundary"
+        if k == len(edges):  # it ends on this road, before its junction
+            return entry, turns, _inside_end(net, graph, j, arm, edges[-1])
         out_arms = [a for (jj, a), ed in net.arm_edges.items() if jj == j and edges[k] in ed.outgoing]
         if not out_arms:
             return "its route leaves the imported roads"
@@ -998,7 +1023,7 @@ def _walk(
         assert spec is not None
         if spec.dest < 0:  # out of the network: the rest of the route must be that exit road
             if set(edges[k:]) <= set(net.arm_edges[(j, b)].outgoing):
-                return entry, turns
+                return entry, turns, (-1, 0.0)
             return "its route leaves the imported roads"
         j, arm = spec.dest, net.spec.junctions[j].out_far_arm(b)
 
@@ -1009,25 +1034,48 @@ def _route_trip(
     where: dict[str, tuple[int, int, str]],
     net: SumoNetwork,
     graph: LaneGraph,
-    to_exit: dict[int, np.ndarray],
-) -> tuple[int, list[int]] | str:
-    """Return (entry, turns) of the fastest free-flow route of a trip, or why it has none here (``to_exit``: the
-    cost to go to each exit routed to so far, kept for the next trip)."""
-    from evcorridor.sim.routing import cost_to_go, plan_from
+    to_exit: dict[tuple[str, int], np.ndarray],
+) -> tuple[int, list[int], tuple[int, float]] | str:
+    """Return (entry, turns, (approach, metres) where it ends inside the network, else (-1, 0)) of the fastest
+    free-flow route of a trip, or why it has none here (``to_exit``: the cost to go to each exit, or approach,
+    routed to so far, kept for the next trip)."""
+    from evcorridor.sim.routing import cost_to_approach, cost_to_go, plan_from, plan_to_approach
 
     entry = _entry_of(origin, where, net, graph)
     if isinstance(entry, str):
         return entry
+    start = int(graph.entry_approach[entry])
+    if destination in where and where[destination][2] == "inc":  # it ends on a road towards a junction
+        j, arm, _ = where[destination]
+        target = graph.approach_at(j, arm)
+        if ("approach", target) not in to_exit:
+            to_exit[("approach", target)] = cost_to_approach(graph, target)
+        if not np.isfinite(to_exit[("approach", target)][start]):
+            return "no route leads from its origin to its destination"
+        turns = [t for _, t in plan_to_approach(graph, start, to_exit[("approach", target)], target)]
+        return entry, turns, _inside_end(net, graph, j, arm, destination)
     at = _boundary_arm(destination, "out", where, net)
     if isinstance(at, str):
         return at
     exit_ = graph.exit_at(*at)
-    start = int(graph.entry_approach[entry])
-    if exit_ not in to_exit:
-        to_exit[exit_] = cost_to_go(graph, exit_)
-    ctg = to_exit[exit_]
+    if ("exit", exit_) not in to_exit:
+        to_exit[("exit", exit_)] = cost_to_go(graph, exit_)
+    ctg = to_exit[("exit", exit_)]
     if not np.isfinite(ctg[start]):
         if at == where[origin][:2]:
             return "no route leads from its origin to its destination: it leaves by the road it came by (a U-turn)"
         return "no route leads from its origin to its destination"
-    return entry, [t for _, t in plan_from(graph, start, ctg, exit_)]
+    return entry, [t for _, t in plan_from(graph, start, ctg, exit_)], (-1, 0.0)
+
+
+def _inside_end(net: SumoNetwork, graph: LaneGraph, j: int, arm: int, edge: str) -> tuple[int, float]:
+    """Return (approach, metres along it) where a trip ending on SUMO ``edge`` of junction ``j``'s ``arm`` road
+    ends: the end of that edge, as a share of the road's edges' length, at most ``END_BEFORE_LINE_M`` short of the
+    stop line (so that a red light cannot hold it short of its end)."""
+    chain = net.arm_edges[(j, arm)].incoming
+    lengths = [net.edge_length_m.get(e, 1.0) for e in chain]
+    share = sum(lengths[: chain.index(edge) + 1]) / max(sum(lengths), 1e-9)
+    approach = graph.approach_at(j, arm)
+    lanes = graph.approach_lanes[approach, : graph.approach_n[approach]]
+    length = float(graph.length[lanes].min())
+    return approach, max(min(share * length, length - END_BEFORE_LINE_M), 0.0)

@@ -26,7 +26,8 @@ called around every substep and records, as readable strings:
   the ring is ordered by car following instead: measured back from the lane both paths run
   into, one vehicle's front must stay behind the other's rear (an ``overlaps`` finding otherwise);
 - ``failed_to_give_way``: a vehicle crossed a give-way line although a priority vehicle bound
-  for a path it yields to could reach the point where the paths meet sooner than
+  for a path it yields to (on that path, or on its lane since before the substep: one changing
+  into the lane in that very substep could not be seen) could reach the point where the paths meet sooner than
   ``GIVE_WAY_MARGIN_S`` less than the critical headway (accelerating as hard as its driver
   would, to its speed on that path): the margin allows for a driver who committed while still
   rolling up to the line; a permitted turn at a signal likewise, against the permitted turn's
@@ -361,9 +362,10 @@ class SafetyMonitor:
             src = int(g.source[cm])
             v_max = float(g.speed[cm])
             on_path = alive[(vi[K.I_LANE, alive] == cm) & (vf[K.F_POS, alive] < at)]
-            on_src = alive[vi[K.I_LANE, alive] == src]
-            # bound for cm as they were when s decided to enter (one stuck at its line in a lane that does not serve
-            # its turn may take another there: it then waits for the box s is in)
+            # on src and bound for cm as they were when s decided to enter: one changing into src in this very
+            # substep could not be seen (it is judged by the lane change's own checks); one stuck at its line in a
+            # lane that does not serve its turn may take another there: it then waits for the box s is in
+            on_src = alive[(vi[K.I_LANE, alive] == src) & (self._lane0[alive] == src)]
             on_src = on_src[g.conn[src, self._turn0[on_src]] == cm]
             if red is not None and red[g.movement[cm]]:
                 v = vf[K.F_SPEED, on_src]

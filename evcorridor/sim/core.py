@@ -259,7 +259,12 @@ class TrafficCore:
         self._trips = []
         self.si[K.SI_TRIPS_N] = 0
         self.arrivals = ArrivalSchedule(
-            self._on_clock(arrivals.time), arrivals.route, arrivals.v0_factor, arrivals.count
+            self._on_clock(arrivals.time),
+            arrivals.route,
+            arrivals.v0_factor,
+            arrivals.count,
+            arrivals.dest_approach,
+            arrivals.dest_m,
         )
         self.arr_ptr = np.zeros(len(arrivals.count), dtype=np.int64)
         self._bind()
@@ -478,6 +483,7 @@ class TrafficCore:
             "conf_ptr": self.conf_ptr,
             "conf_idx": self.conf_idx,
             "g_entry": g.entry_lanes,
+            "g_lane_entry": g.lane_entry,
             "phase_mov": g.phase_movements,
             "phase_permitted": g.phase_permitted,
             "g_mov_start": g.movement_start,
@@ -493,6 +499,8 @@ class TrafficCore:
             "arr_route": a.route,
             "arr_v0f": a.v0_factor,
             "arr_n": a.count,
+            "arr_dest": a.dest_approach + 1,  # (the kernel's I_DEST: 0 none)
+            "arr_dest_m": a.dest_m,
             "arr_ptr": self.arr_ptr,
             "lane_start": self.lane_start,
             "lane_n": self.lane_n,

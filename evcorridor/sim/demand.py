@@ -35,12 +35,21 @@ class ArrivalSchedule:
     route: np.ndarray  # int64 [A, K, R] turn at each junction on the way
     v0_factor: np.ndarray  # float64 [A, K]
     count: np.ndarray  # int64 [A]
+    # int64 [A, K] the approach a trip ends on, inside the network (its route's last junction is the one before
+    # it), -1: it leaves by an exit; None: every trip does
+    dest_approach: np.ndarray | None = None
+    dest_m: np.ndarray | None = None  # float64 [A, K] ... how far along that approach it ends [m]
 
     def __post_init__(self) -> None:
         # a [A, K] array of turns is a single-junction route
         self.route = np.asarray(self.route, dtype=np.int64)
         if self.route.ndim == 2:
             self.route = self.route[:, :, None]
+        shape = np.shape(self.time)
+        self.dest_approach = (
+            np.full(shape, -1, dtype=np.int64) if self.dest_approach is None else np.asarray(self.dest_approach)
+        )
+        self.dest_m = np.zeros(shape) if self.dest_m is None else np.asarray(self.dest_m, dtype=np.float64)
 
     @property
     def turn(self) -> np.ndarray:

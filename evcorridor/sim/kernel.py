@@ -18,13 +18,16 @@ One call of :func:`advance` runs ``n_sub`` substeps for all vehicles in compiled
    vehicle on the lane it will enter next; then Euler integration as highway-env
    does it (position with the old speed, then speed);
 5. count the substep as lost for every vehicle waiting in an entry backlog, then insert the
-   arrivals due by the end of the substep where the entry has room (at the entry then).
+   arrivals due by the end of the substep where the entry has room (at the entry then; an entry
+   on a road between two junctions, where trips of an imported network may begin, only where
+   whoever may drive onto it next could still stop behind the newcomer).
 
 Time loss (delay) is accounted during the integration, as SUMO's ``timeLoss``: in a substep a
 vehicle loses the time it drove minus the free-flow time of the way it drove, ``dt - sum(d_i /
 v_ref_i)`` over the lanes it was on (d_i metres at its clear-weather desired speed v_ref_i),
 so over a trip the losses add up exactly to travel time minus the free-flow time of the lanes
-driven. The moment a vehicle reaches its exit (or the incident site) is interpolated within
+driven. The moment a vehicle reaches its exit (or the incident site, or where a trip ending inside
+the network ends: ``I_DEST``, ``F_DEST_M``) is interpolated within
 the substep (its front moves at the substep's speed). With trip records on, every vehicle
 leaving writes a record (``TR_*``) to a buffer that the core drains after each call.
 
@@ -75,12 +78,14 @@ from evcorridor.sim.params import (
 # Vehicle float fields vf[F_*, slot]
 F_POS, F_SPEED, F_ACC, F_LEN, F_V0F, F_LOSS, F_ARRIVE, F_LC_TIMER = range(8)
 F_DEPART, F_WAIT = 8, 9  # insertion time [s]; time below the halt speed (trip records) [s]
-NF = F_WAIT + 1  # (tests/sim/test_kernel_layout.py checks every record is 0..N-1, no gap)
+F_DEST_M = 10  # a trip ending inside the network: how far along its I_DEST approach it ends [m]
+NF = F_DEST_M + 1  # (tests/sim/test_kernel_layout.py checks every record is 0..N-1, no gap)
 # Vehicle int fields vi[I_*, slot]
 I_ALIVE, I_LANE, I_CLASS, I_TURN, I_COMMIT, I_ORIGIN, I_LASTCONN, I_RIDX, I_WIDE, I_HOLD, I_RESERVED = range(11)
 I_TRIP, I_STOPS, I_NJ = 11, 12, 13  # index in its entry's schedule (-1 ambulance); stops; stop lines crossed
 I_ASIDE = 14  # 1: pulled aside in an emergency lane, the ambulance passing it (see _pull_aside)
-NI = I_ASIDE + 1
+I_DEST = 15  # a trip ending inside the network: 1 + the approach it ends on (F_DEST_M along it); 0: at an exit
+NI = I_DEST + 1
 CLASS_CAR, CLASS_EV, CLASS_PARKED = 0, 1, 2
 COMMIT_NONE, COMMIT_YELLOW, COMMIT_RED_CRAWL, COMMIT_MAKE_WAY = 0, 1, 2, 3
 
@@ -560,6 +565,7 @@ def advance(
     conf_ptr,
     conf_idx,
     g_entry,
+    g_lane_entry,
     phase_mov,
     phase_permitted,
     g_mov_start,
@@ -575,6 +581,8 @@ def advance(
     arr_route,
     arr_v0f,
     arr_n,
+    arr_dest,
+    arr_dest_m,
     arr_ptr,
     lane_start,
     lane_n,
@@ -752,7 +760,7 @@ def advance(
             vr,
             jf,
             t,
-            g_entry,
+            g_lane_entry,
             arr_t,
             arr_route,
             arr_v0f,
@@ -829,6 +837,12 @@ def advance(
             lc_into,
             vr,
             ev_route,
+            feed_ptr,
+            feed_idx,
+            g_length,
+            g_source,
+            arr_dest,
+            arr_dest_m,
         )
         sf[SF_LOSS_STEP] += loss
         sf[SF_TIME] = (np.floor(t / dt + 0.5) + 1.0) * dt  # on the substep clock, without drift
@@ -1393,7 +1407,7 @@ def _accelerations(
     vr,
     jf,
     t,
-    g_entry,
+    g_lane_entry,
     arr_t,
     arr_route,
     arr_v0f,
@@ -1586,7 +1600,7 @@ def _accelerations(
                         mov_state,
                         g_movement,
                         t,
-                        g_entry,
+                        g_lane_entry,
                         arr_t,
                         arr_route,
                         arr_v0f,
@@ -1883,6 +1897,19 @@ def _integrate(
             driven += d
             last = ln
             ln = -1
+        elif (
+            ln >= 0
+            and vi[I_DEST, s] > 0
+            and g_kind[ln] == KIND_APPROACH
+            and g_approach[ln] == vi[I_DEST, s] - 1
+            and x_new >= vf[F_DEST_M, s]
+        ):
+            # a trip ending inside the network reached its end: it leaves the traffic there
+            d = max(vf[F_DEST_M, s] - x_from, 0.0)
+            ff += d / _v0(s, ln, vi, vf, g_speed_ref, g_speed_ev_ref)
+            driven += d
+            last = ln
+            ln = -1
         if ln >= 0:
             vi[I_LANE, s] = ln
             vf[F_POS, s] = x_new
@@ -1954,6 +1981,12 @@ def _arrivals(
     lc_into,
     vr,
     ev_route,
+    feed_ptr,
+    feed_idx,
+    g_length,
+    g_source,
+    arr_dest,
+    arr_dest_m,
 ):
     """Count the backlogs' lost time and insert the arrivals due by the end of the substep (the
     ambulance first); return ``loss`` plus the backlogs' lost time [s]."""
@@ -1977,9 +2010,11 @@ def _arrivals(
             if ev_here:
                 ev_tried = True
                 cls, route, v0f, t_arr = CLASS_EV, ev_route, 1.0, sf[SF_EV_SPAWN]
+                dest, dest_m = 0, 0.0  # (the ambulance's own destination is SI_EV_DEST_APPROACH's)
             elif arr_ptr[a] < arr_n[a] and arr_t[a, arr_ptr[a]] <= t_in + TIME_EPS:
                 q = arr_ptr[a]
                 cls, route, v0f, t_arr = CLASS_CAR, arr_route[a, q], arr_v0f[a, q], arr_t[a, q]
+                dest, dest_m = arr_dest[a, q], arr_dest_m[a, q]
             else:
                 break
             slot = _insert(
@@ -2009,6 +2044,13 @@ def _arrivals(
                 lane_n,
                 lc_into,
                 vr,
+                feed_ptr,
+                feed_idx,
+                g_length,
+                g_source,
+                dt,
+                dest,
+                dest_m,
             )
             if slot >= 0:
                 vf[F_DEPART, slot] = t_in
@@ -2177,26 +2219,47 @@ def _too_close(
 
 @njit(cache=True, error_model="numpy")
 def _arrival_too_close(
-    src, cm, at, need, t, g_entry, g_length, g_speed, g_conn, arr_t, arr_route, arr_v0f, arr_n, arr_ptr, a, b
+    src,
+    cm,
+    at,
+    need,
+    t,
+    standing,
+    g_lane_entry,
+    g_length,
+    g_speed,
+    g_conn,
+    arr_t,
+    arr_route,
+    arr_v0f,
+    arr_n,
+    arr_ptr,
+    a,
+    b,
 ):
-    """Is a vehicle due at the network entry whose lane ``src`` is, bound for connector ``cm``'s turn, too close
+    """Is a vehicle due at the entry lane ``src`` is of, bound for connector ``cm``'s turn, too close
     (``_lag_short``) to the point ``at`` metres along cm, counted from where it is due at the entry (at its desired
     speed; one waiting for room there counts as at the entry now)? Every arrival due within ``need`` seconds is
-    looked at (any lane of the entry may take it). False if ``src`` is no entry lane."""
-    for e in range(g_entry.shape[0]):
-        for i in range(g_entry.shape[1]):
-            if g_entry[e, i] != src:
-                continue
-            for k in range(arr_ptr[e], arr_n[e]):
-                if arr_t[e, k] - t > need:
-                    break
-                if g_conn[src, arr_route[e, k, 0]] != cm:
-                    continue
-                v = g_speed[src] * arr_v0f[e, k]
-                d = g_length[src] + at + max(arr_t[e, k] - t, 0.0) * v
-                if _lag_short(d, v, need, a, g_speed[cm], b):
-                    return True
-            return False
+    looked at (any lane of the entry may take it). ``standing``: an entry on a road between junctions, where a
+    trip begins from standstill, speeding up at ``a`` once due. False if ``src`` is no entry lane
+    (``g_lane_entry`` -1)."""
+    e = g_lane_entry[src]
+    if e < 0:
+        return False
+    for k in range(arr_ptr[e], arr_n[e]):
+        if arr_t[e, k] - t > need:
+            break
+        if g_conn[src, arr_route[e, k, 0]] != cm:
+            continue
+        if standing:
+            wait = max(arr_t[e, k] - t, 0.0)
+            if wait + earliest_arrival_s(g_length[src] + at, 0.0, a, g_speed[cm]) < need - SPEED_UP_ALLOWANCE_S:
+                return True
+            continue
+        v = g_speed[src] * arr_v0f[e, k]
+        d = g_length[src] + at + max(arr_t[e, k] - t, 0.0) * v
+        if _lag_short(d, v, need, a, g_speed[cm], b):
+            return True
     return False
 
 
@@ -2224,7 +2287,7 @@ def _gap_accepted(
     mov_state,
     g_movement,
     t,
-    g_entry,
+    g_lane_entry,
     arr_t,
     arr_route,
     arr_v0f,
@@ -2265,8 +2328,25 @@ def _gap_accepted(
             return False
         if held:
             continue
-        if feed_ptr[src] == feed_ptr[src + 1] and _arrival_too_close(
-            src, cm, at, need, t, g_entry, g_length, g_speed, g_conn, arr_t, arr_route, arr_v0f, arr_n, arr_ptr, a, b
+        standing = feed_ptr[src + 1] > feed_ptr[src]  # (an entry between junctions: its trips start standing)
+        if _arrival_too_close(
+            src,
+            cm,
+            at,
+            need,
+            t,
+            standing,
+            g_lane_entry,
+            g_length,
+            g_speed,
+            g_conn,
+            arr_t,
+            arr_route,
+            arr_v0f,
+            arr_n,
+            arr_ptr,
+            a,
+            b,
         ):
             return False
         for fi in range(feed_ptr[src], feed_ptr[src + 1]):
@@ -2319,6 +2399,33 @@ def _gap_accepted(
 
 
 @njit(cache=True, error_model="numpy")
+def _feeders_clear(ln, veh_len, order, lane_start, lane_n, vf, vi, feed_ptr, feed_idx, g_length, g_source, dt, p):
+    """Could whoever may drive into lane ``ln`` next (the first on each path into it, else the first on the lane
+    before that path, as the substep's sort found them) stop comfortably (at b, s0 short) behind a vehicle of
+    ``veh_len`` placed with its front at ln's start? False if one of them has moved onto ln already; True where no
+    path leads into ln (at the network's edge)."""
+    for fi in range(feed_ptr[ln], feed_ptr[ln + 1]):
+        c = feed_idx[fi]
+        src = g_source[c]
+        lane = c if lane_n[c] > 0 else src
+        for k in range(lane_start[lane] + lane_n[lane] - 1, lane_start[lane] - 1, -1):
+            f = order[k]
+            at = vi[I_LANE, f]  # (where it is now: this substep may have moved it on)
+            if at == ln:
+                return False
+            if at == c:
+                room = g_length[c] - vf[F_POS, f] - veh_len
+            elif at == src:
+                room = g_length[src] - vf[F_POS, f] + g_length[c] - veh_len
+            else:
+                continue  # (moved onto another path: the one behind it is next)
+            if room < _stop_distance(vf[F_SPEED, f], dt, p) + p[P_S0]:
+                return False
+            break
+    return True
+
+
+@njit(cache=True, error_model="numpy")
 def _insert(
     a,
     cls,
@@ -2346,9 +2453,16 @@ def _insert(
     lane_n,
     lc_into,
     vr,
+    feed_ptr,
+    feed_idx,
+    g_length,
+    g_source,
+    dt,
+    dest,
+    dest_m,
 ):
-    """Insert a vehicle with ``route`` (its turn at each junction) at entry ``a`` if a
-    lane serving its first turn has room; return its slot or -1."""
+    """Insert a vehicle with ``route`` (its turn at each junction; a trip ending inside the network, ``dest`` as
+    I_DEST and ``dest_m``) at entry ``a`` if a lane serving its first turn has room; return its slot or -1."""
     turn = route[0]
     best_lane = -1
     best_room = -BIG
@@ -2363,6 +2477,10 @@ def _insert(
         nxt = route[1] if g_looks_ahead[ln] and route.shape[0] > 1 else -1  # (its next turn: read where it matters)
         if not _lane_serves(ln, turn, nxt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open, g_next_serves):
             continue  # ambulance: its open emergency lane, else a lane serving its turn (and the next one's)
+        if not _feeders_clear(
+            ln, veh_len, order, lane_start, lane_n, vf, vi, feed_ptr, feed_idx, g_length, g_source, dt, p
+        ):
+            continue  # (a road between junctions: whoever may drive into it next must be able to stop behind)
         room = BIG
         v_lead = 0.0
         if lane_n[ln] > 0:
@@ -2378,7 +2496,9 @@ def _insert(
     free_slots[0] -= 1
     vfree = g_speed_ev[best_lane] if cls == CLASS_EV else g_speed[best_lane] * v0f
     v_ins = vfree
-    if best_room < BIG:
+    if feed_ptr[best_lane + 1] > feed_ptr[best_lane]:
+        v_ins = 0.0  # a trip beginning on a road between junctions starts from standstill (SUMO's departSpeed 0)
+    elif best_room < BIG:
         # fastest speed whose IDM desired gap s*(v, v - v_lead) fits the room
         k = 1.0 / (2.0 * np.sqrt(p[P_A] * p[P_B]))
         lin = p[P_T] - k * best_vlead
@@ -2399,6 +2519,8 @@ def _insert(
     vi[I_LASTCONN, s] = -1
     vi[I_WIDE, s] = -1
     vi[I_RESERVED, s] = -1
+    vi[I_DEST, s] = dest
+    vf[F_DEST_M, s] = dest_m
     lc_into[best_lane] = LC_CLOSED
     order[si[SI_N]] = s
     si[SI_N] += 1

@@ -125,6 +125,40 @@ def cost_to_go(graph: LaneGraph, destination_exit: int) -> np.ndarray:
     return ctg
 
 
+def cost_to_approach(graph: LaneGraph, destination: int) -> np.ndarray:
+    """Return [A] the free-flow time from each approach's start to the start of approach ``destination`` (0 there,
+    inf where it cannot be reached), by Bellman-Ford on the approach graph: a trip ending inside the network."""
+    hop = hop_table(graph)
+    nxt = graph.next_approach
+    ctg = np.full(graph.approach_lanes.shape[0], np.inf)
+    ctg[destination] = 0.0
+    for _ in range(len(ctg) + 1):
+        via = np.where(nxt >= 0, ctg[np.maximum(nxt, 0)], np.inf)
+        new = np.minimum(ctg, np.min(hop + via, axis=1))
+        new[destination] = 0.0
+        if np.array_equal(new, ctg):
+            break
+        ctg = new
+    return ctg
+
+
+def plan_to_approach(graph: LaneGraph, approach: int, ctg: np.ndarray, destination: int) -> list[tuple[int, int]]:
+    """Return [(approach, turn), ...] from ``approach`` up to approach ``destination`` (not included), greedy on
+    ``ctg`` (:func:`cost_to_approach`); [] when it starts there."""
+    plan: list[tuple[int, int]] = []
+    a = approach
+    for _ in range(graph.approach_lanes.shape[0] + 1):
+        if a == destination:
+            return plan
+        costs = [
+            hop_time(graph, a, t) + (ctg[b] if (b := graph.next_approach[a, t]) >= 0 else np.inf) for t in range(3)
+        ]
+        turn = int(np.argmin(costs))
+        plan.append((a, turn))
+        a = int(graph.next_approach[a, turn])
+    raise RuntimeError("route planning did not reach the destination")
+
+
 def plan_from(
     graph: LaneGraph, approach: int, ctg: np.ndarray, destination_exit: int, first_turn: int = -1
 ) -> list[tuple[int, int]]:

@@ -65,14 +65,17 @@ def test_turn_shares_are_the_routes(env_id: str) -> None:
     flows = env.expected_flows_vph()
     g = env.network.graph
     assert np.all(flows[g.approach_movement < 0] == 0.0)  # no flow on a turn an approach lacks
+    # what enters by each boundary entry per hour is what the window's vehicles there make (an entry on a road
+    # between junctions also carries what comes from the junction before)
+    boundary = ~np.isin(g.entry_approach, g.next_approach)
     entering = flows[g.entry_approach].sum(axis=1)
-    # what enters by each entry per hour is what the window's vehicles there make
     demand = imported_scenario(_name(env_id)).demand
     name = _name(env_id)
     start = RESCO[name].begin_s
     keep = (demand.depart_s >= start) & (demand.depart_s < start + 90.0)
     per_entry = np.bincount(demand.entry[keep], minlength=len(g.entry_approach)) * 3600.0 / 90.0
-    np.testing.assert_allclose(entering, per_entry)
+    np.testing.assert_allclose(entering[boundary], per_entry[boundary])
+    assert np.all(entering[~boundary] >= per_entry[~boundary] - 1e-9)
 
 
 @pytest.mark.parametrize("env_id", evcorridor.RESCO_IDS)

@@ -49,17 +49,19 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
 
 
 def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehicles_in_sumo() -> None:
-    # measured: 1,155 trips finished, 105.1 s mean travel time against SUMO's whole window 114.9 s (-8.5%; 2,001
-    # trips: 865 of its vehicles start or end inside the network, not carried) and SUMO's for the same vehicles
-    # 106.2 s (-1.0%); its roads' limits differ (2.8 to 13.9 m/s), each kept
+    # measured: 1,815 trips finished (SUMO 2,001), 129.9 s mean travel time against SUMO's whole window 114.9 s
+    # (+13.0%) and SUMO's for the same vehicles 114.2 s (+13.8%); its roads' limits differ (2.8 to 13.9 m/s), each
+    # kept; the trips starting or ending on a road inside the network are carried (before they were left out:
+    # 1,155 trips, 105.1 s, -1.0% against SUMO on the same vehicles)
     pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
     ours = replay("cologne8")
     assert abs(ours.mean_travel_time_s / SUMO_REFERENCE["cologne8"].mean_travel_time_s - 1) < TOLERANCE
     theirs = sumo_same_vehicles("cologne8", ours.finished_ids)
     assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
     assert theirs.finished > 0.98 * ours.finished  # (nearly all of them finish in SUMO's window too)
-    inside = sum(int(n.split()[0]) for n in ours.notes if "inside the network" in n)
-    assert inside > 800  # stated, not hidden
+    assert ours.finished > 0.85 * SUMO_REFERENCE["cologne8"].finished
+    left_out = sum(int(n.split()[0]) for n in ours.notes if "vehicles left out" in n)
+    assert 0 < left_out < 200  # (79 depart on a road out of the network, 86 find no route here: stated, not hidden)
     # its unsignalized junctions give way as SUMO's junction logic says (circles of right of way noted)
     assert sum("goes round in a circle" in n for n in ours.notes) == 2
 

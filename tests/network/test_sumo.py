@@ -178,7 +178,7 @@ def test_routes_become_entries_and_turns_and_trips_are_routed(imported) -> None:
     assert demand.route[:, 0].tolist() == [1, 0, 1, 2, 1]  # N->S through, W->N left, E->W, S->E right, W->E
     assert demand.depart_s.tolist() == [0.0, 2.0, 3.0, 5.0, 6.0]
     assert set(demand.notes) == {
-        "1 vehicles left out: it departs inside the network, not at its boundary (e.g. on_exit)",
+        "1 vehicles left out: it departs on a road out of the network (e.g. on_exit)",
         "1 vehicles left out: it makes a U-turn or a turn the junction does not have (e.g. back)",
         "1 vehicles depart on a later edge of their entry road and enter at its start (e.g. w_later_edge)",
     }
@@ -421,6 +421,53 @@ def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -
     # (measured: 612 crossings, 60 of them giving way: routes run on from the light into P's main road, whose
     # stream leaves the side roads fewer gaps than when every route ended at its first junction)
     assert report.crossings > 250 and gave_way > 40, (report.crossings, gave_way)
+
+
+def test_trips_may_start_and_end_on_a_road_between_two_junctions(priority_net, tmp_path) -> None:
+    # C_P runs from the light C to the priority junction P: SUMO's trips may begin or end on it (on any edge)
+    from evcorridor.safety.checker import SafetyMonitor
+    from evcorridor.sim import kernel as K
+    from evcorridor.sim.core import CoreSettings, TrafficCore
+    from evcorridor.sim.params import PRESETS
+
+    imported = read_net(priority_net, permissive="yield")
+    graph = build_network(imported.spec).graph
+    link = graph.approach_at(1, _slot_of_edge(imported, "C_P"))  # P's approach from C
+    assert link in graph.entry_approach.tolist()[-2:]  # (the links' entries follow the boundary's)
+    (tmp_path / "r.rou.xml").write_text(
+        "<routes>"
+        + "".join(
+            f'<trip id="{i}" depart="{t}" from="{a}" to="{b}"/>'
+            for i, t, a, b in [
+                ("on_link", 0, "C_P", "P_E"),
+                ("to_link", 1, "W_C", "C_P"),
+                ("link_only", 2, "C_P", "C_P"),
+            ]
+        )
+        + '<vehicle id="routed_to_link" depart="3"><route edges="W_C C_P"/></vehicle></routes>'
+    )
+    demand = read_routes(tmp_path / "r.rou.xml", imported, graph)
+    assert demand.ids == ("on_link", "to_link", "link_only", "routed_to_link") and not demand.notes
+    west = graph.approach_at(0, _slot_of_edge(imported, "W_C"))
+    assert graph.entry_approach[demand.entry].tolist() == [link, west, link, west]
+    lanes = graph.approach_lanes[link, : graph.approach_n[link]]
+    end = float(graph.length[lanes].min()) - 3.0  # (SUMO's trip ends at its last edge's end: here before the line)
+    assert demand.dest_approach.tolist() == [-1, link, link, link]
+    assert demand.dest_m[1:].tolist() == pytest.approx([end] * 3)
+    core = TrafficCore(
+        graph, PRESETS["urban"], CoreSettings(), route_len=imported.spec.max_route_junctions, trip_records=True
+    )
+    core.reset(demand.schedule(0.0, 10.0, len(graph.entry_approach)), np.inf, 0)
+    monitor = SafetyMonitor(graph)
+    core.attach_monitor(monitor)
+    monitor.start(core)
+    for _ in range(120):
+        core.advance(1.0)
+    assert monitor.finish(core).findings == 0
+    f, _ = core.trip_table()
+    assert f.shape[1] == 4 and core.n_vehicles == 0  # every trip finished
+    ended_on_link = np.isin(f[K.TR_LANE].astype(int), lanes)
+    assert ended_on_link.sum() == 3  # the three ending on C_P left there, the other by P's east exit
 
 
 def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]]):
