@@ -245,8 +245,7 @@ class _Importer:
         pairs = [
             (_angle_deg(a.bearing, b.bearing), a, b)
             for a, b in ((roads[i], roads[(i + 1) % n]) for i in range(n))
-            if a is not b
-            and (a.inc is None) != (b.inc is None)
+            if (a.inc is None) != (b.inc is None)
             and (a.out is None) != (b.out is None)
             and _angle_deg(a.bearing, b.bearing) <= ONE_WAY_PAIR_DEG
             and (not same_end or self._one_way_end(a.inc or b.inc, True) is self._one_way_end(a.out or b.out, False))
@@ -262,7 +261,8 @@ class _Importer:
         self.notes.append(
             f"node {node.getID()}: one-way edges {inc.inc.getID()} (arriving, {inc.bearing:.0f} deg) and "
             f"{out.out.getID()} (leaving, {out.bearing:.0f} deg), {angle:.0f} deg apart, are one arm (at "
-            f"{merged.bearing:.0f} deg): a junction has at most four"
+            f"{merged.bearing:.0f} deg)"
+            + (": both lead to the same node" if same_end else ": a junction has at most four roads")
         )
         return True
 
@@ -986,10 +986,9 @@ def _entry_of(edge: str, where: dict[str, tuple[int, int, str]], net: SumoNetwor
         rows = np.flatnonzero(graph.entry_approach == graph.approach_at(*where[edge][:2]))
         if rows.size:
             return int(rows[0])
-    at = _boundary_arm(edge, "inc", where, net)
-    if isinstance(at, str):
-        return at
-    return int(np.flatnonzero(graph.entry_approach == graph.approach_at(*at))[0])
+    why = _boundary_arm(edge, "inc", where, net)  # (a boundary road's first edge is an entry's: found above)
+    assert isinstance(why, str)
+    return why
 
 
 def _walk(

@@ -107,38 +107,34 @@ def next_link_costs(
 def cost_to_go(graph: LaneGraph, destination_exit: int) -> np.ndarray:
     """Return [A] the ambulance's free-flow time from each approach's start to leaving
     by ``destination_exit`` (inf where it cannot), by Bellman-Ford on the approach graph."""
-    n_app = graph.approach_lanes.shape[0]
     exit_s = float(
         graph.length[graph.exit_lanes[destination_exit, 0]] / graph.speed_ev[graph.exit_lanes[destination_exit, 0]]
     )
-    hop = hop_table(graph)
-    ctg = np.full(n_app, np.inf)
-    for _ in range(n_app + 1):
-        nxt = graph.next_approach
-        via = np.where(
-            nxt >= 0, ctg[np.maximum(nxt, 0)], np.where(graph.exit_index == destination_exit, exit_s, np.inf)
-        )
-        new = np.min(hop + via, axis=1)
-        if np.allclose(new, ctg, equal_nan=True) and np.isfinite(new).sum() == np.isfinite(ctg).sum():
-            break
-        ctg = np.minimum(ctg, new)
-    return ctg
+    return _bellman_ford(graph, np.where(graph.exit_index == destination_exit, exit_s, np.inf))
 
 
 def cost_to_approach(graph: LaneGraph, destination: int) -> np.ndarray:
     """Return [A] the free-flow time from each approach's start to the start of approach ``destination`` (0 there,
     inf where it cannot be reached), by Bellman-Ford on the approach graph: a trip ending inside the network."""
+    return _bellman_ford(graph, np.full(graph.next_approach.shape, np.inf), destination)
+
+
+def _bellman_ford(graph: LaneGraph, leaving_s: np.ndarray, destination: int = -1) -> np.ndarray:
+    """Return [A] the free-flow cost-to-go of every approach: over its hop (``hop_table``) and on from the next
+    approach, or ``leaving_s`` [A, 3] for a turn out of the network; ``destination`` >= 0: 0 at that approach."""
+    n_app = graph.approach_lanes.shape[0]
     hop = hop_table(graph)
     nxt = graph.next_approach
-    ctg = np.full(graph.approach_lanes.shape[0], np.inf)
-    ctg[destination] = 0.0
-    for _ in range(len(ctg) + 1):
-        via = np.where(nxt >= 0, ctg[np.maximum(nxt, 0)], np.inf)
-        new = np.minimum(ctg, np.min(hop + via, axis=1))
-        new[destination] = 0.0
-        if np.array_equal(new, ctg):
+    ctg = np.full(n_app, np.inf)
+    if destination >= 0:
+        ctg[destination] = 0.0
+    for _ in range(n_app + 1):
+        new = np.min(hop + np.where(nxt >= 0, ctg[np.maximum(nxt, 0)], leaving_s), axis=1)
+        if destination >= 0:
+            new[destination] = 0.0
+        if np.allclose(new, ctg, equal_nan=True) and np.isfinite(new).sum() == np.isfinite(ctg).sum():
             break
-        ctg = new
+        ctg = np.minimum(ctg, new)
     return ctg
 
 
