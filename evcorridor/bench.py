@@ -4,9 +4,9 @@ and stock highway-env's intersection-v0 measured in the same process for the rat
 Figures are wall-clock rates on this machine; quote the ratios, which are measured
 side by side in one run.
 
->>> result = bench_env("EVCorridor/Roundabout-v2", seconds=0.05)  # a short measurement
+>>> result = bench_env("EVCorridor/Roundabout-v3", seconds=0.05)  # a short measurement
 >>> result.env_id, result.sim_seconds_per_step, result.steps_per_s > 0
-('EVCorridor/Roundabout-v2', 1.0, True)
+('EVCorridor/Roundabout-v3', 1.0, True)
 >>> CORE_SIZES  # the traffic sizes ``evcorridor bench`` measures the core at [vehicles]
 (50, 200, 500, 1000, 2000)
 """

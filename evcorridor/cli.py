@@ -5,13 +5,13 @@ typer's test runner:
 
 >>> import json
 >>> from typer.testing import CliRunner
->>> args = ["evaluate", "give-way", "--env", "EVCorridor/Roundabout-v2", "--seeds", "2", "--output", "json"]
+>>> args = ["evaluate", "give-way", "--env", "EVCorridor/Roundabout-v3", "--seeds", "2", "--output", "json"]
 >>> result = CliRunner().invoke(app, args)
 >>> result.exit_code
 0
 >>> summary = json.loads(result.stdout)["results"][0]
 >>> summary["title"], summary["episodes"], summary["metrics"]["collisions"]["mean"]
-('give-way on EVCorridor/Roundabout-v2', 2, 0.0)
+('give-way on EVCorridor/Roundabout-v3', 2, 0.0)
 """
 
 from __future__ import annotations

@@ -71,8 +71,8 @@ def test_evaluate_suite_runs_every_scenario(tmp_path) -> None:
 @pytest.mark.parametrize(
     ("args", "fragments"),
     [
-        (["--env", "EVCorridor/Roundabout-v2", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v2"]),
-        (["--env", "EVCorridor/Grid-v2", "--controller", "give-way"], ["'give-way'", "Roundabout-v2"]),
+        (["--env", "EVCorridor/Roundabout-v3", "--controller", "fixed-time"], ["'fixed-time'", "Intersection-v2"]),
+        (["--env", "EVCorridor/Grid-v2", "--controller", "give-way"], ["'give-way'", "Roundabout-v3"]),
         (["--controller", "green-wave"], ["'green-wave'", "Intersection-v2", "Corridor-v2, EVCorridor/Grid-v2"]),
         (["--controller", "nope"], ["unknown controller 'nope'", "fixed-time, actuated, green-wave"]),
         (["--env", "Nope-v0"], ["unknown env 'Nope-v0'"]),

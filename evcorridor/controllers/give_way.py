@@ -1,7 +1,7 @@
 """The roundabout's controller: there is nothing to command, drivers give way by themselves.
 
 >>> import gymnasium as gym, evcorridor
->>> env = gym.make("EVCorridor/Roundabout-v2")
+>>> env = gym.make("EVCorridor/Roundabout-v3")
 >>> obs, info = env.reset(seed=0)
 >>> controller = GiveWayController.for_env(env)
 >>> env.action_space, int(controller.predict(obs)[0])
@@ -21,7 +21,7 @@ from evcorridor.controllers.base import as_batch
 
 
 class GiveWayController:
-    """Always the one action of an env with nothing to command (Roundabout-v2): ``predict`` returns it."""
+    """Always the one action of an env with nothing to command (Roundabout-v3): ``predict`` returns it."""
 
     def __init__(self, action_space: gym.spaces.Space, obs_size: int) -> None:
         self._zero = np.zeros(action_space.shape, dtype=np.int64)

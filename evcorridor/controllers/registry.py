@@ -9,7 +9,7 @@ entry point loads a :class:`ControllerEntry` or a factory ``env -> controller``.
 ``"module:factory"`` loads a factory directly.
 
 >>> entry = get("max-pressure")
->>> entry.supports("EVCorridor/Roundabout-v2", None)
+>>> entry.supports("EVCorridor/Roundabout-v3", None)
 False
 >>> config_for(entry, "EVCorridor/Corridor-v2", {"horizon_s": 60})  # the action mode it drives, set
 {'horizon_s': 60, 'action_mode': 'raw'}
@@ -329,6 +329,6 @@ register(
         "give-way",
         "evcorridor.controllers.give_way:GiveWayController.for_env",
         "nothing to command: drivers give way at every entry (the roundabout's only policy)",
-        envs=("EVCorridor/Roundabout-v2",),
+        envs=("EVCorridor/Roundabout-v3",),
     )
 )

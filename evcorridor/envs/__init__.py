@@ -5,7 +5,7 @@ One module per env (``intersection.py``, ``corridor.py``, ``grid.py``, ``arteria
 metrics (:mod:`evcorridor.envs.metrics`) in the last step's ``info``.
 
 >>> import gymnasium as gym, evcorridor
->>> env = gym.make("EVCorridor/Roundabout-v2", config={"horizon_s": 60})
+>>> env = gym.make("EVCorridor/Roundabout-v3", config={"horizon_s": 60})
 >>> obs, info = env.reset(seed=0)
 >>> done = False
 >>> while not done:

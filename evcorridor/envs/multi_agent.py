@@ -289,12 +289,12 @@ class ArterialParallelEnv(SignalsParallelEnv):
 
 
 class RoundaboutParallelEnv(SignalsParallelEnv):
-    """``EVCorridor/Roundabout-v2`` with one agent per give-way junction (where an arm meets the ring), each
+    """``EVCorridor/Roundabout-v3`` with one agent per give-way junction (where an arm meets the ring), each
     with ``Discrete(1)``: nothing to command, so that a multi-agent benchmark runs it beside the signals; see
     :class:`SignalsParallelEnv`."""
 
     def __init__(self, config: dict | None = None, render_mode: str | None = None) -> None:
-        super().__init__("EVCorridor/Roundabout-v2", config=config, render_mode=render_mode)
+        super().__init__("EVCorridor/Roundabout-v3", config=config, render_mode=render_mode)
 
 
 class RescoParallelEnv(SignalsParallelEnv):

@@ -120,7 +120,7 @@ class NetworkEnv(TrafficEnv):
         """Return this episode's ambulance trip (as ``_ev_trip``; a layout may draw it with ``rng``)."""
         return self._ev_trip()
 
-    def _settings(self) -> dict[str, float]:
+    def _settings(self) -> dict[str, float | bool]:
         """Return the layout's own core settings (:class:`~evcorridor.sim.core.CoreSettings` fields)."""
         return {}
 

@@ -1,4 +1,4 @@
-"""``EVCorridor/Roundabout-v2``: a four-arm roundabout (give way at entry) with the intersection's demand."""
+"""``EVCorridor/Roundabout-v3``: a four-arm roundabout (give way at entry) with the intersection's demand."""
 
 from __future__ import annotations
 
@@ -6,10 +6,14 @@ import gymnasium as gym
 import numpy as np
 
 from evcorridor.envs.network_env import NetworkEnv
-from evcorridor.network.roundabout import roundabout_routes, roundabout_spec
+from evcorridor.network.build import GIVE_WAY_CURB_M
+from evcorridor.network.roundabout import HCM_ENTRY_CAPACITY, hcm_headways_s, roundabout_routes, roundabout_spec
 from evcorridor.network.spec import NetworkSpec
 from evcorridor.scenario.config import APPROACHES, TURNS, RoundaboutConfig
 from evcorridor.sim.demand import ArrivalSchedule, poisson_arrivals
+
+# the default critical headway per lane count: HCM 6th ed.'s, behind its entry capacity model (4.98 s, 4.54 s)
+HCM_CRITICAL_HEADWAY_S = {lanes: round(hcm_headways_s(lanes)[0], 2) for lanes in HCM_ENTRY_CAPACITY}
 
 
 class RoundaboutEnv(NetworkEnv):
@@ -17,11 +21,12 @@ class RoundaboutEnv(NetworkEnv):
 
     ## Description
     Four arms N, E, S, W meet a ring that traffic drives anticlockwise. Each arm joins the ring at a
-    give-way junction: circulating traffic has priority; an entering driver waits for a lag of at
-    least ``critical_headway_s`` (at the moment it will be at its line) before the next circulating
-    vehicle reaches the point where its path meets the ring, judged at that vehicle's speed (and
-    1 s less should it speed up), never goes in front of one that could not stop, and merges in
-    front of it (who is behind keeps its distance by car following).
+    give-way junction: circulating traffic has priority; an entering driver standing at its line
+    waits for a lag of at least ``critical_headway_s`` (HCM 6th ed.'s by default) before the next
+    circulating vehicle reaches the point where its path meets the ring (one still rolling up needs
+    that lag from the moment it would stand there), judged at that vehicle's speed (and 1 s less
+    should it speed up), never goes in front of one that could not stop, and merges in front of it
+    (who is behind keeps its distance by car following).
     No one follows a signal; the follow-up headway comes out of the car-following model. With
     ``lanes=2`` entries, ring and exits have two lanes, lane to lane, and the ring's outer lane always
     leaves at the next arm (a spiral: nobody crosses another lane); who goes on round enters in the
@@ -59,9 +64,12 @@ class RoundaboutEnv(NetworkEnv):
     - v1: initial release (0.3.0).
     - v2: default reward weights priced like the leaderboard's score (ambulance delay 20, queue 0);
       dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
+    - v3: an entrant standing at its line needs the critical headway exactly (v2 added its start-up
+      to the line on top, so it needed about 1 s more, and looked again as it started); the
+      two-lane default critical headway is HCM's two-lane 4.54 s (v2: 4.98). The v2 id keeps v2.
 
     >>> import gymnasium as gym, evcorridor
-    >>> env = gym.make("EVCorridor/Roundabout-v2", config={"horizon_s": 60, "lanes": 2})
+    >>> env = gym.make("EVCorridor/Roundabout-v3", config={"horizon_s": 60, "lanes": 2})
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(0)  # nothing to command
     """
@@ -72,8 +80,10 @@ class RoundaboutEnv(NetworkEnv):
     def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
         return roundabout_spec(self.scenario, speed_limit_mps)
 
-    def _settings(self) -> dict[str, float]:
-        return {"critical_gap_s": self.scenario.critical_headway_s}
+    def _settings(self) -> dict[str, float | bool]:
+        tc = self.scenario.critical_headway_s
+        tc = HCM_CRITICAL_HEADWAY_S[self.scenario.lanes] if tc is None else tc
+        return {"critical_gap_s": tc, "give_way_head_start": True}
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
         cfg, g = self.scenario, self.network.graph
@@ -129,3 +139,16 @@ class RoundaboutEnv(NetworkEnv):
         super().define_spaces()
         if self.scenario.action_mode != "raw":
             self.action_space = gym.spaces.Discrete(1)  # "none": there is nothing to command
+
+
+class RoundaboutEnvV2(RoundaboutEnv):
+    """``EVCorridor/Roundabout-v2`` as released (0.4.0): an entrant needs the critical headway on top of its start-up
+    from where it stands to its line, and takes 4.98 s with either lane count by default; its nodes' boxes reach 8 m beyond their lanes (see
+    ``RoundaboutEnv``)."""
+
+    def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
+        return roundabout_spec(self.scenario, speed_limit_mps, curb_m=GIVE_WAY_CURB_M)
+
+    def _settings(self) -> dict[str, float | bool]:
+        tc = self.scenario.critical_headway_s
+        return {"critical_gap_s": 4.98 if tc is None else tc, "give_way_head_start": False}

@@ -14,5 +14,5 @@ plain loop over seeds.
 [('light', 10000, 'ok'), ('light', 10001, 'ok'), ('light', 10002, 'ok')]
 >>> s = summarize([r["metrics"]["ev_response_time_s"] for r in records])
 >>> round(s.mean, 1), s.n
-(46.4, 3)
+(45.5, 3)
 """

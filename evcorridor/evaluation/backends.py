@@ -9,7 +9,7 @@ come back within a grace period (a hang in compiled code) is killed and replaced
 
 >>> import json
 >>> config = json.dumps({"horizon_s": 60})
->>> tasks = [EpisodeTask("give-way", "EVCorridor/Roundabout-v2", config, seed) for seed in (0, 1)]
+>>> tasks = [EpisodeTask("give-way", "EVCorridor/Roundabout-v3", config, seed) for seed in (0, 1)]
 >>> finished = []
 >>> records = run_tasks(tasks, backend="serial", on_record=lambda r: finished.append(r["seed"]))
 >>> [r["status"] for r in records], finished

@@ -1,10 +1,10 @@
 """Run a controller over seeded episodes and collect ``info["metrics"]`` per episode.
 
 >>> from evcorridor.controllers.give_way import GiveWayController
->>> results = evaluate("EVCorridor/Roundabout-v2", GiveWayController.for_env, [0, 1], config={"horizon_s": 60})
+>>> results = evaluate("EVCorridor/Roundabout-v3", GiveWayController.for_env, [0, 1], config={"horizon_s": 60})
 >>> [(r["seed"], r["collisions"], r["los"]) for r in results]
-[(0, 0, 'C'), (1, 0, 'D')]
->>> evaluate("EVCorridor/Roundabout-v2", GiveWayController.for_env, [3, 3])
+[(0, 0, 'C'), (1, 0, 'C')]
+>>> evaluate("EVCorridor/Roundabout-v3", GiveWayController.for_env, [3, 3])
 Traceback (most recent call last):
 ...
 ValueError: seeds repeat [3]: each seed must be a distinct episode

@@ -7,11 +7,11 @@ error, and the evaluation goes on. Records are plain JSON data; the same task gi
 record (``wall_s`` aside) in any process.
 
 >>> import json
->>> task = EpisodeTask("give-way", "EVCorridor/Roundabout-v2", json.dumps({"horizon_s": 60}), seed=0)
+>>> task = EpisodeTask("give-way", "EVCorridor/Roundabout-v3", json.dumps({"horizon_s": 60}), seed=0)
 >>> record = run_task(task)
 >>> record["status"], record["seed"], record["metrics"]["collisions"]
 ('ok', 0, 0)
->>> failed = run_task(EpisodeTask("evcorridor.no_such:factory", "EVCorridor/Roundabout-v2", "{}", seed=0))
+>>> failed = run_task(EpisodeTask("evcorridor.no_such:factory", "EVCorridor/Roundabout-v3", "{}", seed=0))
 >>> failed["status"], failed["metrics"]
 ('failed', None)
 >>> print(failed["error"])

@@ -15,7 +15,7 @@ once its imports are done; ``None`` or the parent closing the pipe ends it.
 >>> thread.start()
 >>> from_worker.recv()
 'ready'
->>> to_worker.send((EpisodeTask("give-way", "EVCorridor/Roundabout-v2", json.dumps({"horizon_s": 60}), 0), None))
+>>> to_worker.send((EpisodeTask("give-way", "EVCorridor/Roundabout-v3", json.dumps({"horizon_s": 60}), 0), None))
 >>> from_worker.recv()["status"]
 'ok'
 >>> to_worker.send(None)  # done: the worker returns

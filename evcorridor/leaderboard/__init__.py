@@ -13,5 +13,5 @@ A track's plan (:mod:`.run`), its episodes run, then scored (:mod:`.board`):
 >>> row["name"], row["rank"], list(row["scenarios"])
 ('give-way', 1, ['medium', 'high'])
 >>> round(row["scenarios"]["medium"]["ev_response_time_s"]["value"], 1)  # mean over 5 seeds [s]
-59.6
+58.5
 """

@@ -458,9 +458,10 @@ def build_network(spec: NetworkSpec) -> Network:
     local_mov: list[np.ndarray] = []
     for j, jn in enumerate(juncs):
         ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))
-        # (the shape: lanes, control and where each arm points, which moves the paths of a skewed junction)
+        # (the shape: lanes, control, curb and where each arm points, which moves the paths of a skewed junction)
         key = (
             jn.control,
+            jn.curb_m,
             *((a, arm.lanes_in, arm.lanes_out, arm.heading_deg) if arm else None for a, arm in enumerate(jn.arms)),
         )
         if key not in shapes:
@@ -655,7 +656,7 @@ def _box_half(jn: JunctionSpec, lane_width_m: float) -> float:
     """Return how far from junction ``jn``'s centre its approaches end and its exits begin [m]: its widest road,
     and where two arms meet at less than a right angle, as far out as their roads need to clear each other
     (half-width / tan(angle / 2)), plus the curb."""
-    curb = GIVE_WAY_CURB_M if jn.yield_entry else CURB_RADIUS
+    curb = jn.curb_m if jn.curb_m is not None else GIVE_WAY_CURB_M if jn.yield_entry else CURB_RADIUS
     if not jn.skewed:
         return jn.max_lanes * lane_width_m + curb
     spread = max(1.0, 1.0 / np.tan(np.radians(jn.smallest_angle_deg()) / 2.0))

@@ -34,11 +34,21 @@ from evcorridor.network.spec import ARM_DIRECTION, ArmSpec, JunctionSpec, Networ
 from evcorridor.scenario.config import RoundaboutConfig
 
 ENTER, CIRCULATE, LEAVE = 2, 1, 2  # the turns: into the ring (right), along it (through), out (right)
+# HCM 6th ed.'s entry capacity c = A exp(-B v_c) [veh/h per entry lane], v_c the circulating flow in front of the
+# entry [veh/h]: one lane; a two-lane entry with one circulating lane (per entry lane)
+HCM_ENTRY_CAPACITY = {1: (1380.0, 1.02e-3), 2: (1420.0, 0.91e-3)}
 QUARTERS = {0: 3, 1: 2, 2: 1}  # the intersection's turn (left, through, right) -> quarter arcs driven
 
 
-def roundabout_spec(cfg: RoundaboutConfig, speed_limit_mps: float) -> NetworkSpec:
-    """Return the network spec of the roundabout ``cfg`` describes, at ``speed_limit_mps``."""
+# how far a node's box reaches beyond its lanes [m]: room for the entry's curve into the ring, short enough that an
+# entrant starting from its line reaches the ring within HCM's critical headway with time to spare (Roundabout-v2's
+# nodes had the builder's 8 m: entrants took about 4 s to reach the ring, a second more)
+ENTRY_CURB_M = 6.0
+
+
+def roundabout_spec(cfg: RoundaboutConfig, speed_limit_mps: float, curb_m: float = ENTRY_CURB_M) -> NetworkSpec:
+    """Return the network spec of the roundabout ``cfg`` describes, at ``speed_limit_mps``, its nodes' boxes reaching
+    ``curb_m`` beyond their lanes."""
     n, r = cfg.lanes, cfg.ring_radius_m
     junctions = []
     for a in range(4):
@@ -47,7 +57,7 @@ def roundabout_spec(cfg: RoundaboutConfig, speed_limit_mps: float) -> NetworkSpe
         arms[(a + 1) % 4] = ArmSpec(n, 0, (a + 1) % 4, to_arm=a, priority=True)  # the ring arriving
         arms[(a + 3) % 4] = ArmSpec(0, n, (a + 3) % 4, to_arm=a)  # the ring leaving
         dx, dy = ARM_DIRECTION[a]
-        junctions.append(JunctionSpec(r * dx, r * dy, tuple(arms), control="yield"))  # type: ignore[arg-type]
+        junctions.append(JunctionSpec(r * dx, r * dy, tuple(arms), control="yield", curb_m=curb_m))  # type: ignore[arg-type]
     return NetworkSpec(
         junctions=tuple(junctions),
         speed_limit_mps=speed_limit_mps,
@@ -66,3 +76,19 @@ def roundabout_routes(g: LaneGraph) -> np.ndarray:
         table[:, turn, 0] = ENTER
         table[:, turn, quarters] = LEAVE
     return table
+
+
+def hcm_entry_capacity_vph(lanes: int, circulating_vph: float) -> float:
+    """Return HCM 6th ed.'s entry capacity of one entry lane of a ``lanes``-lane roundabout at ``circulating_vph``
+    in front of it [veh/h]."""
+    a, b = HCM_ENTRY_CAPACITY[lanes]
+    return float(a * np.exp(-b * circulating_vph))
+
+
+def hcm_headways_s(lanes: int) -> tuple[float, float]:
+    """Return (critical headway, follow-up headway) [s] behind HCM's entry capacity for ``lanes``: the model is
+    gap acceptance under random circulating arrivals, t_f = 3600 / A and t_c = 3600 B + t_f / 2 (one lane:
+    4.98 and 2.61 s; two lanes: 4.54 and 2.54 s)."""
+    a, b = HCM_ENTRY_CAPACITY[lanes]
+    follow_up = 3600.0 / a
+    return 3600.0 * b + follow_up / 2.0, follow_up

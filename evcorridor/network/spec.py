@@ -163,6 +163,9 @@ class JunctionSpec:
     # unsignalized junctions: (minor, major) pairs, movement ``minor`` gives way to ``major`` where their paths
     # cross or merge; (): every movement of an arm without priority to every movement of a priority arm
     gives_way: tuple[tuple[str, str], ...] = ()
+    # how far the box reaches beyond its widest road, room for the turns' curves [m]; None: the builder's default
+    # for its control (``build.CURB_RADIUS``, ``build.GIVE_WAY_CURB_M``)
+    curb_m: float | None = None
 
     @property
     def give_way(self) -> bool:
@@ -256,7 +259,7 @@ class NetworkSpec:
     def validate(self) -> None:
         """Raise ConfigError naming the first inconsistency: a junction with fewer than three arms or an unknown
         control, a road with no lanes, a link whose two ends disagree (lanes, geometry), a boundary arm without
-        the lengths of its directions, a give-way entry without priority arms, a bad ``gives_way``."""
+        the lengths of its directions, a give-way entry without priority arms, a negative curb, a bad ``gives_way``."""
         for j, jn in enumerate(self.junctions):
             if len(jn.arm_ids) < 3:
                 raise ConfigError(f"junction {j} has {len(jn.arm_ids)} arms: a junction needs three or four")
@@ -265,6 +268,8 @@ class NetworkSpec:
             has_major = any(jn.arms[a].priority and jn.turns(a) for a in jn.arm_ids)  # type: ignore[union-attr]
             if jn.yield_entry and not has_major:
                 raise ConfigError(f"junction {j}: a give-way junction needs an arm with priority traffic")
+            if jn.curb_m is not None and not jn.curb_m >= 0.0:
+                raise ConfigError(f"junction {j}: curb_m = {jn.curb_m} m; it must be at least 0")
             check_gives_way(f"junction {j}", jn)
             if jn.skewed:
                 check_headings(f"junction {j}", jn)

@@ -16,16 +16,16 @@ measurably); otherwise the report says why not.
   exclusive interval (``pedestrian_interval="exclusive"``: every movement red while they cross, at
   the start of each green with crossings): they walk with the parallel vehicle phase instead,
   turning traffic yielding to them (``"concurrent"``); primary metric: mean delay.
-- ``roundabout-1-lane`` and ``roundabout-2-lanes`` (rule 3): Roundabout-v2 of one or two lanes in
+- ``roundabout-1-lane`` and ``roundabout-2-lanes`` (rule 3): Roundabout-v3 of one or two lanes in
   place of the signals, with every field the two configs share (demand, turns, ambulance, timing
   of the episode); with the same seed its arrivals and ambulance are the intersection's. Primary
   metric: mean delay.
 
 >>> entries = planning_report("EVCorridor/Intersection-v2", [0, 1, 2], config={"horizon_s": 60})
 >>> [(e["name"], e["env_id"], e["recommended"]) for e in entries]
-[('roundabout-1-lane', 'EVCorridor/Roundabout-v2', False), ('roundabout-2-lanes', 'EVCorridor/Roundabout-v2', False)]
+[('roundabout-1-lane', 'EVCorridor/Roundabout-v3', False), ('roundabout-2-lanes', 'EVCorridor/Roundabout-v3', False)]
 >>> print(entries[0]["verdict"])  # paired difference, with - without, and its 95% CI
-mean_delay_s +7.08 [+5.98, +8.24]: no measured gain
+mean_delay_s +3.91 [+2.53, +5.78]: no measured gain
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from evcorridor.evaluation.statistics import summarize
 from evcorridor.scenario.config import TrafficConfig
 
 EFFECT_METRICS: tuple[str, ...] = ("ev_response_time_s", "mean_delay_s", "mean_queue_veh")
-INTERSECTION, ROUNDABOUT = "EVCorridor/Intersection-v2", "EVCorridor/Roundabout-v2"
+INTERSECTION, ROUNDABOUT = "EVCorridor/Intersection-v2", "EVCorridor/Roundabout-v3"
 ARTERIALS = ("EVCorridor/Corridor-v2", "EVCorridor/Grid-v2", "EVCorridor/Arterial-v2")  # (with an arterial road)
 
 

@@ -30,7 +30,9 @@ called around every substep and records, as readable strings:
   into the lane in that very substep could not be seen) could reach the point where the paths meet sooner than
   ``GIVE_WAY_MARGIN_S`` less than the critical headway (accelerating as hard as its driver
   would, to its speed on that path): the margin allows for a driver who committed while still
-  rolling up to the line; a permitted turn at a signal likewise, against the permitted turn's
+  rolling up to the line; where the critical headway counts from where a driver stands to give
+  way (``CoreSettings.give_way_head_start``, Roundabout-v3), less the start-up from there to the
+  line, which has gone by the time it crosses (1 s at the urban preset's 2 m/s2); a permitted turn at a signal likewise, against the permitted turn's
   lag, and of a movement facing red only vehicles that could not stop before their line count;
 - ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
   taken from the backlogs + the ambulance;
@@ -339,12 +341,17 @@ class SafetyMonitor:
             )
 
     def _gap_s(self, core, permitted: bool) -> float:
-        """Return the lag an entry must leave [s]: a permitted turn's at signals, else the critical headway (each
-        the checker's own if set, else the core's)."""
+        """Return the lag an entry must leave as it crosses its line [s]: a permitted turn's at signals, else the
+        critical headway (each the checker's own if set, else the core's), less a give-way driver's start-up from
+        where it stands (``LINE_MARGIN`` before its line, at the driver model's acceleration) where the core
+        counts the headway from there."""
         own, core_s = (
             (self.permitted_gap_s, K.SF_PERMITTED_GAP) if permitted else (self.critical_gap_s, K.SF_CRITICAL_GAP)
         )
-        return own if own is not None else float(core.sf[core_s])
+        gap = own if own is not None else float(core.sf[core_s])
+        if not permitted and core.settings.give_way_head_start:
+            gap -= float(np.sqrt(2.0 * K.LINE_MARGIN / core.params[P_A]))  # (from standstill, no speed limit)
+        return gap
 
     def _check_give_way(self, core, t: float, s: int, c: int, gap: float, red: np.ndarray | None = None) -> None:
         """Record ``failed_to_give_way`` if vehicle s took give-way (or permitted) connector c in front of a priority

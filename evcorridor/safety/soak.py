@@ -32,7 +32,7 @@ MAX_DEMAND: dict[str, dict[str, Any]] = {
     "EVCorridor/Corridor-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
     "EVCorridor/Grid-v2": {"demand_vph": (2000.0,)},
     "EVCorridor/Arterial-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (2000.0,)},
-    "EVCorridor/Roundabout-v2": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
+    "EVCorridor/Roundabout-v3": {"demand_vph": (3000.0, 3000.0, 3000.0, 3000.0)},
     **{env_id: {"demand_scale": 3.0} for env_id in RESCO_IDS},  # the route file's hour in 20 min
 }
 LANES = (2, 3, 4)
@@ -62,7 +62,7 @@ VARIANTS: dict[str, list[dict[str, Any]]] = {
         )
     ],
     # nothing to command: one and two lanes, the smallest and a large island, both action modes
-    "EVCorridor/Roundabout-v2": [
+    "EVCorridor/Roundabout-v3": [
         {"lanes": n, "island_radius_m": r, "action_mode": m, "actions": "all"}
         for n, r, m in itertools.product((1, 2), (0.0, 40.0), ("operator", "raw"))
     ],

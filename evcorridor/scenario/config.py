@@ -776,7 +776,7 @@ class ArterialConfig(NetworkConfig):
 
 
 class RoundaboutConfig(NetworkConfig):
-    """Configuration of ``EVCorridor/Roundabout-v2``: a four-arm roundabout, the intersection's demand interface."""
+    """Configuration of ``EVCorridor/Roundabout-v3``: a four-arm roundabout, the intersection's demand interface."""
 
     lanes: int = Field(1, ge=1, le=2, description="lanes of the ring, of every entry and of every exit")
     island_radius_m: float = Field(
@@ -797,19 +797,20 @@ class RoundaboutConfig(NetworkConfig):
         APPROACHES, min_length=1, description="approaches the ambulance may come from (seeded choice)"
     )
     ev_turn: Literal["L", "T", "R", "random"] = Field("T", description="ambulance turn; 'random': by turn_ratios")
-    critical_headway_s: float = Field(
-        4.98,
+    critical_headway_s: float | None = Field(
+        None,
         ge=1.0,
         le=10.0,
-        description="an entering driver needs this long before the next circulating "
-        "vehicle reaches the entry (HCM 6th ed. single-lane model: 4.98) [s]",
+        description="an entering driver needs this long before the next circulating vehicle reaches the entry; "
+        "None: HCM 6th ed.'s, from its entry capacity model's coefficients: 4.98 (one lane), 4.54 (two-lane "
+        "entry, one circulating lane) [s]",
     )
 
     @model_validator(mode="after")
     def _roundabout_rules(self) -> RoundaboutConfig:
         _check_ratios("turn_ratios", self.turn_ratios)
         if self.phases:
-            _fail("config field 'phases' does not apply to Roundabout-v2: a roundabout has no signals")
+            _fail("config field 'phases' does not apply to Roundabout-v3: a roundabout has no signals")
         if 0.0 < self.island_radius_m < self.smallest_island_m:
             _fail(
                 f"config field 'island_radius_m' = {self.island_radius_m}: a {self.lanes}-lane ring needs at least "

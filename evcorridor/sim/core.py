@@ -66,6 +66,11 @@ class CoreSettings:
     # left turn, Ch. 31: 4.5 s) [s]
     permitted_gap_s: float = 4.5
     ped_exclusive: bool = False  # the walk interval holds every movement of the junction (not only turning traffic)
+    # give-way junctions: a driver standing where it gives way (just before its line) needs the critical headway
+    # exactly, its start-up to the line counted in (Roundabout-v3); False: on top of it (Roundabout-v2, and imported
+    # priority junctions, where it let a driver in too close on cologne8: the checker found one entry in front of a
+    # priority vehicle and one merge out of order in 40 random-phase episodes)
+    give_way_head_start: bool = False
 
     @classmethod
     def from_config(cls, cfg: TrafficConfig, **overrides: float | bool) -> CoreSettings:
@@ -244,6 +249,7 @@ class TrafficCore:
         self.sf[K.SF_CRITICAL_GAP] = s.critical_gap_s
         self.sf[K.SF_PERMITTED_GAP] = s.permitted_gap_s
         self.sf[K.SF_PED_EXCLUSIVE] = float(s.ped_exclusive)
+        self.sf[K.SF_GIVE_WAY_HEAD_START] = float(s.give_way_head_start)
         self.jf[:] = 0.0
         self.ev_path[:] = -1
         self.vr[:] = 1

@@ -96,7 +96,8 @@ SF_EV_DEST_POS, SF_PED_BLOCK, SF_FUEL, SF_CO2 = range(14, 18)
 SF_CRITICAL_GAP = 18  # give-way junctions: the lag an entering driver needs to the next priority vehicle [s]
 SF_PED_EXCLUSIVE = 19  # 1: during a walk interval every movement of the junction has red (0: turning traffic only)
 SF_PERMITTED_GAP = 20  # signals: the lag a permitted turn needs to the next vehicle of a protected movement [s]
-NSF = SF_PERMITTED_GAP + 1
+SF_GIVE_WAY_HEAD_START = 21  # 1: a give-way driver's start-up from where it stands to its line counts in its lag
+NSF = SF_GIVE_WAY_HEAD_START + 1
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
@@ -1575,11 +1576,18 @@ def _accelerations(
                     # a give-way junction (a roundabout's entry), or a permitted turn at a signal: only into a
                     # gap in the priority stream (looked at again by a committed driver held up so that it
                     # could stop after all)
+                    # the lag it will have at its line: its own soonest arrival there added; at a give-way line
+                    # (SF_GIVE_WAY_HEAD_START) less the start-up from where a driver stands to give way
+                    # (LINE_MARGIN before it), so that one standing there needs the critical headway exactly,
+                    # as HCM measures it, and keeps the gap it took while it starts
+                    head_start_s = 0.0
+                    if not permitted and sf[SF_GIVE_WAY_HEAD_START] > 0.5:
+                        head_start_s = earliest_arrival_s(LINE_MARGIN, 0.0, p[P_A], g_speed[c])
+                    need = sf[SF_PERMITTED_GAP if permitted else SF_CRITICAL_GAP]
+                    need += earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)) - head_start_s
                     stop = not _gap_accepted(
                         c,
-                        # (the lag it will have at its line: its own soonest arrival there added)
-                        sf[SF_PERMITTED_GAP if permitted else SF_CRITICAL_GAP]
-                        + earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)),
+                        need,
                         order,
                         vi,
                         vf,

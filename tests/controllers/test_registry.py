@@ -182,7 +182,7 @@ def test_every_env_and_action_mode_has_its_rule_based_controllers() -> None:
     on = {env_id: {n for n, e in DECLARED if e == env_id} for _, env_id in DECLARED}
     rules = {"fixed-time", "actuated", "max-pressure", "preemption", "recommendations"}
     assert all(on[env_id] >= rules for env_id in (INTERSECTION, CORRIDOR, GRID, ARTERIAL)), on
-    assert {"operator-preemption", "green-wave"} <= on[GRID] and on["EVCorridor/Roundabout-v2"] == {"give-way"}
+    assert {"operator-preemption", "green-wave"} <= on[GRID] and on["EVCorridor/Roundabout-v3"] == {"give-way"}
 
 
 def test_an_installed_package_s_controller_is_listed_and_evaluated_by_name(tmp_path) -> None:

@@ -62,7 +62,7 @@ RAW_ENVS = [e for e in evcorridor.ALL_IDS if e != ENV]  # the network envs also 
 
 def _discrete_cases(n: int) -> tuple[list, list]:
     ints = [np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64]
-    k1, k2 = min(1, n - 1), min(2, n - 1)  # (Roundabout-v2 has the one action 0)
+    k1, k2 = min(1, n - 1), min(2, n - 1)  # (Roundabout-v3 has the one action 0)
     valid = [0, n - 1, *(t(k1) for t in ints), np.array(k1), np.array([k1]), np.array([k2], dtype=np.int32)]
     valid += [np.array(k1, dtype=np.uint16)]
     invalid = [1.0, np.float32(1.0), np.float64(2.0), True, False, np.bool_(True), "1", b"1", None, 1 + 0j, {}]

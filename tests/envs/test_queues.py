@@ -13,7 +13,7 @@ HEAVY = {
     "EVCorridor/Corridor-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
     "EVCorridor/Grid-v2": {"demand_vph": (1500.0,)},
     "EVCorridor/Arterial-v2": {"arterial_demand_vph": (3000.0, 3000.0), "side_demand_vph": (1500.0,)},
-    "EVCorridor/Roundabout-v2": {"demand_vph": (2400.0,) * 4},
+    "EVCorridor/Roundabout-v3": {"demand_vph": (2400.0,) * 4},
 }
 
 

@@ -16,7 +16,7 @@ SAME_SPACES = {
     "EVCorridor/Corridor-v2": {"arterial_demand_vph": (100.0, 100.0)},
     "EVCorridor/Grid-v2": {"demand_vph": (100.0,)},
     "EVCorridor/Arterial-v2": {"arterial_demand_vph": (100.0, 100.0)},
-    "EVCorridor/Roundabout-v2": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
+    "EVCorridor/Roundabout-v3": {"demand_vph": (100.0, 100.0, 100.0, 100.0)},
     **dict.fromkeys(evcorridor.RESCO_IDS, {"demand_scale": 0.5}),
 }
 NEW_SPACES = {
@@ -24,7 +24,7 @@ NEW_SPACES = {
     "EVCorridor/Corridor-v2": {"junctions": 3},
     "EVCorridor/Grid-v2": {"rows": 2},
     "EVCorridor/Arterial-v2": {"side_lanes": (3,)},
-    "EVCorridor/Roundabout-v2": {"action_mode": "raw"},
+    "EVCorridor/Roundabout-v3": {"action_mode": "raw"},
     **dict.fromkeys(evcorridor.RESCO_IDS, {"action_mode": "raw"}),
 }
 

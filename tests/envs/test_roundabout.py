@@ -1,4 +1,4 @@
-"""Roundabout-v2: the ring of give-way junctions, its routes, its entries' capacity, and the arrivals it shares
+"""Roundabout-v3: the ring of give-way junctions, its routes, its entries' capacity, and the arrivals it shares
 with Intersection-v2."""
 
 from __future__ import annotations
@@ -10,6 +10,7 @@ from gymnasium.utils.env_checker import check_env
 
 import evcorridor  # noqa: F401 (registers the ids)
 from evcorridor.errors import ConfigError
+from evcorridor.evaluation.entry_capacity import LAYOUTS, entry_check, entry_table
 from evcorridor.network.build import build_network
 from evcorridor.network.lane_graph import PERM_NORMAL
 from evcorridor.network.roundabout import roundabout_routes, roundabout_spec
@@ -17,7 +18,7 @@ from evcorridor.safety.checker import SafetyMonitor
 from evcorridor.scenario.config import APPROACHES, RoundaboutConfig
 from evcorridor.sim import kernel as K
 
-ROUNDABOUT = "EVCorridor/Roundabout-v2"
+ROUNDABOUT = "EVCorridor/Roundabout-v3"
 
 
 def _graph(**cfg):
@@ -39,7 +40,7 @@ def test_ring_of_give_way_nodes():
         assert 0 < g.yield_at_m[g.yield_ptr[c]] < g.length[through]
         assert g.next[c] == g.next[through]  # a merge: car following orders it (both ways)
         assert through in g.merge_idx[g.merge_ptr[c] : g.merge_ptr[c + 1]]
-    # (only once on its path: Roundabout-v2's released dynamics, unlike a priority junction's merge_ahead)
+    # (only once on its path: the roundabout's rule, unlike a priority junction's merge_ahead)
     assert not g.merge_ahead.any()
 
 
@@ -174,65 +175,39 @@ def test_checker_catches_an_entry_inside_the_critical_headway():
     assert report.counts["failed_to_give_way"] > 0, report.summary()
 
 
-# HCM 6th ed. roundabout entry capacity: c = A exp(-B v_c) [veh/h per entry lane], v_c the circulating flow in front
-# of the entry. The tolerance: the field measurements those curves were fitted to scatter by about this much around
-# them, and HCM asks for local calibration of A and B.
+# HCM 6th ed.'s roundabout entry capacity, measured as evcorridor.evaluation.entry_capacity describes. The
+# tolerance, 25%: HCM's curves are fits to field data that scatter about this much around them (HCM asks for local
+# calibration of A and B; its 2010 edition's one-lane A was 1,130 against the 6th's 1,380, 18% less), and the
+# model's follow-up headway comes out of the car-following model (2.8-2.9 s against HCM's 2.54-2.61 s: 0.90 of
+# HCM's capacity at no circulating flow by itself).
 HCM_TOLERANCE = 0.25
 
 
-def _yield_line_flows(lanes: int, q_vph: float, seed: int, horizon_s: float = 1200.0) -> tuple[float, float]:
-    """Return (vehicles/h crossing N's inner entry lane's yield line, that entry saturated; vehicles/h going on
-    round in the ring's inner lane past N's entry) with ``q_vph`` on each other arm, after a 300 s warm-up;
-    counted from the lane each vehicle is on, sampled every second."""
-    env = gym.make(
-        ROUNDABOUT,
-        config={
-            "lanes": lanes,
-            "demand_vph": (3000.0, q_vph, q_vph, q_vph),
-            "horizon_s": horizon_s,
-            "warmup_s": 300.0,
-            "sensing": "perfect",
-        },
-    ).unwrapped
-    env.reset(seed=seed)
-    g, core = env.network.graph, env.core
-    inner_in = int(g.approach_lanes[g.approach_at(0, 0), 0])
-    ring_inner = int(g.approach_lanes[g.approach_at(0, 1), 0])
-    round_path = int(g.conn[ring_inner, 1])
-    entered = circulated = 0
-    prev = core.vi[K.I_LANE].copy()
-    for _ in range(int(horizon_s)):
-        env.step(0)
-        lane, alive = core.vi[K.I_LANE], core.vi[K.I_ALIVE] == 1
-        entered += int((alive & (prev == inner_in) & (lane != inner_in)).sum())
-        circulated += int((alive & (prev != round_path) & (lane == round_path)).sum())
-        prev = lane.copy()
-    return entered * 3600.0 / horizon_s, circulated * 3600.0 / horizon_s
-
-
-def _check_against_hcm(lanes: int, a_vph: float, b_per_vph: float, agreeing: int) -> None:
-    """Assert the entry capacity of a ``lanes``-lane ring against HCM's c = A exp(-B v_c) at 0, 150, 300 and 450
-    veh/h on the other arms (3 seeds each): within the tolerance at the first ``agreeing`` of them, never below
-    0.65 of HCM, and falling as the circulating flow grows."""
-    points = []
-    for q_vph in (0.0, 150.0, 300.0, 450.0):
-        entry, circulating = np.mean([_yield_line_flows(lanes, q_vph, seed) for seed in (0, 1, 2)], axis=0)
-        points.append((circulating, entry, entry / (a_vph * np.exp(-b_per_vph * circulating))))
-    circulating, entry, ratio = np.array(points).T
-    assert (np.abs(ratio[:agreeing] - 1.0) < HCM_TOLERANCE).all() and (ratio > 0.65).all(), points
-    assert (np.diff(circulating) > 0).all() and (np.diff(entry) < 0).all() and circulating[-1] > 350.0, points
+def _check_against_hcm(lanes: int) -> None:
+    """Assert the entry capacity of a ``lanes``-lane ring against HCM (3 seeds of 1,200 s per point): on its curve
+    with the circulating traffic from unsaturated entries (E, S and W at 0-450 veh/h), on the gaps it assumes
+    at every circulating flow (also with E alone at 300-1,200 veh/h, up to its capacity); falling as the
+    circulating flow grows."""
+    curve = [entry_check(lanes, "all", q) for q in LAYOUTS["all"]]
+    gaps = curve + [entry_check(lanes, "one", q) for q in LAYOUTS["one"]]
+    table = entry_table(gaps)
+    assert all(abs(r.entry_vph / r.hcm_curve_vph - 1.0) < HCM_TOLERANCE for r in curve), table
+    assert all(abs(r.entry_vph / r.hcm_gaps_vph - 1.0) < HCM_TOLERANCE for r in gaps), table
+    for rows in (curve, gaps[len(curve) :]):
+        assert all(np.diff([r.circulating_vph for r in rows]) > 0) and all(np.diff([r.entry_vph for r in rows]) < 0)
+    assert gaps[-1].circulating_vph > 1000.0, table
 
 
 @pytest.mark.slow
 def test_entry_capacity_against_hcm():
-    # single lane: A = 1380, B = 1.02e-3. Measured (3 seeds): v_c 2/135/267/401 veh/h -> 0.90/0.86/0.82/0.76 of
-    # HCM, all within the tolerance; beyond, the gap widens (0.78 at 491, 0.62 at 583), stated in README
-    _check_against_hcm(1, 1380.0, 1.02e-3, agreeing=4)
+    # measured (README): on the curve 0.90 / 0.88 / 0.85 / 0.82 at v_c 2 / 133 / 268 / 405 veh/h; on the gaps
+    # 0.80-0.90 up to v_c 1,134 (where the curve, 434 veh/h, no longer applies: HCM's own drivers get 79)
+    _check_against_hcm(1)
 
 
 @pytest.mark.slow
 def test_two_lane_entry_capacity_against_hcm():
-    # two-lane entry, one circulating lane (the spiral: the outer ring lane leaves before the entry), per entry
-    # lane: A = 1420, B = 0.91e-3. Measured on the inner entry lane (3 seeds): v_c 2/134/267/396 veh/h ->
-    # 0.90/0.86/0.81/0.73 of HCM: within the tolerance to about 300 veh/h circulating; 0.66 at 535, 0.63 at 591
-    _check_against_hcm(2, 1420.0, 0.91e-3, agreeing=3)
+    # the inner entry lane against HCM's two-lane entry, one circulating lane (the spiral: the outer ring lane
+    # leaves before the entry); measured: on the curve 0.90 / 0.88 / 0.86 / 0.79 at v_c 2 / 132 / 268 / 397
+    # veh/h; on the gaps 0.75-0.90 up to v_c 1,138
+    _check_against_hcm(2)

@@ -1,4 +1,5 @@
-"""The legacy ids: -v1 is -v2's dynamics with v1's default reward weights."""
+"""The legacy ids: -v1 is -v2's dynamics with v1's default reward weights; Roundabout-v2 keeps its released entry
+rule beside Roundabout-v3."""
 
 from __future__ import annotations
 
@@ -13,9 +14,25 @@ from evcorridor.scenario.config import V1_REWARD_WEIGHTS, RewardWeights
 
 
 def test_every_current_id_has_its_v1_registered() -> None:
-    assert sorted(LEGACY_IDS.values()) == sorted(evcorridor.ENV_IDS)
+    assert set(LEGACY_IDS.values()) == set(evcorridor.ENV_IDS)
+    assert {i.rsplit("-v", 1)[0] + "-v1" for i in evcorridor.ENV_IDS} <= set(LEGACY_IDS)
     for old in LEGACY_IDS:
         assert old in gym.registry
+
+
+@pytest.mark.parametrize("lanes", [1, 2])
+def test_roundabout_v2_keeps_its_entry_rule(lanes: int) -> None:
+    # v1 and v2 share v2's rule (the start-up to the line on top of 4.98 s); v3 counts from where a driver stands
+    # and takes HCM's critical headway per lane count; same seed, same arrivals, so only the entries differ
+    cores = {v: gym.make(f"EVCorridor/Roundabout-v{v}", config={"lanes": lanes}).unwrapped for v in (1, 2, 3)}
+    for env in cores.values():
+        env.reset(seed=0)
+    settings = {
+        v: (env.core.settings.give_way_head_start, env.core.settings.critical_gap_s) for v, env in cores.items()
+    }
+    assert settings == {1: (False, 4.98), 2: (False, 4.98), 3: (True, 4.98 if lanes == 1 else 4.54)}
+    assert env_class("EVCorridor/Roundabout-v2") is not env_class("EVCorridor/Roundabout-v3")
+    assert issubclass(env_class("EVCorridor/Roundabout-v1"), env_class("EVCorridor/Roundabout-v2"))
 
 
 @pytest.mark.parametrize("old", ["EVCorridor/Intersection-v1", "EVCorridor/Corridor-v1"])

@@ -29,7 +29,7 @@ def test_every_observation_maps_into_the_table(env_id: str, n_states: int) -> No
 
 def test_the_roundabout_has_no_table() -> None:
     with pytest.raises(ValueError, match="no Q-learning discretization"):
-        Discretizer(gym.make("EVCorridor/Roundabout-v2"))
+        Discretizer(gym.make("EVCorridor/Roundabout-v3"))
 
 
 def _learner(seed: int = 0) -> QLearning:

@@ -66,7 +66,7 @@ def test_a_roundabout_instead_of_the_signals_is_measured_on_the_same_demand() ->
 
 
 def test_only_the_what_ifs_that_change_the_scenario_are_measured() -> None:
-    assert P.planning_report("EVCorridor/Roundabout-v2", [0]) == []  # no design what-ifs there
+    assert P.planning_report("EVCorridor/Roundabout-v3", [0]) == []  # no design what-ifs there
     reserved = NetworkConfig.from_dict({"reserved_lane": True})
     assert [w.name for w in P.WHAT_IFS if w.applies(ENV, reserved)] == []  # reserved already, no parking to remove
     exclusive = NetworkConfig.from_dict({"pedestrian_phases": True, "pedestrian_interval": "exclusive"})

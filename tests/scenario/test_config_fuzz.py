@@ -25,8 +25,8 @@ from evcorridor.scenario.config import ConfigError, json_schema
 
 CONFIGS = {env_id: env_class(env_id).config_class for env_id in evcorridor.ENV_IDS}
 ARTERIAL = "EVCorridor/Arterial-v2"
-ROUNDABOUT = "EVCorridor/Roundabout-v2"
-PLAIN_TYPES = (bool, int, float, str, tuple, dict)
+ROUNDABOUT = "EVCorridor/Roundabout-v3"
+PLAIN_TYPES = (bool, int, float, str, tuple, dict, type(None))
 # Valid boundary values of some fields need other fields set (cross-field rules).
 CONTEXT: dict[str, dict[str, Any]] = {
     "min_green_s": {"max_green_s": 180.0},
@@ -184,6 +184,11 @@ def _arrays(s: dict[str, Any], name: str) -> tuple[list[Any], list[Any]]:
 def _cases_for(env_id: str) -> Iterator[Case]:
     for path, s, _defs in _fields(env_id):
         name = path.split(".")[-1]
+        # an optional field (a value or None): the value's cases, None valid
+        nullable = "anyOf" in s and {"type": "null"} in s["anyOf"]
+        if nullable:
+            (inner,) = [o for o in s["anyOf"] if o != {"type": "null"}]
+            s = {**inner, "default": inner.get("minimum")}
         kind = s.get("type")
         if "enum" in s:
             valid = [*s["enum"], np.str_(s["enum"][-1])]
@@ -205,6 +210,8 @@ def _cases_for(env_id: str) -> Iterator[Case]:
         elif kind == "array" or name not in ("ev_origin", "ev_destination"):  # Corridor's ev_origin is a choice
             valid += VALID_EXTRA.get(name, [])
             bad += BAD_EXTRA.get(name, [])
+        if nullable:
+            valid, bad = [*valid, None], [b for b in bad if b is not None]
         ctx = CONTEXT.get(name, {})
         yield from (Case(env_id, path, v, True, ctx) for v in valid)
         yield from (Case(env_id, path, b, False) for b in bad)

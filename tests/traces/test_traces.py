@@ -23,11 +23,12 @@ def test_trace_is_bit_identical(name: str, env_id: str, config: dict, seed: int)
 
 
 def test_every_registered_id_is_traced() -> None:
-    # the traces were recorded on the -v1 ids, whose dynamics are the current ids' (tests/envs/test_versions.py)
+    # the traces were recorded on the -v1 ids, whose dynamics are the current ids' (tests/envs/test_versions.py), but
+    # for Roundabout-v3's own (Roundabout-v1 keeps v2's)
     import evcorridor
     from evcorridor.envs.registration import LEGACY_IDS
 
-    assert {LEGACY_IDS[env_id] for _, env_id, _, _ in CASES} == set(evcorridor.ENV_IDS)
+    assert {LEGACY_IDS.get(env_id, env_id) for _, env_id, _, _ in CASES} == set(evcorridor.ENV_IDS)
 
 
 def test_a_one_bit_change_in_the_dynamics_is_caught() -> None:

@@ -6,7 +6,8 @@ components, ``info["truth"]``, the end flags); at the end ``info["metrics"]`` ex
 recorded traces in ``data/`` pin today's dynamics: a refactor that changes any bit of any
 of them changes what the benchmark measures. Re-record (``python tests/traces/record.py``)
 only with a CHANGELOG entry saying why, and together with an env version bump once results of
-that version are published. They run the -v1 ids: v2 changed only the default reward weights.
+that version are published. They run the -v1 ids (v2 changed only the default reward weights), and
+Roundabout-v3 itself (its entry rule is v3's own).
 """
 
 from __future__ import annotations
@@ -58,6 +59,15 @@ CASES: list[tuple[str, str, dict[str, Any], tuple[int, ...]]] = [
     ("roundabout", "EVCorridor/Roundabout-v1", {}, (0, 1)),
     ("roundabout-busy-raw", "EVCorridor/Roundabout-v1", {"demand_vph": (1200.0,) * 4, "action_mode": "raw"}, (2,)),
     ("roundabout-2lanes", "EVCorridor/Roundabout-v1", {"lanes": 2, "demand_vph": (1000.0, 700.0, 1000.0, 700.0)}, (3,)),
+    # Roundabout-v3's entry rule (its -v1 keeps v2's)
+    ("roundabout-v3", "EVCorridor/Roundabout-v3", {}, (0,)),
+    ("roundabout-v3-busy-raw", "EVCorridor/Roundabout-v3", {"demand_vph": (1200.0,) * 4, "action_mode": "raw"}, (2,)),
+    (
+        "roundabout-v3-2lanes",
+        "EVCorridor/Roundabout-v3",
+        {"lanes": 2, "demand_vph": (1000.0, 700.0, 1000.0, 700.0)},
+        (3,),
+    ),
 ]
 
 
