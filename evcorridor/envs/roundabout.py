@@ -66,7 +66,8 @@ class RoundaboutEnv(NetworkEnv):
       dynamics unchanged, the v1 id keeps v1's weights (CHANGELOG 0.4.0).
     - v3: an entrant standing at its line needs the critical headway exactly (v2 added its start-up
       to the line on top, so it needed about 1 s more, and looked again as it started); the
-      two-lane default critical headway is HCM's two-lane 4.54 s (v2: 4.98). The v2 id keeps v2.
+      two-lane default critical headway is HCM's two-lane 4.54 s (v2: 4.98); the nodes' boxes reach
+      6 m beyond their lanes (v2: 8 m), so entrants reach the ring sooner. The v2 id keeps v2.
 
     >>> import gymnasium as gym, evcorridor
     >>> env = gym.make("EVCorridor/Roundabout-v3", config={"horizon_s": 60, "lanes": 2})
@@ -143,8 +144,8 @@ class RoundaboutEnv(NetworkEnv):
 
 class RoundaboutEnvV2(RoundaboutEnv):
     """``EVCorridor/Roundabout-v2`` as released (0.4.0): an entrant needs the critical headway on top of its start-up
-    from where it stands to its line, and takes 4.98 s with either lane count by default; its nodes' boxes reach 8 m beyond their lanes (see
-    ``RoundaboutEnv``)."""
+    from where it stands to its line, 4.98 s with either lane count by default, and its nodes' boxes reach 8 m
+    beyond their lanes (see ``RoundaboutEnv``)."""
 
     def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
         return roundabout_spec(self.scenario, speed_limit_mps, curb_m=GIVE_WAY_CURB_M)

@@ -32,7 +32,8 @@ called around every substep and records, as readable strings:
   would, to its speed on that path): the margin allows for a driver who committed while still
   rolling up to the line; where the critical headway counts from where a driver stands to give
   way (``CoreSettings.give_way_head_start``, Roundabout-v3), less the start-up from there to the
-  line, which has gone by the time it crosses (1 s at the urban preset's 2 m/s2); a permitted turn at a signal likewise, against the permitted turn's
+  line, which has gone by the time it crosses (1 s at the urban preset's 2 m/s2); a permitted
+  turn at a signal likewise, against the permitted turn's
   lag, and of a movement facing red only vehicles that could not stop before their line count;
 - ``conservation``: vehicles entered != vehicles in the network + exited, or != vehicles
   taken from the backlogs + the ambulance;
