@@ -84,7 +84,9 @@ class RoundaboutEnv(NetworkEnv):
     def _settings(self) -> dict[str, float | bool]:
         tc = self.scenario.critical_headway_s
         tc = HCM_CRITICAL_HEADWAY_S[self.scenario.lanes] if tc is None else tc
-        return {"critical_gap_s": tc, "give_way_head_start": True}
+        # (a priority driver's speeding up at the limit of the ring path where it meets the entry: judged road by
+        # road, the soak found one merge out of order in 300 episodes, seed 140)
+        return {"critical_gap_s": tc, "give_way_head_start": True, "lag_by_segments": False}
 
     def _demand(self) -> tuple[np.ndarray, np.ndarray]:
         cfg, g = self.scenario, self.network.graph
@@ -152,4 +154,4 @@ class RoundaboutEnvV2(RoundaboutEnv):
 
     def _settings(self) -> dict[str, float | bool]:
         tc = self.scenario.critical_headway_s
-        return {"critical_gap_s": 4.98 if tc is None else tc, "give_way_head_start": False}
+        return {"critical_gap_s": 4.98 if tc is None else tc, "give_way_head_start": False, "lag_by_segments": False}

@@ -71,6 +71,10 @@ class CoreSettings:
     # priority junctions, where it let a driver in too close on cologne8: the checker found one entry in front of a
     # priority vehicle and one merge out of order in 40 random-phase episodes)
     give_way_head_start: bool = False
+    # give-way and permitted entries: a priority driver may speed up to each road's own limit on its way to the
+    # meeting point (False: to the limit of the path it takes there, the roundabout's rule; a driver on a faster road
+    # before a slow turn got there sooner than that: cologne8's soak, seeds 21 and 37)
+    lag_by_segments: bool = True
 
     @classmethod
     def from_config(cls, cfg: TrafficConfig, **overrides: float | bool) -> CoreSettings:
@@ -250,6 +254,7 @@ class TrafficCore:
         self.sf[K.SF_PERMITTED_GAP] = s.permitted_gap_s
         self.sf[K.SF_PED_EXCLUSIVE] = float(s.ped_exclusive)
         self.sf[K.SF_GIVE_WAY_HEAD_START] = float(s.give_way_head_start)
+        self.sf[K.SF_LAG_BY_SEGMENTS] = float(s.lag_by_segments)
         self.jf[:] = 0.0
         self.ev_path[:] = -1
         self.vr[:] = 1

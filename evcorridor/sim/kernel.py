@@ -97,7 +97,8 @@ SF_CRITICAL_GAP = 18  # give-way junctions: the lag an entering driver needs to 
 SF_PED_EXCLUSIVE = 19  # 1: during a walk interval every movement of the junction has red (0: turning traffic only)
 SF_PERMITTED_GAP = 20  # signals: the lag a permitted turn needs to the next vehicle of a protected movement [s]
 SF_GIVE_WAY_HEAD_START = 21  # 1: a give-way driver's start-up from where it stands to its line counts in its lag
-NSF = SF_GIVE_WAY_HEAD_START + 1
+SF_LAG_BY_SEGMENTS = 22  # 1: a priority vehicle speeds up to each road's own limit on its way (0: to its path's)
+NSF = SF_LAG_BY_SEGMENTS + 1
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
@@ -1583,6 +1584,7 @@ def _accelerations(
                     head_start_s = 0.0
                     if not permitted and sf[SF_GIVE_WAY_HEAD_START] > 0.5:
                         head_start_s = earliest_arrival_s(LINE_MARGIN, 0.0, p[P_A], g_speed[c])
+                    by_segments = sf[SF_LAG_BY_SEGMENTS] > 0.5
                     need = sf[SF_PERMITTED_GAP if permitted else SF_CRITICAL_GAP]
                     need += earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)) - head_start_s
                     stop = not _gap_accepted(
@@ -1616,6 +1618,7 @@ def _accelerations(
                         arr_ptr,
                         p[P_A],
                         p[P_B],
+                        by_segments,
                     )
                 if cls == CLASS_EV:
                     vi[I_COMMIT, s] = COMMIT_RED_CRAWL if (crawl and not stop) else COMMIT_NONE
@@ -2199,14 +2202,46 @@ def _lag_short(d, v, need, a, v_max, b):
     return d < v * need or earliest_arrival_s(d, v, a, v_max) < need - SPEED_UP_ALLOWANCE_S or _cannot_stop(d, v, b)
 
 
+@njit(cache=True, error_model="numpy", inline="always")
+def _lag_by_segments(own_m, ahead_m, ahead_s, v, need, a, v_max, b):
+    """``_lag_short`` for a priority vehicle ``own_m`` metres before the end of its lane, then ``ahead_m`` metres
+    to where the paths meet that take it at least ``ahead_s`` seconds (at the limits of the roads there): speeding
+    up, it reaches its lane's end no sooner than at ``a`` up to ``v_max`` (the lane's limit, or its own speed if
+    faster)."""
+    d = own_m + ahead_m
+    if d < v * need or _cannot_stop(d, v, b):
+        return True
+    return earliest_arrival_s(own_m, v, a, max(v_max, v)) + ahead_s < need - SPEED_UP_ALLOWANCE_S
+
+
 @njit(cache=True, error_model="numpy")
 def _too_close(
-    lane, via, ahead_m, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b, held
+    lane,
+    via,
+    ahead_m,
+    ahead_s,
+    need,
+    src,
+    cm,
+    order,
+    vi,
+    vf,
+    vr,
+    lane_start,
+    lane_n,
+    g_length,
+    g_conn,
+    v_max,
+    a,
+    b,
+    held,
 ):
     """Could a vehicle on ``lane`` bound for priority connector ``cm`` from lane ``src`` be ``ahead_m`` metres past
-    the end of ``lane`` within ``need`` seconds (accelerating at ``a`` up to ``v_max``), or not stop before that
-    (braking at ``b``)? ``via`` >= 0: only vehicles taking that connector from ``lane`` (then their turn at cm's
-    junction is the next on their route). ``held`` (cm has red): only vehicles committed to cross anyway."""
+    the end of ``lane`` within ``need`` seconds, or not stop before that (braking at ``b``)? Speeding up at ``a``:
+    with ``ahead_s`` < 0 up to ``v_max`` all the way (``_lag_short``); else up to ``v_max`` (its lane's limit) on
+    its lane and then at least ``ahead_s`` seconds over the ``ahead_m`` (at the limits there, ``_lag_by_segments``).
+    ``via`` >= 0: only vehicles taking that connector from ``lane`` (then their turn at cm's junction is the next
+    on their route). ``held`` (cm has red): only vehicles committed to cross anyway."""
     for k in range(lane_start[lane], lane_start[lane] + lane_n[lane]):
         o = order[k]
         if held and vi[I_RESERVED, o] < 0 and vi[I_COMMIT, o] == COMMIT_NONE:
@@ -2219,8 +2254,10 @@ def _too_close(
             turn = vr[r, o]
         if g_conn[src, turn] != cm:
             continue
-        d = ahead_m + g_length[lane] - vf[F_POS, o]
-        if _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
+        if ahead_s < 0.0:
+            if _lag_short(ahead_m + g_length[lane] - vf[F_POS, o], vf[F_SPEED, o], need, a, v_max, b):
+                return True
+        elif _lag_by_segments(g_length[lane] - vf[F_POS, o], ahead_m, ahead_s, vf[F_SPEED, o], need, a, v_max, b):
             return True
     return False
 
@@ -2244,13 +2281,15 @@ def _arrival_too_close(
     arr_ptr,
     a,
     b,
+    by_segments,
 ):
     """Is a vehicle due at the entry lane ``src`` is of, bound for connector ``cm``'s turn, too close
     (``_lag_short``) to the point ``at`` metres along cm, counted from where it is due at the entry (at its desired
     speed; one waiting for room there counts as at the entry now)? Every arrival due within ``need`` seconds is
     looked at (any lane of the entry may take it). ``standing``: an entry on a road between junctions, where a
-    trip begins from standstill, speeding up at ``a`` once due. False if ``src`` is no entry lane
-    (``g_lane_entry`` -1)."""
+    trip begins from standstill, speeding up at ``a`` once due. ``by_segments``: speeding up to the entry lane's
+    limit on it, then at the path's limit (``_lag_by_segments``); else to the path's limit all the way. False if
+    ``src`` is no entry lane (``g_lane_entry`` -1)."""
     e = g_lane_entry[src]
     if e < 0:
         return False
@@ -2259,14 +2298,20 @@ def _arrival_too_close(
             break
         if g_conn[src, arr_route[e, k, 0]] != cm:
             continue
+        wait = max(arr_t[e, k] - t, 0.0)
         if standing:
-            wait = max(arr_t[e, k] - t, 0.0)
-            if wait + earliest_arrival_s(g_length[src] + at, 0.0, a, g_speed[cm]) < need - SPEED_UP_ALLOWANCE_S:
+            if by_segments:
+                soonest = earliest_arrival_s(g_length[src], 0.0, a, g_speed[src]) + at / g_speed[cm]
+            else:
+                soonest = earliest_arrival_s(g_length[src] + at, 0.0, a, g_speed[cm])
+            if wait + soonest < need - SPEED_UP_ALLOWANCE_S:
                 return True
             continue
         v = g_speed[src] * arr_v0f[e, k]
-        d = g_length[src] + at + max(arr_t[e, k] - t, 0.0) * v
-        if _lag_short(d, v, need, a, g_speed[cm], b):
+        if by_segments:
+            if _lag_by_segments(g_length[src] + wait * v, at, at / g_speed[cm], v, need, a, g_speed[src], b):
+                return True
+        elif _lag_short(g_length[src] + at + wait * v, v, need, a, g_speed[cm], b):
             return True
     return False
 
@@ -2303,6 +2348,7 @@ def _gap_accepted(
     arr_ptr,
     a,
     b,
+    by_segments,
 ):
     """May a vehicle giving way enter connector c? Only if no priority vehicle bound for a path it yields to
     (``yield_idx``) is too close (``_lag_short``) to the point where the two paths meet (``yield_at_m``) for a
@@ -2313,12 +2359,16 @@ def _gap_accepted(
     whose signal is red (a permitted turn's opposing traffic at the change of phase) counts only vehicles on it
     and those committed to it. Where the priority lane begins at the network's edge, the vehicles due to arrive
     there within the lag (``arr_*``, bound for that path) count too, as if already on their way at their desired
-    speed (``_arrival_too_close``)."""
+    speed (``_arrival_too_close``). ``by_segments``: a priority vehicle speeds up to each road's own limit on the
+    way (``_lag_by_segments``), else to cm's."""
     for ci in range(yield_ptr[c], yield_ptr[c + 1]):
         cm = yield_idx[ci]
         src = g_source[cm]
         at = yield_at_m[ci]  # the lag counts to where the paths meet
         v_max = g_speed[cm]  # (the soonest a priority vehicle could get there: at its top speed on the way)
+        # by_segments: each road before cm at its own limit (a priority driver on a faster road than cm itself
+        # gets there sooner than cm's limit says); else at cm's limit all the way (Roundabout-v2's rule)
+        ahead_s, v_src = (at / g_speed[cm], g_speed[src]) if by_segments else (-1.0, v_max)
         held = mov_state[g_movement[cm]] == SIG_RED
         if lane_n[src] > 0 and not held:
             f = order[lane_start[src] + lane_n[src] - 1]  # waiting at its line for that path: it goes first
@@ -2331,7 +2381,25 @@ def _gap_accepted(
             if d > 0.0 and _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
                 return False
         if _too_close(
-            src, -1, at, need, src, cm, order, vi, vf, vr, lane_start, lane_n, g_length, g_conn, v_max, a, b, held
+            src,
+            -1,
+            at,
+            ahead_s,
+            need,
+            src,
+            cm,
+            order,
+            vi,
+            vf,
+            vr,
+            lane_start,
+            lane_n,
+            g_length,
+            g_conn,
+            v_src,
+            a,
+            b,
+            held,
         ):
             return False
         if held:
@@ -2355,14 +2423,17 @@ def _gap_accepted(
             arr_ptr,
             a,
             b,
+            by_segments,
         ):
             return False
         for fi in range(feed_ptr[src], feed_ptr[src + 1]):
             f = feed_idx[fi]  # on a path into the priority lane, the turn at cm's junction is the current one
+            f_ahead_s, v_f = (ahead_s + g_length[src] / g_speed[src], g_speed[f]) if by_segments else (-1.0, v_max)
             if _too_close(
                 f,
                 -1,
                 at + g_length[src],
+                f_ahead_s,
                 need,
                 src,
                 cm,
@@ -2374,7 +2445,7 @@ def _gap_accepted(
                 lane_n,
                 g_length,
                 g_conn,
-                v_max,
+                v_f,
                 a,
                 b,
                 False,
@@ -2382,10 +2453,14 @@ def _gap_accepted(
                 return False
             # (who still gives way before them has no priority yet, unless the road between is short, after a
             # priority junction: from its line there a driver may be here within the lag)
+            back_s, v_back = (
+                (f_ahead_s + g_length[f] / g_speed[f], g_speed[g_source[f]]) if by_segments else (-1.0, v_max)
+            )
             if (not g_give_way[f] or g_look_back[f]) and _too_close(
                 g_source[f],
                 f,
                 at + g_length[f] + g_length[src],
+                back_s,
                 need,
                 src,
                 cm,
@@ -2397,7 +2472,7 @@ def _gap_accepted(
                 lane_n,
                 g_length,
                 g_conn,
-                v_max,
+                v_back,
                 a,
                 b,
                 False,

@@ -35,7 +35,7 @@ def test_grid4x4_replays_as_sumo_runs_it() -> None:
 
 @pytest.mark.parametrize("name", ["cologne1", "ingolstadt1"])
 def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
-    # measured: cologne1 61.0 s mean travel time (SUMO 60.6: +0.7%), time loss 37.6 (37.8); ingolstadt1 48.6
+    # measured: cologne1 61.2 s mean travel time (SUMO 60.6: +0.9%), time loss 37.7 (37.8); ingolstadt1 48.6
     # (48.6: -0.0%), 28.3 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
     # internal lanes imply, each road at its own limit; the vehicles left out need U-turns
     ours, sumo = replay(name), SUMO_REFERENCE[name]
@@ -49,8 +49,8 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
 
 
 def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehicles_in_sumo() -> None:
-    # measured: 1,815 trips finished (SUMO 2,001), 129.9 s mean travel time against SUMO's whole window 114.9 s
-    # (+13.0%) and SUMO's for the same vehicles 114.2 s (+13.8%); its roads' limits differ (2.8 to 13.9 m/s), each
+    # measured: 1,811 trips finished (SUMO 2,001), 130.0 s mean travel time against SUMO's whole window 114.9 s
+    # (+13.1%) and SUMO's for the same vehicles 114.2 s (+13.8%); its roads' limits differ (2.8 to 13.9 m/s), each
     # kept; the trips starting or ending on a road inside the network are carried (before they were left out:
     # 1,155 trips, 105.1 s, -1.0% against SUMO on the same vehicles)
     pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
