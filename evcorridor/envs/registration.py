@@ -70,7 +70,7 @@ _V2 = (
 _ROUNDABOUT_V3 = (
     "entry rule: a driver standing at its line needs the critical headway exactly (v2 added its start-up to the "
     "line on top); default critical headway HCM's per lane count, 4.98 s (one lane) and 4.54 s (two lanes; v2: "
-    "4.98); v2 stays registered with v2's rule"
+    "4.98); the ring nodes' boxes reach 6 m beyond their lanes (v2: 8 m); v2 stays registered with v2's rule"
 )
 VERSIONS: dict[str, tuple[Version, ...]] = {
     "Intersection": (Version("v0", "0.1.0", "first release"), Version("v1", "0.2.0", _V1), Version("v2", "0.4.0", _V2)),
