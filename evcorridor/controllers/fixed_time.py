@@ -48,11 +48,12 @@ class FixedTimeController:
         plans: list[FixedTimePlan],
         offsets_s: np.ndarray,
         obs_size: int,
-        encode: Callable[[np.ndarray], object],
+        encode: Callable[[list[int]], object],
         record: bool = False,
     ) -> None:
         self.plans = plans
         self.offsets_s = np.asarray(offsets_s, dtype=np.float64)
+        self._timing = tuple(zip(plans, self.offsets_s.tolist(), strict=True))  # (Python floats: cheaper per step)
         self.obs_size = obs_size
         self._encode = encode
         self.record = record
@@ -99,7 +100,7 @@ class FixedTimeController:
         offsets = -(x - row_start) / cfg.speed_limit_mps
         tail = np.array([0] * len(base.emergency_lane_sites) + ([KEEP_PLAN, 0] if base.routable else []))
 
-        def encode(phases: np.ndarray) -> np.ndarray:
+        def encode(phases: list[int]) -> np.ndarray:
             return np.concatenate([phases, tail]).astype(np.int64)
 
         return cls(plans, offsets, base.observation_space.shape[0], encode, record)
@@ -116,13 +117,11 @@ class FixedTimeController:
         n = obs.shape[0]
         clock = per_env_state(state, self._clock, episode_start, (n,), 0.0, np.float64)
         actions = []
-        for t in clock:
-            phases = np.array(
-                [plan.phase_at(off + t) for plan, off in zip(self.plans, self.offsets_s, strict=True)], dtype=np.int64
-            )
+        for t in clock.tolist():
+            phases = [plan.phase_at(off + t) for plan, off in self._timing]
             actions.append(self._encode(phases))
             if self.record:
-                for j, (plan, off) in enumerate(zip(self.plans, self.offsets_s, strict=True)):
+                for j, (plan, off) in enumerate(self._timing):
                     into = (off + t) % plan.cycle_s
                     where = f"junction {j}: " if len(self.plans) > 1 else ""
                     why = f"{where}phase {phases[j]}: {into:.0f} s into the {plan.cycle_s:.0f} s Webster cycle"

@@ -43,7 +43,7 @@ import inspect
 import sys
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
-from functools import partial
+from functools import cache, partial
 from types import ModuleType
 
 import numpy as np
@@ -100,16 +100,15 @@ def bind(
         table[k, ADDRESS] = a.ctypes.data
         table[k, SHAPE : SHAPE + a.ndim] = a.shape
     spec = " ".join(str(t) for t in leading) + "|" + " ".join(tokens)
-    argtypes = (*leading, *_array_types(spec))
     caller = _caller(spec)
-    address = _native_address(function, argtypes)
+    address = _native_address(function, leading, spec)
     return Bound(partial(caller, address, table), arrays, True)
 
 
 def by_name(function: Dispatcher, n_leading: int, arrays: Mapping[str, np.ndarray]) -> tuple[np.ndarray, ...]:
     """Return ``arrays`` in the order of ``function``'s parameters after its first ``n_leading``; raises
     ``TypeError`` naming every parameter without an array and every array without a parameter."""
-    names = list(inspect.signature(getattr(function, "py_func", function)).parameters)[n_leading:]
+    names = _parameters(function)[n_leading:]
     missing = [n for n in names if n not in arrays]
     unknown = [n for n in arrays if n not in names]
     if missing or unknown:
@@ -120,6 +119,12 @@ def by_name(function: Dispatcher, n_leading: int, arrays: Mapping[str, np.ndarra
     return tuple(arrays[n] for n in names)
 
 
+@cache
+def _parameters(function: Dispatcher) -> tuple[str, ...]:
+    """Return the names of ``function``'s parameters (read once: envs bind again at every reset)."""
+    return tuple(inspect.signature(getattr(function, "py_func", function)).parameters)
+
+
 def _token(a: np.ndarray) -> str | None:
     """Return the spec token ("f8:2": dtype, ndim) of an array that binds, else None."""
     code = _CODES.get(a.dtype) if isinstance(a, np.ndarray) else None
@@ -128,6 +133,7 @@ def _token(a: np.ndarray) -> str | None:
     return f"{code}:{a.ndim}"
 
 
+@cache
 def _array_types(spec: str) -> tuple[types.Array, ...]:
     """Return the numba types of the arrays a spec ("leading types|f8:2 i8:1 ...") names."""
     return tuple(types.Array(_DTYPES[tok[:2]], int(tok[3:]), "C") for tok in spec.split("|")[1].split())
@@ -136,11 +142,13 @@ def _array_types(spec: str) -> tuple[types.Array, ...]:
 _native_addresses: dict[tuple, int] = {}
 
 
-def _native_address(function: Dispatcher, argtypes: tuple[types.Type, ...]) -> int:
-    """Return the address of ``function``'s compiled code for ``argtypes`` (compiled, or loaded from its
-    cache, on first use)."""
-    key = (function, argtypes)
+def _native_address(function: Dispatcher, leading: tuple[types.Type, ...], spec: str) -> int:
+    """Return the address of ``function``'s compiled code for the scalars ``leading`` and the arrays ``spec``
+    names (compiled, or loaded from its cache, on first use; looked up by the spec, not by the numba types,
+    whose hashing costs more than the rest of a bind)."""
+    key = (function, spec)
     if key not in _native_addresses:
+        argtypes = (*leading, *_array_types(spec))
         function.compile(argtypes)
         compiled = function.overloads[argtypes]
         _native_addresses[key] = compiled.library.get_pointer_to_function(compiled.fndesc.llvm_func_name)

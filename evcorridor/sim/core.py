@@ -531,6 +531,7 @@ class TrafficCore:
             "trip_f": self.trip_f,
             "trip_r": self.trip_r,
             "vh": self.vh,
+            "claim": np.full(g.n_junctions, -1, dtype=np.int64),  # (scratch: each junction's claimed path)
         }
         self._kernel_call = B.bind(K.advance, (types.int64,), self._args)
         self.substeps_per_s = int(round(1.0 / self.settings.dt))

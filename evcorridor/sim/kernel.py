@@ -161,7 +161,17 @@ TIME_EPS = 1e-9  # clock comparisons tolerate this rounding [s]
 LINE_EPS_M = 1e-3  # a vehicle held at its line stands this far before it [m]
 
 
-@njit(cache=True, error_model="numpy")
+def compiled(**options):
+    """Return numba's ``njit`` for the kernel's functions (cached, numpy's error model, and ``options``).
+
+    Compiled without numba's reference counting (its private ``_nrt=False``): the kernel allocates nothing and
+    keeps no array beyond a call, so counting every array passed to a function or taken from a tuple up and
+    down (a call each time, most of them on arrays bound without an owner) only cost time, about a third of
+    the simulation's. Allocating an array in here is then a compile error."""
+    return njit(cache=True, error_model="numpy", _nrt=False, **options)
+
+
+@compiled()
 def idm(v: float, v0: float, gap: float, v_lead: float, has_lead: bool, p: np.ndarray) -> float:
     """Return the IDM acceleration (highway-env's formula) for speed v, desired v0, gap."""
     a = p[P_A]
@@ -180,33 +190,33 @@ def idm(v: float, v0: float, gap: float, v_lead: float, has_lead: bool, p: np.nd
     return acc
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _eff_gap(front_lead: float, len_lead: float, front_self: float, p: np.ndarray) -> float:
     # Gap as the IDM of the preset measures it (bumper or front-to-front).
     return front_lead - front_self - (len_lead if p[P_LEN_IN_GAP] > 0.5 else 0.0)
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _line_gap(dist_to_line: float, p: np.ndarray) -> float:
     # A stop line acts as a standing leader whose equilibrium gap puts the front
     # bumper LINE_MARGIN before the line.
     return dist_to_line - LINE_MARGIN + p[P_S0]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _past_stop_point(v: float, dist: float, dt: float, p: np.ndarray) -> bool:
     # After this substep it could no longer stop comfortably (at b) before the line.
     return _stop_distance(v, dt, p) + COMMIT_MARGIN > dist
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _stop_distance(v: float, dt: float, p: np.ndarray) -> float:
     # Distance to stop braking at b, as the integration moves it: positions advance on the old speed,
     # so the discrete stop takes about one substep's travel more than v^2 / 2b.
     return v * v / (2.0 * p[P_B]) + v * dt
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _sort(order: np.ndarray, n: int, vi: np.ndarray, vf: np.ndarray, free_slots: np.ndarray) -> int:
     """Drop dead slots from ``order`` (freeing them only now, so a slot is never listed
     twice) and insertion-sort it by (lane, position)."""
@@ -235,7 +245,7 @@ def _sort(order: np.ndarray, n: int, vi: np.ndarray, vf: np.ndarray, free_slots:
     return m
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _segments(order, n, vi, lane_start, lane_n, rank):
     lane_n[:] = 0
     lane_start[:] = 0
@@ -248,7 +258,7 @@ def _segments(order, n, vi, lane_start, lane_n, rank):
         rank[s] = k
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _turn_allowed(lane, turn, vclass, conn, perm, em_lane, lane_approach, em_approach_open):
     """May this vehicle reach its turn from ``lane``?"""
     c = conn[lane, turn]
@@ -269,7 +279,7 @@ def _turn_allowed(lane, turn, vclass, conn, perm, em_lane, lane_approach, em_app
     return False
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _lane_serves(lane, turn, next_turn, vclass, conn, perm, em_lane, lane_approach, em_approach_open, next_serves):
     """``_turn_allowed``, and where its path leads to a lane limiting the turns at the next junction (a give-way
     junction's spiral lanes), that lane serves ``next_turn`` there (-1: no next turn)."""
@@ -278,7 +288,7 @@ def _lane_serves(lane, turn, next_turn, vclass, conn, perm, em_lane, lane_approa
     return next_turn < 0 or next_serves[conn[lane, turn], next_turn]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _conn_for(ln, turn, vclass, conn, conn_wide, nxt, em_lane, wide_choice):
     """Return the connector a vehicle takes from approach lane ``ln`` for ``turn``: a car
     whose regular path ends in an emergency lane takes the wider one into the next lane.
@@ -291,7 +301,7 @@ def _conn_for(ln, turn, vclass, conn, conn_wide, nxt, em_lane, wide_choice):
     return c
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _may_proceed(c, vclass, dist, perm, approach, em_approach_open):
     """May this vehicle cross the stop line into connector c at all (signal aside)?
 
@@ -309,7 +319,7 @@ def _may_proceed(c, vclass, dist, perm, approach, em_approach_open):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _neighbours_at(lane, x, order, lane_start, lane_n, vf):
     """Return (leader slot, follower slot) in ``lane`` around front position x (-1: none)."""
     lo = lane_start[lane]
@@ -327,19 +337,19 @@ def _neighbours_at(lane, x, order, lane_start, lane_n, vf):
     return lead, foll
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _passes(a, b, vi):
     """Do slots a and b pass each other in one lane (the ambulance and a car pulled aside for it)?"""
     return (vi[I_CLASS, a] == CLASS_EV and vi[I_ASIDE, b] == 1) or (vi[I_ASIDE, a] == 1 and vi[I_CLASS, b] == CLASS_EV)
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _in_pass(o, vi):
     """Is slot o the ambulance or a car pulled aside for it (two that may overlap in a lane)?"""
     return vi[I_CLASS, o] == CLASS_EV or vi[I_ASIDE, o] == 1
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _leader_index(k, n, order, vi):
     """Index in ``order`` of the vehicle ahead of order[k] in its lane that it keeps behind (-1: none)."""
     s = order[k]
@@ -352,7 +362,7 @@ def _leader_index(k, n, order, vi):
     return -1
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _group_gap(q, n, order, vi, vf, x, p):
     """Return (gap, speed) of the binding leader for a vehicle at x behind order[q] when that is the
     ambulance passing cars pulled aside (the run of them, which overlap): the nearest rear and the
@@ -369,7 +379,7 @@ def _group_gap(q, n, order, vi, vf, x, p):
     return gap, v_lead
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _near_pass(lane, lead, foll, order, lane_start, lane_n, vi, rank):
     """Is a lane-change gap (lead, follower in ``lane``) next to the ambulance passing cars pulled
     aside there? Nobody changes into that."""
@@ -390,7 +400,7 @@ def _near_pass(lane, lead, foll, order, lane_start, lane_n, vi, rank):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank):
     """Return the ambulance's (leader, follower) in ``lane`` around x, passing cars pulled aside."""
     lead, foll = _neighbours_at(lane, x, order, lane_start, lane_n, vf)
@@ -404,7 +414,7 @@ def _ev_neighbours_at(lane, x, order, lane_start, lane_n, vf, vi, rank):
     return lead, foll
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _ev_lane_score(
     lane, x, preferred, order, lane_start, lane_n, vf, vi, rank, g_length, g_speed_ev, g_conn, g_movement, mov_state
 ):
@@ -436,7 +446,7 @@ def _ev_lane_score(
     return vf[F_POS, lead] - vf[F_LEN, lead] - x + bonus
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _path_blocked(c, occ, conf_ptr, conf_idx):
     """Is a path crossing or merging with connector c occupied (or reserved)?"""
     for ci in range(conf_ptr[c], conf_ptr[c + 1]):
@@ -445,7 +455,7 @@ def _path_blocked(c, occ, conf_ptr, conf_idx):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _ev_path_blocked(c, nxt, occ, conf_ptr, conf_idx, order, lane_start, lane_n, vf):
     """Is the ambulance's path c into the box blocked now: a crossing or merging path in use, or
     standing traffic on it (a vehicle stopped on c, or the next lane nxt full to its start)?"""
@@ -460,7 +470,7 @@ def _ev_path_blocked(c, nxt, occ, conf_ptr, conf_idx, order, lane_start, lane_n,
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _signal_stop(s, ms, dist, v, acc, v_end, t_left, dt, vi, p):
     """Must ordinary vehicle s stop at its line for signal state ``ms``? On yellow it goes only if it
     cannot stop comfortably and will clear the line a substep before the yellow ends, slowing from v
@@ -490,7 +500,7 @@ def _signal_stop(s, ms, dist, v, acc, v_end, t_left, dt, vi, p):
     return stop
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _sibling_gap(own, src, x_along, order, lane_start, lane_n, vf, g_conn, g_conn_wide, g_shared, p):
     """Return (gap, leader speed) to the nearest vehicle ahead on another path from approach lane
     ``src`` whose rear is still where the paths share the road; ``x_along`` is the front position
@@ -508,14 +518,14 @@ def _sibling_gap(own, src, x_along, order, lane_start, lane_n, vf, g_conn, g_con
     return best, v_best
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _v0(s, lane, vi, vf, g_speed, g_speed_ev):
     if vi[I_CLASS, s] == CLASS_EV:
         return g_speed_ev[lane]
     return g_speed[lane] * vf[F_V0F, s]
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _acc_behind(s, lead, vf, p, v0):
     """IDM acceleration of slot s following slot lead in the same lane (lead -1: free road)."""
     if lead < 0:
@@ -524,7 +534,7 @@ def _acc_behind(s, lead, vf, p, v0):
     return idm(vf[F_SPEED, s], v0, gap, vf[F_SPEED, lead], True, p)
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def advance(
     n_sub,
     vf,
@@ -604,22 +614,25 @@ def advance(
     trip_f,
     trip_r,
     vh,
+    claim,
 ):
     """Run ``n_sub`` substeps of the traffic simulation in place (see module docstring)."""
     dt = sf[SF_DT]
     rec_on = trip_f.shape[1] > 0
     n_junc = sig_i.shape[0]
     n_app = g_entry.shape[0]
-    claim = np.full(n_junc, -1, dtype=np.int64)
-    emis_on = np.any(emis != 0.0)
+    emis_on = False
+    for i in range(emis.shape[0]):
+        for k in range(emis.shape[1]):
+            emis_on = emis_on or emis[i, k] != 0.0
     any_permitted = np.any(phase_permitted)  # (else no vehicle needs its path's permitted state looked up)
     si[SI_EXITED_STEP] = 0
     sf[SF_LOSS_STEP] = 0.0
     sf[SF_EV_LOSS_STEP] = 0.0
     # The stages taking more than 30 arguments get their arrays as one tuple, built here once per call: Python
-    # passes a call of more than 30 arguments as a tuple, and numba builds that tuple, with a reference count up
-    # and down per array, at every call (each substep: a quarter of the Intersection's kernel time). Those
-    # stages are inlined too (numba's inline="always"), as the kernel was before it was split into stages.
+    # passes a call of more than 30 arguments as a tuple, which numba would build at every substep, and only a
+    # call of at most 30 can be inlined (numba's inline="always"), as every stage is: as the kernel was before
+    # it was split into stages.
     accelerations_arrays = (
         claim,
         vf,
@@ -775,6 +788,7 @@ def advance(
         g_give_way,
         mov_yield,
     )
+    any_aside = True  # (unknown at the first substep)
     for _sub in range(n_sub):
         t = sf[SF_TIME]
         # ---- 1. sort, segments, occupancy, collisions
@@ -824,7 +838,9 @@ def advance(
             mov_state,
         )
         # ---- the corridor: cars in an open emergency lane ahead of the ambulance pull aside
-        _pull_aside(n, dt, ev, vf, vi, order, sf, p, g_length, g_kind, g_approach, g_source, em_lane)
+        any_aside = _pull_aside(
+            n, dt, ev, any_aside, vf, vi, order, sf, p, g_length, g_kind, g_approach, g_source, em_lane
+        )
         # ---- 3. lane changes
         n = _lane_changes(t, dt, n, ev, ev_lane, lane_changes_arrays)
         # ---- 4. accelerations (positions are read before any is moved)
@@ -838,7 +854,7 @@ def advance(
         sf[SF_TIME] = (np.floor(t / dt + 0.5) + 1.0) * dt  # on the substep clock, without drift
 
 
-@njit(cache=True, error_model="numpy")
+@compiled(inline="always")
 def _occupancy(
     vf,
     vi,
@@ -884,7 +900,7 @@ def _occupancy(
     return n
 
 
-@njit(cache=True, error_model="numpy")
+@compiled(inline="always")
 def _signals(
     dt,
     n_junc,
@@ -951,7 +967,7 @@ def _signals(
                     mov_state[g] = SIG_RED
 
 
-@njit(cache=True, error_model="numpy")
+@compiled(inline="always")
 def _ev_claim(
     n_junc,
     claim,
@@ -983,13 +999,17 @@ def _ev_claim(
     return ev, ev_lane
 
 
-@njit(cache=True, error_model="numpy")
-def _pull_aside(n, dt, ev, vf, vi, order, sf, p, g_length, g_kind, g_approach, g_source, em_lane):
+@compiled(inline="always")
+def _pull_aside(n, dt, ev, any_aside, vf, vi, order, sf, p, g_length, g_kind, g_approach, g_source, em_lane):
     """The emergency lane as a corridor: a car in an open emergency lane with the ambulance coming up
     behind it on its approach (within the yield distance) pulls aside, if it can still stop before its
     line and its rear is out of the junction box: it brakes to a stand at the lane's edge and lets the
     ambulance pass in the lane. It stays aside while the ambulance is passing it or could not stop
-    behind it any more, even if the lane closes meanwhile."""
+    behind it any more, even if the lane closes meanwhile. Returns whether any car is aside now
+    (``any_aside``: whether any may have been before)."""
+    if ev < 0 and not any_aside:
+        return False  # no ambulance, nobody aside: nothing to do (the pass over every vehicle is skipped)
+    now_aside = False
     for k in range(n):
         s = order[k]
         was = vi[I_ASIDE, s] == 1
@@ -1016,15 +1036,18 @@ def _pull_aside(n, dt, ev, vf, vi, order, sf, p, g_length, g_kind, g_approach, g
         gap = x - vf[F_LEN, s] - ev_front  # from the ambulance's front to its rear (< 0: side by side)
         if was and along and gap < _stop_distance(vf[F_SPEED, ev], dt, p) + p[P_S0]:
             vi[I_ASIDE, s] = 1  # being passed, or too close to stop behind it: it stays aside
+            now_aside = True
         elif (
             em_lane[ln]
             and x - ev_front < sf[SF_YIELD_DIST]
             and (was or (x >= vf[F_LEN, s] and _stop_distance(vf[F_SPEED, s], dt, p) < g_length[ln] - x))
         ):
             vi[I_ASIDE, s] = 1
+            now_aside = True
+    return now_aside
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _lane_changes(
     t,
     dt,
@@ -1347,7 +1370,7 @@ def _lane_changes(
     return n
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _accelerations(
     dt,
     n,
@@ -1750,7 +1773,7 @@ def _accelerations(
         jf[j, JF_SPILL_PREV] = jf[j, JF_SPILL_NOW]
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _integrate(
     t,
     dt,
@@ -1955,7 +1978,7 @@ def _integrate(
     return loss
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _arrivals(
     t,
     dt,
@@ -2076,7 +2099,7 @@ def _arrivals(
     return loss
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _record_trip(s, last_lane, t_end, vf, vi, si, trip_f, trip_r, vh):
     """Write the trip record of slot s, leaving from ``last_lane`` at ``t_end`` (counted even when the
     buffer is full, so the core can tell)."""
@@ -2100,7 +2123,7 @@ def _record_trip(s, last_lane, t_end, vf, vi, si, trip_f, trip_r, vh):
         trip_r[h, r] = vh[h, s] if h < nh else -1
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _yield_clear(
     c,
     j,
@@ -2147,7 +2170,7 @@ def _yield_clear(
     return True
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _merges(c, q, merge_ptr, merge_idx):
     """Do connectors c and q merge at a give-way junction (the order settled by car following, not the box)?"""
     for mi in range(merge_ptr[c], merge_ptr[c + 1]):
@@ -2156,7 +2179,7 @@ def _merges(c, q, merge_ptr, merge_idx):
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_idx, p):
     """Return (gap, leader speed) to the nearest vehicle ahead on a path merging with connector ``ln`` into the
     same lane, positions measured back from the two paths' common end; (BIG, 0) if none."""
@@ -2174,13 +2197,13 @@ def _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_
     return best, v_best
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _cannot_stop(d, v, b):
     """Could a vehicle at speed ``v`` not stop within ``d`` metres braking at ``b`` (plus a margin)?"""
     return v > YIELD_MOVING_SPEED and v * v / (2.0 * b) + YIELD_MARGIN_M > d
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def earliest_arrival_s(d, v, a, v_max):
     """Return the soonest a vehicle at speed ``v`` can cover ``d`` metres, accelerating at ``a`` up to ``v_max`` [s]."""
     if v >= v_max:
@@ -2192,7 +2215,7 @@ def earliest_arrival_s(d, v, a, v_max):
     return t1 + (d - d1) / v_max
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _lag_short(d, v, need, a, v_max, b):
     """Is a priority vehicle ``d`` metres before where the paths meet, at speed ``v``, too close for a lag of ``need``
     seconds? Judged as drivers judge it, at its speed (HCM's critical headway is measured on vehicles passing);
@@ -2201,7 +2224,7 @@ def _lag_short(d, v, need, a, v_max, b):
     return d < v * need or earliest_arrival_s(d, v, a, v_max) < need - SPEED_UP_ALLOWANCE_S or _cannot_stop(d, v, b)
 
 
-@njit(cache=True, error_model="numpy", inline="always")
+@compiled(inline="always")
 def _lag_by_segments(own_m, ahead_m, ahead_s, v, need, a, v_max, b):
     """``_lag_short`` for a priority vehicle ``own_m`` metres before the end of its lane, then ``ahead_m`` metres
     to where the paths meet that take it at least ``ahead_s`` seconds (at the limits of the roads there): speeding
@@ -2213,7 +2236,7 @@ def _lag_by_segments(own_m, ahead_m, ahead_s, v, need, a, v_max, b):
     return earliest_arrival_s(own_m, v, a, max(v_max, v)) + ahead_s < need - SPEED_UP_ALLOWANCE_S
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _too_close(
     lane,
     via,
@@ -2261,7 +2284,7 @@ def _too_close(
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _arrival_too_close(
     src,
     cm,
@@ -2315,7 +2338,7 @@ def _arrival_too_close(
     return False
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _gap_accepted(
     c,
     need,
@@ -2480,7 +2503,7 @@ def _gap_accepted(
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _feeders_clear(ln, veh_len, order, lane_start, lane_n, vf, vi, feed_ptr, feed_idx, g_length, g_source, dt, p):
     """Could whoever may drive into lane ``ln`` next (the first on each path into it, else the first on the lane
     before that path, as the substep's sort found them) stop comfortably (at b, s0 short) behind a vehicle of
@@ -2507,7 +2530,7 @@ def _feeders_clear(ln, veh_len, order, lane_start, lane_n, vf, vi, feed_ptr, fee
     return True
 
 
-@njit(cache=True, error_model="numpy")
+@compiled()
 def _insert(
     a,
     cls,
@@ -2596,7 +2619,8 @@ def _insert(
     vi[I_LANE, s] = best_lane
     vi[I_CLASS, s] = cls
     vi[I_TURN, s] = turn
-    vr[:, s] = route
+    for i in range(route.shape[0]):  # (an array assigned to a slice would need an allocation)
+        vr[i, s] = route[i]
     vi[I_ORIGIN, s] = a
     vi[I_LASTCONN, s] = -1
     vi[I_WIDE, s] = -1

@@ -135,11 +135,12 @@ def test_pull_aside_sets_aside_the_cars_of_an_open_emergency_lane_ahead_of_the_a
         core.lane_start, core.lane_n, core.rank, core.occ, core.pend,
     )  # fmt: skip
 
-    def pull(lanes_open: np.ndarray) -> np.ndarray:
-        K._pull_aside(
-            n, dt, ev, core.vf, core.vi, core.order, core.sf, core.params, g.length, g.kind, g.approach, g.source,
-            lanes_open,
+    def pull(lanes_open: np.ndarray, ambulance: int = ev, any_aside: bool = True) -> np.ndarray:
+        now_aside = K._pull_aside(
+            n, dt, ambulance, any_aside, core.vf, core.vi, core.order, core.sf, core.params, g.length, g.kind,
+            g.approach, g.source, lanes_open,
         )  # fmt: skip
+        assert now_aside == bool(core.vi[K.I_ASIDE, core.order[:n]].any())  # (what it returns: anyone aside)
         return core.vi[K.I_ASIDE, cars].copy()
 
     closed = np.zeros(g.n_lanes, dtype=np.bool_)
@@ -156,6 +157,8 @@ def test_pull_aside_sets_aside_the_cars_of_an_open_emergency_lane_ahead_of_the_a
     )
     np.testing.assert_array_equal(aside.astype(bool), expected)
     assert expected.any()
+    assert not pull(opened, ambulance=-1).any()  # the ambulance gone: everybody back
+    assert not pull(opened, ambulance=-1, any_aside=False).any()  # (and the pass skipped: nobody was aside)
 
 
 def test_ev_claim_holds_crossing_traffic_at_a_red_and_on_an_ambulance_only_path() -> None:
