@@ -621,18 +621,14 @@ def advance(
     rec_on = trip_f.shape[1] > 0
     n_junc = sig_i.shape[0]
     n_app = g_entry.shape[0]
-    emis_on = False
-    for i in range(emis.shape[0]):
-        for k in range(emis.shape[1]):
-            emis_on = emis_on or emis[i, k] != 0.0
+    emis_on = np.any(emis)  # (any nonzero coefficient; a reduction allocates nothing)
     any_permitted = np.any(phase_permitted)  # (else no vehicle needs its path's permitted state looked up)
     si[SI_EXITED_STEP] = 0
     sf[SF_LOSS_STEP] = 0.0
     sf[SF_EV_LOSS_STEP] = 0.0
-    # The stages taking more than 30 arguments get their arrays as one tuple, built here once per call: Python
-    # passes a call of more than 30 arguments as a tuple, which numba would build at every substep, and only a
-    # call of at most 30 can be inlined (numba's inline="always"), as every stage is: as the kernel was before
-    # it was split into stages.
+    # The stages taking more than 30 arguments get their arrays as one tuple, built here once per call. Python
+    # passes a longer call as a tuple, which numba would build at every substep, and only a call of at most 30
+    # arguments can be inlined (numba's inline="always"); every stage is inlined, as in the unstaged kernel.
     accelerations_arrays = (
         claim,
         vf,
