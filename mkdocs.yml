@@ -22,6 +22,7 @@ nav:
       - Arterial: environments/arterial.md
       - Roundabout: environments/roundabout.md
       - "RESCO: cologne1": environments/resco-cologne1.md
+      - "RESCO: cologne3": environments/resco-cologne3.md
       - "RESCO: cologne8": environments/resco-cologne8.md
       - "RESCO: ingolstadt1": environments/resco-ingolstadt1.md
       - "RESCO: grid4x4": environments/resco-grid4x4.md

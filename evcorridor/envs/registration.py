@@ -39,6 +39,7 @@ _V2_ENTRY_POINTS = {
 }
 _RESCO_ENTRY_POINTS = {
     "EVCorridor/RESCO-cologne1-v0": "evcorridor.envs.resco:Cologne1Env",
+    "EVCorridor/RESCO-cologne3-v0": "evcorridor.envs.resco:Cologne3Env",
     "EVCorridor/RESCO-cologne8-v0": "evcorridor.envs.resco:Cologne8Env",
     "EVCorridor/RESCO-ingolstadt1-v0": "evcorridor.envs.resco:Ingolstadt1Env",
     "EVCorridor/RESCO-grid4x4-v0": "evcorridor.envs.resco:Grid4x4Env",

@@ -43,6 +43,7 @@ from evcorridor.network.sumo import SumoDemand, SumoNetwork, read_net, read_rout
 from evcorridor.scenario.config import (
     Arterial4x4Config,
     Cologne1Config,
+    Cologne3Config,
     Cologne8Config,
     Grid4x4Config,
     Ingolstadt1Config,
@@ -200,6 +201,16 @@ class Cologne1Env(RescoEnv):
     )
     config_class = Cologne1Config
     resco_name = "cologne1"
+
+
+class Cologne3Env(RescoEnv):
+    __doc__ = _scenario_doc(
+        "RESCO's cologne3: three signals of a Cologne arterial and the priority junctions between them "
+        "(TAPASCologne demand), 7:00-8:00.",
+        "cologne3",
+    )
+    config_class = Cologne3Config
+    resco_name = "cologne3"
 
 
 class Cologne8Env(RescoEnv):

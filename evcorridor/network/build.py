@@ -189,21 +189,30 @@ class Network:
         return -1 if spec is None else spec.to
 
 
-def check_spacing(spec: NetworkSpec) -> None:
-    """Raise ConfigError unless every road between two junctions is long enough for their two boxes (each as far
-    out as its widest road and its arms' angles need) and ``MIN_LINK_M`` between them, naming the first that is not."""
+def short_links(spec: NetworkSpec) -> list[tuple[int, int, int, float, float]]:
+    """Return (junction, arm, junction it leads to, spacing [m], spacing needed [m]) of every road between two
+    junctions too short for their two boxes (each as far out as its widest road and its arms' angles need) and
+    ``MIN_LINK_M`` between them."""
     juncs = spec.junctions
     half = [_box_half(jn, LANE_WIDTH) for jn in juncs]
+    out = []
     for j, jn in enumerate(juncs):
         for a in jn.arm_ids:
             to = jn.arms[a].to  # type: ignore[union-attr]
             straight = to >= 0 and (jn.far_arm(a) == (a + 2) % 4 or jn.skewed or juncs[to].skewed)
             d = math.hypot(juncs[to].x_m - jn.x_m, juncs[to].y_m - jn.y_m) if straight else math.inf
             if d < half[j] + half[to] + MIN_LINK_M:
-                raise ConfigError(
-                    f"junction spacing {d:.1f} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs "
-                    f"at least {half[j] + half[to] + MIN_LINK_M:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
-                )
+                out.append((j, a, to, d, half[j] + half[to] + MIN_LINK_M))
+    return out
+
+
+def check_spacing(spec: NetworkSpec) -> None:
+    """Raise ConfigError naming the first road :func:`short_links` finds, if any."""
+    for j, a, to, d, need in short_links(spec)[:1]:
+        raise ConfigError(
+            f"junction spacing {d:.1f} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs "
+            f"at least {need:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
+        )
 
 
 def build_network(spec: NetworkSpec) -> Network:
@@ -392,7 +401,7 @@ def build_network(spec: NetworkSpec) -> Network:
                 # the regular path into lane i, and a wider one into lane i + 1 that
                 # cars take when lane i of the road they enter is an emergency lane
                 for k, tgt in enumerate((base, base + 1)):
-                    if tgt >= m or (k == 1 and jn.give_way):  # (no emergency lanes at a give-way junction)
+                    if tgt >= m or (k == 1 and jn.yield_entry):  # (a roundabout has no emergency lanes)
                         continue
                     p1 = hw[target[tgt]].position(0, 0)
                     lane, radius = _turn_path(p0, d0, p1, d1, turn)

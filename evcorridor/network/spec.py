@@ -134,6 +134,9 @@ class ArmSpec:
     # per approach lane (median first), the turns ordinary traffic may make from it; (): the lane rule of
     # evcorridor.network.build.permitted_lanes (an imported network states its own, as its connections are)
     lane_turns: tuple[tuple[int, ...], ...] = ()
+    # turns that do not exist from this approach although the arm they lead into has lanes out (an imported
+    # junction whose file has no connection for them); (): none
+    no_turns: tuple[int, ...] = ()
     speed_in_share: float = 1.0  # speed limit of the lanes arriving along this arm, a share of the network's (0, 1]
     speed_out_share: float = 1.0  # ... of the lanes leaving along it to the boundary (a link: the far arm's _in)
     # a divided road whose two carriageways end at different junctions: where the lanes leaving along this arm
@@ -207,7 +210,7 @@ class JunctionSpec:
         if spec is None or spec.lanes_in < 1:
             return ()
         out = (self.arms[turn_target(arm, t)] for t in range(3))
-        return tuple(t for t, o in enumerate(out) if o is not None and o.lanes_out >= 1)
+        return tuple(t for t, o in enumerate(out) if o is not None and o.lanes_out >= 1 and t not in spec.no_turns)
 
     def movements(self) -> tuple[tuple[int, int], ...]:
         """Return every movement (arm, turn), arm-major: the junction's local movement order."""

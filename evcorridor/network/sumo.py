@@ -78,7 +78,7 @@ from typing import Any, Literal
 import numpy as np
 
 from evcorridor.errors import ConfigError
-from evcorridor.network.build import check_spacing, permitted_lanes
+from evcorridor.network.build import check_spacing, permitted_lanes, short_links
 from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.spec import (
     CONTROL_PRIORITY,
@@ -101,6 +101,8 @@ ARM_SPREAD_DEG = 45.0  # an arriving and a leaving edge this close in heading ar
 # ... and, where a node would otherwise have more than four roads, a one-way arriving and a one-way leaving road
 # this close are one arm whose carriageways splay apart [deg]
 ONE_WAY_PAIR_DEG = 75.0
+JOIN_WITHIN_M = 90.0  # SUMO nodes joined into one junction lie at most this far apart [m]
+JOINED_THROUGH_DEG = 30.0  # a way through a joined junction turning by at most this much goes through [deg]
 PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one road; closer, a dead end [deg]
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
 # ... as priority junctions, the right of way from SUMO's junction logic (at right-before-left nodes: the right's)
@@ -134,6 +136,7 @@ class SumoNetwork:
     green_s: tuple[tuple[float, ...], ...]  # per junction, the green duration of each phase of its plan [s]
     notes: tuple[str, ...]  # every approximation, naming what it concerns
     edge_length_m: dict[str, float] = field(default_factory=dict, compare=False)  # every arm edge's length [m]
+    inner_edges: frozenset[str] = frozenset()  # the edges inside joined junctions (a route drives them as its turn)
 
 
 def read_net(path: str | Path, *, permissive: Permissive = "error", name: str | None = None) -> SumoNetwork:
@@ -188,6 +191,179 @@ def _angle_deg(a: float, b: float) -> float:
     return min(d, 360.0 - d)
 
 
+class _TooClose(Exception):
+    """Roads between two junctions too short for their boxes: the SUMO nodes at their ends, and the error."""
+
+    def __init__(self, pairs: list[tuple[str, str]], error: str) -> None:
+        super().__init__(error)
+        self.pairs, self.error = pairs, error
+
+
+def _lane_heading(shape: list[tuple[float, float]], last: bool) -> float:
+    """Return the bearing [deg] of a lane's first (or ``last``) segment (SUMO's y points north)."""
+    (x0, y0), (x1, y1) = shape[-2:] if last else shape[:2]
+    return direction_bearing(_unit(x1 - x0, y0 - y1))
+
+
+class _Path:
+    """A way through a joined junction: SUMO's connections from a lane arriving at it to an edge leaving it, in
+    driving order. It answers as one sumolib connection does (from, to, lanes, direction, traffic light)."""
+
+    def __init__(self, conns: tuple[Any, ...]) -> None:
+        self.conns = conns
+        # whether each connection leaves from the lane the one before led to (no lane change on an inner edge)
+        self.lane_exact = all(b.getFromLane() is a.getToLane() for a, b in itertools.pairwise(conns))
+
+    def getFrom(self) -> Any:  # noqa: N802 (sumolib's names)
+        return self.conns[0].getFrom()
+
+    def getTo(self) -> Any:  # noqa: N802
+        return self.conns[-1].getTo()
+
+    def getFromLane(self) -> Any:  # noqa: N802
+        return self.conns[0].getFromLane()
+
+    def getToLane(self) -> Any:  # noqa: N802
+        return self.conns[-1].getToLane()
+
+    def getViaLaneID(self) -> str:  # noqa: N802 (its internal lanes are several: its turn speed is not learnt from it)
+        return ""
+
+    def getDirection(self) -> str:  # noqa: N802
+        """Return the path's turn as SUMO names one (``s``, ``l``, ``r``, ``t``), from its ends' headings: a
+        single connection's own."""
+        if len(self.conns) == 1:
+            return self.conns[0].getDirection()
+        turned = _lane_heading(self.getToLane().getShape(), False) - _lane_heading(self.getFromLane().getShape(), True)
+        turned = (turned + 180.0) % 360.0 - 180.0  # [-180, 180), clockwise positive: to the right
+        if abs(turned) <= JOINED_THROUGH_DEG:
+            return "s"
+        if abs(turned) >= 180.0 - JOINED_THROUGH_DEG:
+            return "t"
+        return "r" if turned > 0 else "l"
+
+    def getTLSID(self) -> str:  # noqa: N802
+        return next((c.getTLSID() for c in self.conns if c.getTLSID()), "")
+
+    def tl_links(self) -> list[int]:
+        """Return the traffic-light link indices of its connections."""
+        return [c.getTLLinkIndex() for c in self.conns if c.getTLSID()]
+
+    def __str__(self) -> str:
+        return " -> ".join([self.getFrom().getID()] + [c.getTo().getID() for c in self.conns])
+
+
+def _tl_links(conn: Any) -> list[int]:
+    """Return the traffic-light link indices of a connection or of a joined junction's path."""
+    if isinstance(conn, _Path):
+        return conn.tl_links()
+    return [conn.getTLLinkIndex()] if conn.getTLSID() else []
+
+
+class _Joined:
+    """SUMO nodes joined into one junction, because the roads between them are too short for this model's boxes
+    (``build.short_links``). It answers as one sumolib node does: its roads are those that leave the group, its
+    connections the ways through it (:class:`_Path`), its right of way that of the nodes on them."""
+
+    def __init__(self, net: Any, ids: set[str], junctions: set[str], lanes: Any) -> None:
+        self.nodes = sorted(ids)  # every SUMO node inside it: ``junctions`` and the bends of the roads between them
+        self.members = [net.getNode(i) for i in self.nodes if i in junctions]
+        inside = set(ids)
+        self.inner = sorted(  # the edges between its nodes
+            e.getID()
+            for i in self.nodes
+            for e in net.getNode(i).getOutgoing()
+            if e.getToNode().getID() in inside and lanes(e)
+        )
+        inner = set(self.inner)
+        nodes = [net.getNode(i) for i in self.nodes]
+        self._inc = [e for n in nodes for e in n.getIncoming() if lanes(e) and e.getID() not in inner]
+        self._out = [e for n in nodes for e in n.getOutgoing() if lanes(e) and e.getID() not in inner]
+        xs, ys = zip(*(m.getCoord() for m in self.members), strict=True)
+        self._coord = (float(np.mean(xs)), float(np.mean(ys)))
+        self.spread_m = max(math.dist(self._coord, m.getCoord()) for m in self.members)  # centre to furthest [m]
+        self._paths = self._ways(inner, lanes)
+
+    def _ways(self, inner: set[str], lanes: Any) -> list[_Path]:
+        """Return a way from each lane arriving at the group to each edge leaving it: the shortest (fewest
+        connections), of those one that keeps to its lanes if any does (else it changes lanes on an inner edge)."""
+        out = []
+        for edge in self._inc:
+            if not lanes(edge):
+                continue
+            for lane in edge.getLanes():
+                if not lane.allows(VEHICLE_CLASS):
+                    continue
+                found: dict[str, _Path] = {}
+                frontier: list[tuple[Any, ...]] = [(c,) for c in lane.getOutgoing()]
+                seen: set[str] = set()
+                while frontier:
+                    later = []
+                    for way in frontier:
+                        to = way[-1].getTo()
+                        if to.getID() not in inner:
+                            path = _Path(way)
+                            best = found.get(to.getID())
+                            if best is None or (len(way), not path.lane_exact) < (len(best.conns), not best.lane_exact):
+                                found[to.getID()] = path
+                        elif (to.getID(), way[-1].getToLane().getID()) not in seen:
+                            seen.add((to.getID(), way[-1].getToLane().getID()))
+                            passed = {c.getJunction().getID() for c in way}
+                            later += [
+                                way + (c,)
+                                for ln in to.getLanes()
+                                if ln.allows(VEHICLE_CLASS)
+                                for c in ln.getOutgoing()
+                                if c.getDirection() != "t"
+                                and c.getJunction().getID() not in passed  # (no turning back)
+                            ]
+                    frontier = later
+                out.extend(found.values())
+        return out
+
+    def getID(self) -> str:  # noqa: N802 (sumolib's names)
+        return "+".join(m.getID() for m in self.members)
+
+    def getCoord(self) -> tuple[float, float]:  # noqa: N802 (the mean of its junction nodes')
+        return self._coord
+
+    def getType(self) -> str:  # noqa: N802
+        """Return ``traffic_light`` where a light drives any of its nodes, else its nodes' type where they share one
+        this importer reads (``priority``), else the first other."""
+        types = [m.getType() for m in self.members]
+        if any(t in SIGNAL_TYPES for t in types):
+            return "traffic_light"
+        other = [t for t in types if t not in PRIORITY_TYPES]
+        return other[0] if other else "priority"
+
+    def getIncoming(self) -> list[Any]:  # noqa: N802
+        return self._inc
+
+    def getOutgoing(self) -> list[Any]:  # noqa: N802
+        return self._out
+
+    def getConnections(self) -> list[_Path]:  # noqa: N802
+        return self._paths
+
+    def forbids(self, prohibitor: _Path, prohibited: _Path, unsignalized: bool = False) -> bool:
+        """Return whether, at a node both ways pass (with ``unsignalized``, one without a light), SUMO's junction
+        logic lets ``prohibitor``'s link forbid ``prohibited``'s."""
+        at = {c.getJunction().getID(): c for c in prohibited.conns}
+        return any(
+            c.getJunction().getID() in at
+            and not (unsignalized and c.getTLSID())
+            and c.getJunction().forbids(c, at[c.getJunction().getID()])
+            for c in prohibitor.conns
+        )
+
+    def note(self) -> str:
+        """Return the note saying which nodes this junction joins."""
+        return (
+            f"nodes {', '.join(m.getID() for m in self.members)}: one junction here (roads between them too short for "
+            f"two boxes; inner edges {', '.join(self.inner)}), {2 * self.spread_m:.0f} m across, its centre theirs"
+        )
+
+
 class _Importer:
     """One import: nodes to junctions, roads to arms, programs to phase plans."""
 
@@ -196,15 +372,17 @@ class _Importer:
         self.notes: list[str] = []
         self._arm_cache: dict[str, list[_Road]] = {}
         self._u_turns: dict[str, list[str]] = {}  # node -> its U-turn connections
+        self._joined_of: dict[str, _Joined] = {}  # SUMO node id -> the joined junction it is part of
 
     # ---- topology
     def _bearing(self, node: Any, edge: Any) -> float:
         """Return the bearing [deg] from ``node`` along ``edge``'s first (or, arriving, last) metres."""
         from sumolib.geomhelper import positionAtShapeOffset
 
-        x0, y0 = node.getCoord()
+        leaving = self._node(edge.getFromNode()) is node
+        x0, y0 = (edge.getFromNode() if leaving else edge.getToNode()).getCoord()  # (a joined junction: its member's)
         length = edge.getLength()
-        at = min(HEADING_PROBE_M, length) if edge.getFromNode() is node else max(0.0, length - HEADING_PROBE_M)
+        at = min(HEADING_PROBE_M, length) if leaving else max(0.0, length - HEADING_PROBE_M)
         x, y = positionAtShapeOffset(edge.getShape(), at)
         return direction_bearing(_unit(x - x0, y0 - y))  # (SUMO's y points north, the spec's screen y south)
 
@@ -271,7 +449,7 @@ class _Importer:
         through nodes of one arriving and one leaving edge."""
         seen = {edge}
         while True:
-            node = edge.getFromNode() if arriving else edge.getToNode()
+            node = self._node(edge.getFromNode() if arriving else edge.getToNode())
             inc = [e for e in node.getIncoming() if self._lanes(e)]
             out = [e for e in node.getOutgoing() if self._lanes(e)]
             if len(inc) != 1 or len(out) != 1:
@@ -286,7 +464,7 @@ class _Importer:
         nodes of two roads; return its edges in driving order and the node where it ends (a junction or dead end)."""
         chain, e = [edge], edge
         while True:
-            node = e.getFromNode() if arriving else e.getToNode()
+            node = self._node(e.getFromNode() if arriving else e.getToNode())
             roads = self._arms(node)
             if len(roads) != 2 or _angle_deg(roads[0].bearing, roads[1].bearing) < PASS_THROUGH_DEG:
                 return chain, node  # a junction, or a dead end (where a divided road turns round too)
@@ -347,14 +525,118 @@ class _Importer:
         edges = node.getIncoming() if arriving else node.getOutgoing()
         return [self._follow(e, arriving)[0] for e in edges if e is not skip and self._lanes(e)]
 
+    def _parallel(self, arms: list[_Road]) -> list[tuple[str, str]]:
+        """Return (SUMO node here, SUMO node there) of each pair of one-way roads ``arms`` has that go the same way to
+        the same junction (two carriageways of one road, splayed: this model has one road per pair of arms)."""
+        out = []
+        for kind in ("inc", "out"):
+            ways: dict[str, list[_Road]] = {}
+            for road in arms:
+                end = road.inc_end if kind == "inc" else road.out_end
+                if end is not None and (road.out if kind == "inc" else road.inc) is None:
+                    ways.setdefault(end.getID(), []).append(road)
+            for roads in ways.values():
+                if len(roads) > 1:
+                    chain = roads[0].inc_chain if kind == "inc" else roads[0].out_chain
+                    far = chain[0].getFromNode() if kind == "inc" else chain[-1].getToNode()
+                    near = chain[-1].getToNode() if kind == "inc" else chain[0].getFromNode()
+                    out.append((near.getID(), far.getID()))
+        return out
+
+    def _fold_merges(self, node: _Joined, arms: list[_Road], junctions: list[Any]) -> list[_Road]:
+        """Return the roads of joined junction ``node`` with each one-way road from the network's boundary that merges
+        into another boundary road inside it (at a node of one leaving edge, before any other) folded into that road
+        as a branch of its entry (as a folded edge node's), while more than four roads remain; each noted."""
+
+        def boundary(end: Any) -> bool:
+            return end is None or end not in junctions
+
+        for road in [r for r in arms if r.out is None and boundary(r.inc_end) and not r.feeders]:
+            if len(arms) <= 4:
+                break
+            merge = road.inc.getToNode()
+            into = [r for r in arms if r is not road and r.inc is not None and r.inc.getToNode() is merge]
+            if len([e for e in merge.getOutgoing() if self._lanes(e)]) != 1 or len(into) != 1:
+                continue
+            if not boundary(into[0].inc_end):
+                continue
+            into[0].feeders.append(road.inc_chain)
+            arms = [r for r in arms if r is not road]
+            self.notes.append(
+                f"node {merge.getID()} (in junction {node.getID()}): one-way edge {road.inc.getID()} merges there into "
+                f"{into[0].inc.getID()}; both enter the network by that road (its right of way is not modelled)"
+            )
+        self._arm_cache[node.getID()] = arms
+        return arms
+
+    def _node(self, node: Any) -> Any:
+        """Return the junction SUMO node ``node`` is part of: its joined junction, else itself."""
+        return self._joined_of.get(node.getID(), node)
+
     def run(self) -> SumoNetwork:
-        """Return the imported network; raises ConfigError naming the first thing it cannot represent."""
-        nodes = self.net.getNodes()
-        candidates = [n for n in nodes if len(self._arms(n)) >= 3]
+        """Return the imported network; raises ConfigError naming the first thing it cannot represent. Nodes whose
+        roads between them are too short for two boxes are joined into one junction, round by round."""
+        candidates = [n for n in self.net.getNodes() if len(self._arms(n)) >= 3]
         self._folded = self._edge_nodes(candidates)
-        junctions = [n for n in candidates if n.getID() not in self._folded]
+        groups: list[set[str]] = []
+        while True:
+            self.notes, self._arm_cache, self._u_turns = [], {}, {}
+            self._joined_of = {}
+            for group in groups:
+                joined = _Joined(self.net, group, {n.getID() for n in candidates}, self._lanes)
+                self._joined_of.update(dict.fromkeys(joined.nodes, joined))
+            try:
+                return self._import(candidates)
+            except _TooClose as close:
+                groups = self._join(groups, close)
+
+    def _join(self, groups: list[set[str]], close: _TooClose) -> list[set[str]]:
+        """Return ``groups`` (sets of SUMO node ids, each one junction) with the nodes of each road ``close`` names
+        joined, and the nodes between them; raises its error where the joined nodes would spread over more than
+        ``JOIN_WITHIN_M``."""
+        out = [set(g) for g in groups]
+        for a, b in close.pairs:
+            ids = {a, b} | set(self._between(a, b))
+            touching = [g for g in out if g & ids]
+            merged = ids.union(*touching)
+            out = [g for g in out if not g & ids] + [merged]
+            members = [n for n in (self.net.getNode(i) for i in merged) if len(self._arms(n)) >= 3]
+            spread = max(math.dist(m.getCoord(), n.getCoord()) for m in members for n in members)
+            if spread > JOIN_WITHIN_M:
+                raise ConfigError(
+                    f"{close.error} (joining them and the nodes near would make one junction {spread:.0f} m across; "
+                    f"at most {JOIN_WITHIN_M:.0f} m)"
+                )
+        return out
+
+    def _between(self, a: str, b: str) -> list[str]:
+        """Return the ids of the nodes of one road (of two roads) on the roads between SUMO nodes ``a`` and ``b``."""
+        out = []
+        for start, end in ((a, b), (b, a)):
+            for edge in self.net.getNode(start).getOutgoing():
+                if not self._lanes(edge):
+                    continue
+                chain, node = self._follow_raw(edge)
+                if node.getID() == end:
+                    out.extend(e.getToNode().getID() for e in chain[:-1])
+        return out
+
+    def _follow_raw(self, edge: Any) -> tuple[list[Any], Any]:
+        """Return the edges from ``edge`` on through nodes of two roads (joins left aside) and the node they reach."""
+        saved, self._joined_of = self._joined_of, {}
+        try:
+            return self._follow(edge, False)
+        finally:
+            self._joined_of = saved
+
+    def _import(self, candidates: list[Any]) -> SumoNetwork:
+        """Return the imported network with the joins of this round; raises _TooClose with the roads too short."""
+        junctions = list(dict.fromkeys(self._node(n) for n in candidates))
+        junctions = [n for n in junctions if len(self._arms(n)) >= 3 and n.getID() not in self._folded]
         if not junctions:
             raise ConfigError(f"{self.name}: no node joins three or more roads: there is no junction to import")
+        for joined in dict.fromkeys(self._joined_of.values()):
+            self.notes.append(joined.note())
         for node_id, node in sorted(self._folded.items()):
             self.notes.append(
                 f"node {node_id} ({node.getType()}, {len(self._arms(node))} roads, at the network's edge): folded into "
@@ -364,8 +646,6 @@ class _Importer:
         arms_of: list[list[_Road]] = []
         for node in junctions:
             arms = self._arms(node)
-            if len(arms) > 4:
-                raise ConfigError(f"node {node.getID()}: {len(arms)} roads meet there; a junction has at most four")
             if node.getType() not in SIGNAL_TYPES + PRIORITY_TYPES:
                 raise ConfigError(
                     f"node {node.getID()}: type {node.getType()!r} is not imported yet; traffic-light and priority "
@@ -384,7 +664,14 @@ class _Importer:
                 road.inc_end, road.out_end = (
                     n if n is not None and n.getID() not in self._folded else None for n in (inc_end, out_end)
                 )
+            if len(arms) > 4 and isinstance(node, _Joined):
+                arms = self._fold_merges(node, arms, junctions)
+            if len(arms) > 4:
+                raise ConfigError(f"node {node.getID()}: {len(arms)} roads meet there; a junction has at most four")
             arms_of.append(arms)
+        parallel = [pair for node, arms in zip(junctions, arms_of, strict=True) for pair in self._parallel(arms)]
+        if parallel:  # (one road here: its two ends are joined in the next round)
+            raise _TooClose(parallel, f"{self.name}: parallel one-way roads {parallel}")
         turns_of = [self._turns(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
         slots = [self._slots(node, arms, turns) for node, arms, turns in zip(junctions, arms_of, turns_of, strict=True)]
         # (each connection's turn as its slots name it: SUMO's, but where no naming could keep it)
@@ -431,19 +718,43 @@ class _Importer:
             exit_room_by_length=True,  # (SUMO's drivers do not enter a junction they could not leave)
             inner_entries=True,  # (SUMO's trips may begin on any edge, between junctions too)
         )
-        try:
-            spec.validate()
-            check_spacing(spec)
-        except ConfigError as err:  # (each junction named by its SUMO node too)
-            named = re.sub(
+
+        def named(err: ConfigError) -> str:  # (each junction named by its SUMO node too)
+            return re.sub(
                 r"junction (\d+)", lambda m: f"junction {m[1]} (node {junctions[int(m[1])].getID()})", str(err)
             )
-            raise ConfigError(f"{self.name}: {named}") from err
+
+        try:
+            spec.validate()
+        except ConfigError as err:
+            raise ConfigError(f"{self.name}: {named(err)}") from err
+        short = short_links(spec)
+        if short:  # (joined in the next round: the road's two end nodes, as SUMO has them)
+            try:
+                check_spacing(spec)
+            except ConfigError as err:
+                message = f"{self.name}: {named(err)}"
+            ends = [arm_edges[(j, a)] for j, a, *_ in short]
+            # (the road short_links measures leads to the junction the arm's arriving lanes come from, if any)
+            pairs = [
+                (
+                    self.net.getEdge(e.incoming[-1]).getToNode().getID(),
+                    self.net.getEdge(e.incoming[0]).getFromNode().getID(),
+                )
+                if e.incoming
+                else (
+                    self.net.getEdge(e.outgoing[0]).getFromNode().getID(),
+                    self.net.getEdge(e.outgoing[-1]).getToNode().getID(),
+                )
+                for e in ends
+            ]
+            raise _TooClose(pairs, message)
         lengths = {
             e: self.net.getEdge(e).getLength() for ends in arm_edges.values() for e in ends.incoming + ends.outgoing
         }
+        inner = frozenset(e for n in junctions if isinstance(n, _Joined) for e in n.inner)
         return SumoNetwork(
-            spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes), lengths
+            spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes), lengths, inner
         )
 
     def _match_link_lanes(self, specs: list[JunctionSpec], junctions: list[Any]) -> list[JunctionSpec]:
@@ -475,7 +786,7 @@ class _Importer:
         from sumolib.geomhelper import angleTo2D
 
         implied = []
-        for node in junctions:
+        for node in (m for n in junctions for m in getattr(n, "members", [n])):
             for conn in node.getConnections():
                 if conn.getDirection() not in ("l", "L", "r", "R") or not conn.getViaLaneID():
                     continue
@@ -542,7 +853,8 @@ class _Importer:
             if f not in arm_in or t not in arm_out or not conn.getFromLane().allows(VEHICLE_CLASS):
                 continue
             name = f"{f} lane {conn.getFromLane().getIndex()} -> {t}"
-            if d == "t" or arm_in[f] == arm_out[t]:  # (back along its own arm: a splayed divided road's 'l')
+            back = isinstance(conn, _Path) and arms[arm_in[f]].inc_end is arms[arm_out[t]].out_end is not None
+            if d == "t" or arm_in[f] == arm_out[t] or back:  # (back along its own road: a splayed divided road's 'l')
                 self._u_turns.setdefault(node.getID(), []).append(name)
                 continue
             if d not in SUMO_TURNS:
@@ -581,10 +893,10 @@ class _Importer:
         # (the arriving road is drawn here, along the line to its junction where nearly straight)
         line, arms_at = heading, {}
         ends = ((k_in, arm.inc_end if lanes_in else arm.out_end), (k_out, arm.out_end if lanes_out else arm.inc_end))
+        ways = (inc if lanes_in else out, out if lanes_out else inc)  # (each direction's edges)
         x0, y0 = node.getCoord()
-        mine = {e.getID() for e in inc + out}
-        for k, end in ends:
-            if k < 0 or k in arms_at:
+        for d, (k, end) in enumerate(ends):
+            if k < 0:
                 continue
             x1, y1 = end.getCoord()
             to_end = direction_bearing(_unit(x1 - x0, y0 - y1))
@@ -595,15 +907,17 @@ class _Importer:
                     f"{off:.0f} deg off the line to that node ({to_end:.1f} deg); a road between junctions bends by "
                     f"at most {MAX_BEND_DEG:.0f} deg"
                 )
-            if k == k_in or k_in < 0:
+            if d == 0 or k_in < 0:
                 line = to_end if off <= STRAIGHT_DEG else heading
+            mine = {e.getID() for e in ways[d]}
             far = next(
                 s
                 for road, s in zip(arms_of[k], slots[k], strict=True)
                 if mine & {e.getID() for e in (road.inc, road.out) if e}
             )
-            arms_at[k] = -1 if far == (slot + 2) % 4 else far
-        split = k_in != k_out
+            arms_at[d] = -1 if far == (slot + 2) % 4 else far
+        # (a divided road whose carriageways end at different junctions, or at different arms of one)
+        split = k_in != k_out or (k_in >= 0 and arms_at.get(0) != arms_at.get(1))
         # (a boundary direction's length: a folded edge node's longest branch counts, the queue it can store)
         return ArmSpec(
             lanes_in,
@@ -611,10 +925,10 @@ class _Importer:
             k_in,
             _length(inc) + max((_length(c) for c in arm.feeders), default=0.0) if lanes_in and k_in < 0 else 0.0,
             _length(out) + max((_length(c) for c in arm.exits), default=0.0) if lanes_out and k_out < 0 else 0.0,
-            to_arm=arms_at.get(k_in, -1),
+            to_arm=arms_at.get(0, -1),
             heading_deg=line,
             out_to=k_out if split else None,
-            out_to_arm=arms_at.get(k_out, -1) if split else -1,
+            out_to_arm=arms_at.get(1, -1) if split else -1,
             **shares,
         )
 
@@ -645,19 +959,22 @@ class _Importer:
     ) -> tuple[tuple[tuple[str, ...], ...], tuple[tuple[str, ...], ...], tuple[float, ...]]:
         """Return the phase plan, each phase's permitted movements (``permissive="yield"``) and the green durations
         [s] of ``node``'s traffic light (its first program), from its connections ``conns`` (:meth:`_turns`)."""
-        owners = sorted({c.getTLSID() for *_, c in conns})
-        if len(owners) != 1 or not owners[0]:
+        owners = sorted({c.getTLSID() for *_, c in conns if c.getTLSID()})
+        if len(owners) != 1:
             raise ConfigError(
                 f"node {node.getID()}: its links belong to traffic lights {owners}; one light per junction"
             )
         tl_id = owners[0]
         tl = next(tl for tl in self.net.getTrafficLights() if tl.getID() == tl_id)
-        if any(c.getFrom().getToNode() is not node for c in self._tl_connections(tl)):
+        if any(self._node(c.getFrom().getToNode()) is not node for c in self._tl_connections(tl)):
             raise ConfigError(f"traffic light {tl_id} drives several nodes; one light per junction is imported")
         program = next(iter(tl.getPrograms().values()))
         links: dict[str, list[Any]] = {}
         for a, _, t, c in conns:
             links.setdefault(movement_name(slots[a], t), []).append(c)
+        # (a joined junction's way that passes no signal, e.g. a slip road past it: permitted in every phase)
+        free = sorted(mv for mv, cs in links.items() if not any(_tl_links(c) for c in cs))
+        links = {mv: cs for mv, cs in links.items() if mv not in free}
         plan, allowed, green = [], [], []
         right_on_red: dict[str, list[int]] = {}
         permissive: dict[str, list[int]] = {}  # movement -> phases it is green in permissively
@@ -667,7 +984,7 @@ class _Importer:
                 continue  # a transition: the core's own yellow and all-red
             on, yielding = [], []
             for mv, cs in sorted(links.items()):
-                idx = [c.getTLLinkIndex() for c in cs]
+                idx = [i for c in cs for i in _tl_links(c)]
                 chars = {state[i] for i in idx}
                 if chars <= {"G"}:
                     on.append(mv)
@@ -702,16 +1019,52 @@ class _Importer:
                     "way (by the critical headway) to the phase's protected movements they cross"
                 )
         else:
-            self._protect(tl_id, node, program, plan, green, permissive, links)
+            self._protect(tl_id, program, plan, green, permissive, links)
             allowed = []  # (nothing permitted: SUMO's permissive turns wait for protected phases)
+        if isinstance(node, _Joined):
+            allowed = self._give_way_inside(node, links, plan, allowed or [()] * len(plan))
+        if free:
+            allowed = [tuple(a) + tuple(free) for a in (allowed or [()] * len(plan))]
+            self.notes.append(
+                f"junction {node.getID()}: {', '.join(free)} pass no signal of light {tl_id}; here they go in every "
+                "phase, giving way to its protected movements they cross or merge with"
+            )
         for mv, phases in sorted(right_on_red.items()):
             self.notes.append(f"traffic light {tl_id}: right on red 's' for {mv} (phases {phases}) is red here")
         return tuple(plan), tuple(allowed), tuple(green)
 
+    def _give_way_inside(
+        self, node: _Joined, links: dict[str, list[Any]], plan: list[tuple[str, ...]], allowed: list[tuple[str, ...]]
+    ) -> list[tuple[str, ...]]:
+        """Return ``allowed`` with each movement green in a phase of joined junction ``node``'s ``plan`` that gives way,
+        at one of its unsignalized nodes, to another green in that phase (SUMO's junction logic) moved from the phase's
+        protected to its permitted movements (in ``plan`` too); each noted."""
+        out = []
+        for p, phase in enumerate(plan):
+            minor = sorted(
+                mv
+                for mv in phase
+                if any(
+                    node.forbids(d, c, unsignalized=True)
+                    for other in phase
+                    if other != mv
+                    for c in links[mv]
+                    for d in links[other]
+                    if isinstance(c, _Path) and isinstance(d, _Path)
+                )
+            )
+            if minor:
+                plan[p] = tuple(mv for mv in phase if mv not in minor)
+                self.notes.append(
+                    f"junction {node.getID()}, phase {p}: {', '.join(minor)} give way inside it, at a node without "
+                    "a light, to movements green with them: permitted there"
+                )
+            out.append(tuple(allowed[p]) + tuple(minor))
+        return out
+
     def _protect(
         self,
         tl_id: str,
-        node: Any,
         program: Any,
         plan: list[tuple[str, ...]],
         green: list[float],
@@ -729,7 +1082,7 @@ class _Importer:
                     "in its protected phases"
                 )
         never = sorted(mv for mv in permissive if mv not in served)
-        groups = self._compatible_groups(node, never, links)
+        groups = self._compatible_groups(never, links)
         for group in groups:  # turns SUMO only lets go permissively: a protected phase of their own
             plan.append(tuple(group))
             green.append(min(float(program.getPhases()[p].duration) for mv in group for p in permissive[mv]))
@@ -740,17 +1093,12 @@ class _Importer:
                 f"({', '.join(f'{x:.0f} s' for x in green[-len(groups) :])})"
             )
 
-    def _compatible_groups(self, node: Any, movements: list[str], links: dict[str, list[Any]]) -> list[list[str]]:
+    def _compatible_groups(self, movements: list[str], links: dict[str, list[Any]]) -> list[list[str]]:
         """Return ``movements`` in groups none of whose links SUMO's junction logic makes foes (first fit)."""
         groups: list[list[str]] = []
         for mv in movements:
             for group in groups:
-                if not any(
-                    node.areFoes(node.getLinkIndex(c), node.getLinkIndex(d))
-                    for other in group
-                    for c in links[mv]
-                    for d in links[other]
-                ):
+                if not any(_foes(c, d) for other in group for c in links[mv] for d in links[other]):
                     group.append(mv)
                     break
             else:
@@ -770,11 +1118,19 @@ class _Importer:
         """Return ``jn`` with each approach's turns per lane as SUMO's connections have them (``lane_turns``); an
         approach where they leave a lane without a turn or a turn without a lane keeps the lane rule (noted)."""
         sumo: dict[tuple[int, int], set[int]] = {}
+        exists = {(slots[a], t) for a, _, t, _ in turns}
         for a, _, t, c in turns:
+            if isinstance(c, _Path) and not c.lane_exact:
+                continue  # (a lane change on the way: the lane it starts from is not the turn's)
             usable = [lane for lane in c.getFrom().getLanes() if lane.allows(VEHICLE_CLASS)]  # SUMO: curb first
             median_first = len(usable) - 1 - usable.index(c.getFromLane())
             sumo.setdefault((slots[a], t), set()).add(median_first)
         arms = list(jn.arms)
+        if isinstance(node, _Joined):  # (its turns are its ways: a turn without one does not exist)
+            for slot in jn.arm_ids:
+                absent = tuple(t for t in jn.turns(slot) if (slot, t) not in exists)
+                arms[slot] = dataclasses.replace(arms[slot], no_turns=absent)  # type: ignore[arg-type]
+            jn = dataclasses.replace(jn, arms=tuple(arms))
         for slot in jn.arm_ids:
             arm = arms[slot]
             assert arm is not None
@@ -786,8 +1142,9 @@ class _Importer:
                 arms[slot] = dataclasses.replace(arm, lane_turns=lane_turns)
                 continue
             for t in sorted(set(jn.turns(slot)) - served):
+                why = "no lane reaches it without changing lanes inside" if (slot, t) in exists else "no connection"
                 self.notes.append(
-                    f"node {node.getID()}: SUMO has no connection for {movement_name(slot, t)}; here it is allowed"
+                    f"node {node.getID()}: SUMO has {why} for {movement_name(slot, t)}; here it is allowed"
                 )
             for t in sorted(served):
                 ours = set(permitted_lanes(arm.lanes_in, t, jn.turns(slot)))
@@ -797,6 +1154,18 @@ class _Importer:
                         f"median); SUMO's connections use {sorted(sumo[(slot, t)])}"
                     )
         return dataclasses.replace(jn, arms=tuple(arms))
+
+
+def _foes(c: Any, d: Any) -> bool:
+    """Return whether SUMO's junction logic makes two connections (or ways through a joined junction) foes at a
+    node they both pass."""
+    cs = c.conns if isinstance(c, _Path) else (c,)
+    ds = {x.getJunction().getID(): x for x in (d.conns if isinstance(d, _Path) else (d,))}
+    for x in cs:
+        node, y = x.getJunction(), ds.get(x.getJunction().getID())
+        if y is not None and node.areFoes(node.getLinkIndex(x), node.getLinkIndex(y)):
+            return True
+    return False
 
 
 def _slot_turn(from_slot: int, to_slot: int) -> int:
@@ -960,6 +1329,7 @@ def _far_end(net: SumoNetwork, j: int, arm: int, kind: str) -> int:
     return spec.to if kind == "inc" else spec.dest
 
 
+INSIDE_JOINED = "it departs or arrives on a road inside a joined junction (between the SUMO nodes it joins)"
 OFF_ROADS = "its route uses an edge off the imported roads (a dead-end spur, or beyond the network's junctions)"
 
 
@@ -996,6 +1366,9 @@ def _walk(
 ) -> tuple[int, list[int], tuple[int, float]] | str:
     """Return (entry, turns, (approach, metres) where it ends inside the network, else (-1, 0)) of a route given as
     its edges, or why it cannot be driven here."""
+    if edges[0] in net.inner_edges or edges[-1] in net.inner_edges:
+        return INSIDE_JOINED
+    edges = [e for e in edges if e not in net.inner_edges]  # (a joined junction's inner edges: the turn through it)
     entry = _entry_of(edges[0], where, net, graph)
     if isinstance(entry, str):
         return entry
@@ -1040,6 +1413,8 @@ def _route_trip(
     routed to so far, kept for the next trip)."""
     from evcorridor.sim.routing import cost_to_approach, cost_to_go, plan_from, plan_to_approach
 
+    if origin in net.inner_edges or destination in net.inner_edges:
+        return INSIDE_JOINED
     entry = _entry_of(origin, where, net, graph)
     if isinstance(entry, str):
         return entry

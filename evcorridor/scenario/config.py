@@ -892,6 +892,15 @@ class Cologne1Config(RescoConfig):
     ev_to_edge: str = Field("-28198821#4", description="SUMO edge it leaves by")
 
 
+class Cologne3Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-cologne3-v0``: three signals of a Cologne arterial and the priority
+    junctions between them, 7:00-8:00."""
+
+    speed_limit_mps: float = Field(13.89, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("319261593#12", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("241660955#17", description="SUMO edge it leaves by")
+
+
 class Cologne8Config(RescoConfig):
     """Configuration of ``EVCorridor/RESCO-cologne8-v0``: eight signals of Cologne and the priority and
     right-before-left junctions between them, 7:00-8:00."""
@@ -987,6 +996,7 @@ __all__ = [
     "Arterial4x4Config",
     "ArterialConfig",
     "Cologne1Config",
+    "Cologne3Config",
     "Cologne8Config",
     "ConfigBase",
     "ConfigError",

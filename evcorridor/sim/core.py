@@ -532,6 +532,7 @@ class TrafficCore:
             "trip_r": self.trip_r,
             "vh": self.vh,
             "claim": np.full(g.n_junctions, -1, dtype=np.int64),  # (scratch: each junction's claimed path)
+            "mov_held": np.zeros_like(self.mov_state, dtype=np.bool_),  # (scratch: red that holds its traffic back)
         }
         self._kernel_call = B.bind(K.advance, (types.int64,), self._args)
         self.substeps_per_s = int(round(1.0 / self.settings.dt))

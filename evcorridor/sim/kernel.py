@@ -203,6 +203,48 @@ def _line_gap(dist_to_line: float, p: np.ndarray) -> float:
     return dist_to_line - LINE_MARGIN + p[P_S0]
 
 
+@compiled(inline="always")
+def _cuts_in(
+    ct,
+    dt,
+    p,
+    vf,
+    vi,
+    order,
+    lane_start,
+    lane_n,
+    occ,
+    conf_ptr,
+    conf_idx,
+    g_give_way,
+    mov_yield,
+    g_movement,
+    g_source,
+    g_conn,
+    g_conn_wide,
+    g_length,
+):
+    """Return whether a vehicle taking connector ``ct`` would cut in on a driver giving way to it who has already
+    gone: one on a connector that yields to ``ct`` (always, or while permitted), or first on its way there from
+    its lane and past its stopping point (it decided on the traffic it saw; it cannot stop for a new arrival)."""
+    for ci in range(conf_ptr[ct], conf_ptr[ct + 1]):
+        q = conf_idx[ci]
+        if not (g_give_way[q] or mov_yield[g_movement[q]]):
+            continue
+        if occ[q] > 0:
+            return True
+        src = g_source[q]
+        if lane_n[src] == 0:
+            continue
+        o = order[lane_start[src] + lane_n[src] - 1]  # the first at its line
+        t = vi[I_TURN, o]
+        if (g_conn[src, t] == q or g_conn_wide[src, t] == q) and _past_stop_point(
+            vf[F_SPEED, o], g_length[src] - vf[F_POS, o], dt, p
+        ):
+            return True
+    return False
+
+
 @compiled()
 def _past_stop_point(v: float, dist: float, dt: float, p: np.ndarray) -> bool:
     # After this substep it could no longer stop comfortably (at b) before the line.
@@ -615,6 +657,7 @@ def advance(
     trip_r,
     vh,
     claim,
+    mov_held,
 ):
     """Run ``n_sub`` substeps of the traffic simulation in place (see module docstring)."""
     dt = sf[SF_DT]
@@ -682,6 +725,7 @@ def advance(
         arr_v0f,
         arr_n,
         arr_ptr,
+        mov_held,
     )
     arrivals_arrays = (
         vf,
@@ -783,6 +827,7 @@ def advance(
         vr,
         g_give_way,
         mov_yield,
+        g_source,
     )
     any_aside = True  # (unknown at the first substep)
     for _sub in range(n_sub):
@@ -817,6 +862,7 @@ def advance(
             sig_f,
             mov_state,
             mov_yield,
+            mov_held,
         )
         # ---- ambulance claim on its junction
         ev, ev_lane = _ev_claim(
@@ -911,10 +957,12 @@ def _signals(
     sig_f,
     mov_state,
     mov_yield,
+    mov_held,
 ):
     """Advance every junction's signal state machine by dt and set the state of each of its own
-    movements (``g_mov_start[j]`` on; ``phase_mov[j, phase, m]`` for its local movement m), and whether it
-    goes permitted (``mov_yield``: the current phase only permits it)."""
+    movements (``g_mov_start[j]`` on; ``phase_mov[j, phase, m]`` for its local movement m), whether it
+    goes permitted (``mov_yield``: the current phase only permits it), and whether its red holds its traffic back
+    from anyone giving way to it (``mov_held``: red, and not green in the phase a change under way leads to)."""
     for j in range(n_junc):
         sig_f[j, 0] += dt
         st = sig_i[j, G_STATE]
@@ -961,6 +1009,9 @@ def _signals(
                     mov_state[g] = SIG_YELLOW
                 else:
                     mov_state[g] = SIG_RED
+            # (through a change, a movement green in the next phase is about to go: its drivers waiting at the
+            # line count as priority traffic to a movement green across the change that gives way to it)
+            mov_held[g] = mov_state[g] == SIG_RED and (st == GS_GREEN or not phase_mov[j, nxt, m])
 
 
 @compiled(inline="always")
@@ -1090,6 +1141,7 @@ def _lane_changes(
         vr,
         g_give_way,
         mov_yield,
+        g_source,
     ) = arrays
     lc_into[:] = LC_NONE
     any_change = False
@@ -1276,6 +1328,33 @@ def _lane_changes(
                     continue
             if pend[tl] > 0 and xt < LC_ENTRY_GUARD:
                 continue  # a vehicle in the junction box is about to enter that lane behind us
+            ct = _conn_for(tl, turn, cls, g_conn, g_conn_wide, g_next, em_lane, -1)
+            reach = max(v, g_speed[tl]) * max(sf[SF_CRITICAL_GAP], sf[SF_PERMITTED_GAP])
+            if (
+                ct >= 0
+                and g_length[tl] - xt < reach
+                and _cuts_in(
+                    ct,
+                    dt,
+                    p,
+                    vf,
+                    vi,
+                    order,
+                    lane_start,
+                    lane_n,
+                    occ,
+                    conf_ptr,
+                    conf_idx,
+                    g_give_way,
+                    mov_yield,
+                    g_movement,
+                    g_source,
+                    g_conn,
+                    g_conn_wide,
+                    g_length,
+                )
+            ):
+                continue  # it would become priority traffic to a driver giving way who can no longer stop
             if cls == CLASS_EV:
                 lead, foll = _ev_neighbours_at(tl, xt, order, lane_start, lane_n, vf, vi, rank)
             else:
@@ -1430,6 +1509,7 @@ def _accelerations(
         arr_v0f,
         arr_n,
         arr_ptr,
+        mov_held,
     ) = arrays
     ev_lane = vi[I_LANE, ev] if ev >= 0 else -1
     for j in range(n_junc):
@@ -1620,7 +1700,7 @@ def _accelerations(
                         yield_at_m,
                         feed_ptr,
                         feed_idx,
-                        mov_state,
+                        mov_held,
                         g_movement,
                         t,
                         g_lane_entry,
@@ -2355,7 +2435,7 @@ def _gap_accepted(
     yield_at_m,
     feed_ptr,
     feed_idx,
-    mov_state,
+    mov_held,
     g_movement,
     t,
     g_lane_entry,
@@ -2373,7 +2453,8 @@ def _gap_accepted(
     speed up at ``a``): looked for on that path, on its lane, on the paths into that lane and on the priority
     lanes before them (who still has to give way before them has no priority yet). Whatever the critical
     headway, never in front of one that could not stop comfortably (braking at ``b``) before that point. A path
-    whose signal is red (a permitted turn's opposing traffic at the change of phase) counts only vehicles on it
+    held back by its red (``mov_held``: a permitted turn's opposing traffic at the change of phase, not that of the
+    phase the change leads to) counts only vehicles on it
     and those committed to it. Where the priority lane begins at the network's edge, the vehicles due to arrive
     there within the lag (``arr_*``, bound for that path) count too, as if already on their way at their desired
     speed (``_arrival_too_close``). ``by_segments``: a priority vehicle speeds up to each road's own limit on the
@@ -2387,7 +2468,7 @@ def _gap_accepted(
         # by_segments: each road before cm at its own limit (a priority driver on a faster road than cm itself
         # gets there sooner than cm's limit says); else at cm's limit all the way (Roundabout-v2's rule)
         ahead_s, v_src = (at / g_speed[cm], g_speed[src]) if by_segments else (-1.0, v_max)
-        held = mov_state[g_movement[cm]] == SIG_RED
+        held = mov_held[g_movement[cm]]
         if lane_n[src] > 0 and not held:
             f = order[lane_start[src] + lane_n[src] - 1]  # waiting at its line for that path: it goes first
             waiting = g_length[src] - vf[F_POS, f] < WAITING_AT_LINE_M and vf[F_SPEED, f] < STUCK_SPEED

@@ -120,5 +120,5 @@ def test_config_errors_name_what_is_wrong() -> None:
 def test_unknown_parallel_scenario_is_named() -> None:
     from evcorridor.envs.multi_agent import RescoParallelEnv
 
-    with pytest.raises(ValueError, match="unknown RESCO scenario 'cologne3'; the ones that import: cologne1"):
-        RescoParallelEnv("cologne3")
+    with pytest.raises(ValueError, match="unknown RESCO scenario 'ingolstadt21'; the ones that import: cologne1"):
+        RescoParallelEnv("ingolstadt21")

@@ -67,6 +67,23 @@ def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehi
 
 
 @pytest.mark.slow  # about 10 s
+def test_cologne3_replays_within_the_bar_with_its_close_nodes_joined() -> None:
+    # measured: 2,297 trips finished (SUMO 2,813), 70.2 s mean travel time (71.3: -1.5%), SUMO's for the same vehicles
+    # 70.4 s (-0.3%); its light and the three priority nodes 5-18 m around it are one junction, and so are two
+    # priority nodes 11 m apart; a one-way road merging inside the joined junction enters by the road it joins
+    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
+    ours = replay("cologne3")
+    assert abs(ours.mean_travel_time_s / SUMO_REFERENCE["cologne3"].mean_travel_time_s - 1) < TOLERANCE
+    theirs = sumo_same_vehicles("cologne3", ours.finished_ids)
+    assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
+    assert ours.finished > 0.75 * SUMO_REFERENCE["cologne3"].finished
+    assert sum("one junction here" in n for n in ours.notes) == 2
+    assert any("merges there into 319261593#12" in n for n in ours.notes)
+    left_out = {n.split(": ", 1)[1].rsplit(" (e.g.", 1)[0]: int(n.split()[0]) for n in ours.notes if "left out:" in n}
+    assert sum(left_out.values()) < 0.2 * SUMO_REFERENCE["cologne3"].finished, left_out  # (each reason stated)
+
+
+@pytest.mark.slow  # about 10 s
 def test_arterial4x4_keeps_flowing_as_in_sumo() -> None:
     # oversaturated in SUMO too (898 of 2,484 never inserted); measured: 1,295 trips finished (SUMO 1,138), 660.0 s
     # mean travel time (822.7: -19.8%, outside the bar; docs/traffic-model.md says how the set-ups differ). Drivers
@@ -83,7 +100,7 @@ def test_arterial4x4_keeps_flowing_as_in_sumo() -> None:
     ("name", "random_phases"),
     [("grid4x4", None), ("arterial4x4", None), ("cologne1", None), ("ingolstadt1", None), ("cologne1", 0)]
     + [("cologne1", 7), ("cologne1", 28), ("ingolstadt1", 0), ("grid4x4", 0), ("cologne8", None), ("cologne8", 0)]
-    + [("cologne8", 1), ("arterial4x4", 27)],
+    + [("cologne8", 1), ("arterial4x4", 27), ("cologne3", None), ("cologne3", 0), ("cologne3", 1)],
 )
 def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_phases: int | None) -> None:
     # arterial4x4 is oversaturated in SUMO too (898 of 2,484 never inserted): no agreement is claimed there;
@@ -97,11 +114,6 @@ def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_pha
 @pytest.mark.parametrize(
     ("name", "why"),
     [
-        # (its light's five roads import, two one-way ones as one arm; its priority nodes 5-25 m apart do not fit)
-        (
-            "cologne3",
-            r"junction spacing 17.7 m is too short \(junction 1 \(node 359583\) arm N to junction 10 \(node 409673\)\)",
-        ),
         ("ingolstadt7", "leaves it at 266.6 deg, 74 deg off the line to that node"),
         ("ingolstadt21", "node 1840464316i: type 'zipper' is not imported yet"),
     ],

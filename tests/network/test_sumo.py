@@ -602,3 +602,100 @@ def test_a_bent_road_is_a_curve_between_its_ends_headings(priority_net) -> None:
     lane = graph.approach_lanes[graph.approach_at(1, spec.junctions[0].far_arm(east)), 0]  # C -> P, lane 0
     chord = 250.0 - 2 * 12.0  # between the two boxes, were it straight (2 lanes + curb: 11 m; skewed: more)
     assert chord < graph.length[lane] < chord * 1.1
+
+
+def _joined_t(tmp_path):
+    """Return the imported network of a T-junction light C (roads west, south, east) whose east road meets, 15 m
+    on, priority node P (a road north, and on east): too close for two boxes; made by netconvert."""
+    nodes = {"C": (0, 0, "traffic_light"), "P": (15, 0, "priority")}
+    nodes |= {"W": (-200, 0, ""), "S": (0, -200, ""), "PN": (15, 200, ""), "E": (215, 0, "")}
+    roads = [("W", "C"), ("S", "C"), ("C", "P"), ("P", "PN"), ("P", "E")]
+    return _netconvert(tmp_path, nodes, [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))])
+
+
+def test_nodes_too_close_for_two_boxes_are_one_junction_through_which_sumos_ways_lead(tmp_path) -> None:
+    imported = _joined_t(tmp_path)
+    assert imported.junction_ids == ("C+P",) and imported.inner_edges == {"C_P", "P_C"}
+    assert "nodes C, P: one junction here (roads between them too short for two boxes; inner edges C_P, P_C)" in (
+        " ".join(imported.notes)
+    )
+    jn = imported.spec.junctions[0]
+    assert (jn.control, len(jn.arm_ids)) == ("signal", 4)
+    arm_in = {e.incoming[-1]: a for (_, a), e in imported.arm_edges.items() if e.incoming}
+    arm_out = {e.outgoing[0]: a for (_, a), e in imported.arm_edges.items() if e.outgoing}
+    # every way SUMO has through the two nodes (from an edge into them, over the inner edges, to an edge out of them;
+    # U-turns left out) is a movement from its arm into the arm of its last edge, and no other movement exists
+    net = sumolib.net.readNet(str(tmp_path / "s.net.xml"))
+    ways = set()
+    for first in arm_in:
+        todo = [net.getEdge(first)]
+        while todo:
+            for nxt in todo.pop().getOutgoing():
+                if nxt.getID() in imported.inner_edges:
+                    todo.append(nxt)
+                elif nxt.getID() != "_".join(reversed(first.split("_"))):
+                    ways.add((arm_in[first], arm_out[nxt.getID()]))
+    assert ways == {(a, turn_target(a, t)) for a, t in jn.movements()}
+
+    def name(f: str, t: str) -> str:
+        a = arm_in[f]
+        return movement_name(a, next(k for k in range(3) if turn_target(a, k) == arm_out[t]))
+
+    # the ways that pass no signal (P's right turn north, and from its north road on east) go in every phase, giving
+    # way; the left from the west gives way at P to the stream from the east green with it; the rest are C's
+    free = {name("E_P", "P_PN"), name("PN_P", "P_E")}
+    assert all(free <= set(allowed) for allowed in jn.permitted) and len(jn.permitted) == len(jn.phases)
+    east_west = jn.phases.index(next(p for p in jn.phases if name("E_P", "C_W") in p))
+    assert name("W_C", "P_PN") in jn.permitted[east_west]
+    assert any(f"junction C+P, phase {east_west}: " in n and "give way inside it" in n for n in imported.notes)
+    every = {m for phase in jn.phases for m in phase} | {m for allowed in jn.permitted for m in allowed}
+    assert every == {movement_name(a, t) for a, t in jn.movements()}
+
+
+def test_routes_drive_a_joined_junctions_inner_edges_as_its_turn(tmp_path) -> None:
+    from evcorridor.network.sumo import INSIDE_JOINED
+
+    imported = _joined_t(tmp_path)
+    graph = build_network(imported.spec).graph
+    (tmp_path / "r.rou.xml").write_text(
+        "<routes>"
+        '<vehicle id="through" depart="0"><route edges="W_C C_P P_E"/></vehicle>'
+        '<vehicle id="left" depart="1"><route edges="W_C C_P P_PN"/></vehicle>'
+        '<vehicle id="inside" depart="2"><route edges="C_P P_E"/></vehicle>'
+        '<trip id="trip" depart="3" from="S_C" to="P_PN"/>'
+        "</routes>"
+    )
+    demand = read_routes(tmp_path / "r.rou.xml", imported, graph)
+    assert demand.ids == ("through", "left", "trip")
+    assert demand.notes == (f"1 vehicles left out: {INSIDE_JOINED} (e.g. inside)",)
+    arm_in = {e.incoming[-1]: a for (_, a), e in imported.arm_edges.items() if e.incoming}
+    arm_out = {e.outgoing[0]: a for (_, a), e in imported.arm_edges.items() if e.outgoing}
+    starts = (arm_in["W_C"], arm_in["W_C"], arm_in["S_C"])
+    assert [turn_target(a, int(t)) for a, t in zip(starts, demand.route[:, 0], strict=True)] == [
+        arm_out["P_E"],
+        arm_out["P_PN"],
+        arm_out["P_PN"],
+    ]
+
+
+def test_a_joined_junction_runs_and_the_checker_finds_nothing(tmp_path) -> None:
+    imported = _joined_t(tmp_path)
+    core, monitor = _monitored_core(imported, 700.0, 900.0)
+    rng = np.random.default_rng(3)
+    for k in range(900):
+        if k % 15 == 0:
+            core.request_phase(0, int(rng.integers(core.graph.n_phases[0])))
+        core.advance(1.0)
+    report = monitor.finish(core)
+    # (measured: 323 crossings; the entries saturate, and the ways past the light give way through each change)
+    assert report.findings == 0 and report.crossings > 250, report.summary()
+
+
+def test_nodes_are_joined_only_within_a_junctions_reach(tmp_path) -> None:
+    # priority nodes 15 m apart along one road, each with a road north: joined, they would span 90 m
+    nodes = {f"P{k}": (15.0 * k, 0, "priority") for k in range(8)}
+    nodes |= {f"N{k}": (15.0 * k, 200, "") for k in range(8)} | {"W": (-200, 0, ""), "E": (305, 0, "")}
+    roads = [("W", "P0"), ("P7", "E")] + [(f"P{k}", f"P{k + 1}") for k in range(7)]
+    roads += [(f"P{k}", f"N{k}") for k in range(8)]
+    with pytest.raises(ConfigError, match=r"joining them and the nodes near would make one junction \d+ m across"):
+        _netconvert(tmp_path, nodes, [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))])

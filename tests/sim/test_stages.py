@@ -26,7 +26,9 @@ def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> No
     sig_i[0] = (K.GS_GREEN, 0, 0, 1)
     sig_f[0, 0] = 100.0
     served = g.phase_movements[0, 0] & ~g.phase_movements[0, 1]
-    states, greens = [], []
+    coming = g.phase_movements[0, 1] & ~g.phase_movements[0, 0]
+    held = np.zeros(len(mov_state), dtype=bool)
+    states, greens, holds = [], [], []
     for _ in range(int(round((yellow + all_red) / dt)) + 2):
         K._signals(
             dt,
@@ -42,9 +44,11 @@ def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> No
             sig_f,
             mov_state,
             core.mov_yield.copy(),
+            held,
         )
         states.append(int(sig_i[0, K.G_STATE]))
         greens.append(mov_state[:12][served].copy())
+        holds.append((held[:12][served].copy(), held[:12][coming].copy()))
     n_yellow, n_red = int(round(yellow / dt)), int(round(all_red / dt))
     assert states[: n_yellow + n_red + 1] == [K.GS_YELLOW] * n_yellow + [K.GS_ALL_RED] * n_red + [K.GS_GREEN]
     assert sig_i[0, K.G_PHASE] == 1
@@ -52,6 +56,10 @@ def test_signals_insert_yellow_and_all_red_then_show_the_requested_phase() -> No
     assert all((s == SIG_RED).all() for s in greens[n_yellow:])  # then red, and stay red on phase 1
     assert (mov_state[:12][g.phase_movements[0, 1]] != SIG_RED).any()
     assert SIG_GREEN in mov_state[:12]
+    # a red holds its traffic back from those giving way to it, but not through a change to the phase it goes in
+    # (its drivers at the line are about to go): phase 1's movements, red until it starts, are never held
+    assert not any(c.any() for _, c in holds) and coming.any()
+    assert all(e.all() for e, _ in holds[n_yellow:]) and not any(e.any() for e, _ in holds[:n_yellow])
 
 
 def test_a_permitted_turn_gives_way_and_a_protected_one_clears_before_it_goes_permitted() -> None:
@@ -74,11 +82,12 @@ def test_a_permitted_turn_gives_way_and_a_protected_one_clears_before_it_goes_pe
     def change(frm: int, to: int) -> list[tuple[int, bool]]:
         sig_i, sig_f = np.array([[K.GS_GREEN, frm, frm, to]], dtype=np.int64), np.array([[100.0]])
         mov_state, mov_yield = np.zeros(len(names), dtype=np.int64), np.zeros(len(names), dtype=bool)
+        held = np.zeros(len(names), dtype=bool)
         out = []
         for _ in range(int(round((yellow + all_red) / dt)) + 2):
             K._signals(
                 dt, 1, core.sf, core.si, g.phase_movements, g.phase_permitted, g.movement_start, g.ped_guard,
-                g.phase_walk, sig_i, sig_f, mov_state, mov_yield,
+                g.phase_walk, sig_i, sig_f, mov_state, mov_yield, held,
             )  # fmt: skip
             out.append((int(mov_state[nl]), bool(mov_yield[nl])))
         return out
