@@ -284,6 +284,12 @@ class NetworkSpec:
                     raise ConfigError(f"{where}: a road needs at least one lane (lanes_in, lanes_out >= 0)")
                 if not (0.0 < arm.speed_in_share <= 1.0 and 0.0 < arm.speed_out_share <= 1.0):
                     raise ConfigError(f"{where}: speed shares must be in (0, 1], the network's limit the highest")
+                if not set(arm.no_turns) <= {0, 1, 2}:
+                    raise ConfigError(f"{where}: no_turns {arm.no_turns} must be turns 0 (left), 1, 2 (right)")
+                if arm.no_turns and arm.lanes_in > 0 and not jn.turns(a):
+                    raise ConfigError(
+                        f"{where}: its {arm.lanes_in} arriving lanes lead nowhere (no_turns {arm.no_turns})"
+                    )
                 check_lane_turns(where, arm, jn.turns(a))
                 if (arm.to < 0 and arm.lanes_in > 0 and arm.entry_length_m <= 0) or (
                     arm.dest < 0 and arm.lanes_out > 0 and arm.exit_length_m <= 0

@@ -16,6 +16,17 @@ between two junctions leaves each along its own heading: straight, or bending be
 end at most ``MAX_BEND_DEG`` off the line joining the two); where its lane count changes on the
 way it has the arriving end's (noted).
 
+Nodes whose roads between them are too short for two of this model's boxes and a car between
+(``build.short_links``) are joined into one junction (:class:`_Joined`), round by round, while the joined
+nodes lie within ``JOIN_WITHIN_M`` of each other: its roads are those leaving the group, its centre
+the mean of its nodes', its connections SUMO's ways through them (from a lane arriving at the group,
+over the edges between its nodes, to an edge leaving it), so a turn without a way does not exist
+(``ArmSpec.no_turns``) and a route drives the edges between the nodes (``SumoNetwork.inner_edges``) as
+that turn. At a joined light a way that passes no signal (a slip road past it) goes in every phase,
+giving way, and a movement that gives way at an unsignalized node inside to another green with it is
+permitted there; a one-way road from the boundary that merges inside the group into another boundary
+road enters by that road (noted, its right of way not modelled). Each join is noted.
+
 A traffic light's program becomes the junction's phase plan: a phase lists the movements all of
 whose links are green, yellow and all-red phases are the transitions the core makes itself, and
 the green durations are kept for a fixed-time controller. A priority or right-before-left node
@@ -101,7 +112,7 @@ ARM_SPREAD_DEG = 45.0  # an arriving and a leaving edge this close in heading ar
 # ... and, where a node would otherwise have more than four roads, a one-way arriving and a one-way leaving road
 # this close are one arm whose carriageways splay apart [deg]
 ONE_WAY_PAIR_DEG = 75.0
-JOIN_WITHIN_M = 90.0  # SUMO nodes joined into one junction lie at most this far apart [m]
+JOIN_WITHIN_M = 90.0  # joined SUMO nodes lie at most this far apart (a large crossing with its slip roads) [m]
 JOINED_THROUGH_DEG = 30.0  # a way through a joined junction turning by at most this much goes through [deg]
 PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one road; closer, a dead end [deg]
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
@@ -525,24 +536,6 @@ class _Importer:
         edges = node.getIncoming() if arriving else node.getOutgoing()
         return [self._follow(e, arriving)[0] for e in edges if e is not skip and self._lanes(e)]
 
-    def _parallel(self, arms: list[_Road]) -> list[tuple[str, str]]:
-        """Return (SUMO node here, SUMO node there) of each pair of one-way roads ``arms`` has that go the same way to
-        the same junction (two carriageways of one road, splayed: this model has one road per pair of arms)."""
-        out = []
-        for kind in ("inc", "out"):
-            ways: dict[str, list[_Road]] = {}
-            for road in arms:
-                end = road.inc_end if kind == "inc" else road.out_end
-                if end is not None and (road.out if kind == "inc" else road.inc) is None:
-                    ways.setdefault(end.getID(), []).append(road)
-            for roads in ways.values():
-                if len(roads) > 1:
-                    chain = roads[0].inc_chain if kind == "inc" else roads[0].out_chain
-                    far = chain[0].getFromNode() if kind == "inc" else chain[-1].getToNode()
-                    near = chain[-1].getToNode() if kind == "inc" else chain[0].getFromNode()
-                    out.append((near.getID(), far.getID()))
-        return out
-
     def _fold_merges(self, node: _Joined, arms: list[_Road], junctions: list[Any]) -> list[_Road]:
         """Return the roads of joined junction ``node`` with each one-way road from the network's boundary that merges
         into another boundary road inside it (at a node of one leaving edge, before any other) folded into that road
@@ -669,9 +662,6 @@ class _Importer:
             if len(arms) > 4:
                 raise ConfigError(f"node {node.getID()}: {len(arms)} roads meet there; a junction has at most four")
             arms_of.append(arms)
-        parallel = [pair for node, arms in zip(junctions, arms_of, strict=True) for pair in self._parallel(arms)]
-        if parallel:  # (one road here: its two ends are joined in the next round)
-            raise _TooClose(parallel, f"{self.name}: parallel one-way roads {parallel}")
         turns_of = [self._turns(node, arms) for node, arms in zip(junctions, arms_of, strict=True)]
         slots = [self._slots(node, arms, turns) for node, arms, turns in zip(junctions, arms_of, turns_of, strict=True)]
         # (each connection's turn as its slots name it: SUMO's, but where no naming could keep it)

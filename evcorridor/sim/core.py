@@ -191,6 +191,13 @@ class TrafficCore:
         counts = graph.conflict.sum(axis=1)
         self.conf_ptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int64)
         self.conf_idx = np.nonzero(graph.conflict)[1].astype(np.int64)
+        # ... and, the other way round from graph.yield_ptr / yield_idx, the connectors giving way to each
+        owner = np.repeat(np.arange(n_lanes, dtype=np.int64), np.diff(graph.yield_ptr))
+        by = np.argsort(graph.yield_idx, kind="stable")
+        self.yielded_ptr = np.concatenate([[0], np.cumsum(np.bincount(graph.yield_idx, minlength=n_lanes))]).astype(
+            np.int64
+        )
+        self.yielded_idx = owner[by].astype(np.int64)
         self.last_entrant = np.full(n_lanes, -1, dtype=np.int64)
         self.lc_into = np.zeros(n_lanes, dtype=np.int64)  # per substep: gaps taken by lane changes (kernel.LC_*)
         self.arrivals = ArrivalSchedule(
@@ -533,6 +540,8 @@ class TrafficCore:
             "vh": self.vh,
             "claim": np.full(g.n_junctions, -1, dtype=np.int64),  # (scratch: each junction's claimed path)
             "mov_held": np.zeros_like(self.mov_state, dtype=np.bool_),  # (scratch: red that holds its traffic back)
+            "yielded_ptr": self.yielded_ptr,
+            "yielded_idx": self.yielded_idx,
         }
         self._kernel_call = B.bind(K.advance, (types.int64,), self._args)
         self.substeps_per_s = int(round(1.0 / self.settings.dt))

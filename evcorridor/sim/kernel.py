@@ -214,8 +214,8 @@ def _cuts_in(
     lane_start,
     lane_n,
     occ,
-    conf_ptr,
-    conf_idx,
+    yielded_ptr,
+    yielded_idx,
     g_give_way,
     mov_yield,
     g_movement,
@@ -227,8 +227,8 @@ def _cuts_in(
     """Return whether a vehicle taking connector ``ct`` would cut in on a driver giving way to it who has already
     gone: one on a connector that yields to ``ct`` (always, or while permitted), or first on its way there from
     its lane and past its stopping point (it decided on the traffic it saw; it cannot stop for a new arrival)."""
-    for ci in range(conf_ptr[ct], conf_ptr[ct + 1]):
-        q = conf_idx[ci]
+    for ci in range(yielded_ptr[ct], yielded_ptr[ct + 1]):
+        q = yielded_idx[ci]  # (it gives way to ct where their movements cross or merge)
         if not (g_give_way[q] or mov_yield[g_movement[q]]):
             continue
         if occ[q] > 0:
@@ -658,6 +658,8 @@ def advance(
     vh,
     claim,
     mov_held,
+    yielded_ptr,
+    yielded_idx,
 ):
     """Run ``n_sub`` substeps of the traffic simulation in place (see module docstring)."""
     dt = sf[SF_DT]
@@ -828,6 +830,8 @@ def advance(
         g_give_way,
         mov_yield,
         g_source,
+        yielded_ptr,
+        yielded_idx,
     )
     any_aside = True  # (unknown at the first substep)
     for _sub in range(n_sub):
@@ -1142,6 +1146,8 @@ def _lane_changes(
         g_give_way,
         mov_yield,
         g_source,
+        yielded_ptr,
+        yielded_idx,
     ) = arrays
     lc_into[:] = LC_NONE
     any_change = False
@@ -1235,18 +1241,16 @@ def _lane_changes(
             if cls == CLASS_CAR and v < STUCK_SPEED and g_length[ln] - x < MISSED_TURN_M:
                 # stuck at the line in a lane that does not serve its turn (no gap
                 # came): the driver takes a turn this lane serves and drives on, once
-                # no one giving way is in or bound into a path that turn crosses (who
-                # gave way to the old turn must not find a new priority vehicle in front)
+                # no one giving way is in a path that turn crosses or on its way there past
+                # its stopping point (who gave way to the old turn must not find a new priority
+                # vehicle in front: _cuts_in)
                 for alt in (1, 0, 2):
                     if _turn_allowed(ln, alt, cls, g_conn, g_perm, em_lane, g_approach, em_approach_open):
                         c_alt = g_conn[ln, alt]
-                        busy = False
-                        for ci in range(conf_ptr[c_alt], conf_ptr[c_alt + 1]):
-                            q = conf_idx[ci]
-                            if occ[q] > 0 and (g_give_way[q] or mov_yield[g_movement[q]]):
-                                busy = True
-                                break
-                        if busy:
+                        if _cuts_in(
+                            c_alt, dt, p, vf, vi, order, lane_start, lane_n, occ, yielded_ptr, yielded_idx,
+                            g_give_way, mov_yield, g_movement, g_source, g_conn, g_conn_wide, g_length,
+                        ):  # fmt: skip
                             break
                         vi[I_TURN, s] = alt
                         vr[vi[I_RIDX, s], s] = alt
@@ -1330,31 +1334,13 @@ def _lane_changes(
                 continue  # a vehicle in the junction box is about to enter that lane behind us
             ct = _conn_for(tl, turn, cls, g_conn, g_conn_wide, g_next, em_lane, -1)
             reach = max(v, g_speed[tl]) * max(sf[SF_CRITICAL_GAP], sf[SF_PERMITTED_GAP])
-            if (
-                ct >= 0
-                and g_length[tl] - xt < reach
-                and _cuts_in(
-                    ct,
-                    dt,
-                    p,
-                    vf,
-                    vi,
-                    order,
-                    lane_start,
-                    lane_n,
-                    occ,
-                    conf_ptr,
-                    conf_idx,
-                    g_give_way,
-                    mov_yield,
-                    g_movement,
-                    g_source,
-                    g_conn,
-                    g_conn_wide,
-                    g_length,
-                )
-            ):
-                continue  # it would become priority traffic to a driver giving way who can no longer stop
+            if ct >= 0 and g_length[tl] - xt < reach:
+                cut = _cuts_in(
+                    ct, dt, p, vf, vi, order, lane_start, lane_n, occ, yielded_ptr, yielded_idx, g_give_way,
+                    mov_yield, g_movement, g_source, g_conn, g_conn_wide, g_length,
+                )  # fmt: skip
+                if cut:
+                    continue  # it would become priority traffic to a driver giving way who can no longer stop
             if cls == CLASS_EV:
                 lead, foll = _ev_neighbours_at(tl, xt, order, lane_start, lane_n, vf, vi, rank)
             else:

@@ -35,7 +35,7 @@ def test_grid4x4_replays_as_sumo_runs_it() -> None:
 
 @pytest.mark.parametrize("name", ["cologne1", "ingolstadt1"])
 def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
-    # measured: cologne1 61.2 s mean travel time (SUMO 60.6: +0.9%), time loss 37.7 (37.8); ingolstadt1 48.6
+    # measured: cologne1 61.4 s mean travel time (SUMO 60.6: +1.2%), time loss 37.9 (37.8); ingolstadt1 48.6
     # (48.6: -0.0%), 28.3 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
     # internal lanes imply, each road at its own limit; the vehicles left out need U-turns
     ours, sumo = replay(name), SUMO_REFERENCE[name]
@@ -48,17 +48,24 @@ def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
     assert ours.finished > 0.97 * ours.loaded  # (the window's last departures finish after it)
 
 
+def _within_the_bar_on_the_window_and_the_same_vehicles(name: str):
+    """Return the replay of ``name``, asserting its mean travel time within TOLERANCE of SUMO's whole window and of
+    SUMO's own for the vehicles it finished, nearly all of which finish in SUMO's window too."""
+    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
+    ours = replay(name)
+    assert abs(ours.mean_travel_time_s / SUMO_REFERENCE[name].mean_travel_time_s - 1) < TOLERANCE
+    theirs = sumo_same_vehicles(name, ours.finished_ids)
+    assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
+    assert theirs.finished > 0.98 * ours.finished
+    return ours
+
+
 def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehicles_in_sumo() -> None:
     # measured: 1,811 trips finished (SUMO 2,001), 130.0 s mean travel time against SUMO's whole window 114.9 s
     # (+13.1%) and SUMO's for the same vehicles 114.2 s (+13.8%); its roads' limits differ (2.8 to 13.9 m/s), each
     # kept; the trips starting or ending on a road inside the network are carried (before they were left out:
     # 1,155 trips, 105.1 s, -1.0% against SUMO on the same vehicles)
-    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
-    ours = replay("cologne8")
-    assert abs(ours.mean_travel_time_s / SUMO_REFERENCE["cologne8"].mean_travel_time_s - 1) < TOLERANCE
-    theirs = sumo_same_vehicles("cologne8", ours.finished_ids)
-    assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
-    assert theirs.finished > 0.98 * ours.finished  # (nearly all of them finish in SUMO's window too)
+    ours = _within_the_bar_on_the_window_and_the_same_vehicles("cologne8")
     assert ours.finished > 0.85 * SUMO_REFERENCE["cologne8"].finished
     left_out = sum(int(n.split()[0]) for n in ours.notes if "vehicles left out" in n)
     assert 0 < left_out < 200  # (79 depart on a road out of the network, 86 find no route here: stated, not hidden)
@@ -68,14 +75,10 @@ def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehi
 
 @pytest.mark.slow  # about 10 s
 def test_cologne3_replays_within_the_bar_with_its_close_nodes_joined() -> None:
-    # measured: 2,297 trips finished (SUMO 2,813), 70.2 s mean travel time (71.3: -1.5%), SUMO's for the same vehicles
-    # 70.4 s (-0.3%); its light and the three priority nodes 5-18 m around it are one junction, and so are two
+    # measured: 2,297 trips finished (SUMO 2,813), 69.8 s mean travel time (71.3: -2.1%), SUMO's for the same vehicles
+    # 70.4 s (-0.8%); its light and the three priority nodes 5-18 m around it are one junction, and so are two
     # priority nodes 11 m apart; a one-way road merging inside the joined junction enters by the road it joins
-    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
-    ours = replay("cologne3")
-    assert abs(ours.mean_travel_time_s / SUMO_REFERENCE["cologne3"].mean_travel_time_s - 1) < TOLERANCE
-    theirs = sumo_same_vehicles("cologne3", ours.finished_ids)
-    assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < TOLERANCE
+    ours = _within_the_bar_on_the_window_and_the_same_vehicles("cologne3")
     assert ours.finished > 0.75 * SUMO_REFERENCE["cologne3"].finished
     assert sum("one junction here" in n for n in ours.notes) == 2
     assert any("merges there into 319261593#12" in n for n in ours.notes)

@@ -101,6 +101,26 @@ def test_an_arm_may_state_its_lanes_turns_and_its_speed_limit() -> None:
         )
 
 
+def test_a_turn_an_arm_does_not_have_has_no_path() -> None:
+    from dataclasses import replace
+
+    # W without its left turn (an imported junction whose file has no way for it): no movement, no path
+    west = replace(_boundary(2), no_turns=(0,))
+    jn = JunctionSpec(0.0, 0.0, (_boundary(2), _boundary(2), _boundary(2), west))
+    assert jn.turns(W) == (1, 2) and (W, 0) not in jn.movements()
+    g = build_network(_spec(jn)).graph
+    lanes = g.approach_lanes[g.approach_at(0, W), :2]
+    assert (g.conn[lanes, 0] == -1).all() and (g.conn[lanes, 1:] >= 0).all()
+    assert g.approach_movement[g.approach_at(0, W)].tolist()[0] == -1
+    for no_turns, message in (
+        ((3,), "no_turns \\(3,\\) must be turns"),
+        ((0, 1, 2), "its 2 arriving lanes lead nowhere"),
+    ):
+        arms = (_boundary(2), _boundary(2), _boundary(2), replace(west, no_turns=no_turns))
+        with pytest.raises(ConfigError, match=f"junction 0 arm W: {message}"):
+            build_network(_spec(JunctionSpec(0.0, 0.0, arms)))
+
+
 def test_a_dropped_lane_ends_at_the_median() -> None:
     # the W approach has 4 lanes (a left-turn bay), the road it enters E 3: its through lanes 1-3 go on
     # into lanes 0-2; left from lane 0 into the N road's median lane, right from the curb into the S road's curb

@@ -195,3 +195,67 @@ def test_ev_claim_holds_crossing_traffic_at_a_red_and_on_an_ambulance_only_path(
     # ambulance-only: it crosses its own approach's flows, which hold for it even at green
     assert claim_from(ev_only, near, SIG_GREEN) == g.conn[ev_only, 1]
     assert claim_from(ev_only, far, SIG_GREEN) == -1
+
+
+def _priority_crossroads():
+    """Return the lane graph of a priority crossroads of two-lane roads: N and S have the right of way."""
+    from dataclasses import replace
+
+    from evcorridor.network.build import build_network
+    from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec
+
+    road = ArmSpec(2, 2, -1, 150.0, 100.0)
+    major = replace(road, priority=True)
+    jn = JunctionSpec(0.0, 0.0, (major, road, major, road), control="priority")
+    return build_network(NetworkSpec((jn,), 13.9, 3.0, 1.3, 3)).graph
+
+
+def test_a_driver_does_not_cut_in_on_one_giving_way_who_has_gone() -> None:
+    from evcorridor.sim.core import CoreSettings, TrafficCore
+    from evcorridor.sim.params import PRESETS
+
+    g = _priority_crossroads()
+    core = TrafficCore(g, PRESETS["urban"], CoreSettings())
+    # a priority path ct, and one giving way to it, q, from approach lane src (the core's lists of who gives way to
+    # whom, the other way round: graph.yield_ptr / yield_idx)
+    q = int(next(c for c in np.flatnonzero(g.give_way) if g.yield_ptr[c + 1] > g.yield_ptr[c]))
+    ct = int(g.yield_idx[g.yield_ptr[q]])
+    yields = {(int(c), int(x)) for c in range(len(g.kind)) for x in g.yield_idx[g.yield_ptr[c] : g.yield_ptr[c + 1]]}
+    yielded = {
+        (int(x), int(c))
+        for c in range(len(g.kind))
+        for x in core.yielded_idx[core.yielded_ptr[c] : core.yielded_ptr[c + 1]]
+    }
+    assert yielded == yields and (q, ct) in yields
+    src = int(g.source[q])
+    vf, vi = np.zeros((K.NF, 1)), np.zeros((K.NI, 1), dtype=np.int64)
+    vi[K.I_TURN, 0] = next(t for t in range(3) if g.conn[src, t] == q)
+    order, lane_start, lane_n = np.zeros(1, dtype=np.int64), np.zeros_like(g.kind), np.zeros_like(g.kind)
+    occ, mov_yield = np.zeros(len(g.kind), dtype=np.int64), np.zeros(int(g.movement_start[-1]), dtype=bool)
+
+    def cuts_in() -> bool:
+        return bool(
+            K._cuts_in(
+                ct, 0.2, core.params, vf, vi, order, lane_start, lane_n, occ, core.yielded_ptr, core.yielded_idx,
+                g.give_way, mov_yield, g.movement, g.source, g.conn, g.conn_wide, g.length,
+            )
+        )  # fmt: skip
+
+    assert not cuts_in()  # nobody giving way about
+    occ[q] = 1
+    assert cuts_in()  # one on its way through the path that yields
+    occ[q] = 0
+    lane_n[src] = 1  # one first at src's line, bound for q
+    vf[K.F_SPEED, 0], vf[K.F_POS, 0] = 8.0, g.length[src] - 3.0  # 3 m before it at 8 m/s: it can no longer stop
+    assert cuts_in()
+    vf[K.F_POS, 0] = g.length[src] - 60.0  # 60 m before it: it can stop for the new priority car
+    assert not cuts_in()
+
+
+def test_priority_junctions_have_wide_paths_for_an_open_emergency_lane_a_roundabout_none() -> None:
+    g = _priority_crossroads()
+    connectors = g.kind == KIND_CONNECTOR
+    assert (g.conn_wide[g.conn[:, 0] >= 0] >= 0).any()  # (into lane 1 of the road after, lane 0 being closed)
+    assert connectors.sum() > (g.conn >= 0).sum()
+    env = gym.make("EVCorridor/Roundabout-v3")
+    assert (env.unwrapped.network.graph.conn_wide < 0).all()
