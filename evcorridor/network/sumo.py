@@ -603,7 +603,8 @@ class _Importer:
         return out
 
     def _between(self, a: str, b: str) -> list[str]:
-        """Return the ids of the nodes of one road (of two roads) on the roads between SUMO nodes ``a`` and ``b``."""
+        """Return the ids of the nodes along the roads from SUMO node ``a`` to ``b`` and back (nodes of two roads:
+        bends, changes of lane count), which a join of ``a`` and ``b`` takes in too."""
         out = []
         for start, end in ((a, b), (b, a)):
             for edge in self.net.getNode(start).getOutgoing():
