@@ -206,13 +206,20 @@ def short_links(spec: NetworkSpec) -> list[tuple[int, int, int, float, float]]:
     return out
 
 
+def short_link_error(link: tuple[int, int, int, float, float]) -> str:
+    """Return the error message for one road of :func:`short_links`."""
+    j, a, to, d, need = link
+    return (
+        f"junction spacing {d:.1f} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs "
+        f"at least {need:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
+    )
+
+
 def check_spacing(spec: NetworkSpec) -> None:
     """Raise ConfigError naming the first road :func:`short_links` finds, if any."""
-    for j, a, to, d, need in short_links(spec)[:1]:
-        raise ConfigError(
-            f"junction spacing {d:.1f} m is too short (junction {j} arm {'NESW'[a]} to junction {to}): needs "
-            f"at least {need:.0f} m, the two boxes and {MIN_LINK_M:.0f} m between"
-        )
+    short = short_links(spec)
+    if short:
+        raise ConfigError(short_link_error(short[0]))
 
 
 def build_network(spec: NetworkSpec) -> Network:

@@ -89,7 +89,7 @@ from typing import Any, Literal
 import numpy as np
 
 from evcorridor.errors import ConfigError
-from evcorridor.network.build import check_spacing, permitted_lanes, short_links
+from evcorridor.network.build import permitted_lanes, short_link_error, short_links
 from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.spec import (
     CONTROL_PRIORITY,
@@ -293,21 +293,19 @@ class _Joined:
         xs, ys = zip(*(m.getCoord() for m in self.members), strict=True)
         self._coord = (float(np.mean(xs)), float(np.mean(ys)))
         self.spread_m = max(math.dist(self._coord, m.getCoord()) for m in self.members)  # centre to furthest [m]
-        self._paths = self._ways(inner, lanes)
+        self._paths = self._ways(inner)
 
-    def _ways(self, inner: set[str], lanes: Any) -> list[_Path]:
+    def _ways(self, inner: set[str]) -> list[_Path]:
         """Return a way from each lane arriving at the group to each edge leaving it: the shortest (fewest
         connections), of those one that keeps to its lanes if any does (else it changes lanes on an inner edge)."""
         out = []
         for edge in self._inc:
-            if not lanes(edge):
-                continue
             for lane in edge.getLanes():
                 if not lane.allows(VEHICLE_CLASS):
                     continue
                 found: dict[str, _Path] = {}
                 frontier: list[tuple[Any, ...]] = [(c,) for c in lane.getOutgoing()]
-                seen: set[str] = set()
+                seen: set[tuple[str, str]] = set()  # (inner edge, lane) already gone on from
                 while frontier:
                     later = []
                     for way in frontier:
@@ -359,12 +357,9 @@ class _Joined:
     def forbids(self, prohibitor: _Path, prohibited: _Path, unsignalized: bool = False) -> bool:
         """Return whether, at a node both ways pass (with ``unsignalized``, one without a light), SUMO's junction
         logic lets ``prohibitor``'s link forbid ``prohibited``'s."""
-        at = {c.getJunction().getID(): c for c in prohibited.conns}
         return any(
-            c.getJunction().getID() in at
-            and not (unsignalized and c.getTLSID())
-            and c.getJunction().forbids(c, at[c.getJunction().getID()])
-            for c in prohibitor.conns
+            not (unsignalized and x.getTLSID()) and x.getJunction().forbids(x, y)
+            for x, y in _at_shared_nodes(prohibitor, prohibited)
         )
 
     def note(self) -> str:
@@ -470,12 +465,14 @@ class _Importer:
                 return node
             seen.add(edge)
 
-    def _follow(self, edge: Any, arriving: bool) -> tuple[list[Any], Any]:
+    def _follow(self, edge: Any, arriving: bool, joined: bool = True) -> tuple[list[Any], Any]:
         """Follow one direction of a junction's road from its ``edge`` (arriving: back against the traffic) through
-        nodes of two roads; return its edges in driving order and the node where it ends (a junction or dead end)."""
+        nodes of two roads; return its edges in driving order and the node where it ends (a junction or dead end;
+        with ``joined`` False, a SUMO node even inside a joined junction)."""
         chain, e = [edge], edge
         while True:
-            node = self._node(e.getFromNode() if arriving else e.getToNode())
+            node = e.getFromNode() if arriving else e.getToNode()
+            node = self._node(node) if joined else node  # (joined: a joined junction's node ends the road there)
             roads = self._arms(node)
             if len(roads) != 2 or _angle_deg(roads[0].bearing, roads[1].bearing) < PASS_THROUGH_DEG:
                 return chain, node  # a junction, or a dead end (where a divided road turns round too)
@@ -610,18 +607,10 @@ class _Importer:
             for edge in self.net.getNode(start).getOutgoing():
                 if not self._lanes(edge):
                     continue
-                chain, node = self._follow_raw(edge)
+                chain, node = self._follow(edge, False, joined=False)
                 if node.getID() == end:
                     out.extend(e.getToNode().getID() for e in chain[:-1])
         return out
-
-    def _follow_raw(self, edge: Any) -> tuple[list[Any], Any]:
-        """Return the edges from ``edge`` on through nodes of two roads (joins left aside) and the node they reach."""
-        saved, self._joined_of = self._joined_of, {}
-        try:
-            return self._follow(edge, False)
-        finally:
-            self._joined_of = saved
 
     def _import(self, candidates: list[Any]) -> SumoNetwork:
         """Return the imported network with the joins of this round; raises _TooClose with the roads too short."""
@@ -710,21 +699,18 @@ class _Importer:
             inner_entries=True,  # (SUMO's trips may begin on any edge, between junctions too)
         )
 
-        def named(err: ConfigError) -> str:  # (each junction named by its SUMO node too)
+        def named(message: str) -> str:  # (each junction named by its SUMO node too)
             return re.sub(
-                r"junction (\d+)", lambda m: f"junction {m[1]} (node {junctions[int(m[1])].getID()})", str(err)
+                r"junction (\d+)", lambda m: f"junction {m[1]} (node {junctions[int(m[1])].getID()})", message
             )
 
         try:
             spec.validate()
         except ConfigError as err:
-            raise ConfigError(f"{self.name}: {named(err)}") from err
+            raise ConfigError(f"{self.name}: {named(str(err))}") from err
         short = short_links(spec)
         if short:  # (joined in the next round: the road's two end nodes, as SUMO has them)
-            try:
-                check_spacing(spec)
-            except ConfigError as err:
-                message = f"{self.name}: {named(err)}"
+            message = f"{self.name}: {named(short_link_error(short[0]))}"
             ends = [arm_edges[(j, a)] for j, a, *_ in short]
             # (the road short_links measures leads to the junction the arm's arriving lanes come from, if any)
             pairs = [
@@ -1147,16 +1133,21 @@ class _Importer:
         return dataclasses.replace(jn, arms=tuple(arms))
 
 
+def _at_shared_nodes(c: Any, d: Any) -> list[tuple[Any, Any]]:
+    """Return (link of ``c``, link of ``d``) at each node both pass: two connections, or ways through a joined
+    junction (:class:`_Path`), whose SUMO connections each belong to one node."""
+    ds = {x.getJunction().getID(): x for x in (d.conns if isinstance(d, _Path) else (d,))}
+    cs = c.conns if isinstance(c, _Path) else (c,)
+    return [(x, ds[x.getJunction().getID()]) for x in cs if x.getJunction().getID() in ds]
+
+
 def _foes(c: Any, d: Any) -> bool:
     """Return whether SUMO's junction logic makes two connections (or ways through a joined junction) foes at a
     node they both pass."""
-    cs = c.conns if isinstance(c, _Path) else (c,)
-    ds = {x.getJunction().getID(): x for x in (d.conns if isinstance(d, _Path) else (d,))}
-    for x in cs:
-        node, y = x.getJunction(), ds.get(x.getJunction().getID())
-        if y is not None and node.areFoes(node.getLinkIndex(x), node.getLinkIndex(y)):
-            return True
-    return False
+    return any(
+        x.getJunction().areFoes(x.getJunction().getLinkIndex(x), x.getJunction().getLinkIndex(y))
+        for x, y in _at_shared_nodes(c, d)
+    )
 
 
 def _slot_turn(from_slot: int, to_slot: int) -> int:
