@@ -45,7 +45,7 @@ class JunctionRule:
 
     def __init__(self, env: CorridorParallelEnv, agent: str) -> None:
         self.env, self.agent = env, agent
-        j = env.possible_agents.index(agent)
+        j = env.junction_of(agent)  # (an imported network's priority junctions have no agent)
         g = env.network_env.network.graph
         approaches = g.junction_approaches(j)  # in arm order N, E, S, W, as the observation's blocks
         self.n_phases = int(env.junction_phases[j])
@@ -84,7 +84,7 @@ def all_fixed_time(env: CorridorParallelEnv) -> Policy:
 
     def policy(observations: dict[str, np.ndarray]) -> dict[str, int]:
         raw, _ = plan.predict(env.state())  # once per step: each call advances the plan's clock 1 s
-        return {a: int(raw[env.possible_agents.index(a)]) for a in observations}
+        return {a: int(raw[env.junction_of(a)]) for a in observations}
 
     return policy
 

@@ -1,5 +1,8 @@
 """PettingZoo ``ParallelEnv`` views of the multi-junction envs (and RESCO's scenarios): every signal is an agent.
 
+An imported network's priority junctions are no agents unless they have emergency lanes to open: as in
+RESCO, cologne8 has eight agents (its traffic lights) among its 43 junctions.
+
 The view wraps the single-agent env built with ``action_mode="raw"`` and splits its
 ``MultiDiscrete`` action, its flat observation and its reward between the junctions.
 
@@ -44,9 +47,12 @@ class SignalsParallelEnv(ParallelEnv):
     """Every signalized junction of a network env as one agent (PettingZoo Parallel API).
 
     ## Agents
-    ``"junction_{j}"`` for ``j`` in ``range(J)``, junction ids as in the wrapped env
-    (approach ``a`` ends at junction ``graph.approach_junction[a]``). All agents live for the
-    whole episode; they are truncated together after ``horizon_s`` decisions, then
+    ``"junction_{j}"`` for every signalized junction ``j`` or one with emergency-lane sites
+    (``agent_junctions``), junction ids as in the wrapped env (approach ``a`` ends at junction
+    ``graph.approach_junction[a]``): an imported network's priority junctions keep their right of
+    way and are no agents (cologne8: 8 agents, junctions 0, 11, 19, ...). A network without
+    signals (the roundabout) has one agent per junction, each with nothing to command. All agents
+    live for the whole episode; they are truncated together after ``horizon_s`` decisions, then
     ``agents`` is emptied.
 
     ## Action Space
@@ -73,14 +79,15 @@ class SignalsParallelEnv(ParallelEnv):
     With the wrapped env's weights ``w`` and its step components (``info["rewards"]``)::
 
         reward_j = -(w.ev_delay * ev_delay            # shared: the ambulance is everybody's business
-                     + w.others_delay * others_delay / J
+                     + w.others_delay * others_delay / A   # A agents
                      + w.queue * queue_j              # halted vehicles on junction j's approaches
                      + w.switch * switch_j)           # 1 if junction j started a phase change
 
-    ``queue_j`` and ``switch_j`` add up over the agents to the global ``queue`` and
-    ``switch`` components, so ``sum_j reward_j = reward - (J - 1) * w.ev_delay * ev_delay``:
-    the single-agent reward, except that the ambulance's delay is counted once per agent.
-    The components of each agent are in ``infos[agent]["rewards"]``.
+    Where every junction is an agent, ``queue_j`` and ``switch_j`` add up over the agents to the
+    global ``queue`` and ``switch`` components, so ``sum_j reward_j = reward - (A - 1) * w.ev_delay
+    * ev_delay``: the single-agent reward, except that the ambulance's delay is counted once per
+    agent. Queues at junctions without an agent (an imported network's priority junctions) count in
+    no agent's reward. The components of each agent are in ``infos[agent]["rewards"]``.
 
     ## Infos
     Every step ``infos[agent]`` holds ``rewards`` (the agent's components above),
@@ -122,12 +129,14 @@ class SignalsParallelEnv(ParallelEnv):
         nj, g = base.n_junctions, base.network.graph
         self.n_junctions, self.n_phases = nj, base.n_phases
         self.junction_phases = base.junction_phases.copy()  # phases of each junction (its action's phase part)
-        self.possible_agents = [f"junction_{j}" for j in range(nj)]
-        self._agent_index = {agent: j for j, agent in enumerate(self.possible_agents)}
         # raw action layout: J phases, one flag per em site, then (grid) turn and reroute
         self._raw_nvec = base.raw_action_nvec
         sites = base.emergency_lane_sites
         self._em_slots = [nj + np.flatnonzero(g.approach_junction[sites] == j) for j in range(nj)]
+        commanded = [j for j in range(nj) if not g.junction_give_way[j] or self._em_slots[j].size]
+        self.agent_junctions: tuple[int, ...] = tuple(commanded) if commanded else tuple(range(nj))
+        self.possible_agents = [f"junction_{j}" for j in self.agent_junctions]
+        self._agent_index = dict(zip(self.possible_agents, self.agent_junctions, strict=True))
         self._routable = base.routable
         # each agent sees its junction's entries of the global observation
         layout = base.layout
@@ -136,7 +145,7 @@ class SignalsParallelEnv(ParallelEnv):
         self.agent_obs_index: dict[str, np.ndarray] = {}
         # block widths of each agent's observation (junctions with fewer approaches or lanes see fewer rows)
         self.agent_obs_sizes: dict[str, dict[str, int]] = {}
-        for j, agent in enumerate(self.possible_agents):
+        for agent, j in self._agent_index.items():
             parts = layout.junction_index(j)
             self.agent_obs_index[agent] = np.concatenate([parts[b] for b in _AGENT_BLOCKS])
             self.agent_obs_sizes[agent] = {b: len(parts[b]) for b in _AGENT_BLOCKS}
@@ -146,10 +155,16 @@ class SignalsParallelEnv(ParallelEnv):
         }
         self.action_spaces = {
             agent: gym.spaces.Discrete(int(self.junction_phases[j]) * (2 if self._em_slots[j].size else 1))
-            for j, agent in enumerate(self.possible_agents)
+            for agent, j in self._agent_index.items()
         }
         self.state_space = base.observation_space
         self._own_approaches = [g.junction_approaches(j) for j in range(nj)]
+
+    def junction_of(self, agent: str) -> int:
+        """Return the id of ``agent``'s junction in the wrapped env (``"junction_11"`` -> 11)."""
+        if agent not in self._agent_index:
+            raise ValueError(f"unknown agent {agent!r}; the agents: {self.possible_agents}")
+        return self._agent_index[agent]
 
     def observation_space(self, agent: str) -> gym.spaces.Box:
         """Return the agent's observation space (the same object on every call)."""
@@ -191,14 +206,14 @@ class SignalsParallelEnv(ParallelEnv):
         self._global_obs = obs
         comps = info["rewards"]
         w = base.scenario.reward_weights
-        nj = self.n_junctions
+        n_agents = len(self.possible_agents)
         queues = base.approach_queues()
         rewards, infos = {}, {}
         for agent in self.agents:
             j = self._agent_index[agent]
             own = {
                 "ev_delay": comps["ev_delay"],
-                "others_delay": comps["others_delay"] / nj,
+                "others_delay": comps["others_delay"] / n_agents,
                 "queue": float(queues[self._own_approaches[j]].sum()),
                 "switch": float(switched[j]),
             }
@@ -299,7 +314,8 @@ class RoundaboutParallelEnv(SignalsParallelEnv):
 
 class RescoParallelEnv(SignalsParallelEnv):
     """A RESCO scenario (``EVCorridor/RESCO-<scenario>-v0``, e.g. ``scenario="grid4x4"``) with one agent per traffic
-    light; see :class:`SignalsParallelEnv`."""
+    light (RESCO's agents) and per priority junction with emergency lanes to open (cologne3: five); see
+    :class:`SignalsParallelEnv`."""
 
     def __init__(self, scenario: str, config: dict | None = None, render_mode: str | None = None) -> None:
         env_id = f"EVCorridor/RESCO-{scenario}-v0"

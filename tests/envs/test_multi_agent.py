@@ -54,6 +54,7 @@ MAKERS = {
     "roundabout": _roundabout,
     "resco-cologne1": _resco("cologne1"),
     "resco-grid4x4": _resco("grid4x4"),
+    "resco-cologne8": _resco("cologne8"),  # (43 junctions, 8 of them signals: the agents)
 }
 
 
@@ -133,7 +134,7 @@ def test_observation_is_the_agents_slice(kind: str) -> None:
     for _ in range(25):
         state = env.state()
         assert env.state_space.contains(state)
-        for j, agent in enumerate(env.possible_agents):
+        for j, agent in zip(env.agent_junctions, env.possible_agents, strict=True):
             np.testing.assert_array_equal(obs[agent], _expected_slice(env, state, j))
             assert env.observation_space(agent).contains(obs[agent])
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
@@ -186,8 +187,11 @@ def test_grid_agents_leave_the_ambulance_route_alone() -> None:
 def test_rewards_add_up(kind: str) -> None:
     env = MAKERS[kind]()
     env.reset(seed=4)
-    w = env.network_env.scenario.reward_weights
-    nj = env.n_junctions
+    base = env.network_env
+    w = base.scenario.reward_weights
+    n_agents = len(env.possible_agents)
+    everyone = n_agents == env.n_junctions
+    own = np.isin(base.network.graph.approach_junction, env.agent_junctions)  # the agents' approaches
     rng = np.random.default_rng(4)
     switches = 0.0
     done = False
@@ -195,15 +199,15 @@ def test_rewards_add_up(kind: str) -> None:
         actions = {a: int(rng.integers(env.action_space(a).n)) for a in env.agents}
         _, rewards, terms, truncs, infos = env.step(actions)
         g = infos["junction_0"]["global_rewards"]
-        for key in ("queue", "switch"):
-            assert sum(i["rewards"][key] for i in infos.values()) == pytest.approx(g[key])
+        queue = sum(i["rewards"]["queue"] for i in infos.values())
+        assert queue == pytest.approx(float(base.approach_queues()[own].sum()))
+        assert sum(i["rewards"]["switch"] for i in infos.values()) == pytest.approx(g["switch"])
+        if everyone:
+            assert queue == pytest.approx(g["queue"])
         single = -(
-            w.ev_delay * g["ev_delay"]
-            + w.others_delay * g["others_delay"]
-            + w.queue * g["queue"]
-            + w.switch * g["switch"]
+            w.ev_delay * g["ev_delay"] + w.others_delay * g["others_delay"] + w.queue * queue + w.switch * g["switch"]
         )
-        assert sum(rewards.values()) == pytest.approx(single - (nj - 1) * w.ev_delay * g["ev_delay"])
+        assert sum(rewards.values()) == pytest.approx(single - (n_agents - 1) * w.ev_delay * g["ev_delay"])
         switches += g["switch"]
         done = all(truncs.values())
         assert not any(terms.values())
@@ -255,6 +259,22 @@ def test_bad_action_names_the_agent(kind: str) -> None:
     with pytest.raises(ValueError, match="unknown or finished agent"):
         env.step({**good, "junction_99": 0})
     env.step(good)  # the env is still usable
+
+
+def test_agents_are_the_junctions_with_something_to_command() -> None:
+    env = RescoParallelEnv("cologne8", config=SHORT)
+    g = env.network_env.network.graph
+    signals = [j for j in range(env.n_junctions) if not g.junction_give_way[j]]
+    assert env.n_junctions == 43 and len(signals) == 8  # RESCO's cologne8: eight agents
+    assert env.agent_junctions == tuple(signals)
+    assert env.possible_agents == [f"junction_{j}" for j in signals]
+    env.reset(seed=0)
+    raw = env.raw_action({a: env.action_space(a).n - 1 for a in env.agents})
+    assert (raw[: env.n_junctions][g.junction_give_way] == 0).all()  # (a priority junction's one "phase")
+    # a network without signals keeps one agent per junction, nothing to command
+    roundabout = _roundabout()
+    assert roundabout.agent_junctions == tuple(range(roundabout.n_junctions))
+    assert {roundabout.action_space(a).n for a in roundabout.possible_agents} == {1}
 
 
 def test_step_after_end_raises() -> None:
