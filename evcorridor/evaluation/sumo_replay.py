@@ -4,7 +4,8 @@
 vehicle departing in the scenario's window at its departure time on its route, runs each traffic light's
 program (its green phases for their durations, then the core's 3 s yellow; SUMO's programs here have no
 all-red) and measures what SUMO's ``--duration-log.statistics`` reports for the window: the trips finished by
-its end, their mean travel time (arrival minus insertion) and mean time loss. :data:`SUMO_REFERENCE` holds
+its end, their mean travel time (arrival minus insertion) and mean time loss, and each road's mean speed
+(:func:`road_speeds`). :data:`SUMO_REFERENCE` holds
 SUMO's own figures for the same files (SUMO 1.29, ``sumo -n NET -r ROUTES --begin B --end E --seed 0
 --duration-log.statistics``). The files are read from the installed ``sumo-rl`` package (the ``[sumo]`` extra),
 not copied here. ``python -m evcorridor.evaluation.sumo_replay`` prints the docs' table.
@@ -69,6 +70,11 @@ class ReplayResult(WindowFigures):
     findings: int | None = None  # the safety checker's, when asked for (every substep checked)
     safety: str = ""  # ... and what they were (``SafetyReport.summary``)
     finished_ids: tuple[str, ...] = ()  # SUMO ids of the vehicles whose trips finished in the window
+    # per approach (a road arriving at a junction): its SUMO edges, and over the window the vehicle-seconds on its
+    # lanes and their mean speed [m/s] (sampled every simulated second; nan where nobody drove)
+    road_edges: tuple[tuple[str, ...], ...] = ()
+    road_vehicle_s: tuple[float, ...] = ()
+    road_speed_mps: tuple[float, ...] = ()
 
 
 SUMO_REFERENCE_VERSION = "1.29.0"  # the SUMO release SUMO_REFERENCE was measured with
@@ -97,10 +103,17 @@ def sumo_figures(name: str) -> tuple[WindowFigures, str]:
     return figures, version.group(1)
 
 
-def sumo_same_vehicles(name: str, ids: tuple[str, ...]) -> WindowFigures:
-    """Return SUMO's figures for the vehicles ``ids`` of RESCO scenario ``name`` (those a replay finished): how many
-    of them finish in SUMO's run of the window too, and their mean travel time and time loss there [s] (SUMO's
-    ``--tripinfo-output``); needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
+@dataclass(frozen=True)
+class SumoRun:
+    """SUMO's run of a scenario's window (seed 0): each vehicle's trip and each edge's traffic."""
+
+    trips: dict[str, tuple[float, float, float]]  # vehicle id -> (travel time [s], time loss [s], arrival [s])
+    edges: dict[str, tuple[float, float]]  # edge id -> (vehicle-seconds on it, their mean speed [m/s])
+
+
+def sumo_run(name: str) -> SumoRun:
+    """Return SUMO's run of RESCO scenario ``name``'s window: its ``--tripinfo-output`` and ``--edgedata-output``
+    (one interval, the window); needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
     import subprocess
     import tempfile
 
@@ -109,19 +122,74 @@ def sumo_same_vehicles(name: str, ids: tuple[str, ...]) -> WindowFigures:
 
     folder, scenario = resco_dir(name), RESCO[name]
     with tempfile.TemporaryDirectory() as tmp:
-        out = Path(tmp) / "tripinfo.xml"
+        trips_xml, edges_xml = Path(tmp) / "tripinfo.xml", Path(tmp) / "edgedata.xml"
         command = [str(Path(sumo.SUMO_HOME) / "bin" / "sumo"), "-n", str(folder / scenario.net)]
         command += ["-r", str(folder / scenario.routes), "--begin", str(scenario.begin_s)]
-        command += ["--end", str(scenario.end_s), "--seed", "0", "--no-step-log", "--tripinfo-output", str(out)]
+        command += ["--end", str(scenario.end_s), "--seed", "0", "--no-step-log", "--tripinfo-output", str(trips_xml)]
+        command += ["--edgedata-output", str(edges_xml)]
         subprocess.run(command, capture_output=True, check=True)
-        wanted = set(ids)
-        trips = [
-            (float(t.duration), float(t.timeLoss))
-            for t in sumolib.xml.parse(str(out), "tripinfo")
-            if t.id in wanted and float(t.arrival) <= scenario.end_s
-        ]
+        trips = {
+            t.id: (float(t.duration), float(t.timeLoss), float(t.arrival))
+            for t in sumolib.xml.parse(str(trips_xml), "tripinfo")
+        }
+        edges = {
+            e.id: (float(e.sampledSeconds), float(e.speed))
+            for e in sumolib.xml.parse(str(edges_xml), "edge")
+            if e.speed is not None and float(e.sampledSeconds) > 0
+        }
+    return SumoRun(trips, edges)
+
+
+def sumo_same_vehicles(name: str, ids: tuple[str, ...], run: SumoRun | None = None) -> WindowFigures:
+    """Return SUMO's figures for the vehicles ``ids`` of RESCO scenario ``name`` (those a replay finished): how many
+    of them finish in SUMO's run of the window too (``run``, else :func:`sumo_run`'s), and their mean travel time
+    and time loss there [s]; needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
+    run = run or sumo_run(name)
+    end = RESCO[name].end_s
+    trips = [run.trips[i][:2] for i in ids if i in run.trips and run.trips[i][2] <= end]
     values = np.array(trips).reshape(-1, 2)
     return WindowFigures(len(trips), float(values[:, 0].mean()), float(values[:, 1].mean()))
+
+
+@dataclass(frozen=True)
+class RoadSpeeds:
+    """Each road's mean speed here against SUMO's, over the roads both drove on for at least ``MIN_ROAD_VEHICLE_S``.
+
+    A road is an approach: the lanes arriving at a junction along one arm, in SUMO the edges of that road (a
+    boundary road's feeding branches too); its mean speed is the mean of its vehicles' speeds over the
+    vehicle-seconds on it in the window (SUMO: each edge's ``speed``, weighted by its ``sampledSeconds``)."""
+
+    roads: int  # roads compared
+    median_ratio: float  # median over them of (mean speed here / SUMO's)
+    within_20pct: float  # share of them within 20% of SUMO's
+    weighted_error: float  # mean of |here / SUMO's - 1|, each road weighted by its vehicle-seconds in SUMO
+    ratios: tuple[float, ...] = ()  # (here / SUMO's, per road compared)
+    sumo_vehicle_s: tuple[float, ...] = ()  # (... and SUMO's vehicle-seconds on it)
+
+
+MIN_ROAD_VEHICLE_S = 600.0  # a road is compared where both runs have this much traffic on it [vehicle-s]
+
+
+def road_speeds(ours: ReplayResult, run: SumoRun) -> RoadSpeeds:
+    """Return the replay's road mean speeds against SUMO's run of the same window (see :class:`RoadSpeeds`)."""
+    ratios, weights = [], []
+    for edges, veh_s, speed in zip(ours.road_edges, ours.road_vehicle_s, ours.road_speed_mps, strict=True):
+        theirs = [run.edges[e] for e in edges if e in run.edges]
+        their_s = sum(t for t, _ in theirs)
+        if veh_s < MIN_ROAD_VEHICLE_S or their_s < MIN_ROAD_VEHICLE_S:
+            continue
+        their_speed = sum(t * v for t, v in theirs) / their_s
+        ratios.append(speed / their_speed)
+        weights.append(their_s)
+    r, w = np.array(ratios), np.array(weights)
+    return RoadSpeeds(
+        len(r),
+        float(np.median(r)) if r.size else float("nan"),
+        float(np.mean(np.abs(r - 1) <= 0.2)) if r.size else float("nan"),
+        float(np.average(np.abs(r - 1), weights=w)) if r.size else float("nan"),
+        tuple(map(float, r)),
+        tuple(map(float, w)),
+    )
 
 
 def replay(name: str, preset: str = "urban", check: bool = False, random_phases: int | None = None) -> ReplayResult:
@@ -156,6 +224,12 @@ def replay(name: str, preset: str = "urban", check: bool = False, random_phases:
     # (a junction without a light, np.inf: never asked)
     change_at = [float(net.green_s[j][0]) if net.green_s[j] else np.inf for j in range(graph.n_junctions)]
     rng = None if random_phases is None else np.random.default_rng(random_phases)
+    lane_road = np.full(graph.n_lanes, -1, dtype=np.int64)  # approach of each approach lane, -1 other lanes
+    for a, lanes in enumerate(graph.approach_lanes):
+        lane_road[lanes[lanes >= 0]] = a
+    n_roads = graph.approach_lanes.shape[0]
+    road_s, road_v = np.zeros(n_roads), np.zeros(n_roads)
+    sampling = 0.0  # wall time spent sampling the roads, not the core's [s]
     t0 = time.perf_counter()
     for second in range(int(window + DRAIN_S)):
         for j in range(graph.n_junctions):
@@ -167,9 +241,17 @@ def replay(name: str, preset: str = "urban", check: bool = False, random_phases:
                 core.request_phase(j, phase[j])
                 change_at[j] = second + YELLOW_S + net.green_s[j][phase[j]]
         core.advance(1.0)
-        if second >= window and core.alive().size == 0:
+        if second < window:
+            t1 = time.perf_counter()
+            slots = core.alive()
+            roads = lane_road[core.vi[K.I_LANE, slots]]
+            on = roads >= 0
+            road_s += np.bincount(roads[on], minlength=n_roads)
+            road_v += np.bincount(roads[on], weights=core.vf[K.F_SPEED, slots[on]], minlength=n_roads)
+            sampling += time.perf_counter() - t1
+        elif core.alive().size == 0:
             break
-    wall = time.perf_counter() - t0
+    wall = time.perf_counter() - t0 - sampling
     report = None if monitor is None else monitor.finish(core)
     f, _ = core.trip_table()
     done = (f[K.TR_CLASS] == K.CLASS_CAR) & (f[K.TR_EXIT] <= window)
@@ -192,6 +274,12 @@ def replay(name: str, preset: str = "urban", check: bool = False, random_phases:
         findings=None if report is None else report.findings,
         safety="" if report is None else report.summary(),
         finished_ids=tuple(ids_by_entry[int(f[K.TR_ORIGIN, k])][int(f[K.TR_INDEX, k])] for k in np.flatnonzero(done)),
+        road_edges=tuple(
+            net.arm_edges[(int(j), int(arm))].incoming
+            for j, arm in zip(graph.approach_junction, graph.approach_arm, strict=True)
+        ),
+        road_vehicle_s=tuple(map(float, road_s)),
+        road_speed_mps=tuple(map(float, np.where(road_s > 0, road_v / np.maximum(road_s, 1.0), np.nan))),
     )
 
 
@@ -203,15 +291,20 @@ def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
     same = importlib.util.find_spec("sumo") is not None
     rows = [
         "| scenario | trips finished in the window (SUMO) | mean travel time [s] (SUMO) | mean time loss [s] (SUMO) |"
-        + (" mean travel time, SUMO on the same vehicles [s] |" if same else ""),
-        "| --- | --- | --- | --- |" + (" --- |" if same else ""),
+        + (
+            " mean travel time, SUMO on the same vehicles [s] | road mean speeds against SUMO's: roads, median ratio,"
+            " share within 20%, weighted mean error |"
+            if same
+            else ""
+        ),
+        "| --- | --- | --- | --- |" + (" --- | --- |" if same else ""),
     ]
     for name in names:
         try:
             ours = replay(name)
         except ConfigError as err:
             why = str(err).removeprefix(f"{RESCO[name].net}: ")
-            rows.append(f"| {name} | not imported: {why} | | |" + (" |" if same else ""))
+            rows.append(f"| {name} | not imported: {why} | | |" + (" | |" if same else ""))
             continue
         ref = SUMO_REFERENCE.get(name)
 
@@ -224,8 +317,13 @@ def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
             f"{pair(ours.mean_time_loss_s, ref.mean_time_loss_s if ref else None)} |"
         )
         if same:
-            theirs = sumo_same_vehicles(name, ours.finished_ids)
+            run = sumo_run(name)
+            theirs = sumo_same_vehicles(name, ours.finished_ids, run)
             row += f" {pair(ours.mean_travel_time_s, theirs.mean_travel_time_s)} ({theirs.finished} trips) |"
+            speeds = road_speeds(ours, run)
+            row += (
+                f" {speeds.roads}, {speeds.median_ratio:.2f}, {speeds.within_20pct:.0%}, {speeds.weighted_error:.0%} |"
+            )
         rows.append(row)
     return "\n".join(rows)
 

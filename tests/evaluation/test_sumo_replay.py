@@ -12,16 +12,43 @@ if importlib.util.find_spec("sumo_rl") is None or importlib.util.find_spec("sumo
 
 from evcorridor.errors import ConfigError  # noqa: E402
 from evcorridor.evaluation.sumo_replay import (  # noqa: E402
+    MIN_ROAD_VEHICLE_S,
     RESCO,
     SUMO_REFERENCE,
     SUMO_REFERENCE_VERSION,
+    SumoRun,
     replay,
     resco_dir,
+    road_speeds,
     sumo_figures,
+    sumo_run,
     sumo_same_vehicles,
 )
 
 TOLERANCE = 0.15  # the issue's bar for mean travel time against SUMO; here for time loss too
+
+
+def test_road_speeds_compare_each_road_over_its_edges() -> None:
+    ours = replay("cologne1")
+    assert len(ours.road_edges) == len(ours.road_speed_mps) == 4  # (its four approaches, each its SUMO edges)
+    # a made-up SUMO run: the first road's edges at half its speed (one edge, the others without traffic), the
+    # second's at its speed, the third with too little traffic to compare
+    first, second, third = ours.road_edges[:3]
+    edges = {first[-1]: (1000.0, ours.road_speed_mps[0] / 2), second[-1]: (3000.0, ours.road_speed_mps[1])}
+    edges[third[-1]] = (MIN_ROAD_VEHICLE_S / 2, 1.0)
+    got = road_speeds(ours, SumoRun({}, edges))
+    assert got.roads == 2 and got.ratios == pytest.approx((2.0, 1.0))
+    assert got.within_20pct == 0.5 and got.median_ratio == pytest.approx(1.5)
+    assert got.weighted_error == pytest.approx(0.25)  # (|2 - 1| x 1000 + 0 x 3000) / 4000
+    assert all(s > 0 for s in ours.road_vehicle_s)
+
+
+def test_road_speeds_against_sumo_on_the_grid() -> None:
+    # measured: 64 of 64 roads compared, median 0.95 of SUMO's speed, all within 20%, weighted mean error 6.5%
+    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
+    got = road_speeds(replay("grid4x4"), sumo_run("grid4x4"))
+    assert got.roads == 64
+    assert got.within_20pct > 0.9 and got.weighted_error < 0.1
 
 
 def test_grid4x4_replays_as_sumo_runs_it() -> None:
