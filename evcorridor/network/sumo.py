@@ -44,11 +44,17 @@ others compatible with it under SUMO's junction logic, at the duration of the ph
 ``"error"`` (the default) refuses it, naming the light, phase and link.
 
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
-traffic light or phase: junctions of more than four roads, other node types (``zipper``,
-``allway_stop``, ...), a road bending more than ``MAX_BEND_DEG``, a movement green on some of its
-lanes only. A divided road whose two carriageways end at different junctions is one arm whose
-leaving lanes go elsewhere than its arriving ones come from (``ArmSpec.out_to``). What it approximates is
-listed in ``notes``: the folded edge nodes, the lanes each turn may use (SUMO's connections per lane,
+traffic light or phase: junctions of more than four roads, other node types (``allway_stop``,
+``traffic_light_unregulated``, ...), a road bending more than ``MAX_BEND_DEG``, a movement green on some
+of its lanes only. A ``zipper`` node is a priority junction (SUMO's drivers merge there taking turns;
+here the junction logic's circle of giving way is broken, one road giving way, noted), and so is a
+``traffic_light`` node whose file has no program for any of its links (noted). A road's heading at a
+node is taken along the edge after a stub shorter than ``STUB_M``; the two edges of a two-way road
+shorter than ``HEADING_PROBE_M`` whose headings from the node lie more than ``ARM_SPREAD_DEG`` apart
+(netconvert's 0.2-3 m links between two nodes of one crossing, their lanes off the line between the
+nodes) lie along the line to the node at its other end. A divided road whose two carriageways end at
+different junctions is one arm whose leaving lanes go elsewhere than its arriving ones come from
+(``ArmSpec.out_to``). What it approximates is listed in ``notes``: the folded edge nodes, the lanes each turn may use (SUMO's connections per lane,
 ``ArmSpec.lane_turns``, unless they leave a lane without a turn or a turn without a lane: then this
 model's rule), the lane count of a folded road at its junction end, right on red (``s``, red here),
 U-turn connections (left out). Each road keeps its own speed limit (``ArmSpec.speed_in_share``, a share
@@ -108,6 +114,7 @@ from evcorridor.sim.demand import THROUGH, V0_FACTOR_RANGE, ArrivalSchedule
 
 SUMO_TURNS = {"l": 0, "L": 0, "s": 1, "r": 2, "R": 2}  # a connection's dir -> turn (0 left, 1 through, 2 right)
 HEADING_PROBE_M = 15.0  # an arm's heading is taken this far along its road from the junction [m]
+STUB_M = 1.0  # ... along the edge after an edge shorter than this, where the road goes on by one edge [m]
 ARM_SPREAD_DEG = 45.0  # an arriving and a leaving edge this close in heading are one road's two directions [deg]
 # ... and, where a node would otherwise have more than four roads, a one-way arriving and a one-way leaving road
 # this close are one arm whose carriageways splay apart [deg]
@@ -117,7 +124,7 @@ JOINED_THROUGH_DEG = 30.0  # a way through a joined junction turning by at most 
 PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one road; closer, a dead end [deg]
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
 # ... as priority junctions, the right of way from SUMO's junction logic (at right-before-left nodes: the right's)
-PRIORITY_TYPES = ("priority", "priority_stop", "right_before_left")
+PRIORITY_TYPES = ("priority", "priority_stop", "right_before_left", "zipper")
 STRAIGHT_DEG = 2.0  # a road between two junctions may deviate this much from the line joining them [deg]
 VEHICLE_CLASS = "passenger"  # lanes this class may not use (sidewalks, bike and bus lanes) are not counted
 END_BEFORE_LINE_M = 3.0  # a trip ending on a road's last edge ends this far before the stop line [m]
@@ -387,22 +394,56 @@ class _Importer:
 
         leaving = self._node(edge.getFromNode()) is node
         x0, y0 = (edge.getFromNode() if leaving else edge.getToNode()).getCoord()  # (a joined junction: its member's)
+        edge = self._past_stubs(edge, leaving)
         length = edge.getLength()
         at = min(HEADING_PROBE_M, length) if leaving else max(0.0, length - HEADING_PROBE_M)
         x, y = positionAtShapeOffset(edge.getShape(), at)
         return direction_bearing(_unit(x - x0, y0 - y))  # (SUMO's y points north, the spec's screen y south)
+
+    def _past_stubs(self, edge: Any, leaving: bool) -> Any:
+        """Return the edge a road's heading is taken along: ``edge``, or where it is a stub shorter than ``STUB_M``
+        (netconvert's 0.2 m edges between two nodes of one crossing) ending at a node where the road goes on by one
+        edge only, that edge (and so on)."""
+        seen = {edge}
+        while edge.getLength() < STUB_M:
+            node = edge.getToNode() if leaving else edge.getFromNode()
+            back = edge.getFromNode() if leaving else edge.getToNode()
+            on = [
+                e
+                for e in (node.getOutgoing() if leaving else node.getIncoming())
+                if self._lanes(e) and (e.getToNode() if leaving else e.getFromNode()) is not back
+            ]
+            if len(on) != 1 or on[0] in seen:
+                break
+            edge = on[0]
+            seen.add(edge)
+        return edge
 
     def _arms(self, node: Any) -> list[_Road]:
         """Return the roads of ``node``: its edges grouped by heading, at most one arriving and one leaving per
         road (a divided road's two edges may come from different nodes), clockwise from north."""
         if node.getID() in self._arm_cache:
             return self._arm_cache[node.getID()]
-        ends = sorted(
-            [(self._bearing(node, e), "inc", e) for e in node.getIncoming() if self._lanes(e)]
-            + [(self._bearing(node, e), "out", e) for e in node.getOutgoing() if self._lanes(e)],
-            key=lambda x: x[0],
-        )
+        ends = [(self._bearing(node, e), "inc", e) for e in node.getIncoming() if self._lanes(e)]
+        ends += [(self._bearing(node, e), "out", e) for e in node.getOutgoing() if self._lanes(e)]
+        ends = sorted(self._short_links_along(node, ends), key=lambda x: x[0])
         roads: list[_Road] = []
+        # first the two-way roads: an arriving edge with the leaving one back to the node it comes from (the nearest in
+        # heading, within ARM_SPREAD_DEG), then the rest by heading
+        for bearing, _, edge in [x for x in ends if x[1] == "inc"]:
+            back = [
+                (_angle_deg(bearing, b), b, f)
+                for b, k, f in ends
+                if k == "out"
+                and f.getToNode() is edge.getFromNode()
+                and _angle_deg(bearing, b) <= ARM_SPREAD_DEG
+                and not any(r.out is f for r in roads)
+            ]
+            if back:
+                _, b, f = min(back, key=lambda x: x[0])
+                roads.append(_Road(_mean_bearing(bearing, b), inc=edge, out=f))
+        paired = {id(e) for r in roads for e in (r.inc, r.out)}
+        ends = [x for x in ends if id(x[2]) not in paired]
         for bearing, kind, edge in ends:
             near = [r for r in roads if r.edge(kind) is None and _angle_deg(r.bearing, bearing) <= ARM_SPREAD_DEG]
             if near:
@@ -417,6 +458,25 @@ class _Importer:
             pass
         self._arm_cache[node.getID()] = roads
         return roads
+
+    def _short_links_along(self, node: Any, ends: list[tuple[float, str, Any]]) -> list[tuple[float, str, Any]]:
+        """Return ``ends`` (bearing, kind, edge) with the two edges of each two-way road shorter than HEADING_PROBE_M
+        to another node, whose bearings from ``node`` lie more than ARM_SPREAD_DEG apart (their lanes off the line
+        between the nodes' centres, as netconvert draws a link of 0.2-3 m between two nodes of one crossing), both
+        at the bearing of the line to that node."""
+        here = node.getCoord() if not isinstance(node, _Joined) else None
+        out = list(ends)
+        for i, (b_in, kind, e) in enumerate(ends):
+            if kind != "inc" or here is None or e.getLength() >= HEADING_PROBE_M:
+                continue
+            far = e.getFromNode()
+            for k, (b_out, kind2, f) in enumerate(ends):
+                if kind2 == "out" and f.getToNode() is far and f.getLength() < HEADING_PROBE_M:
+                    if _angle_deg(b_in, b_out) > ARM_SPREAD_DEG:
+                        x, y = far.getCoord()
+                        line = direction_bearing(_unit(x - here[0], here[1] - y))
+                        out[i], out[k] = (line, kind, e), (line, kind2, f)
+        return out
 
     def _pair_one_way(self, node: Any, roads: list[_Road], same_end: bool) -> bool:
         """Merge the closest pair of neighbouring one-way roads, one arriving only and one leaving only, within
@@ -514,13 +574,13 @@ class _Importer:
         """Return the unsignalized nodes of three or more roads at the network's edge (every road but one leads
         to a dead end, that one to a signalized junction), by id: they fold into that junction's boundary road."""
         ids = {n.getID() for n in candidates}
-        signalized = {n.getID() for n in candidates if n.getType() in SIGNAL_TYPES}
+        signalized = {n.getID() for n in candidates if self._signalized(n)}
         out = {}
         for node in candidates:
             if node.getID() in signalized:
                 continue
             roads = self._arms(node)
-            if node.getType() in PRIORITY_TYPES and all(r.inc is not None and r.out is not None for r in roads):
+            if not self._signalized(node) and all(r.inc is not None and r.out is not None for r in roads):
                 continue  # (a priority junction of two-way roads is imported as one)
             inner = self._ends_of(node) & ids
             if len(inner) == 1 and inner <= signalized:
@@ -558,6 +618,18 @@ class _Importer:
             )
         self._arm_cache[node.getID()] = arms
         return arms
+
+    def _signalized(self, node: Any) -> bool:
+        """Return whether ``node`` is a traffic light driving some of its links (a ``traffic_light`` node whose file
+        has no program for any of them gives way as SUMO's junction logic says, as a priority node does: noted)."""
+        if node.getType() not in SIGNAL_TYPES:
+            return False
+        if any(c.getTLSID() for c in node.getConnections()):
+            return True
+        note = f"node {node.getID()}: a traffic light without a program for any of its links; it gives way as a priority node"
+        if note not in self.notes:
+            self.notes.append(note)
+        return False
 
     def _node(self, node: Any) -> Any:
         """Return the junction SUMO node ``node`` is part of: its joined junction, else itself."""
@@ -674,7 +746,7 @@ class _Importer:
             x, y = node.getCoord()
             jn = JunctionSpec(x, -y, tuple(arm_specs))  # type: ignore[arg-type]
             jn = self._lane_turns(node, turns_of[j], slots[j], jn)
-            if node.getType() in PRIORITY_TYPES:
+            if not self._signalized(node):
                 pairs = self._right_of_way(node, turns_of[j], slots[j])
                 specs.append(JunctionSpec(x, -y, jn.arms, control=CONTROL_PRIORITY, gives_way=pairs))
                 greens.append(())
@@ -704,11 +776,7 @@ class _Importer:
                 r"junction (\d+)", lambda m: f"junction {m[1]} (node {junctions[int(m[1])].getID()})", message
             )
 
-        try:
-            spec.validate()
-        except ConfigError as err:
-            raise ConfigError(f"{self.name}: {named(str(err))}") from err
-        short = short_links(spec)
+        short = short_links(spec)  # (before the geometry is checked: once joined, close nodes' roads may fit)
         if short:  # (joined in the next round: the road's two end nodes, as SUMO has them)
             message = f"{self.name}: {named(short_link_error(short[0]))}"
             ends = [arm_edges[(j, a)] for j, a, *_ in short]
@@ -726,6 +794,10 @@ class _Importer:
                 for e in ends
             ]
             raise _TooClose(pairs, message)
+        try:
+            spec.validate()
+        except ConfigError as err:
+            raise ConfigError(f"{self.name}: {named(str(err))}") from err
         lengths = {
             e: self.net.getEdge(e).getLength() for ends in arm_edges.values() for e in ends.incoming + ends.outgoing
         }
@@ -928,6 +1000,11 @@ class _Importer:
             self.notes.append(
                 f"node {node.getID()}: its right of way goes round in a circle ({' -> '.join(cycle)}); here "
                 f"{cycle[-2]} does not give way to {cycle[-1]} (whoever reaches their crossing first goes)"
+            )
+        if node.getType() == "zipper":
+            self.notes.append(
+                f"node {node.getID()}: a zipper merge, where SUMO's drivers take turns; here "
+                + ", ".join(f"{minor} gives way to {major}" for minor, major in pairs)
             )
         return tuple(pairs)
 

@@ -145,7 +145,8 @@ def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_pha
     ("name", "why"),
     [
         ("ingolstadt7", "leaves it at 266.6 deg, 74 deg off the line to that node"),
-        ("ingolstadt21", "node 1840464316i: type 'zipper' is not imported yet"),
+        # (its zipper node, stub links and a light without a program import; next, a loop road between two nodes)
+        ("ingolstadt21", "from node 1815670952 to node 308796066 leaves it at 285.6 deg, 93 deg off the line"),
     ],
 )
 def test_the_city_networks_name_what_is_not_imported_yet(name: str, why: str) -> None:

@@ -20,7 +20,7 @@ from evcorridor.errors import ConfigError  # noqa: E402
 from evcorridor.network.build import build_network  # noqa: E402
 from evcorridor.network.lane_graph import PERM_NORMAL  # noqa: E402
 from evcorridor.network.spec import movement_name, turn_target  # noqa: E402
-from evcorridor.network.sumo import EXAMPLE, SUMO_TURNS, read_net, read_routes  # noqa: E402
+from evcorridor.network.sumo import EXAMPLE, SUMO_TURNS, ArmEdges, read_net, read_routes  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -206,8 +206,8 @@ def _edited(tmp_path, old: str, new: str, count: int = 1):
 def test_what_it_cannot_represent_is_named(tmp_path) -> None:
     with pytest.raises(ConfigError, match="no SUMO network at"):
         read_net(tmp_path / "missing.net.xml")
-    unsignalized = _edited(tmp_path, 'id="C" type="traffic_light"', 'id="C" type="zipper"')
-    with pytest.raises(ConfigError, match="node C: type 'zipper' is not imported yet"):
+    unsignalized = _edited(tmp_path, 'id="C" type="traffic_light"', 'id="C" type="allway_stop"')
+    with pytest.raises(ConfigError, match="node C: type 'allway_stop' is not imported yet"):
         read_net(unsignalized, permissive="protected")
     u_turn = _edited(tmp_path, 'linkIndex="0" dir="r"', 'linkIndex="0" dir="t"')  # (marked so, whatever its path)
     notes = read_net(u_turn, permissive="protected").notes
@@ -699,3 +699,67 @@ def test_nodes_are_joined_only_within_a_junctions_reach(tmp_path) -> None:
     roads += [(f"P{k}", f"N{k}") for k in range(8)]
     with pytest.raises(ConfigError, match=r"joining them and the nodes near would make one junction \d+ m across"):
         _netconvert(tmp_path, nodes, [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))])
+
+
+def _two_way(roads: list[tuple[str, str]]) -> list[tuple[str, str, str]]:
+    return [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))]
+
+
+@pytest.mark.parametrize("apart_m", [3.0, 6.0])
+def test_two_nodes_a_few_metres_apart_linked_by_a_stub_are_one_junction(tmp_path, apart_m: float) -> None:
+    # netconvert links them by two 0.2 m edges whose lanes lie off the line between the nodes: taken from the nodes'
+    # centres, the two directions of that link pointed 50-130 deg apart, two roads of a bent link (before: an error)
+    nodes = {"P": (0, 0, "priority"), "Q": (apart_m, 0, "priority")}
+    nodes |= {"W": (-200, 0, ""), "N": (0, 200, ""), "S": (apart_m, -200, ""), "E": (apart_m + 200, 0, "")}
+    imported = _netconvert(tmp_path, nodes, _two_way([("W", "P"), ("N", "P"), ("P", "Q"), ("Q", "S"), ("Q", "E")]))
+    net = sumolib.net.readNet(str(tmp_path / "s.net.xml"))
+    assert net.getEdge("P_Q").getLength() < 1.0  # (the stub)
+    assert imported.junction_ids == ("P+Q",) and imported.inner_edges == {"P_Q", "Q_P"}
+    headings = sorted(round(arm.heading_deg) % 360 for arm in imported.spec.junctions[0].arms if arm is not None)
+    assert headings == [0, 90, 180, 270]
+
+
+def test_a_road_s_heading_is_taken_past_a_stub_to_a_bend(tmp_path) -> None:
+    # P's road east is a 0.2 m stub to node M, where it turns north-east: the arm points along the road after M
+    nodes = {"P": (0, 0, "priority"), "M": (2, 0, "priority"), "W": (-200, 0, ""), "N": (0, 200, "")}
+    nodes |= {"S": (0, -200, ""), "E": (152, 150, "")}
+    imported = _netconvert(tmp_path, nodes, _two_way([("W", "P"), ("N", "P"), ("S", "P"), ("P", "M"), ("M", "E")]))
+    assert imported.junction_ids == ("P",)
+    east = imported.spec.junctions[0].arms[1]
+    assert east is not None and 40 < east.heading_deg < 60  # (north-east; the stub itself points anywhere)
+    assert imported.arm_edges[(0, 1)] == ArmEdges(("E_M", "M_P"), ("P_M", "M_E"))  # (M folds into the road)
+
+
+def test_a_zipper_merge_is_a_priority_junction_where_one_road_gives_way(tmp_path) -> None:
+    nodes = {"Z": (0, 0, "zipper"), "A": (-200, 0, ""), "B": (-200, -60, ""), "E": (200, 0, "")}
+    imported = _netconvert(tmp_path, nodes, [("A", "Z", ""), ("B", "Z", ""), ("Z", "E", "")])
+    jn = imported.spec.junctions[0]
+    arm_in = {e.incoming[-1]: a for (_, a), e in imported.arm_edges.items() if e.incoming}
+    from_a, from_b = (movement_name(arm_in[e], jn.turns(arm_in[e])[0]) for e in ("A_Z", "B_Z"))
+    # SUMO's drivers take turns; its junction logic has each give way to the other, a circle broken here
+    assert jn.control == "priority" and len(jn.gives_way) == 1 and set(jn.gives_way[0]) == {from_a, from_b}
+    minor, major = jn.gives_way[0]
+    assert (
+        f"node Z: a zipper merge, where SUMO's drivers take turns; here {minor} gives way to {major}" in imported.notes
+    )
+    core, monitor = _monitored_core(imported, 1200.0, 900.0)  # (two roads of two lanes into one, saturated)
+    for _ in range(900):
+        core.advance(1.0)
+    report = monitor.finish(core)
+    # (measured: 310 crossings, most from the road with priority: the minor one enters only into its gaps, where
+    # SUMO's drivers would take turns)
+    assert report.findings == 0 and report.crossings > 250, report.summary()
+
+
+def test_a_traffic_light_without_a_program_gives_way_as_a_priority_node(tmp_path) -> None:
+    nodes = {"C": (0, 0, "traffic_light"), "W": (-200, 0, ""), "E": (200, 0, ""), "S": (0, -200, "")}
+    _netconvert(tmp_path, nodes, _two_way([("W", "C"), ("C", "E"), ("C", "S")]))
+    path = tmp_path / "s.net.xml"
+    text = re.sub(r"<tlLogic .*?</tlLogic>", "", path.read_text(), flags=re.S)  # (as a file whose program is gone)
+    path.write_text(re.sub(r' tl="[^"]*" linkIndex="\d+"', "", text))
+    imported = read_net(path, permissive="yield")
+    assert imported.spec.junctions[0].control == "priority" and imported.green_s == ((),)
+    assert "node C: a traffic light without a program for any of its links; it gives way as a priority node" in (
+        imported.notes
+    )
+    assert imported.spec.junctions[0].gives_way  # (SUMO's junction logic: the stem gives way to the road)
