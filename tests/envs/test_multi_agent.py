@@ -12,6 +12,7 @@ with warnings.catch_warnings():  # pettingzoo.test imports its own deprecated en
     warnings.simplefilter("ignore", DeprecationWarning)
     from pettingzoo.test import parallel_api_test
 
+import evcorridor  # noqa: E402
 from evcorridor.envs.multi_agent import (  # noqa: E402
     ArterialParallelEnv,
     CorridorParallelEnv,
@@ -71,6 +72,18 @@ def test_parallel_api(kind: str) -> None:
     env = MAKERS[kind]()
     _api_test(env, num_cycles=SHORT["horizon_s"] + 5)  # reaches the truncation
     assert env.agents == []
+    env.close()
+
+
+@pytest.mark.slow  # (every imported network: about 12 s)
+@pytest.mark.parametrize("env_id", evcorridor.RESCO_IDS)
+def test_parallel_api_on_every_resco_scenario(env_id: str) -> None:
+    env = RescoParallelEnv(env_id.split("-")[1], config=SHORT)
+    g = env.network_env.network.graph
+    # its agents: every light, and every priority junction with an emergency lane to open
+    sites = g.approach_junction[env.network_env.emergency_lane_sites]
+    assert set(env.agent_junctions) == {j for j in range(env.n_junctions) if not g.junction_give_way[j]} | set(sites)
+    _api_test(env, num_cycles=SHORT["horizon_s"] + 5)
     env.close()
 
 
