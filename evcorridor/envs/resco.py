@@ -13,9 +13,10 @@ a road leaving the network) are left out, counted in ``env.unwrapped.import_note
 built-in networks (``NetworkEnv``); the replay of the same files against SUMO is
 :mod:`evcorridor.evaluation.sumo_replay`.
 
-Six of RESCO's eight scenarios import (``RESCO_IDS``; cologne3's light and the priority nodes 5-18 m around it
-are one junction, nodes too close for two boxes being joined); ingolstadt7 (a road bending by 74 degrees between
-two junctions) and ingolstadt21 (a zipper merge) not yet.
+Six of RESCO's eight scenarios are envs (``RESCO_IDS``; cologne3's light and the priority nodes 5-18 m around it
+are one junction, nodes too close for two boxes being joined). ingolstadt7 imports and replays against SUMO
+(:mod:`evcorridor.evaluation.sumo_replay`) but is no env yet: under random operator actions the safety checker
+still finds vehicles overlapping at two of its junctions. ingolstadt21 does not import yet.
 
 >>> import gymnasium as gym, evcorridor
 >>> env = gym.make("EVCorridor/RESCO-grid4x4-v0", config={"warmup_s": 60, "horizon_s": 60})

@@ -41,6 +41,7 @@ from evcorridor.network.spec import (
     MIN_LINK_M,
     JunctionSpec,
     NetworkSpec,
+    direction_bearing,
     movement_code,
     movement_name,
     turn_target,
@@ -606,7 +607,8 @@ def build_network(spec: NetworkSpec) -> Network:
         look_back=give_way
         & at_priority
         & (np.array([hw[int(x)].length if x >= 0 else np.inf for x in next_lane]) < SHORT_LOOKBACK_M),
-        merge_ahead=at_priority & (np.diff(merge_ptr) > 0),
+        merge_ahead=~np.array([juncs[int(j)].yield_entry if j >= 0 else True for j in junction], dtype=bool)
+        & (np.diff(merge_ptr) > 0),
         yield_ptr=yield_ptr,
         yield_idx=yield_idx,
         yield_at_m=yield_at,
@@ -618,6 +620,14 @@ def build_network(spec: NetworkSpec) -> Network:
         looks_ahead=looks_ahead,
     )
     return Network(graph, net, hw, spec, tuple(plans), half, centres)
+
+
+class PhaseConflict(ConfigError):
+    """A phase plan runs two movements together whose paths cross or merge: which junction, phase and movements."""
+
+    def __init__(self, message: str, junction: int, phase: int, movements: tuple[str, str]) -> None:
+        super().__init__(message)
+        self.junction, self.phase, self.movements = junction, phase, movements
 
 
 def _check_phases(
@@ -661,21 +671,31 @@ def _check_phases(
                 mx, my = jn.movements()[x], jn.movements()[y]
                 opposing_lefts = mx[1] == my[1] == 0 and mx[0] == (my[0] + 2) % 4
                 if mov_conflict[x, y] and not opposing_lefts:
-                    raise ConfigError(
+                    raise PhaseConflict(
                         f"config field 'phases': phase {p} {tuple(phase)!r} contains conflicting movements "
-                        f"{movement_name(*mx)} and {movement_name(*my)}"
+                        f"{movement_name(*mx)} and {movement_name(*my)}",
+                        j,
+                        p,
+                        (movement_name(*mx), movement_name(*my)),
                     )
     return tuple(tuple(p) + tuple(a) for p, a in zip(phases, permitted, strict=True)), tuple(map(tuple, permitted))
 
 
 def _box_half(jn: JunctionSpec, lane_width_m: float) -> float:
     """Return how far from junction ``jn``'s centre its approaches end and its exits begin [m]: its widest road,
-    and where two arms meet at less than a right angle, as far out as their roads need to clear each other
-    (half-width / tan(angle / 2)), plus the curb."""
+    and where two neighbouring arms meet at less than a right angle, as far out as their roads need to clear each
+    other (half-width / tan(angle / 2)), plus the curb. Two arms with no lanes between them (a one-way road leaving
+    clockwise of one arriving: each keeps its lanes on its driver's right, away from the other) need nothing."""
     curb = jn.curb_m if jn.curb_m is not None else GIVE_WAY_CURB_M if jn.yield_entry else CURB_RADIUS
     if not jn.skewed:
         return jn.max_lanes * lane_width_m + curb
-    spread = max(1.0, 1.0 / np.tan(np.radians(jn.smallest_angle_deg()) / 2.0))
+    arms = sorted(jn.arm_ids, key=lambda a: direction_bearing(jn.direction(a)))
+    gaps = [
+        (direction_bearing(jn.direction(b)) - direction_bearing(jn.direction(a))) % 360.0
+        for a, b in zip(arms, arms[1:] + arms[:1], strict=True)
+        if jn.arms[a].lanes_out or jn.arms[b].lanes_in  # type: ignore[union-attr]
+    ]
+    spread = max(1.0, 1.0 / np.tan(np.radians(min(gaps, default=180.0)) / 2.0))
     return jn.max_lanes * lane_width_m * spread + curb
 
 

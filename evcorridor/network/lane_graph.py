@@ -92,9 +92,9 @@ class LaneGraph:
     # bool [L] give-way connectors of priority junctions into a road shorter than SHORT_LOOKBACK_M: their drivers count
     # as priority traffic for the junction after it already (from their line they may be there within the lag)
     look_back: np.ndarray
-    # bool [L] connectors of priority junctions merging with another path into one lane: a driver before its line
-    # already keeps behind a vehicle on a merging path nearer the merge (the roundabout's entries keep their
-    # released dynamics: their drivers see such a vehicle once on their own path)
+    # bool [L] connectors of priority junctions and signals (a permitted turn) merging with another path into one lane:
+    # a driver before its line already keeps behind a vehicle on a merging path nearer the merge (the roundabout's
+    # entries keep their released dynamics: their drivers see such a vehicle once on their own path)
     merge_ahead: np.ndarray
     yield_ptr: np.ndarray  # int64 [L + 1] connector c gives way (always, or while permitted) to yield_idx[...]
     yield_idx: np.ndarray  # int64 the priority connectors crossing or merging with its movement

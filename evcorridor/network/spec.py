@@ -67,7 +67,7 @@ ARM_DIRECTION: dict[int, tuple[float, float]] = {0: (0.0, -1.0), 1: (1.0, 0.0), 
 TURN_TARGET: tuple[int, ...] = (1, 2, 3)
 """Turn -> arm offset: from arm ``a`` a left turn leaves by arm ``a + 1``, through ``a + 2``, right ``a + 3`` (mod 4)."""
 MIN_LINK_M = 8.0  # shortest road between two junction boxes: room for one car standing [m]
-MAX_BEND_DEG = 60.0  # a road between two junctions leaves each at most this far off the line joining them [deg]
+MAX_BEND_DEG = 90.0  # a road between two junctions leaves each at most this far off the line joining them [deg]
 BENT_DEG = 1e-4  # ... and above this, it bends: drawn as a curve between the two ends' headings [deg]
 TURN_ANGLE_DEG = (10.0, 150.0)  # a left or right turn bends by this much at least and at most (a fork: little) [deg]
 THROUGH_BEND_DEG = 60.0  # a through movement bends by at most this much [deg]

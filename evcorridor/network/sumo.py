@@ -25,11 +25,19 @@ over the edges between its nodes, to an edge leaving it), so a turn without a wa
 that turn. At a joined light a way that passes no signal (a slip road past it) goes in every phase,
 giving way, and a movement that gives way at an unsignalized node inside to another green with it is
 permitted there; a one-way road from the boundary that merges inside the group into another boundary
-road enters by that road (noted, its right of way not modelled). Each join is noted.
+road enters by that road (noted, its right of way not modelled). Each join is noted. A joined junction's
+roads leave it at the headings they leave its members by, or, where two of those lie within
+``SIDE_BY_SIDE_DEG`` (a slip road beside the main road, each at a node of its own) or bend its movements
+more than their names allow, at the headings from its centre. Where all the roads to join at once would
+spread over more than ``JOIN_WITHIN_M`` (a box swollen by two arms at a small angle makes its neighbours
+close), the shortest are joined first.
 
 A traffic light's program becomes the junction's phase plan: a phase lists the movements all of
 whose links are green, yellow and all-red phases are the transitions the core makes itself, and
-the green durations are kept for a fixed-time controller. A priority or right-before-left node
+the green durations are kept for a fixed-time controller. Two movements a phase runs together whose
+paths here cross or merge (SUMO's lane-exact connections keep them apart, this model's lane rule does
+not) are resolved, noted: the minor one gives way in that phase, or, both leading into one road, goes
+only in a phase of its own it has besides. A priority or right-before-left node
 becomes a priority junction (``control="priority"``): no signals, and each movement gives way to
 those whose links SUMO's junction logic lets forbid one of its own (``JunctionSpec.gives_way``,
 SUMO's ``<request>`` foes and responses); where those go round in a circle (each giving way to the
@@ -95,7 +103,7 @@ from typing import Any, Literal
 import numpy as np
 
 from evcorridor.errors import ConfigError
-from evcorridor.network.build import permitted_lanes, short_link_error, short_links
+from evcorridor.network.build import PhaseConflict, build_network, permitted_lanes, short_link_error, short_links
 from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.spec import (
     CONTROL_PRIORITY,
@@ -107,6 +115,7 @@ from evcorridor.network.spec import (
     bearing_direction,
     direction_bearing,
     gives_way_cycle,
+    movement_code,
     movement_name,
     turn_target,
 )
@@ -120,6 +129,7 @@ ARM_SPREAD_DEG = 45.0  # an arriving and a leaving edge this close in heading ar
 # this close are one arm whose carriageways splay apart [deg]
 ONE_WAY_PAIR_DEG = 75.0
 JOIN_WITHIN_M = 90.0  # joined SUMO nodes lie at most this far apart (a large crossing with its slip roads) [m]
+SIDE_BY_SIDE_DEG = 20.0  # a joined junction's roads this close in heading from its members: taken from its centre [deg]
 JOINED_THROUGH_DEG = 30.0  # a way through a joined junction turning by at most this much goes through [deg]
 PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one road; closer, a dead end [deg]
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
@@ -212,9 +222,18 @@ def _angle_deg(a: float, b: float) -> float:
 class _TooClose(Exception):
     """Roads between two junctions too short for their boxes: the SUMO nodes at their ends, and the error."""
 
-    def __init__(self, pairs: list[tuple[str, str]], error: str) -> None:
+    def __init__(self, pairs: list[tuple[str, str]], error: str, spacing: list[float]) -> None:
         super().__init__(error)
-        self.pairs, self.error = pairs, error
+        self.pairs, self.error, self.spacing = pairs, error, spacing  # (spacing: each road's, between the centres [m])
+
+
+class _Bent(Exception):
+    """A joined junction's movements bend more than their names allow (``spec.check_headings``), its headings taken
+    from the members its roads leave."""
+
+    def __init__(self, nodes: frozenset[str], error: ConfigError) -> None:
+        super().__init__(str(error))
+        self.nodes, self.error = nodes, error
 
 
 def _lane_heading(shape: list[tuple[float, float]], last: bool) -> float:
@@ -386,14 +405,16 @@ class _Importer:
         self._arm_cache: dict[str, list[_Road]] = {}
         self._u_turns: dict[str, list[str]] = {}  # node -> its U-turn connections
         self._joined_of: dict[str, _Joined] = {}  # SUMO node id -> the joined junction it is part of
+        self._centred: set[frozenset[str]] = set()  # joined junctions whose roads' headings are from their centre
 
     # ---- topology
-    def _bearing(self, node: Any, edge: Any) -> float:
+    def _bearing(self, node: Any, edge: Any, centred: bool = False) -> float:
         """Return the bearing [deg] from ``node`` along ``edge``'s first (or, arriving, last) metres."""
         from sumolib.geomhelper import positionAtShapeOffset
 
         leaving = self._node(edge.getFromNode()) is node
-        x0, y0 = (edge.getFromNode() if leaving else edge.getToNode()).getCoord()  # (a joined junction: its member's)
+        # (a joined junction: from the member it leaves, or with ``centred``, from its centre)
+        x0, y0 = node.getCoord() if centred else (edge.getFromNode() if leaving else edge.getToNode()).getCoord()
         edge = self._past_stubs(edge, leaving)
         length = edge.getLength()
         at = min(HEADING_PROBE_M, length) if leaving else max(0.0, length - HEADING_PROBE_M)
@@ -424,8 +445,25 @@ class _Importer:
         road (a divided road's two edges may come from different nodes), clockwise from north."""
         if node.getID() in self._arm_cache:
             return self._arm_cache[node.getID()]
-        ends = [(self._bearing(node, e), "inc", e) for e in node.getIncoming() if self._lanes(e)]
-        ends += [(self._bearing(node, e), "out", e) for e in node.getOutgoing() if self._lanes(e)]
+        if not isinstance(node, _Joined):
+            roads = self._roads(node, centred=False)
+        else:  # (headings from the members its roads leave; from its centre where two of those lie side by side, or
+            # where they bend its movements more than their names allow: see run)
+            options = []
+            for centred in (False, True):
+                start = len(self.notes)
+                options.append((self._roads(node, centred), self.notes[start:]))
+                del self.notes[start:]
+            centred = _smallest_gap_deg(options[0][0]) < SIDE_BY_SIDE_DEG or frozenset(node.nodes) in self._centred
+            roads, notes = options[centred]
+            self.notes += notes
+        self._arm_cache[node.getID()] = roads
+        return roads
+
+    def _roads(self, node: Any, centred: bool) -> list[_Road]:
+        """Return the roads of ``node`` (see :meth:`_arms`), headings taken from its centre if ``centred``."""
+        ends = [(self._bearing(node, e, centred), "inc", e) for e in node.getIncoming() if self._lanes(e)]
+        ends += [(self._bearing(node, e, centred), "out", e) for e in node.getOutgoing() if self._lanes(e)]
         ends = sorted(self._short_links_along(node, ends), key=lambda x: x[0])
         roads: list[_Road] = []
         # first the two-way roads: an arriving edge with the leaving one back to the node it comes from (the nearest in
@@ -456,7 +494,6 @@ class _Importer:
         roads.sort(key=lambda r: r.bearing)
         while self._pair_one_way(node, roads, same_end=len(roads) <= 4):
             pass
-        self._arm_cache[node.getID()] = roads
         return roads
 
     def _short_links_along(self, node: Any, ends: list[tuple[float, str, Any]]) -> list[tuple[float, str, Any]]:
@@ -649,8 +686,25 @@ class _Importer:
                 self._joined_of.update(dict.fromkeys(joined.nodes, joined))
             try:
                 return self._import(candidates)
+            except _Bent as bent:  # (its headings from its centre, once)
+                if bent.nodes in self._centred:
+                    raise bent.error from None
+                self._centred.add(bent.nodes)
             except _TooClose as close:
-                groups = self._join(groups, close)
+                try:
+                    groups = self._join(groups, close)
+                except ConfigError:
+                    # too wide at once (a box swollen by arms at a small angle makes its neighbours too close):
+                    # the shortest roads first
+                    first = min(close.spacing)
+                    shortest = [p for p, d in zip(close.pairs, close.spacing, strict=True) if d <= first + 1e-6]
+                    if len(shortest) < len(close.pairs):
+                        try:
+                            groups = self._join(groups, _TooClose(shortest, close.error, [first] * len(shortest)))
+                            continue
+                        except ConfigError:
+                            pass
+                    raise
 
     def _join(self, groups: list[set[str]], close: _TooClose) -> list[set[str]]:
         """Return ``groups`` (sets of SUMO node ids, each one junction) with the nodes of each road ``close`` names
@@ -793,11 +847,16 @@ class _Importer:
                 )
                 for e in ends
             ]
-            raise _TooClose(pairs, message)
+            raise _TooClose(pairs, message, [d for *_, d, _ in short])
         try:
             spec.validate()
         except ConfigError as err:
-            raise ConfigError(f"{self.name}: {named(str(err))}") from err
+            error = ConfigError(f"{self.name}: {named(str(err))}")
+            where = re.match(r"junction (\d+): movement", str(err))
+            if where and isinstance(junctions[int(where[1])], _Joined):
+                raise _Bent(frozenset(junctions[int(where[1])].nodes), error) from err
+            raise error from err
+        spec = self._give_way_where_paths_meet(spec, junctions, turns_of, slots)
         lengths = {
             e: self.net.getEdge(e).getLength() for ends in arm_edges.values() for e in ends.incoming + ends.outgoing
         }
@@ -805,6 +864,58 @@ class _Importer:
         return SumoNetwork(
             spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes), lengths, inner
         )
+
+    def _give_way_where_paths_meet(
+        self,
+        spec: NetworkSpec,
+        junctions: list[Any],
+        turns_of: list[list[tuple[int, int, int, Any]]],
+        slots: list[list[int]],
+    ) -> NetworkSpec:
+        """Return ``spec`` with each pair of movements a SUMO phase runs together whose paths here cross or merge
+        (SUMO's lanes keep them apart where this model's lane rule does not, or they pass within
+        ``build.CONFLICT_DISTANCE``, :class:`~evcorridor.network.build.PhaseConflict`) resolved, noted: the minor one
+        (the one SUMO's junction logic makes yield to the other, else the one that turns) gives way to the other in
+        that phase (permitted), or, where the two lead into one road and it has a phase of its own besides, goes in
+        that one only."""
+        while True:
+            try:
+                build_network(spec)
+                return spec
+            except PhaseConflict as clash:
+                j, p = clash.junction, clash.phase
+                node, jn = junctions[j], spec.junctions[j]
+                links: dict[str, list[Any]] = {}
+                for a, _, t, c in turns_of[j]:
+                    links.setdefault(movement_name(slots[j][a], t), []).append(c)
+                x, y = clash.movements
+                if any(node.forbids(q, r) for q in links.get(x, []) for r in links.get(y, [])):
+                    major, minor = x, y
+                elif any(node.forbids(q, r) for q in links.get(y, []) for r in links.get(x, [])):
+                    major, minor = y, x
+                else:  # (neither yields in SUMO: the one going straight on goes first)
+                    straight = {m for m, conns in links.items() if all(c.getDirection() == "s" for c in conns)}
+                    major, minor = (y, x) if y in straight and x not in straight else (x, y)
+                permitted = list(jn.permitted or tuple(() for _ in jn.phases))
+                phases = list(jn.phases)
+                phases[p] = tuple(m for m in phases[p] if m != minor)
+                # (two streams into one road: the one that has a phase of its own besides leaves this one, as giving
+                # way at the end of paths that run together through the box is not modelled)
+                into = {turn_target(*movement_code(m)) for m in (minor, major)}
+                elsewhere = [k for k, phase in enumerate(phases) if minor in phase] if len(into) == 1 else []
+                if not elsewhere:
+                    permitted[p] = (*permitted[p], minor)
+                junction = dataclasses.replace(jn, phases=tuple(phases), permitted=tuple(permitted))
+                spec = dataclasses.replace(spec, junctions=(*spec.junctions[:j], junction, *spec.junctions[j + 1 :]))
+                self.notes.append(
+                    f"junction {node.getID()}, phase {p}: {minor} and {major} go together in SUMO's program and their "
+                    f"paths here cross or merge; {minor} "
+                    + (
+                        f"goes in phase {', '.join(map(str, elsewhere))} only"
+                        if elsewhere
+                        else f"gives way to {major} there (permitted)"
+                    )
+                )
 
     def _match_link_lanes(self, specs: list[JunctionSpec], junctions: list[Any]) -> list[JunctionSpec]:
         """Return ``specs`` with every road between two junctions leaving one with the lanes it arrives at the other
@@ -1208,6 +1319,12 @@ class _Importer:
                         f"median); SUMO's connections use {sorted(sumo[(slot, t)])}"
                     )
         return dataclasses.replace(jn, arms=tuple(arms))
+
+
+def _smallest_gap_deg(roads: list[_Road]) -> float:
+    """Return the smallest angle between two neighbouring roads of ``roads`` (sorted by bearing) [deg]."""
+    bearings = [r.bearing for r in roads]
+    return min(((b - a) % 360.0 for a, b in zip(bearings, bearings[1:] + bearings[:1], strict=True)), default=360.0)
 
 
 def _at_shared_nodes(c: Any, d: Any) -> list[tuple[Any, Any]]:

@@ -313,8 +313,8 @@ def test_a_road_between_skewed_junctions_runs_along_both_arms() -> None:
     chord = np.hypot(300.0 * dx, 300.0 * dy + 30.0) - (300.0 - straight_m)  # box to box, were it straight
     assert abs(middle - start) > 0.05 and chord < lane.length < chord + 5.0  # an S, a little longer
     assert np.allclose([np.cos(end), np.sin(end)], [dx, dy], atol=0.02)  # arriving along b's arm
-    far = JunctionSpec(300.0 * dx, 300.0 * dy + 400.0, b_arms)
-    with pytest.raises(ConfigError, match="junction 0 arm E: junction 1 does not lie along that arm.*at most 60 deg"):
+    far = JunctionSpec(300.0 * dx, 300.0 * dy + 800.0, b_arms)  # (98 deg off a's arm)
+    with pytest.raises(ConfigError, match="junction 0 arm E: junction 1 does not lie along that arm.*at most 90 deg"):
         build_network(_spec(a, far))
 
 
@@ -371,3 +371,23 @@ def test_permitted_plans_are_checked() -> None:
     east_left = int(g.conn[g.approach_lanes[g.approach_at(0, E), 0], 0])
     names = {int(g.movement[q]) for q in g.yield_idx[g.yield_ptr[east_left] : g.yield_ptr[east_left + 1]]}
     assert names == {int(g.approach_movement[g.approach_at(0, arm), 1]) for arm in (0, 2)}  # NT and ST
+
+
+def test_a_one_way_road_arriving_beside_one_leaving_needs_no_wider_box() -> None:
+    from dataclasses import replace
+
+    from evcorridor.network.build import PhaseConflict, _box_half
+
+    # a skewed T whose two one-way arms 20 deg apart have no lanes between them (each keeps its lanes on its
+    # driver's right): the box is the widest road's; the same two arms both two-way would need 1 / tan(10 deg) more
+    arriving = replace(ArmSpec(2, 0, -1, 150.0, 0.0), heading_deg=60.0)
+    leaving = replace(ArmSpec(0, 2, -1, 0.0, 100.0), heading_deg=80.0)  # (clockwise of the arriving one)
+    south, west = replace(_boundary(2), heading_deg=180.0), replace(_boundary(2), heading_deg=270.0)
+    assert _box_half(JunctionSpec(0.0, 0.0, (arriving, leaving, south, west)), 4.0) == pytest.approx(2 * 4.0 + 3.0)
+    north, east = replace(_boundary(2), heading_deg=60.0), replace(_boundary(2), heading_deg=80.0)
+    two_way = JunctionSpec(0.0, 0.0, (north, east, south, west))
+    assert _box_half(two_way, 4.0) == pytest.approx(2 * 4.0 / np.tan(np.radians(10.0)) + 3.0)
+    # a plan running two movements whose paths cross names them, the junction and the phase
+    with pytest.raises(PhaseConflict, match="conflicting movements") as clash:
+        build_network(_spec(JunctionSpec(0.0, 0.0, (_boundary(2),) * 4, (("NT", "ET"), ("ST", "WT")))))
+    assert (clash.value.junction, clash.value.phase, set(clash.value.movements)) == (0, 0, {"NT", "ET"})

@@ -367,10 +367,11 @@ def test_a_priority_junction_gives_way_as_sumos_junction_logic_says(priority_net
     # its light's drivers enter only with room on the lane after by the lengths on it (SUMO's rule), not P's
     assert graph.junction_room_by_length.tolist() == [True, False]
     # a driver before its line there keeps behind a vehicle already on a path merging with its own (the soak's
-    # cologne8 finding: one waiting inside its path 10 m before the merge); not at the light
+    # cologne8 finding: one waiting inside its path 10 m before the merge); at the light too, where a permitted turn
+    # merges (ingolstadt7's soak: a right turn entering 2 m behind a left turn that had taken its gap)
     merging = np.diff(graph.merge_ptr) > 0
     assert graph.merge_ahead[connectors].any()
-    np.testing.assert_array_equal(graph.merge_ahead, merging & (graph.junction == 1))
+    np.testing.assert_array_equal(graph.merge_ahead, merging)
 
 
 def _monitored_core(imported, demand_vph: float, duration_s: float):
