@@ -449,14 +449,12 @@ class _Importer:
             roads = self._roads(node, centred=False)
         else:  # (headings from the members its roads leave; from its centre where two of those lie side by side, or
             # where they bend its movements more than their names allow: see run)
-            options = []
-            for centred in (False, True):
-                start = len(self.notes)
-                options.append((self._roads(node, centred), self.notes[start:]))
-                del self.notes[start:]
-            centred = _smallest_gap_deg(options[0][0]) < SIDE_BY_SIDE_DEG or frozenset(node.nodes) in self._centred
-            roads, notes = options[centred]
-            self.notes += notes
+            centred = frozenset(node.nodes) in self._centred
+            start = len(self.notes)
+            roads = self._roads(node, centred)
+            if not centred and _smallest_gap_deg(roads) < SIDE_BY_SIDE_DEG:
+                del self.notes[start:]  # (the members' reading is dropped, and what it noted)
+                roads = self._roads(node, centred=True)
         self._arm_cache[node.getID()] = roads
         return roads
 
@@ -885,9 +883,7 @@ class _Importer:
             except PhaseConflict as clash:
                 j, p = clash.junction, clash.phase
                 node, jn = junctions[j], spec.junctions[j]
-                links: dict[str, list[Any]] = {}
-                for a, _, t, c in turns_of[j]:
-                    links.setdefault(movement_name(slots[j][a], t), []).append(c)
+                links = _links_by_movement(turns_of[j], slots[j])
                 x, y = clash.movements
                 if any(node.forbids(q, r) for q in links.get(x, []) for r in links.get(y, [])):
                     major, minor = x, y
@@ -1097,9 +1093,7 @@ class _Importer:
     ) -> tuple[tuple[str, str], ...]:
         """Return priority node ``node``'s right of way as (minor, major) movement pairs: a movement gives way to
         another where SUMO's junction logic lets a link of that one forbid a link of this one."""
-        links: dict[str, list[Any]] = {}
-        for a, _, t, c in conns:
-            links.setdefault(movement_name(slots[a], t), []).append(c)
+        links = _links_by_movement(conns, slots)
         pairs = [
             (minor, major)
             for minor, mine in sorted(links.items())
@@ -1134,9 +1128,7 @@ class _Importer:
         if any(self._node(c.getFrom().getToNode()) is not node for c in self._tl_connections(tl)):
             raise ConfigError(f"traffic light {tl_id} drives several nodes; one light per junction is imported")
         program = next(iter(tl.getPrograms().values()))
-        links: dict[str, list[Any]] = {}
-        for a, _, t, c in conns:
-            links.setdefault(movement_name(slots[a], t), []).append(c)
+        links = _links_by_movement(conns, slots)
         # (a joined junction's way that passes no signal, e.g. a slip road past it: permitted in every phase)
         free = sorted(mv for mv, cs in links.items() if not any(_tl_links(c) for c in cs))
         links = {mv: cs for mv, cs in links.items() if mv not in free}
@@ -1319,6 +1311,14 @@ class _Importer:
                         f"median); SUMO's connections use {sorted(sumo[(slot, t)])}"
                     )
         return dataclasses.replace(jn, arms=tuple(arms))
+
+
+def _links_by_movement(conns: list[tuple[int, int, int, Any]], slots: list[int]) -> dict[str, list[Any]]:
+    """Return a junction's connections (from arm, to arm, turn, connection) by the movement they belong to."""
+    links: dict[str, list[Any]] = {}
+    for a, _, t, c in conns:
+        links.setdefault(movement_name(slots[a], t), []).append(c)
+    return links
 
 
 def _smallest_gap_deg(roads: list[_Road]) -> float:
