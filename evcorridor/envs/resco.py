@@ -13,10 +13,9 @@ a road leaving the network) are left out, counted in ``env.unwrapped.import_note
 built-in networks (``NetworkEnv``); the replay of the same files against SUMO is
 :mod:`evcorridor.evaluation.sumo_replay`.
 
-Six of RESCO's eight scenarios are envs (``RESCO_IDS``; cologne3's light and the priority nodes 5-18 m around it
-are one junction, nodes too close for two boxes being joined). ingolstadt7 imports and replays against SUMO
-(:mod:`evcorridor.evaluation.sumo_replay`) but is no env yet: under random operator actions the safety checker
-still finds vehicles overlapping at two of its junctions. ingolstadt21 does not import yet.
+Seven of RESCO's eight scenarios are envs (``RESCO_IDS``; in cologne3 and ingolstadt7 nodes too close for two
+junction boxes are joined into one junction, cologne3's light with the priority nodes 5-18 m around it).
+ingolstadt21 does not import yet.
 
 >>> import gymnasium as gym, evcorridor
 >>> env = gym.make("EVCorridor/RESCO-grid4x4-v0", config={"warmup_s": 60, "horizon_s": 60})
@@ -48,6 +47,7 @@ from evcorridor.scenario.config import (
     Cologne8Config,
     Grid4x4Config,
     Ingolstadt1Config,
+    Ingolstadt7Config,
     RescoConfig,
 )
 from evcorridor.sim.demand import ArrivalSchedule
@@ -230,6 +230,16 @@ class Ingolstadt1Env(RescoEnv):
     )
     config_class = Ingolstadt1Config
     resco_name = "ingolstadt1"
+
+
+class Ingolstadt7Env(RescoEnv):
+    __doc__ = _scenario_doc(
+        "RESCO's ingolstadt7: seven signals of an Ingolstadt arterial and the priority junctions between them "
+        "(InTAS demand), 16:00-17:00.",
+        "ingolstadt7",
+    )
+    config_class = Ingolstadt7Config
+    resco_name = "ingolstadt7"
 
 
 class Grid4x4Env(RescoEnv):

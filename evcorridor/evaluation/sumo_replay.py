@@ -109,11 +109,13 @@ class SumoRun:
 
     trips: dict[str, tuple[float, float, float]]  # vehicle id -> (travel time [s], time loss [s], arrival [s])
     edges: dict[str, tuple[float, float]]  # edge id -> (vehicle-seconds on it, their mean speed [m/s])
+    routes: dict[str, tuple[str, ...]]  # vehicle id -> the edges it drove (or, still driving at the end, would drive)
 
 
 def sumo_run(name: str) -> SumoRun:
-    """Return SUMO's run of RESCO scenario ``name``'s window: its ``--tripinfo-output`` and ``--edgedata-output``
-    (one interval, the window); needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
+    """Return SUMO's run of RESCO scenario ``name``'s window: its ``--tripinfo-output``, ``--edgedata-output``
+    (one interval, the window) and ``--vehroute-output`` (each inserted vehicle's route as driven, its last if
+    rerouted); needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
     import subprocess
     import tempfile
 
@@ -122,11 +124,12 @@ def sumo_run(name: str) -> SumoRun:
 
     folder, scenario = resco_dir(name), RESCO[name]
     with tempfile.TemporaryDirectory() as tmp:
-        trips_xml, edges_xml = Path(tmp) / "tripinfo.xml", Path(tmp) / "edgedata.xml"
+        trips_xml, edges_xml, routes_xml = (Path(tmp) / f for f in ("tripinfo.xml", "edgedata.xml", "routes.xml"))
         command = [str(Path(sumo.SUMO_HOME) / "bin" / "sumo"), "-n", str(folder / scenario.net)]
         command += ["-r", str(folder / scenario.routes), "--begin", str(scenario.begin_s)]
         command += ["--end", str(scenario.end_s), "--seed", "0", "--no-step-log", "--tripinfo-output", str(trips_xml)]
-        command += ["--edgedata-output", str(edges_xml)]
+        command += ["--edgedata-output", str(edges_xml), "--vehroute-output", str(routes_xml)]
+        command += ["--vehroute-output.last-route", "--vehroute-output.write-unfinished"]
         subprocess.run(command, capture_output=True, check=True)
         trips = {
             t.id: (float(t.duration), float(t.timeLoss), float(t.arrival))
@@ -137,7 +140,12 @@ def sumo_run(name: str) -> SumoRun:
             for e in sumolib.xml.parse(str(edges_xml), "edge")
             if e.speed is not None and float(e.sampledSeconds) > 0
         }
-    return SumoRun(trips, edges)
+        routes = {
+            v.id: tuple(v.route[0].edges.split())
+            for v in sumolib.xml.parse(str(routes_xml), "vehicle")
+            if v.hasChild("route")
+        }
+    return SumoRun(trips, edges, routes)
 
 
 def sumo_same_vehicles(name: str, ids: tuple[str, ...], run: SumoRun | None = None) -> WindowFigures:
@@ -192,16 +200,24 @@ def road_speeds(ours: ReplayResult, run: SumoRun) -> RoadSpeeds:
     )
 
 
-def replay(name: str, preset: str = "urban", check: bool = False, random_phases: int | None = None) -> ReplayResult:
+def replay(
+    name: str,
+    preset: str = "urban",
+    check: bool = False,
+    random_phases: int | None = None,
+    driven: SumoRun | None = None,
+) -> ReplayResult:
     """Return the figures of RESCO scenario ``name``'s window replayed in this core with driver ``preset`` (with
     ``check``, every substep through the safety checker; with ``random_phases``, a seed: instead of its program
     each light is asked for a random phase every 5 to 40 s, a soak for the checker); raises ConfigError if its
-    network cannot be imported (naming what)."""
+    network cannot be imported (naming what). The route file's trips take the routes SUMO drove in ``driven``
+    (:func:`sumo_run`; SUMO routes a trip when it departs, by the travel times it measures then), else the
+    shortest by free-flow time, as the env routes them."""
     folder = resco_dir(name)
     scenario = RESCO[name]
     net = read_net(folder / scenario.net, permissive="yield")
     graph = build_network(net.spec).graph
-    demand = read_routes(folder / scenario.routes, net, graph)
+    demand = read_routes(folder / scenario.routes, net, graph, driven.routes if driven is not None else None)
     window = scenario.end_s - scenario.begin_s
     schedule = demand.schedule(scenario.begin_s, scenario.end_s, len(graph.entry_approach))
     core = TrafficCore(

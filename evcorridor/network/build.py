@@ -547,6 +547,7 @@ def build_network(spec: NetworkSpec) -> Network:
                 merges[c].append(o)
                 merges[o].append(c)
     merge_ptr, merge_idx = _csr(merges)
+    merge_m = _shared_ends(hw, merges)
     junction_give_way = np.array([jn.give_way for jn in juncs], dtype=bool)
     at_priority = np.array(
         [juncs[int(j)].control == CONTROL_PRIORITY if j >= 0 else False for j in junction], dtype=bool
@@ -614,6 +615,7 @@ def build_network(spec: NetworkSpec) -> Network:
         yield_at_m=yield_at,
         merge_ptr=merge_ptr,
         merge_idx=merge_idx,
+        merge_m=merge_m,
         feed_ptr=feed_ptr,
         feed_idx=feed_idx,
         next_serves=next_serves,
@@ -802,20 +804,48 @@ def _path_conflicts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarr
     return local
 
 
+SHARE_STEP_M = 0.25  # spacing of the centre-line samples that measure where two paths share the road [m]
+
+
+def _sampled(lane: AbstractLane, from_end: bool = False) -> np.ndarray:
+    """Return [n, 2] ``lane``'s centre line every ``SHARE_STEP_M`` from its start (or back from its end)."""
+    s = np.arange(0.0, lane.length, SHARE_STEP_M)
+    return centre_points(lane, lane.length - s if from_end else s)
+
+
+def _together_m(a: np.ndarray, b: np.ndarray) -> float:
+    """Return how far [m] two centre lines, sampled from a common end (:func:`_sampled`), stay closer than a
+    vehicle width."""
+    n = min(len(a), len(b))
+    apart = np.flatnonzero(np.linalg.norm(a[:n] - b[:n], axis=1) >= VEHICLE_WIDTH_M)
+    return float(apart[0] if apart.size else n) * SHARE_STEP_M
+
+
 def _shared_starts(lanes: list[AbstractLane], ids: np.ndarray, source: np.ndarray) -> np.ndarray:
     """Return [k] for each connector of ``ids`` the length along it [m] over which it still shares the road with
     another connector from the same approach lane (centre lines closer than a vehicle width)."""
-    step = 0.25
-    pts = {int(c): centre_points(lanes[c], np.arange(0.0, lanes[c].length, step)) for c in ids}
+    pts = {int(c): _sampled(lanes[c]) for c in ids}
     local = np.zeros(len(ids))
     for a, x in enumerate(ids):
         for y in ids:
             if x == y or source[x] != source[y]:
                 continue
-            n = min(len(pts[int(x)]), len(pts[int(y)]))
-            apart = np.flatnonzero(np.linalg.norm(pts[int(x)][:n] - pts[int(y)][:n], axis=1) >= VEHICLE_WIDTH_M)
-            local[a] = max(local[a], (apart[0] if apart.size else n) * step)
+            local[a] = max(local[a], _together_m(pts[int(x)], pts[int(y)]))
     return local
+
+
+def _shared_ends(lanes: list[AbstractLane], merges: list[list[int]]) -> np.ndarray:
+    """Return, as merge_idx flattens ``merges`` (connector c -> the paths merging with it), the last metres [m]
+    over which each pair of paths shares the road (centre lines closer than a vehicle width): where their
+    vehicles could touch. Before that they run apart, however near their distances to the merge."""
+    pts: dict[int, np.ndarray] = {}
+
+    def back(c: int) -> np.ndarray:
+        if c not in pts:
+            pts[c] = _sampled(lanes[c], from_end=True)
+        return pts[c]
+
+    return np.array([_together_m(back(c), back(o)) for c, others in enumerate(merges) for o in others])
 
 
 def _give_way_lanes(jn: JunctionSpec, arm: int, turn: int, n: int) -> tuple[int, ...]:

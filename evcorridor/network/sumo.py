@@ -96,6 +96,7 @@ import dataclasses
 import itertools
 import math
 import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
@@ -1401,9 +1402,14 @@ class SumoDemand:
         return ArrivalSchedule(time, route, v0f, counts.astype(np.int64), dest, dest_m)
 
 
-def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDemand:
+def read_routes(
+    path: str | Path, net: SumoNetwork, graph: LaneGraph, driven: Mapping[str, Sequence[str]] | None = None
+) -> SumoDemand:
     """Return the vehicles and trips of the SUMO route file at ``path`` on ``net`` (built as ``graph``); raises
-    ConfigError if the file is missing (a vehicle on edges the import has not is left out, counted in ``notes``)."""
+    ConfigError if the file is missing (a vehicle on edges the import has not is left out, counted in ``notes``).
+
+    A trip is routed by the shortest free-flow time, unless ``driven`` (vehicle id -> edges, as SUMO's
+    ``--vehroute-output`` records the routes its vehicles drove) has its route: then it takes that one."""
     import sumolib
 
     if not Path(str(path)).is_file():
@@ -1419,6 +1425,9 @@ def read_routes(path: str | Path, net: SumoNetwork, graph: LaneGraph) -> SumoDem
         if veh.name == "vehicle" and veh.hasChild("route"):
             first = veh.route[0].edges.split()[0]
             walk = _walk(veh.route[0].edges.split(), where, net, graph)
+        elif veh.name == "trip" and driven is not None and veh.id in driven:
+            first = veh.attr_from
+            walk = _walk(list(driven[veh.id]), where, net, graph)
         elif veh.name == "trip":
             first = veh.attr_from
             walk = _route_trip(first, veh.to, where, net, graph, to_exit)

@@ -22,9 +22,10 @@ called around every substep and records, as readable strings:
   was already committed to that path when the lane opened (inside the junction box, or
   within ``WIDE_LOCK_M`` of its stop line, where drivers keep the path they chose);
 - ``box_conflicts``: two vehicles inside one junction box on paths that cross or merge
-  (the onset of each such pair is recorded once); at a give-way junction a path merging into
-  the ring is ordered by car following instead: measured back from the lane both paths run
-  into, one vehicle's front must stay behind the other's rear (an ``overlaps`` finding otherwise);
+  (the onset of each such pair is recorded once); a path that gives way to another running into
+  the same lane (a roundabout's entry, a minor road, a permitted turn) is ordered by car following instead: measured back from the lane both paths run
+  into, one vehicle's front must stay behind the other's rear where the paths share the road (their
+  last metres, ``LaneGraph.merge_m``; an ``overlaps`` finding otherwise);
 - ``failed_to_give_way``: a vehicle crossed a give-way line although a priority vehicle bound
   for a path it yields to (on that path, or on its lane since before the substep: one changing
   into the lane in that very substep could not be seen) could reach the point where the paths meet sooner than
@@ -305,8 +306,9 @@ class SafetyMonitor:
             cl = lane1[on_conn]
             for i, j in np.argwhere(np.triu(g.conflict[np.ix_(cl, cl)])):
                 a, b = int(on_conn[i]), int(on_conn[j])
-                if self._merging(int(cl[i]), int(cl[j])):
-                    self._merge_order(t, a, b, int(cl[i]), int(cl[j]), vf)
+                shared_m = self._merging(int(cl[i]), int(cl[j]))
+                if shared_m is not None:
+                    self._merge_order(t, a, b, int(cl[i]), int(cl[j]), vf, shared_m)
                     continue
                 pairs.add((a, b))
                 if (a, b) not in self._pairs:
@@ -323,18 +325,21 @@ class SafetyMonitor:
         if ((x < -TOL_M) | (x > g.length[ln] + TOL_M)).any():
             rep.add("bad_state", f"t={t:.1f} a vehicle is off its lane")
 
-    def _merging(self, c: int, q: int) -> bool:
-        """Whether connectors c and q merge at a give-way junction (ordered by car following, not the box)."""
+    def _merging(self, c: int, q: int) -> float | None:
+        """Return the last metres connectors c and q share the road, if they merge (ordered by car following, not
+        the box), else None."""
         g = self.graph
-        return bool(q in g.merge_idx[g.merge_ptr[c] : g.merge_ptr[c + 1]])
+        hits = np.flatnonzero(g.merge_idx[g.merge_ptr[c] : g.merge_ptr[c + 1]] == q)
+        return float(g.merge_m[g.merge_ptr[c] + hits[0]]) if hits.size else None
 
-    def _merge_order(self, t: float, a: int, b: int, ca: int, cb: int, vf: np.ndarray) -> None:
+    def _merge_order(self, t: float, a: int, b: int, ca: int, cb: int, vf: np.ndarray, shared_m: float) -> None:
         """Record an overlap of vehicles a (on ca) and b (on cb) merging into one lane: measured back from the
-        paths' common end, neither front may be past the other's rear."""
+        paths' common end, on the last ``shared_m`` metres where they share the road, neither front may be past
+        the other's rear."""
         g = self.graph
         pa, pb = vf[K.F_POS, a] - g.length[ca], vf[K.F_POS, b] - g.length[cb]
         lead, foll, p_lead, p_foll = (a, b, pa, pb) if pa >= pb else (b, a, pb, pa)
-        if p_foll > p_lead - vf[K.F_LEN, lead] + TOL_M:
+        if p_foll > p_lead - vf[K.F_LEN, lead] + TOL_M and p_foll > -shared_m:
             self.report.add(
                 "overlaps",
                 f"t={t:.1f} slots {foll} and {lead} merging: front {p_foll:.2f} past rear {p_lead - vf[K.F_LEN, lead]:.2f} "

@@ -918,6 +918,15 @@ class Ingolstadt1Config(RescoConfig):
     ev_to_edge: str = Field("124812857#0", description="SUMO edge it leaves by")
 
 
+class Ingolstadt7Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-ingolstadt7-v0``: seven signals of an Ingolstadt arterial and the
+    priority junctions between them, 16:00-17:00."""
+
+    speed_limit_mps: float = Field(13.89, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("124812856#0", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("-266565295#5", description="SUMO edge it leaves by")
+
+
 class Grid4x4Config(RescoConfig):
     """Configuration of ``EVCorridor/RESCO-grid4x4-v0``: RESCO's synthetic 4 x 4 grid, its first hour."""
 
@@ -1004,6 +1013,7 @@ __all__ = [
     "Grid4x4Config",
     "GridConfig",
     "Ingolstadt1Config",
+    "Ingolstadt7Config",
     "IntersectionConfig",
     "LatticeConfig",
     "NetworkConfig",

@@ -552,11 +552,15 @@ def _sibling_gap(own, src, x_along, order, lane_start, lane_n, vf, g_conn, g_con
         for cc in (g_conn[src, t], g_conn_wide[src, t]):
             if cc < 0 or cc == own or lane_n[cc] == 0:
                 continue
-            o = order[lane_start[cc]]  # the last vehicle on that path
-            if vf[F_POS, o] - vf[F_LEN, o] < g_shared[cc] and vf[F_POS, o] > x_along:
-                gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x_along, p)
-                if gap < best:
-                    best, v_best = gap, vf[F_SPEED, o]
+            # the nearest vehicle ahead on that path (one that entered after it may be behind us)
+            for k in range(lane_start[cc], lane_start[cc] + lane_n[cc]):
+                o = order[k]
+                if vf[F_POS, o] > x_along:
+                    if vf[F_POS, o] - vf[F_LEN, o] < g_shared[cc]:
+                        gap = _eff_gap(vf[F_POS, o], vf[F_LEN, o], x_along, p)
+                        if gap < best:
+                            best, v_best = gap, vf[F_SPEED, o]
+                    break
     return best, v_best
 
 

@@ -36,7 +36,7 @@ def test_road_speeds_compare_each_road_over_its_edges() -> None:
     first, second, third = ours.road_edges[:3]
     edges = {first[-1]: (1000.0, ours.road_speed_mps[0] / 2), second[-1]: (3000.0, ours.road_speed_mps[1])}
     edges[third[-1]] = (MIN_ROAD_VEHICLE_S / 2, 1.0)
-    got = road_speeds(ours, SumoRun({}, edges))
+    got = road_speeds(ours, SumoRun({}, edges, {}))
     assert got.roads == 2 and got.ratios == pytest.approx((2.0, 1.0))
     assert got.within_20pct == 0.5 and got.median_ratio == pytest.approx(1.5)
     assert got.weighted_error == pytest.approx(0.25)  # (|2 - 1| x 1000 + 0 x 3000) / 4000

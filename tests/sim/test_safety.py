@@ -135,3 +135,31 @@ def test_ambulance_never_shares_the_box_with_a_crossing_left_turner():
     assert (K.CLASS_EV, int(g.conn[lane0, THROUGH])) in used, "the ambulance should go through from lane 0"
     assert core.si[K.SI_EXITED] == 2
     assert not shared_box, "ambulance and left-turner on crossing paths at once: " + ", ".join(shared_box)
+
+
+def test_a_path_sharing_the_road_follows_the_nearest_vehicle_ahead_on_its_sibling():
+    """Two paths leaving one lane share its first metres: a vehicle on one keeps behind the nearest vehicle
+    ahead on the other, even when a later one has entered that path behind it (it looked at the rearmost
+    only, found it behind, and drove into the one ahead: ingolstadt7, random actions)."""
+    g = build_intersection(IntersectionConfig(lanes=2)).graph
+    own, other = next(
+        (int(a), int(b))
+        for a in np.flatnonzero(g.kind == KIND_CONNECTOR)
+        for b in np.flatnonzero((g.kind == KIND_CONNECTOR) & (g.source == g.source[a]))
+        if a != b and min(g.shared_m[a], g.shared_m[b]) > 6.0
+    )
+    core = TrafficCore(g, PRESETS["urban"], CoreSettings())
+    length = core.settings.vehicle_length_m
+    ahead, later = 0, 1  # on `other`: one whose rear is still on the shared road, and one behind us
+    vf = np.zeros((K.F_DEST_M + 1, 2))
+    vf[K.F_POS] = (g.shared_m[other] - 1.0 + length, 0.5)
+    vf[K.F_LEN] = length
+    n_lanes = g.n_lanes
+    lane_start, lane_n = np.zeros(n_lanes, dtype=np.int64), np.zeros(n_lanes, dtype=np.int64)
+    lane_n[other] = 2
+    order = np.array([later, ahead])  # rear first
+    x_own = 1.0  # our front, between the two
+    gap, _ = K._sibling_gap(
+        own, g.source[own], x_own, order, lane_start, lane_n, vf, g.conn, g.conn_wide, g.shared_m, core.params
+    )
+    assert gap == pytest.approx(vf[K.F_POS, ahead] - length - x_own, abs=1e-9)
