@@ -1,7 +1,8 @@
 """RESCO's SUMO scenarios replayed in this core: the same network, the same vehicles, SUMO's own fixed-time programs.
 
 :func:`replay` imports a scenario's ``.net.xml`` and ``.rou.xml`` (:mod:`evcorridor.network.sumo`), loads every
-vehicle departing in the scenario's window at its departure time on its route, runs each traffic light's
+vehicle departing in the scenario's window at its departure time on its route (a trip on the route SUMO drove,
+given :func:`sumo_run`'s record, else the shortest by free-flow time), runs each traffic light's
 program (its green phases for their durations, then the core's 3 s yellow; SUMO's programs here have no
 all-red) and measures what SUMO's ``--duration-log.statistics`` reports for the window: the trips finished by
 its end, their mean travel time (arrival minus insertion) and mean time loss, and each road's mean speed
@@ -19,6 +20,7 @@ True
 
 from __future__ import annotations
 
+import functools
 import importlib.util
 import time
 from dataclasses import dataclass
@@ -67,6 +69,7 @@ class ReplayResult(WindowFigures):
     loaded: int = 0
     sim_s_per_wall_s: float = 0.0
     notes: tuple[str, ...] = ()  # the importer's approximations and the vehicles it left out
+    trips: int = 0  # trips of the route file (``from`` and ``to`` only): routed as SUMO drove them, or here
     findings: int | None = None  # the safety checker's, when asked for (every substep checked)
     safety: str = ""  # ... and what they were (``SafetyReport.summary``)
     finished_ids: tuple[str, ...] = ()  # SUMO ids of the vehicles whose trips finished in the window
@@ -112,10 +115,12 @@ class SumoRun:
     routes: dict[str, tuple[str, ...]]  # vehicle id -> the edges it drove (or, still driving at the end, would drive)
 
 
+@functools.cache
 def sumo_run(name: str) -> SumoRun:
     """Return SUMO's run of RESCO scenario ``name``'s window: its ``--tripinfo-output``, ``--edgedata-output``
     (one interval, the window) and ``--vehroute-output`` (each inserted vehicle's route as driven, its last if
-    rerouted); needs SUMO (``pip install "evcorridor[sumo-compare]"``)."""
+    rerouted); needs SUMO (``pip install "evcorridor[sumo-compare]"``). One run per scenario and process: the
+    result is shared, not to be changed."""
     import subprocess
     import tempfile
 
@@ -287,6 +292,7 @@ def replay(
         loaded=int(schedule.count.sum()),
         sim_s_per_wall_s=core.time / wall,
         notes=net.notes + demand.notes,
+        trips=demand.trips,
         findings=None if report is None else report.findings,
         safety="" if report is None else report.summary(),
         finished_ids=tuple(ids_by_entry[int(f[K.TR_ORIGIN, k])][int(f[K.TR_INDEX, k])] for k in np.flatnonzero(done)),
@@ -301,7 +307,8 @@ def replay(
 
 def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
     """Return the Markdown table of every scenario: this core against SUMO's whole window and, with SUMO installed,
-    against SUMO on the same vehicles, or why a scenario does not import."""
+    with the trips on the routes SUMO drove, against SUMO on the same vehicles, road by road, and with the trips
+    routed here by free-flow time as the env routes them; or why a scenario does not import."""
     from evcorridor.errors import ConfigError
 
     same = importlib.util.find_spec("sumo") is not None
@@ -309,18 +316,20 @@ def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
         "| scenario | trips finished in the window (SUMO) | mean travel time [s] (SUMO) | mean time loss [s] (SUMO) |"
         + (
             " mean travel time, SUMO on the same vehicles [s] | road mean speeds against SUMO's: roads, median ratio,"
-            " share within 20%, weighted mean error |"
+            " share within 20%, weighted mean error | trips routed here by free-flow time: trips finished, mean"
+            " travel time [s] (SUMO) |"
             if same
             else ""
         ),
-        "| --- | --- | --- | --- |" + (" --- | --- |" if same else ""),
+        "| --- | --- | --- | --- |" + (" --- | --- | --- |" if same else ""),
     ]
     for name in names:
+        run = sumo_run(name) if same else None
         try:
-            ours = replay(name)
+            ours = replay(name, driven=run)
         except ConfigError as err:
             why = str(err).removeprefix(f"{RESCO[name].net}: ")
-            rows.append(f"| {name} | not imported: {why} | | |" + (" | |" if same else ""))
+            rows.append(f"| {name} | not imported: {why} | | |" + (" | | |" if same else ""))
             continue
         ref = SUMO_REFERENCE.get(name)
 
@@ -332,14 +341,21 @@ def replay_table(names: tuple[str, ...] = tuple(RESCO)) -> str:
             f"{pair(ours.mean_travel_time_s, ref.mean_travel_time_s if ref else None)} | "
             f"{pair(ours.mean_time_loss_s, ref.mean_time_loss_s if ref else None)} |"
         )
-        if same:
-            run = sumo_run(name)
+        if run is not None:
             theirs = sumo_same_vehicles(name, ours.finished_ids, run)
             row += f" {pair(ours.mean_travel_time_s, theirs.mean_travel_time_s)} ({theirs.finished} trips) |"
             speeds = road_speeds(ours, run)
             row += (
                 f" {speeds.roads}, {speeds.median_ratio:.2f}, {speeds.within_20pct:.0%}, {speeds.weighted_error:.0%} |"
             )
+            if ours.trips:
+                free = replay(name)
+                row += (
+                    f" {pair(free.finished, ref.finished if ref else None, '.0f')},"
+                    f" {pair(free.mean_travel_time_s, ref.mean_travel_time_s if ref else None)} |"
+                )
+            else:
+                row += " (the file's vehicles have their routes) |"
         rows.append(row)
     return "\n".join(rows)
 

@@ -71,8 +71,8 @@ of the network's fastest; a road of several edges at their travel-time mean).
 :func:`read_routes` reads a ``.rou.xml`` on an imported network: every vehicle's route (its edges)
 becomes its entry and the turn it takes at each junction; a trip (``from`` and ``to`` only) is
 routed at import by the shortest free-flow time on the network (SUMO routes it at departure by
-the travel times it measures, so the two may differ under congestion: replay SUMO's
-``--vehroute-output`` to compare like with like). Vehicles this model cannot carry (departing or
+the travel times it measures, so the two may differ under congestion: ``driven`` takes SUMO's
+``--vehroute-output`` instead, to compare like with like). Vehicles this model cannot carry (departing or
 arriving inside the network, a U-turn, a route off the imported roads) are counted in ``notes``
 by reason, with an example id.
 
@@ -1376,6 +1376,7 @@ class SumoDemand:
     notes: tuple[str, ...]  # the vehicles left out, counted by reason
     dest_approach: np.ndarray  # int64 [V] the approach a trip ends on inside the network, -1: it leaves by an exit
     dest_m: np.ndarray  # float64 [V] ... how far along it [m] (the end of SUMO's last edge, before the line)
+    trips: int = 0  # the file's trips (``from`` and ``to`` only; routed on reading), those left out included
 
     def schedule(
         self, begin_s: float, end_s: float, n_entries: int, rng: np.random.Generator | None = None
@@ -1409,7 +1410,8 @@ def read_routes(
     ConfigError if the file is missing (a vehicle on edges the import has not is left out, counted in ``notes``).
 
     A trip is routed by the shortest free-flow time, unless ``driven`` (vehicle id -> edges, as SUMO's
-    ``--vehroute-output`` records the routes its vehicles drove) has its route: then it takes that one."""
+    ``--vehroute-output`` records the routes its vehicles drove) has a route for it that this model can drive:
+    then it takes that one."""
     import sumolib
 
     if not Path(str(path)).is_file():
@@ -1421,6 +1423,7 @@ def read_routes(
     dests: list[tuple[int, float]] = []  # (approach, metres along it) where a trip ends inside, else (-1, 0)
     skipped: dict[str, list[str]] = {}
     later: list[str] = []  # vehicles departing on a later edge of their entry road
+    trips = took_driven = fell_back = 0
     for veh in sumolib.xml.parse(str(path), ["vehicle", "trip"]):
         if veh.name == "vehicle" and veh.hasChild("route"):
             first = veh.route[0].edges.split()[0]
@@ -1428,11 +1431,17 @@ def read_routes(
         elif veh.name == "trip" and driven is not None and veh.id in driven:
             first = veh.attr_from
             walk = _walk(list(driven[veh.id]), where, net, graph)
+            if isinstance(walk, str):  # (a U-turn, most often: this model's own route, if it has one)
+                walk = _route_trip(first, veh.to, where, net, graph, to_exit)
+                fell_back += not isinstance(walk, str)
+            else:
+                took_driven += 1
         elif veh.name == "trip":
             first = veh.attr_from
             walk = _route_trip(first, veh.to, where, net, graph, to_exit)
         else:
             walk = "a vehicle without a route of its own (a route id or a flow) is not read yet"
+        trips += veh.name == "trip"
         if isinstance(walk, str):
             skipped.setdefault(walk, []).append(veh.id)
             continue
@@ -1454,6 +1463,11 @@ def read_routes(
         notes += (
             f"{len(later)} vehicles depart on a later edge of their entry road and enter at its start (e.g. {later[0]})",
         )
+    if driven is not None and trips:
+        notes += (
+            f"{took_driven} of {trips} trips take the route SUMO drove; {fell_back} whose route this model cannot "
+            "drive (a U-turn, most often) and those SUMO did not insert in its run, the shortest by free-flow time",
+        )
     return SumoDemand(
         tuple(ids[i] for i in order),
         np.array(departs, dtype=np.float64)[order],
@@ -1462,6 +1476,7 @@ def read_routes(
         notes,
         np.array([d[0] for d in dests], dtype=np.int64)[order],
         np.array([d[1] for d in dests], dtype=np.float64)[order],
+        trips,
     )
 
 

@@ -188,6 +188,22 @@ def test_routes_become_entries_and_turns_and_trips_are_routed(imported) -> None:
         read_routes(EXAMPLE.with_name("missing.rou.xml"), imported, graph)
 
 
+def test_trips_take_the_routes_sumo_drove_where_given(imported) -> None:
+    # SUMO routes a trip when it departs, by the travel times it measures: its --vehroute-output says where each
+    # went; those routes replace this model's free-flow routing (here s_to_e recorded going straight on)
+    graph = build_network(imported.spec).graph
+    demand = read_routes(EXAMPLE.with_name("example.rou.xml"), imported, graph, driven={"s_to_e": ("S_in", "N_out")})
+    turn = dict(zip(demand.ids, demand.route[:, 0].tolist(), strict=True))
+    assert turn["s_to_e"] == 1 and turn["e_to_w"] == 1  # through as driven; e_to_w, not recorded, routed here
+    assert demand.trips == 2
+    assert "1 of 2 trips take the route SUMO drove; 0 whose route this model cannot drive" in " ".join(demand.notes)
+    # a recorded route it cannot drive (a U-turn): its own
+    back = read_routes(EXAMPLE.with_name("example.rou.xml"), imported, graph, driven={"s_to_e": ("S_in", "S_out")})
+    assert back.route[list(back.ids).index("s_to_e"), 0] == 2
+    assert "0 of 2 trips take the route SUMO drove; 1 whose route" in " ".join(back.notes)
+    assert read_routes(EXAMPLE.with_name("example.rou.xml"), imported, graph).route[:, 0].tolist()[3] == 2
+
+
 def test_permissive_green_is_an_error_unless_asked_to_protect() -> None:
     with pytest.raises(ConfigError, match=r"traffic light C, phase 0: the left turn EL \(link 3\) has permissive"):
         read_net(EXAMPLE)

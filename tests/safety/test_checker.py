@@ -19,8 +19,8 @@ from evcorridor.sim import kernel as K
 BUSY = {"EVCorridor/Intersection-v2": {"demand_vph": (1500.0,) * 4}}
 
 
-def _busy_env(env_id: str = "EVCorridor/Intersection-v2"):
-    env = gym.make(env_id, config={**BUSY.get(env_id, {}), "warmup_s": 120.0})
+def _busy_env(env_id: str = "EVCorridor/Intersection-v2", warmup_s: float = 120.0):
+    env = gym.make(env_id, config={**BUSY.get(env_id, {}), "warmup_s": warmup_s})
     env.reset(seed=0)
     return env, env.unwrapped.core, env.unwrapped.network.graph
 
@@ -187,3 +187,29 @@ def test_a_watched_env_steps_exactly_as_an_unwatched_one(env_id: str) -> None:
         assert r_a == r_b and info_a["rewards"] == info_b["rewards"]
     assert plain.unwrapped.metrics() == watched.unwrapped.metrics()
     assert watched.unwrapped.core.si[K.SI_EXITED] > 10  # traffic went through the boxes meanwhile
+
+
+@pytest.mark.parametrize("inside", [True, False])
+def test_merging_paths_must_keep_their_order_where_they_share_the_road(inside: bool) -> None:
+    # two paths into one lane (a roundabout's entry and its ring): level with each other, measured back from the
+    # lane they run into, is an overlap on their last metres, where the centre lines lie within a vehicle width
+    # (LaneGraph.merge_m); further back the paths run apart, however near their distances to the merge
+    env, core, g = _busy_env("EVCorridor/Roundabout-v3", warmup_s=20.0)  # (its ring not yet full)
+    length = core.settings.vehicle_length_m
+    occupied = set(core.vi[K.I_LANE, core.alive()].tolist())
+    (c, q, shared), *_ = [
+        (c, int(g.merge_idx[k]), float(g.merge_m[k]))
+        for c in range(g.n_lanes)
+        for k in range(g.merge_ptr[c], g.merge_ptr[c + 1])
+        if not {c, int(g.merge_idx[k])} & occupied
+        and min(g.length[c], g.length[g.merge_idx[k]]) > g.merge_m[k] + length + 1.5
+    ]
+    assert shared > 1.0
+    a, b = _approach_cars(core, g)[:2]
+    back = 1.0 if inside else shared + 1.0  # [m] before the common end: the fronts inside the shared end, or not
+
+    def corrupt() -> None:
+        core.vi[K.I_LANE, a], core.vf[K.F_POS, a] = c, g.length[c] - back
+        core.vi[K.I_LANE, b], core.vf[K.F_POS, b] = q, g.length[q] - back - 0.5
+
+    assert ("overlaps" in _check(core, g, corrupt)) == inside
