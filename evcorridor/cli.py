@@ -867,6 +867,7 @@ def soak(
     commands only; the independent checker and the kernel's counters must find nothing and no
     step may raise.
     """
+    from evcorridor.errors import ConfigError
     from evcorridor.safety.checker import CHECKS, KERNEL_COUNTERS
     from evcorridor.safety.soak import VARIANTS
     from evcorridor.safety.soak import soak as run
@@ -887,18 +888,21 @@ def soak(
     ) as progress:
         for env_id in ids:
             task = progress.add_task(f"{env_id} (compiling on first use)", total=episodes)
-            results.append(
-                run(
-                    env_id,
-                    episodes,
-                    first_seed=first_seed,
-                    horizon_s=horizon,
-                    overrides=overrides,
-                    on_episode=lambda _r, task=task, env_id=env_id: progress.update(
-                        task, advance=1, description=env_id
-                    ),
+            try:
+                results.append(
+                    run(
+                        env_id,
+                        episodes,
+                        first_seed=first_seed,
+                        horizon_s=horizon,
+                        overrides=overrides,
+                        on_episode=lambda _r, task=task, env_id=env_id: progress.update(
+                            task, advance=1, description=env_id
+                        ),
+                    )
                 )
-            )
+            except ConfigError as exc:  # (an episode its env cannot hold: a RESCO hour shorter than the horizon)
+                raise _fail(f"{env_id}: {exc}") from None
     table = Table(title=f"Soak: {episodes} random-action episodes per env, {horizon:.0f} s each, maximum demand")
     table.add_column("")
     for r in results:

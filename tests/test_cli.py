@@ -159,3 +159,11 @@ def test_bench_prints_core_env_and_reference_tables() -> None:
     result = runner.invoke(app, ["bench", "--seconds", "0.2", "--skip-highway-env"])
     assert result.exit_code == 0, result.output
     assert "vehicle updates/s" in result.output and "EVCorridor/Grid-v2" in result.output
+
+
+def test_a_soak_longer_than_a_resco_hour_allows_is_refused_by_name() -> None:
+    # the route file's hour, played 3 times faster at maximum demand, holds 1,200 s: warm-up and horizon must fit
+    result = runner.invoke(
+        app, ["soak", "--env", "EVCorridor/RESCO-cologne1-v0", "--episodes", "1", "--horizon", "1300"], env=WIDE
+    )
+    assert_refused(result, "EVCorridor/RESCO-cologne1-v0", "'horizon_s' = 1360", "1200 s")

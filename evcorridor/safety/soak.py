@@ -25,6 +25,7 @@ import gymnasium as gym
 
 from evcorridor.envs.registration import RESCO_IDS
 from evcorridor.safety.checker import SafetyMonitor, SafetyReport
+from evcorridor.scenario.config import RESCO_WINDOW_S
 
 # The largest demand each env's config allows [veh/h], and the lane counts and action modes it offers.
 MAX_DEMAND: dict[str, dict[str, Any]] = {
@@ -105,8 +106,12 @@ def variant(env_id: str, index: int) -> dict[str, Any]:
 
 def episode_config(env_id: str, index: int, horizon_s: float, warmup_s: float = 60.0) -> dict[str, Any]:
     """Return the env config of soak episode ``index`` of ``env_id``: maximum demand, its variant's
-    lanes and action mode, the ambulance entering within the first 30 s."""
+    lanes and action mode, the ambulance entering within the first 30 s (a RESCO scenario's later start no later
+    than its hour, played faster, leaves room for the episode)."""
     v = {k: x for k, x in variant(env_id, index).items() if k != "actions"}
+    if "window_offset_s" in v:  # (a RESCO scenario: later on, as late as the episode still fits in its hour)
+        room = RESCO_WINDOW_S / MAX_DEMAND[env_id]["demand_scale"] - warmup_s - horizon_s
+        v["window_offset_s"] = max(0.0, min(v["window_offset_s"], room))
     return {
         **MAX_DEMAND[env_id],
         **v,

@@ -13,7 +13,15 @@ import gymnasium as gym
 import pytest
 
 import evcorridor
-from evcorridor.safety.soak import VARIANTS, SoakResult, checked_episode, soak, soak_episode, variant
+from evcorridor.safety.soak import (
+    VARIANTS,
+    SoakResult,
+    checked_episode,
+    episode_config,
+    soak,
+    soak_episode,
+    variant,
+)
 
 CASES = [(env_id, i) for env_id in evcorridor.ALL_IDS for i in range(len(VARIANTS[env_id]))]
 
@@ -131,3 +139,13 @@ def test_a_checked_episode_reports_the_step_that_raised_and_ends_there() -> None
     episode = checked_episode(env, seed=0)
     assert episode.steps == 3 and episode.exception.startswith("step 3: action ")
     assert "RuntimeError: controller bug" in episode.exception and episode.report.findings == 0
+
+
+def test_a_resco_episode_starts_later_on_only_as_late_as_its_hour_allows() -> None:
+    # its "later on" variant starts 400 s into the hour (played 3 times faster: 1,200 s), or later no more than
+    # the warm-up and the horizon leave room for: long soak episodes stay in the route file's demand
+    env_id = "EVCorridor/RESCO-cologne1-v0"
+    later = next(i for i, v in enumerate(VARIANTS[env_id]) if v.get("window_offset_s", 0.0) > 0)
+    assert episode_config(env_id, later, 600.0)["window_offset_s"] == 400.0
+    assert episode_config(env_id, later, 1100.0)["window_offset_s"] == 40.0  # (1,200 - 60 - 1,100)
+    gym.make(env_id, config=episode_config(env_id, later, 1100.0))  # (it fits)
