@@ -53,7 +53,6 @@ GIVE_WAY_CURB_M = 8.0  # ... at a give-way junction (a roundabout's entries and 
 CONFLICT_DISTANCE = 3.0  # two paths closer than this (centre lines) conflict [m]
 VEHICLE_WIDTH_M = 2.0  # two paths from one lane share the road until their centre lines are this far apart [m]
 SHORT_ROAD_DECEL_MPS2 = 3.0  # a road between junctions is driven no faster than one can stop on it at this [m/s2]
-SHORT_LOOKBACK_M = 50.0  # after a priority junction, a road this short: who gives way there counts as on its way
 
 
 def _right(d: np.ndarray) -> np.ndarray:
@@ -605,9 +604,7 @@ def build_network(spec: NetworkSpec) -> Network:
         junction_give_way=junction_give_way,
         junction_room_by_length=spec.exit_room_by_length & ~junction_give_way,
         give_way=give_way,
-        look_back=give_way
-        & at_priority
-        & (np.array([hw[int(x)].length if x >= 0 else np.inf for x in next_lane]) < SHORT_LOOKBACK_M),
+        look_back=give_way & at_priority,
         merge_ahead=~np.array([juncs[int(j)].yield_entry if j >= 0 else True for j in junction], dtype=bool)
         & (np.diff(merge_ptr) > 0),
         yield_ptr=yield_ptr,

@@ -89,8 +89,8 @@ class LaneGraph:
     # exit_room_by_length)
     junction_room_by_length: np.ndarray
     give_way: np.ndarray  # bool [L] connectors that give way (from an arm without priority at a give-way junction)
-    # bool [L] give-way connectors of priority junctions into a road shorter than SHORT_LOOKBACK_M: their drivers count
-    # as priority traffic for the junction after it already (from their line they may be there within the lag)
+    # bool [L] give-way connectors of priority junctions: their drivers count as priority traffic for the junction
+    # after it already, as far as they could get there within the lag (one taking its gap there need not stop)
     look_back: np.ndarray
     # bool [L] connectors of priority junctions and signals (a permitted turn) merging with another path into one lane:
     # a driver before its line already keeps behind a vehicle on a merging path nearer the merge (the roundabout's

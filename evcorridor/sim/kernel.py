@@ -2540,8 +2540,8 @@ def _gap_accepted(
                 False,
             ):
                 return False
-            # (who still gives way before them has no priority yet, unless the road between is short, after a
-            # priority junction: from its line there a driver may be here within the lag)
+            # (who still gives way before them has no priority yet at a roundabout's entry; after a priority
+            # junction it counts, as far as it could be here within the lag: taking its gap there, it need not stop)
             back_s, v_back = (
                 (f_ahead_s + g_length[f] / g_speed[f], g_speed[g_source[f]]) if by_segments else (-1.0, v_max)
             )

@@ -149,3 +149,12 @@ def test_a_resco_episode_starts_later_on_only_as_late_as_its_hour_allows() -> No
     assert episode_config(env_id, later, 600.0)["window_offset_s"] == 400.0
     assert episode_config(env_id, later, 1100.0)["window_offset_s"] == 40.0  # (1,200 - 60 - 1,100)
     gym.make(env_id, config=episode_config(env_id, later, 1100.0))  # (it fits)
+
+
+@pytest.mark.slow  # about 20 s
+def test_a_driver_taking_its_gap_at_the_junction_before_is_given_way_to() -> None:
+    # cologne3, 1,100 s: a car took its gap at 13.5 m/s at a priority junction 52 m before the next; a left turn
+    # there, still able to stop, went as if it had to stop first (it counted only behind roads under 50 m)
+    r = _episode("EVCorridor/RESCO-cologne3-v0", 304, seed=304, horizon_s=1100.0)
+    assert not r.exceptions, r.exceptions[0]
+    assert r.report.findings == 0, r.report.summary()
