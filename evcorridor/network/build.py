@@ -538,7 +538,8 @@ def build_network(spec: NetworkSpec) -> Network:
     pairs = [yields.get(c, []) for c in range(n_total)]
     yield_ptr, yield_idx = _csr([[o for o, _ in p] for p in pairs])
     yield_at = np.array([m for p in pairs for _, m in p], dtype=np.float64)
-    # merging at a give-way junction is settled by car following (ordered by the way left to the merge), both ways
+    # merging where one path gives way to the other is settled by car following (ordered by the way left to the
+    # merge), both ways
     merges: list[list[int]] = [[] for _ in range(n_total)]
     for c, p in enumerate(pairs):
         for o, _ in p:

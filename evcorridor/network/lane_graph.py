@@ -99,7 +99,7 @@ class LaneGraph:
     yield_ptr: np.ndarray  # int64 [L + 1] connector c gives way (always, or while permitted) to yield_idx[...]
     yield_idx: np.ndarray  # int64 the priority connectors crossing or merging with its movement
     yield_at_m: np.ndarray  # float64 (as yield_idx) how far along that connector the two movements meet [m]
-    merge_ptr: np.ndarray  # int64 [L + 1] give-way junctions: connectors of the other priority merging into the
+    merge_ptr: np.ndarray  # int64 [L + 1] the connectors one of which gives way to the other, merging into the
     merge_idx: np.ndarray  # int64 same next lane as connector c (merge_idx[merge_ptr[c]:merge_ptr[c + 1]])
     merge_m: np.ndarray  # float64 (as merge_idx) the last metres over which the two paths share the road [m]
     feed_ptr: np.ndarray  # int64 [L + 1] lane q is entered from connectors feed_idx[feed_ptr[q]:feed_ptr[q + 1]]

@@ -25,7 +25,7 @@ import gymnasium as gym
 
 from evcorridor.envs.registration import RESCO_IDS
 from evcorridor.safety.checker import SafetyMonitor, SafetyReport
-from evcorridor.scenario.config import RESCO_WINDOW_S
+from evcorridor.scenario.config import played_window_s
 
 # The largest demand each env's config allows [veh/h], and the lane counts and action modes it offers.
 MAX_DEMAND: dict[str, dict[str, Any]] = {
@@ -110,7 +110,7 @@ def episode_config(env_id: str, index: int, horizon_s: float, warmup_s: float = 
     than its hour, played faster, leaves room for the episode)."""
     v = {k: x for k, x in variant(env_id, index).items() if k != "actions"}
     if "window_offset_s" in v:  # (a RESCO scenario: later on, as late as the episode still fits in its hour)
-        room = RESCO_WINDOW_S / MAX_DEMAND[env_id]["demand_scale"] - warmup_s - horizon_s
+        room = played_window_s(MAX_DEMAND[env_id]["demand_scale"]) - warmup_s - horizon_s
         v["window_offset_s"] = max(0.0, min(v["window_offset_s"], room))
     return {
         **MAX_DEMAND[env_id],

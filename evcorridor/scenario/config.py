@@ -830,6 +830,13 @@ class RoundaboutConfig(NetworkConfig):
 
 
 RESCO_WINDOW_S = 3600.0  # every RESCO scenario's window: one hour [s]
+
+
+def played_window_s(demand_scale: float) -> float:
+    """Return how long RESCO's window lasts played ``demand_scale`` times faster [s]: where its demand ends."""
+    return RESCO_WINDOW_S / demand_scale
+
+
 _RESCO_FIXED = ("spacing_m", "exit_length_m", "phases", "turn_lateral_accel_mps2", "demand_profile")
 
 
@@ -869,11 +876,11 @@ class RescoConfig(NetworkConfig):
                 "file sets the geometry, signal programs and turn speeds, its route file the demand"
             )
         end = self.window_offset_s + self.warmup_s + self.horizon_s
-        if end > RESCO_WINDOW_S / self.demand_scale:
+        if end > played_window_s(self.demand_scale):
             _fail(
                 f"config fields 'window_offset_s' + 'warmup_s' + 'horizon_s' = {end:g}: the episode must fit in "
                 f"RESCO's {RESCO_WINDOW_S:g} s window played {self.demand_scale:g} times faster ('demand_scale'), "
-                f"{RESCO_WINDOW_S / self.demand_scale:g} s: the route file's demand ends there"
+                f"{played_window_s(self.demand_scale):g} s: the route file's demand ends there"
             )
         return self
 

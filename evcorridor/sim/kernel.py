@@ -1797,7 +1797,7 @@ def _accelerations(
                 if gm < gs:
                     gs, vs = gm, vm
         if g_kind[ln] == KIND_CONNECTOR and merge_ptr[ln + 1] > merge_ptr[ln]:
-            # merging at a give-way junction: keep behind whoever is nearer the merge on the other path
+            # merging (one path giving way to the other): keep behind whoever is nearer the merge on the other path
             gm, vm = _merge_gap(ln, x, order, lane_start, lane_n, vf, g_length, merge_ptr, merge_idx, p)
             if gm < gs:
                 gs, vs = gm, vm
@@ -2238,7 +2238,7 @@ def _yield_clear(
 
 @compiled(inline="always")
 def _merges(c, q, merge_ptr, merge_idx):
-    """Do connectors c and q merge at a give-way junction (the order settled by car following, not the box)?"""
+    """Do connectors c and q merge, one giving way to the other (the order settled by car following, not the box)?"""
     for mi in range(merge_ptr[c], merge_ptr[c + 1]):
         if merge_idx[mi] == q:
             return True
