@@ -52,6 +52,7 @@ CURB_RADIUS = 3.0  # extra box half-size beyond the lanes, room for right turns 
 GIVE_WAY_CURB_M = 8.0  # ... at a give-way junction (a roundabout's entries and exits are wider curves) [m]
 CONFLICT_DISTANCE = 3.0  # two paths closer than this (centre lines) conflict [m]
 VEHICLE_WIDTH_M = 2.0  # two paths from one lane share the road until their centre lines are this far apart [m]
+THROUGH_KINK_DEG = 2.0  # a through path bends between the headings of the lanes it joins beyond this angle [deg]
 SHORT_ROAD_DECEL_MPS2 = 3.0  # a road between junctions is driven no faster than one can stop on it at this [m/s2]
 
 
@@ -93,6 +94,24 @@ def ordinary_lanes(jn: JunctionSpec, arm: int, turn: int) -> tuple[int, ...]:
     if spec.lane_turns:
         return tuple(i for i, turns in enumerate(spec.lane_turns) if turn in turns)
     return permitted_lanes(spec.lanes_in, turn, jn.turns(arm))
+
+
+def lane_shift(n: int, m: int, turn: int, normal: tuple[int, ...]) -> int:
+    """Return the shift by which ``turn``'s paths from an approach of ``n`` lanes enter a road of ``m``: lane i
+    into lane ``min(max(i - shift, 0), m - 1)``. Where the counts differ the median lanes line up for left turns,
+    the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends); unless the lanes
+    ordinary traffic makes the turn from (``normal``) would then share target lanes while others stay unused (a
+    road's through lanes beside the median with right-turn lanes at its curb): then the nearest shift that keeps
+    as many of them apart as there are target lanes for them."""
+    preferred = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
+
+    def apart(shift: int) -> int:
+        return len({min(max(i - shift, 0), m - 1) for i in normal})
+
+    best = min(len(normal), m)
+    if not normal or apart(preferred) >= best:
+        return preferred
+    return min((s for s in range(-m, n + 1) if apart(s) >= best), key=lambda s: (abs(s - preferred), s))
 
 
 def _has_exclusive_lefts(jn: JunctionSpec) -> bool:
@@ -395,9 +414,7 @@ def build_network(spec: NetworkSpec) -> Network:
             limit = vmax * min(jn.arms[arm].speed_in_share, share_out)  # type: ignore[union-attr]
             n, m = len(app_lanes[a_id]), len(target)
             normal = _give_way_lanes(jn, arm, turn, n) if jn.yield_entry else ordinary_lanes(jn, arm, turn)
-            # lane i into target lane i; where the lane counts differ the median lanes line up for left turns,
-            # the curb lanes for right turns, and through lanes drop at the median (a left-turn bay ends)
-            shift = 0 if turn == 0 else n - m if turn == 2 else max(n - m, 0)
+            shift = lane_shift(n, m, turn, normal)
             # (a lane shared while the median one is an emergency lane; a give-way junction has none)
             shared = normal == (0,) and not jn.give_way
             for i in range(n):
@@ -411,7 +428,7 @@ def build_network(spec: NetworkSpec) -> Network:
                     if tgt >= m or (k == 1 and jn.yield_entry):  # (a roundabout has no emergency lanes)
                         continue
                     p1 = hw[target[tgt]].position(0, 0)
-                    lane, radius = _turn_path(p0, d0, p1, d1, turn)
+                    lane, radius = _turn_path(p0, d0, p1, d1, turn, curved_through=spec.curved_through_paths)
                     speed = limit if turn == 1 else min(limit, float(np.sqrt(spec.turn_lateral_accel_mps2 * radius)))
                     if jn.yield_entry and turn == 1:
                         # a roundabout's ring between its arcs: no faster than the arcs either side
@@ -706,11 +723,18 @@ def _turn_path(
     d1: np.ndarray,
     turn: int,
     line_types: tuple[LineType, LineType] = (LineType.NONE, LineType.NONE),
+    curved_through: bool = False,
 ) -> tuple[AbstractLane, float]:
     """Return the path from p0 (heading d0) to p1 (heading d1) and its smallest radius [m]:
-    straight for through, a circular arc when the two offsets match, else a quadratic
-    Bezier through the tangents' intersection."""
+    straight for through (with ``curved_through``, a cubic Bezier between the two headings where the line from
+    p0 to p1 is more than ``THROUGH_KINK_DEG`` off either: a road leaving a junction offset from the one
+    arriving), a circular arc when the two offsets match, else a quadratic Bezier through the tangents'
+    intersection."""
     if turn == 1:
+        chord = (p1 - p0) / max(float(np.linalg.norm(p1 - p0)), 1e-9)
+        if curved_through and min(float(chord @ d0), float(chord @ d1)) < np.cos(np.radians(THROUGH_KINK_DEG)):
+            # (a straight line would leave its lane at an angle, towards the paths of the lanes beside it)
+            return _bend_path(p0, d0, p1, d1, line_types)
         return StraightLane(p0, p1, line_types=line_types), np.inf
     n0 = _right(d0) if turn == 2 else -_right(d0)
     n1 = _right(d1) if turn == 2 else -_right(d1)

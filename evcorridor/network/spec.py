@@ -250,6 +250,10 @@ class NetworkSpec:
     # gaps) of the vehicles on that lane, SUMO's rule (an imported network); False, behind its last vehicle if that
     # one stands, else the whole lane (a moving queue makes room as fast as one follows it; the built-in networks)
     exit_room_by_length: bool = False
+    # a through path between a lane and one offset from its line: True, a curve leaving and joining the two lanes
+    # along their headings (an imported network, as SUMO's internal lanes); False, a straight line (the built-in
+    # networks, whose offset through paths keep their released shape)
+    curved_through_paths: bool = False
     # vehicles may also depart at the start of every road between two junctions (an imported network: SUMO's trips
     # begin on any edge); those entries follow the boundary's, in approach order
     inner_entries: bool = False

@@ -821,6 +821,7 @@ class _Importer:
             max_route_junctions=len(specs) + 2,
             name=self.name,
             exit_room_by_length=True,  # (SUMO's drivers do not enter a junction they could not leave)
+            curved_through_paths=True,  # (SUMO's through lanes inside a junction follow the lanes they join)
             inner_entries=True,  # (SUMO's trips may begin on any edge, between junctions too)
         )
 

@@ -88,9 +88,9 @@ def _within_the_bar_on_the_window_and_the_same_vehicles(name: str):
 
 
 def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehicles_in_sumo() -> None:
-    # measured on the routes SUMO drove: 1,814 trips finished (SUMO 2,001), 126.5 s mean travel time against SUMO's
-    # whole window 114.9 s (+10.1%) and SUMO's for the same vehicles 114.2 s (+10.8%); routed here by free-flow time
-    # instead, 1,811 trips, 129.4 s (+12.5%); its roads' limits differ (2.8 to 13.9 m/s), each kept; the trips
+    # measured on the routes SUMO drove: 1,814 trips finished (SUMO 2,001), 126.7 s mean travel time against SUMO's
+    # whole window 114.9 s (+10.3%) and SUMO's for the same vehicles 114.2 s (+11.0%); routed here by free-flow time
+    # instead, 1,811 trips, 129.4 s (+12.6%); its roads' limits differ (2.8 to 13.9 m/s), each kept; the trips
     # starting or ending on a road inside the network are carried (before they were left out: 1,155 trips, 105.1 s)
     ours = _within_the_bar_on_the_window_and_the_same_vehicles("cologne8")
     assert ours.finished > 0.85 * SUMO_REFERENCE["cologne8"].finished
@@ -106,7 +106,7 @@ def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehi
 
 @pytest.mark.slow  # about 10 s
 def test_cologne3_replays_within_the_bar_with_its_close_nodes_joined() -> None:
-    # measured: 2,297 trips finished (SUMO 2,813), 69.8 s mean travel time (71.3: -2.1%), SUMO's for the same vehicles
+    # measured: 2,297 trips finished (SUMO 2,813), 69.7 s mean travel time (71.2: -2.2%), SUMO's for the same vehicles
     # 70.4 s (-0.9%); its light and the three priority nodes 5-18 m around it are one junction, and so are two
     # priority nodes 11 m apart; a one-way road merging inside the joined junction enters by the road it joins
     ours = _within_the_bar_on_the_window_and_the_same_vehicles("cologne3")
@@ -118,21 +118,17 @@ def test_cologne3_replays_within_the_bar_with_its_close_nodes_joined() -> None:
 
 
 @pytest.mark.slow  # about 15 s
-def test_ingolstadt7_replays_within_a_quarter_of_sumo_with_its_clusters_joined() -> None:
-    # measured on the routes SUMO drove: 2,786 trips finished (SUMO 2,868), 167.8 s mean travel time against SUMO's
-    # whole window 139.3 s (+20.4%, outside the bar) and SUMO's for the same vehicles 140.6 s (+19.3%); routed here by
-    # free-flow time, 2,797 trips, 161.2 s (+15.7%); six joined junctions; at two lights SUMO runs together two
-    # movements whose paths here cross or merge: one gives way (permitted), one goes only in its other phase
-    # (docs/traffic-model.md says why, and where the time goes)
-    pytest.importorskip("sumo", reason="SUMO itself comes with the sumo-compare extra")
-    ours = replay("ingolstadt7", driven=sumo_run("ingolstadt7"))
-    assert abs(ours.mean_travel_time_s / SUMO_REFERENCE["ingolstadt7"].mean_travel_time_s - 1) < 0.25
-    theirs = sumo_same_vehicles("ingolstadt7", ours.finished_ids)
-    assert abs(ours.mean_travel_time_s / theirs.mean_travel_time_s - 1) < 0.25
-    assert theirs.finished > 0.97 * ours.finished and ours.finished > 0.95 * SUMO_REFERENCE["ingolstadt7"].finished
+def test_ingolstadt7_replays_within_the_bar_with_its_clusters_joined() -> None:
+    # measured on the routes SUMO drove: 2,812 trips finished (SUMO 2,868), 138.3 s mean travel time against SUMO's
+    # whole window 139.3 s (-0.7%) and SUMO's for the same vehicles 141.3 s (-2.1%); routed here by free-flow time,
+    # 2,814 trips, 132.9 s (-4.7%); six joined junctions; at one light SUMO runs together two movements whose
+    # paths here merge: one goes only in its other phase. Before its through paths followed their lanes'
+    # headings, a left turn gave way to the through lane beside it (+20.4%), and a right turn to another
+    ours = _within_the_bar_on_the_window_and_the_same_vehicles("ingolstadt7")
+    assert ours.finished > 0.95 * SUMO_REFERENCE["ingolstadt7"].finished
     assert sum("one junction here" in n for n in ours.notes) == 6
     resolved = [n for n in ours.notes if "go together in SUMO's program and their paths here cross or merge" in n]
-    assert len(resolved) == 2 and any("(permitted)" in n for n in resolved) and any("only" in n for n in resolved)
+    assert len(resolved) == 1 and "only" in resolved[0]  # (the right turn's path once crossed the through one's)
     left_out = sum(int(n.split()[0]) for n in ours.notes if "vehicles left out" in n)
     assert left_out < 0.01 * ours.loaded  # (10: a dead-end spur, inside a joined junction, a road out of the network)
 

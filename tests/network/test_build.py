@@ -8,7 +8,7 @@ import pytest
 
 from evcorridor.errors import ConfigError
 from evcorridor.network.arterial import arterial_spec
-from evcorridor.network.build import build_network, default_phases, permitted_lanes
+from evcorridor.network.build import build_network, default_phases, lane_shift, permitted_lanes
 from evcorridor.network.lane_graph import KIND_CONNECTOR, PERM_EV, PERM_NORMAL
 from evcorridor.network.spec import ArmSpec, JunctionSpec, NetworkSpec, movement_code, movement_name
 from evcorridor.scenario.config import ArterialConfig
@@ -138,6 +138,55 @@ def test_a_dropped_lane_ends_at_the_median() -> None:
     # the two paths merging into lane 0 conflict (different lanes)
     assert g.conflict[g.conn[lanes[0], 1], g.conn[lanes[1], 1]]
     assert net.phase_plans[0] == (("NL", "NT", "NR"), ("EL", "ET", "ER"), ("SL", "ST", "SR"), ("WL", "WT", "WR"))
+
+
+def test_through_lanes_beside_the_median_keep_apart_into_a_narrower_road() -> None:
+    from dataclasses import replace
+
+    # W: 4 lanes, through from the two beside the median, right from the two at the curb (ingolstadt7's road
+    # into its light from the west); E, the road they enter, has 2: the median lanes line up with its two lanes
+    # (dropping lanes at the median, both through lanes would share its lane 0 and leave lane 1 to the ambulance)
+    west = replace(_boundary(4, 4), lane_turns=((1,), (1,), (2,), (2,)), no_turns=(0,))
+    arms = (_boundary(2), _boundary(2, 2), _boundary(2), west)
+    g = build_network(_spec(JunctionSpec(0.0, 0.0, arms))).graph
+    lanes = g.approach_lanes[g.approach_at(0, W), :4]
+    east_exit = g.exit_lanes[g.exit_at(0, E)]
+    assert [int(np.flatnonzero(east_exit == g.next[g.conn[ln, 1]])[0]) for ln in lanes[:2]] == [0, 1]
+    assert all(g.perm[g.conn[ln, 1]] == PERM_NORMAL for ln in lanes[:2])
+    south_exit = g.exit_lanes[g.exit_at(0, S)]
+    assert [int(np.flatnonzero(south_exit == g.next[g.conn[ln, 2]])[0]) for ln in lanes[2:]] == [0, 1]
+    assert lane_shift(4, 2, 1, (1, 2)) == 1 and lane_shift(4, 2, 1, (0, 1)) == 0  # the nearest shift that does
+    assert lane_shift(4, 3, 1, (1, 2, 3)) == 1 and lane_shift(3, 2, 1, (0, 1, 2)) == 1  # (the rule where it holds)
+
+
+def test_an_offset_through_path_follows_its_lanes_where_the_network_asks() -> None:
+    from dataclasses import replace
+
+    from highway_env.road.lane import StraightLane
+
+    # the E road leaves at a bearing of 70 deg, the W road arrives along 90 deg: with curved_through_paths (an
+    # imported network) the through paths leave and join their lanes along the lanes' headings, as SUMO's
+    # internal lanes do; without, a straight line between the two ends (the built-in networks' released shape)
+    arms = (_boundary(1), replace(_boundary(2), heading_deg=70.0), _boundary(1), _boundary(2))
+    spec = _spec(JunctionSpec(0.0, 0.0, arms))
+
+    def kinks(net) -> list[tuple[float, float]]:  # (at the start, at the end) of each through path from W [deg]
+        g = net.graph
+        out = []
+        for ln in g.approach_lanes[g.approach_at(0, W), :2]:
+            path, into = net.lanes[int(g.conn[ln, 1])], net.lanes[int(g.next[g.conn[ln, 1]])]
+            arrive = net.lanes[int(ln)].heading_at(net.lanes[int(ln)].length)
+            ends = (path.heading_at(0.0) - arrive, path.heading_at(path.length) - into.heading_at(0.0))
+            out.append(tuple(float(np.degrees(abs(np.angle(np.exp(1j * k))))) for k in ends))
+        return out
+
+    straight, curved = build_network(spec), build_network(replace(spec, curved_through_paths=True))
+    assert all(isinstance(straight.lanes[int(c)], StraightLane) for c in straight.graph.conn[:, 1] if c >= 0)
+    assert all(start > 2.0 or end > 2.0 for start, end in kinks(straight))
+    assert all(start < 1.0 and end < 1.0 for start, end in kinks(curved))  # (its polyline's first and last segment)
+    # a through path running straight on stays a line (N's one lane into S's)
+    g = curved.graph
+    assert isinstance(curved.lanes[int(g.conn[g.approach_lanes[g.approach_at(0, N), 0], 1])], StraightLane)
 
 
 def test_junctions_keep_their_own_phase_plans() -> None:
