@@ -25,7 +25,13 @@ over the edges between its nodes, to an edge leaving it), so a turn without a wa
 that turn. At a joined light a way that passes no signal (a slip road past it) goes in every phase,
 giving way, and a movement that gives way at an unsignalized node inside to another green with it is
 permitted there; a one-way road from the boundary that merges inside the group into another boundary
-road enters by that road (noted, its right of way not modelled). Each join is noted. A joined junction's
+road enters by that road (noted, its right of way not modelled); where more than four roads remain, the road of
+lowest SUMO priority among those leaving it at a member without a light is cut off it (from its other end a road
+to the network's edge; noted, and the vehicles routed over the cut are left out). Nodes with lights of their own
+joined into one junction run their programs together as one light: a phase wherever one of them changes, a
+shorter cycle stretched to the longest (noted); a way through two of them goes where the light it enters by
+shows green (one box: it does not wait between them), permitted where a later one's green is permissive. Each
+join is noted. A joined junction's
 roads leave it at the headings they leave its members by, or, where two of those lie within
 ``SIDE_BY_SIDE_DEG`` (a slip road beside the main road, each at a node of its own) or bend its movements
 more than their names allow, at the headings from its centre. Where all the roads to join at once would
@@ -52,7 +58,7 @@ others compatible with it under SUMO's junction logic, at the duration of the ph
 ``"error"`` (the default) refuses it, naming the light, phase and link.
 
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
-traffic light or phase: junctions of more than four roads, other node types (``allway_stop``,
+traffic light or phase: junctions of more than four roads (but for the cut above), other node types (``allway_stop``,
 ``traffic_light_unregulated``, ...), a road bending more than ``MAX_BEND_DEG``, a movement green on some
 of its lanes only. A ``zipper`` node is a priority junction (SUMO's drivers merge there taking turns;
 here the junction logic's circle of giving way is broken, one road giving way, noted), and so is a
@@ -237,6 +243,14 @@ class _Bent(Exception):
         self.nodes, self.error = nodes, error
 
 
+class _Cut(Exception):
+    """A joined junction of more than four roads: the edges (both directions) of the road cut off it."""
+
+    def __init__(self, edges: frozenset[str]) -> None:
+        super().__init__(", ".join(sorted(edges)))
+        self.edges = edges
+
+
 def _lane_heading(shape: list[tuple[float, float]], last: bool) -> float:
     """Return the bearing [deg] of a lane's first (or ``last``) segment (SUMO's y points north)."""
     (x0, y0), (x1, y1) = shape[-2:] if last else shape[:2]
@@ -283,19 +297,39 @@ class _Path:
     def getTLSID(self) -> str:  # noqa: N802
         return next((c.getTLSID() for c in self.conns if c.getTLSID()), "")
 
-    def tl_links(self) -> list[int]:
-        """Return the traffic-light link indices of its connections."""
-        return [c.getTLLinkIndex() for c in self.conns if c.getTLSID()]
+    def tl_links(self) -> list[tuple[str, int]]:
+        """Return the traffic-light links (light, link index) of its connections."""
+        return [(c.getTLSID(), c.getTLLinkIndex()) for c in self.conns if c.getTLSID()]
 
     def __str__(self) -> str:
         return " -> ".join([self.getFrom().getID()] + [c.getTo().getID() for c in self.conns])
 
 
-def _tl_links(conn: Any) -> list[int]:
-    """Return the traffic-light link indices of a connection or of a joined junction's path."""
+def _tl_links(conn: Any) -> list[tuple[str, int]]:
+    """Return the traffic-light links (light, link index) of a connection or of a joined junction's path."""
     if isinstance(conn, _Path):
         return conn.tl_links()
-    return [conn.getTLLinkIndex()] if conn.getTLSID() else []
+    return [(conn.getTLSID(), conn.getTLLinkIndex())] if conn.getTLSID() else []
+
+
+def _joint_program(tl_ids: list[str], programs: list[Any]) -> list[tuple[float, dict[tuple[str, int], str]]]:
+    """Return the phases (duration [s], state of each link (light, index)) of the lights ``tl_ids`` running
+    ``programs`` together from one start: a phase wherever one of them changes (one light: its own phases). A
+    shorter cycle is stretched to the longest (its phases in proportion), as one junction runs one cycle."""
+    cycles = [sum(float(ph.duration) for ph in prog.getPhases()) for prog in programs]
+    ends = [
+        [t * max(cycles) / c for t in itertools.accumulate(float(ph.duration) for ph in prog.getPhases())]
+        for prog, c in zip(programs, cycles, strict=True)
+    ]
+    out, start = [], 0.0
+    for end in sorted({round(t, 6) for e in ends for t in e}):
+        state = {}
+        for tl_id, prog, e in zip(tl_ids, programs, ends, strict=True):
+            phase = prog.getPhases()[next(k for k, t in enumerate(e) if t > start + 1e-6)]
+            state.update({(tl_id, i): ch for i, ch in enumerate(phase.state)})
+        out.append((end - start, state))
+        start = end
+    return out
 
 
 class _Joined:
@@ -303,7 +337,9 @@ class _Joined:
     (``build.short_links``). It answers as one sumolib node does: its roads are those that leave the group, its
     connections the ways through it (:class:`_Path`), its right of way that of the nodes on them."""
 
-    def __init__(self, net: Any, ids: set[str], junctions: set[str], lanes: Any) -> None:
+    def __init__(
+        self, net: Any, ids: set[str], junctions: set[str], lanes: Any, cut: frozenset[str] = frozenset()
+    ) -> None:
         self.nodes = sorted(ids)  # every SUMO node inside it: ``junctions`` and the bends of the roads between them
         self.members = [net.getNode(i) for i in self.nodes if i in junctions]
         inside = set(ids)
@@ -315,14 +351,15 @@ class _Joined:
         )
         inner = set(self.inner)
         nodes = [net.getNode(i) for i in self.nodes]
-        self._inc = [e for n in nodes for e in n.getIncoming() if lanes(e) and e.getID() not in inner]
-        self._out = [e for n in nodes for e in n.getOutgoing() if lanes(e) and e.getID() not in inner]
+        # (a road cut off it, see _Importer._cut_road, is none of its roads)
+        self._inc = [e for n in nodes for e in n.getIncoming() if lanes(e) and e.getID() not in inner | cut]
+        self._out = [e for n in nodes for e in n.getOutgoing() if lanes(e) and e.getID() not in inner | cut]
         xs, ys = zip(*(m.getCoord() for m in self.members), strict=True)
         self._coord = (float(np.mean(xs)), float(np.mean(ys)))
         self.spread_m = max(math.dist(self._coord, m.getCoord()) for m in self.members)  # centre to furthest [m]
-        self._paths = self._ways(inner)
+        self._paths = self._ways(inner, cut)
 
-    def _ways(self, inner: set[str]) -> list[_Path]:
+    def _ways(self, inner: set[str], cut: frozenset[str]) -> list[_Path]:
         """Return a way from each lane arriving at the group to each edge leaving it: the shortest (fewest
         connections), of those one that keeps to its lanes if any does (else it changes lanes on an inner edge)."""
         out = []
@@ -337,6 +374,8 @@ class _Joined:
                     later = []
                     for way in frontier:
                         to = way[-1].getTo()
+                        if to.getID() in cut:
+                            continue
                         if to.getID() not in inner:
                             path = _Path(way)
                             best = found.get(to.getID())
@@ -407,6 +446,8 @@ class _Importer:
         self._u_turns: dict[str, list[str]] = {}  # node -> its U-turn connections
         self._joined_of: dict[str, _Joined] = {}  # SUMO node id -> the joined junction it is part of
         self._centred: set[frozenset[str]] = set()  # joined junctions whose roads' headings are from their centre
+        self._cut: frozenset[str] = frozenset()  # edges of roads cut off joined junctions of five roads (_cut_road)
+        self._cut_notes: list[str] = []  # ... and what each cut was
 
     # ---- topology
     def _bearing(self, node: Any, edge: Any, centred: bool = False) -> float:
@@ -655,6 +696,34 @@ class _Importer:
         self._arm_cache[node.getID()] = arms
         return arms
 
+    def _cut_road(self, node: _Joined, arms: list[_Road]) -> None:
+        """Raise _Cut with the road to cut off joined junction ``node`` of more than four roads: of those leaving it
+        at a member without a light, the one of lowest SUMO priority (then fewest lanes), noted; from its other end
+        it is a boundary road. Return where none is left to cut (the caller then refuses the junction)."""
+
+        def member(road: _Road) -> Any:
+            return road.inc.getToNode() if road.inc is not None else road.out.getFromNode()
+
+        def rank(road: _Road) -> tuple[int, int, str]:
+            edges = [e for e in (road.inc, road.out) if e is not None]
+            return max(e.getPriority() for e in edges), sum(self._lanes(e) for e in edges), edges[0].getID()
+
+        candidates = [r for r in arms if not self._signalized(member(r))]
+        if not candidates:
+            return
+        road = min(candidates, key=rank)
+        edges = frozenset(e.getID() for e in (road.inc, road.out) if e is not None)
+        if edges <= self._cut:
+            return
+        end = road.inc_end if road.inc is not None else road.out_end
+        self._cut_notes.append(
+            f"junction {node.getID()}: {len(arms)} roads meet there, a junction has at most four; the road of edges "
+            f"{', '.join(sorted(edges))} (SUMO priority {rank(road)[0]}, the lowest of those at node "
+            f"{member(road).getID()}, which has no light) is cut off it"
+            + (f"; at node {end.getID()} it is a road to the network's edge" if end is not None else "")
+        )
+        raise _Cut(edges)
+
     def _signalized(self, node: Any) -> bool:
         """Return whether ``node`` is a traffic light driving some of its links (a ``traffic_light`` node whose file
         has no program for any of them gives way as SUMO's junction logic says, as a priority node does: noted)."""
@@ -681,10 +750,12 @@ class _Importer:
             self.notes, self._arm_cache, self._u_turns = [], {}, {}
             self._joined_of = {}
             for group in groups:
-                joined = _Joined(self.net, group, {n.getID() for n in candidates}, self._lanes)
+                joined = _Joined(self.net, group, {n.getID() for n in candidates}, self._lanes, self._cut)
                 self._joined_of.update(dict.fromkeys(joined.nodes, joined))
             try:
                 return self._import(candidates)
+            except _Cut as cut:  # (then imported again without it)
+                self._cut |= cut.edges
             except _Bent as bent:  # (its headings from its centre, once)
                 if bent.nodes in self._centred:
                     raise bent.error from None
@@ -716,7 +787,7 @@ class _Importer:
             merged = ids.union(*touching)
             out = [g for g in out if not g & ids] + [merged]
             members = [n for n in (self.net.getNode(i) for i in merged) if len(self._arms(n)) >= 3]
-            spread = max(math.dist(m.getCoord(), n.getCoord()) for m in members for n in members)
+            spread = max((math.dist(m.getCoord(), n.getCoord()) for m in members for n in members), default=0.0)
             if spread > JOIN_WITHIN_M:
                 raise ConfigError(
                     f"{close.error} (joining them and the nodes near would make one junction {spread:.0f} m across; "
@@ -745,6 +816,7 @@ class _Importer:
             raise ConfigError(f"{self.name}: no node joins three or more roads: there is no junction to import")
         for joined in dict.fromkeys(self._joined_of.values()):
             self.notes.append(joined.note())
+        self.notes.extend(self._cut_notes)
         for node_id, node in sorted(self._folded.items()):
             self.notes.append(
                 f"node {node_id} ({node.getType()}, {len(self._arms(node))} roads, at the network's edge): folded into "
@@ -769,11 +841,17 @@ class _Importer:
                     road.out_chain, out_end = self._follow(road.out, False)
                     if out_end.getID() in self._folded:
                         road.exits = self._branches(out_end, False, road.out_chain[-1])
+                # (a road cut off a joined junction ends at the network's edge there)
                 road.inc_end, road.out_end = (
-                    n if n is not None and n.getID() not in self._folded else None for n in (inc_end, out_end)
+                    n
+                    if n is not None and n.getID() not in self._folded and not {e.getID() for e in chain} & self._cut
+                    else None
+                    for n, chain in ((inc_end, road.inc_chain), (out_end, road.out_chain))
                 )
             if len(arms) > 4 and isinstance(node, _Joined):
                 arms = self._fold_merges(node, arms, junctions)
+                if len(arms) > 4:
+                    self._cut_road(node, arms)
             if len(arms) > 4:
                 raise ConfigError(f"node {node.getID()}: {len(arms)} roads meet there; a junction has at most four")
             arms_of.append(arms)
@@ -1120,16 +1198,24 @@ class _Importer:
     ) -> tuple[tuple[tuple[str, ...], ...], tuple[tuple[str, ...], ...], tuple[float, ...]]:
         """Return the phase plan, each phase's permitted movements (``permissive="yield"``) and the green durations
         [s] of ``node``'s traffic light (its first program), from its connections ``conns`` (:meth:`_turns`)."""
-        owners = sorted({c.getTLSID() for *_, c in conns if c.getTLSID()})
-        if len(owners) != 1:
-            raise ConfigError(
-                f"node {node.getID()}: its links belong to traffic lights {owners}; one light per junction"
+        owners = sorted({tl for *_, c in conns for tl, _ in _tl_links(c)})
+        programs = []
+        for owner in owners:
+            tl = next(tl for tl in self.net.getTrafficLights() if tl.getID() == owner)
+            if any(self._node(c.getFrom().getToNode()) is not node for c in self._tl_connections(tl)):
+                raise ConfigError(f"traffic light {owner} drives several junctions; a light drives one junction here")
+            programs.append(next(iter(tl.getPrograms().values())))
+        tl_id = "+".join(owners)  # (lights of nodes joined into one junction run their programs together: noted)
+        phases = _joint_program(owners, programs)
+        if len(owners) > 1:
+            cycles = [sum(float(ph.duration) for ph in prog.getPhases()) for prog in programs]
+            self.notes.append(
+                f"junction {node.getID()}: traffic lights {', '.join(owners)} (cycles "
+                f"{', '.join(f'{c:g} s' for c in cycles)}"
+                + (f", here all {max(cycles):g} s" if max(cycles) - min(cycles) > 1e-6 else "")
+                + f") run together as one, {len(phases)} phases where one changes; a way through two goes where it "
+                "enters (it does not wait between them), giving way where a later one is permissive"
             )
-        tl_id = owners[0]
-        tl = next(tl for tl in self.net.getTrafficLights() if tl.getID() == tl_id)
-        if any(self._node(c.getFrom().getToNode()) is not node for c in self._tl_connections(tl)):
-            raise ConfigError(f"traffic light {tl_id} drives several nodes; one light per junction is imported")
-        program = next(iter(tl.getPrograms().values()))
         links = _links_by_movement(conns, slots)
         # (a joined junction's way that passes no signal, e.g. a slip road past it: permitted in every phase)
         free = sorted(mv for mv, cs in links.items() if not any(_tl_links(c) for c in cs))
@@ -1137,21 +1223,22 @@ class _Importer:
         plan, allowed, green = [], [], []
         right_on_red: dict[str, list[int]] = {}
         permissive: dict[str, list[int]] = {}  # movement -> phases it is green in permissively
-        for p, phase in enumerate(program.getPhases()):
-            state = phase.state
-            if "y" in state or "Y" in state:
+        durations = [d for d, _ in phases]
+        for p, (duration, state) in enumerate(phases):
+            if "y" in state.values() or "Y" in state.values():
                 continue  # a transition: the core's own yellow and all-red
             on, yielding = [], []
             for mv, cs in sorted(links.items()):
                 idx = [i for c in cs for i in _tl_links(c)]
-                chars = {state[i] for i in idx}
+                chars = {_way_state([state[i] for i in _tl_links(c)]) for c in cs if _tl_links(c)}
                 if chars <= {"G"}:
                     on.append(mv)
                 elif "g" in chars and chars <= {"G", "g"}:
                     if self.permissive == "error":
                         first = next(i for i in idx if state[i] == "g")
                         raise ConfigError(
-                            f"traffic light {tl_id}, phase {p}: the {TURN_NAMES[_turn_of(mv)]} turn {mv} (link {first}) "
+                            f"traffic light {tl_id}, phase {p}: the {TURN_NAMES[_turn_of(mv)]} turn {mv} "
+                            f"(link {_link_name(first, owners)}) "
                             "has permissive green 'g' (permissive='yield' lets it go permitted, giving way; "
                             "'protected' makes it wait for a protected phase)"
                         )
@@ -1160,7 +1247,8 @@ class _Importer:
                         yielding.append(mv)
                 elif not chars <= {"r", "s"}:
                     raise ConfigError(
-                        f"traffic light {tl_id}, phase {p}: movement {mv} (links {idx}) shows "
+                        f"traffic light {tl_id}, phase {p}: movement {mv} "
+                        f"(links {[_link_name(i, owners) for i in idx]}) shows "
                         f"{''.join(state[i] for i in idx)!r}; a movement is green or red on all its lanes"
                     )
                 elif "s" in chars:
@@ -1168,7 +1256,7 @@ class _Importer:
             if on or yielding:
                 plan.append(tuple(on))
                 allowed.append(tuple(yielding))
-                green.append(float(phase.duration))
+                green.append(duration)
         if not plan:
             raise ConfigError(f"traffic light {tl_id}: no phase shows green to a whole movement")
         if self.permissive == "yield":
@@ -1178,7 +1266,7 @@ class _Importer:
                     "way (by the critical headway) to the phase's protected movements they cross"
                 )
         else:
-            self._protect(tl_id, program, plan, green, permissive, links)
+            self._protect(tl_id, durations, plan, green, permissive, links)
             allowed = []  # (nothing permitted: SUMO's permissive turns wait for protected phases)
         if isinstance(node, _Joined):
             allowed = self._give_way_inside(node, links, plan, allowed or [()] * len(plan))
@@ -1224,7 +1312,7 @@ class _Importer:
     def _protect(
         self,
         tl_id: str,
-        program: Any,
+        durations: list[float],
         plan: list[tuple[str, ...]],
         green: list[float],
         permissive: dict[str, list[int]],
@@ -1244,7 +1332,7 @@ class _Importer:
         groups = self._compatible_groups(never, links)
         for group in groups:  # turns SUMO only lets go permissively: a protected phase of their own
             plan.append(tuple(group))
-            green.append(min(float(program.getPhases()[p].duration) for mv in group for p in permissive[mv]))
+            green.append(min(durations[p] for mv in group for p in permissive[mv]))
         if groups:
             self.notes.append(
                 f"traffic light {tl_id}: {', '.join(never)} are green only permissively ('g'); each group "
@@ -1313,6 +1401,21 @@ class _Importer:
                         f"median); SUMO's connections use {sorted(sumo[(slot, t)])}"
                     )
         return dataclasses.replace(jn, arms=tuple(arms))
+
+
+def _way_state(chars: list[str]) -> str:
+    """Return the signal state of a way through a junction from its links' states in driving order: its first's
+    (where it enters), permissive ``g`` where that is green and a later one's is (it gives way there). A way
+    through two lights of one joined junction does not wait between them for the second (one box, no room to
+    stand between), so a later red or yellow is not waited for."""
+    first = chars[0]
+    return "g" if first == "G" and "g" in chars[1:] else first
+
+
+def _link_name(link: tuple[str, int], owners: list[str]) -> str:
+    """Return how a message names traffic-light link (light, index): its index, with its light where several
+    drive the junction."""
+    return str(link[1]) if len(owners) == 1 else f"{link[0]} {link[1]}"
 
 
 def _links_by_movement(conns: list[tuple[int, int, int, Any]], slots: list[int]) -> dict[str, list[Any]]:

@@ -487,9 +487,11 @@ def test_trips_may_start_and_end_on_a_road_between_two_junctions(priority_net, t
     assert ended_on_link.sum() == 3  # the three ending on C_P left there, the other by P's east exit
 
 
-def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]]):
+def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]], priority: dict[str, int] | None = None):
     """Return the network netconvert makes of ``nodes`` (id -> x, y, type; "" for a dead end) and one-way
-    ``edges`` (from, to, shape: "" for straight), two lanes each, read by the importer."""
+    ``edges`` (from, to, shape: "" for straight), two lanes each, read by the importer; ``priority``: edge id
+    (``"A_B"``) -> its SUMO priority, where not netconvert's default."""
+    priority = priority or {}
     import subprocess
     from pathlib import Path
 
@@ -504,7 +506,9 @@ def _netconvert(tmp_path, nodes: dict, edges: list[tuple[str, str, str]]):
     (tmp_path / "s.edg.xml").write_text(
         "<edges>"
         + "".join(
-            f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"' + (f' shape="{sh}"/>' if sh else "/>")
+            f'<edge id="{a}_{b}" from="{a}" to="{b}" numLanes="2" speed="13.89"'
+            + (f' priority="{priority[f"{a}_{b}"]}"' if f"{a}_{b}" in priority else "")
+            + (f' shape="{sh}"/>' if sh else "/>")
             for a, b, sh in edges
         )
         + "</edges>"
@@ -705,6 +709,105 @@ def test_a_joined_junction_runs_and_the_checker_finds_nothing(tmp_path) -> None:
         core.advance(1.0)
     report = monitor.finish(core)
     # (measured: 323 crossings; the entries saturate, and the ways past the light give way through each change)
+    assert report.findings == 0 and report.crossings > 250, report.summary()
+
+
+def _two_lights(tmp_path):
+    """Return the imported network of two T-junction lights 24 m apart on one north-south road, A (a road east)
+    and B (a road west), each with netconvert's program of its own: too close for two boxes; made by netconvert."""
+    nodes = {"A": (0, 12, "traffic_light"), "B": (0, -12, "traffic_light")}
+    nodes |= {"N": (0, 200, ""), "S": (0, -200, ""), "E": (200, 12, ""), "W": (-200, -12, "")}
+    roads = [("N", "A"), ("A", "B"), ("B", "S"), ("A", "E"), ("B", "W")]
+    return _netconvert(tmp_path, nodes, [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))])
+
+
+def test_two_lights_joined_into_one_junction_run_their_programs_together(tmp_path) -> None:
+    imported = _two_lights(tmp_path)
+    assert imported.junction_ids == ("A+B",)
+    jn = imported.spec.junctions[0]
+    assert jn.control == "signal" and len(jn.arm_ids) == 4
+    assert any(
+        n.startswith("junction A+B: traffic lights A, B (cycles 90 s, 90 s) run together") for n in imported.notes
+    )
+    net = sumolib.net.readNet(str(tmp_path / "s.net.xml"), withPrograms=True)
+    states = {
+        tl.getID(): [p.state for p in next(iter(tl.getPrograms().values())).getPhases()]
+        for tl in net.getTrafficLights()
+    }
+    # (both run 42 s green, 3 s yellow, twice: their green phases 0 and 2 go together)
+    assert imported.green_s == ((42.0, 42.0),) and len(jn.phases) == 2
+    arm_in = {e.incoming[-1]: a for (_, a), e in imported.arm_edges.items() if e.incoming}
+    arm_out = {e.outgoing[0]: a for (_, a), e in imported.arm_edges.items() if e.outgoing}
+    # each movement's ways: the light link each enters the junction by (from an edge into it, maybe over an inner
+    # edge, to an edge out of it)
+    entry: dict[str, set[tuple[str, int]]] = {}
+    for first in arm_in:
+        for c in net.getEdge(first).getOutgoing().values():
+            for conn in c:
+                ends = [conn.getTo()]
+                if conn.getTo().getID() in imported.inner_edges:
+                    ends = list(conn.getTo().getOutgoing())
+                for end in ends:
+                    a, b = arm_in[first], arm_out.get(end.getID())
+                    if b is None or a == b:
+                        continue  # (a U-turn)
+                    name = movement_name(a, next(k for k in range(3) if turn_target(a, k) == b))
+                    entry.setdefault(name, set()).add((conn.getTLSID(), conn.getTLLinkIndex()))
+    assert set(entry) == {movement_name(a, t) for a, t in jn.movements()}
+    # a movement goes in a phase where the light it enters by shows green to it, whatever the other shows (a way
+    # through both does not wait between them): the east road's left turn south crosses A green and B red
+    for p, k in enumerate((0, 2)):
+        going = set(jn.phases[p]) | set(jn.permitted[p])
+        shown = {mv: {states[tl][k][i] for tl, i in links} for mv, links in entry.items()}
+        assert going == {mv for mv, chars in shown.items() if chars <= {"G", "g"}}, (p, shown)
+    # the two lights' timing, 42 s a phase (at 700 vehicles/h an entry and random phases every 15 s, measured, the
+    # shared median lanes of the north and south roads lock: each permitted left at the head of one waits for the
+    # through cars queued behind the other, which cannot come; a kernel limit the next change takes up)
+    core, monitor = _monitored_core(imported, 500.0, 900.0)
+    for k in range(900):
+        if k % 45 == 0:
+            core.request_phase(0, k // 45 % 2)
+        core.advance(1.0)
+    report = monitor.finish(core)
+    assert report.findings == 0 and report.crossings > 250, report.summary()
+
+
+def test_a_joined_junction_of_five_roads_cuts_the_least_of_its_unsignalized_nodes_roads(tmp_path) -> None:
+    # the light C (roads west, south, north) with priority node P 15 m east: P's roads east (priority 3) and north
+    # (netconvert's default, -1) to priority node Q, a T of its own: C and P joined have five roads
+    nodes = {"C": (0, 0, "traffic_light"), "P": (15, 0, "priority"), "Q": (15, 200, "priority")}
+    nodes |= {"W": (-200, 0, ""), "S": (0, -200, ""), "N": (0, 200, ""), "E": (215, 0, "")}
+    nodes |= {"QW": (-185, 200, ""), "QE": (215, 200, "")}
+    roads = [("W", "C"), ("S", "C"), ("N", "C"), ("C", "P"), ("P", "E"), ("P", "Q"), ("Q", "QW"), ("Q", "QE")]
+    edges = [(a, b, "") for x, y in roads for a, b in ((x, y), (y, x))]
+    imported = _netconvert(tmp_path, nodes, edges, priority={"P_E": 3, "E_P": 3})
+    assert imported.junction_ids == ("C+P", "Q")
+    assert (
+        "junction C+P: 5 roads meet there, a junction has at most four; the road of edges P_Q, Q_P (SUMO priority -1, "
+        "the lowest of those at node P, which has no light) is cut off it; at node Q it is a road to the network's edge"
+    ) in imported.notes
+    joined, q = imported.spec.junctions
+    assert len(joined.arm_ids) == 4 and all(joined.arms[a].to == -1 for a in joined.arm_ids)
+    south = next(a for (j, a), e in imported.arm_edges.items() if j == 1 and "Q_P" in e.outgoing)
+    arm = q.arms[south]
+    assert arm.to == -1 and arm.entry_length_m == pytest.approx(imported.edge_length_m["P_Q"])
+    graph = build_network(imported.spec).graph
+    (tmp_path / "r.rou.xml").write_text(
+        "<routes>"
+        '<vehicle id="on" depart="0"><route edges="W_C C_P P_E"/></vehicle>'
+        '<vehicle id="cut" depart="1"><route edges="W_C C_P P_Q Q_QE"/></vehicle>'
+        '<vehicle id="from_q" depart="2"><route edges="P_Q Q_QE"/></vehicle>'
+        "</routes>"
+    )
+    demand = read_routes(tmp_path / "r.rou.xml", imported, graph)
+    assert demand.ids == ("on", "from_q")
+    assert len(demand.notes) == 1 and "(e.g. cut)" in demand.notes[0]
+    core, monitor = _monitored_core(imported, 700.0, 900.0)
+    for k in range(900):
+        if k % 20 == 0:
+            core.request_phase(0, k // 20 % int(core.graph.n_phases[0]))
+        core.advance(1.0)
+    report = monitor.finish(core)
     assert report.findings == 0 and report.crossings > 250, report.summary()
 
 
