@@ -26,6 +26,7 @@ nav:
       - "RESCO: cologne8": environments/resco-cologne8.md
       - "RESCO: ingolstadt1": environments/resco-ingolstadt1.md
       - "RESCO: ingolstadt7": environments/resco-ingolstadt7.md
+      - "RESCO: ingolstadt21": environments/resco-ingolstadt21.md
       - "RESCO: grid4x4": environments/resco-grid4x4.md
       - "RESCO: arterial4x4": environments/resco-arterial4x4.md
   - Traffic model: traffic-model.md

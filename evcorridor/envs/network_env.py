@@ -129,9 +129,13 @@ class NetworkEnv(TrafficEnv):
         return self._em_sites()
 
     # ------------------------------------------------------------ construction
+    def _network_at(self, speed_limit_mps: float) -> Network:
+        """Return the network built from this layout's spec at ``speed_limit_mps``."""
+        return build_network(self._network_spec(speed_limit_mps))
+
     def _build(self) -> None:
         cfg = self.scenario
-        self.network: Network = self._build_in_weather(lambda v: build_network(self._network_spec(v)))
+        self.network: Network = self._build_in_weather(self._network_at)
         g = self.network.graph
         self.n_junctions = self.network.n_junctions
         self.junction_phases = g.n_phases.copy()  # phases of each junction

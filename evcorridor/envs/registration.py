@@ -43,6 +43,7 @@ _RESCO_ENTRY_POINTS = {
     "EVCorridor/RESCO-cologne8-v0": "evcorridor.envs.resco:Cologne8Env",
     "EVCorridor/RESCO-ingolstadt1-v0": "evcorridor.envs.resco:Ingolstadt1Env",
     "EVCorridor/RESCO-ingolstadt7-v0": "evcorridor.envs.resco:Ingolstadt7Env",
+    "EVCorridor/RESCO-ingolstadt21-v0": "evcorridor.envs.resco:Ingolstadt21Env",
     "EVCorridor/RESCO-grid4x4-v0": "evcorridor.envs.resco:Grid4x4Env",
     "EVCorridor/RESCO-arterial4x4-v0": "evcorridor.envs.resco:Arterial4x4Env",
 }

@@ -13,9 +13,9 @@ a road leaving the network) are left out, counted in ``env.unwrapped.import_note
 built-in networks (``NetworkEnv``); the replay of the same files against SUMO is
 :mod:`evcorridor.evaluation.sumo_replay`.
 
-Seven of RESCO's eight scenarios are envs (``RESCO_IDS``; in cologne3 and ingolstadt7 nodes too close for two
-junction boxes are joined into one junction, cologne3's light with the priority nodes 5-18 m around it).
-ingolstadt21 does not import yet.
+All eight of RESCO's scenarios are envs (``RESCO_IDS``; in cologne3, ingolstadt7 and ingolstadt21 nodes too close
+for two junction boxes are joined into one junction, cologne3's light with the priority nodes 5-18 m around it).
+ingolstadt21's import takes about 16 s, once per process.
 
 >>> import gymnasium as gym, evcorridor
 >>> env = gym.make("EVCorridor/RESCO-grid4x4-v0", config={"warmup_s": 60, "horizon_s": 60})
@@ -29,13 +29,13 @@ from __future__ import annotations
 
 import dataclasses
 import inspect
-from functools import cache
+from functools import cache, lru_cache
 from typing import ClassVar, NamedTuple
 
 import numpy as np
 
 from evcorridor.envs.network_env import NetworkEnv
-from evcorridor.network.build import build_network
+from evcorridor.network.build import Network, build_network
 from evcorridor.network.lane_graph import LaneGraph
 from evcorridor.network.resco import RESCO, resco_dir
 from evcorridor.network.spec import NetworkSpec
@@ -48,6 +48,7 @@ from evcorridor.scenario.config import (
     Grid4x4Config,
     Ingolstadt1Config,
     Ingolstadt7Config,
+    Ingolstadt21Config,
     RescoConfig,
 )
 from evcorridor.sim.demand import ArrivalSchedule
@@ -62,6 +63,7 @@ class ImportedScenario(NamedTuple):
     demand: SumoDemand
     begin_s: float  # RESCO's window starts here in the route file's clock [s]
     notes: tuple[str, ...]
+    network: Network  # the network built, at the file's own fastest speed limit
 
 
 @cache
@@ -71,9 +73,19 @@ def imported_scenario(name: str) -> ImportedScenario:
 
     folder, scenario = resco_dir(name), RESCO[name]
     net = read_net(folder / scenario.net, permissive="yield", name=name)
-    graph = build_network(net.spec).graph
-    demand = read_routes(folder / scenario.routes, net, graph)
-    return ImportedScenario(net, graph, demand, scenario.begin_s, net.notes + demand.notes)
+    network = build_network(net.spec)
+    demand = read_routes(folder / scenario.routes, net, network.graph)
+    return ImportedScenario(net, network.graph, demand, scenario.begin_s, net.notes + demand.notes, network)
+
+
+@lru_cache(maxsize=16)
+def _built(name: str, speed_limit_mps: float) -> Network:
+    """Return RESCO scenario ``name``'s network built at ``speed_limit_mps`` (once per process: ingolstadt21's takes
+    seconds; the envs only read it)."""
+    imported = imported_scenario(name)
+    if speed_limit_mps == imported.net.spec.speed_limit_mps:
+        return imported.network
+    return build_network(dataclasses.replace(imported.net.spec, speed_limit_mps=speed_limit_mps))
 
 
 class RescoEnv(NetworkEnv):
@@ -127,6 +139,9 @@ class RescoEnv(NetworkEnv):
     def _network_spec(self, speed_limit_mps: float) -> NetworkSpec:
         spec = imported_scenario(self.resco_name).net.spec
         return dataclasses.replace(spec, speed_limit_mps=speed_limit_mps)
+
+    def _network_at(self, speed_limit_mps: float) -> Network:
+        return _built(self.resco_name, speed_limit_mps)
 
     def _window(self, duration_s: float) -> tuple[float, float]:
         """Return the route file's clock [s] at the episode's start and ``duration_s`` later (``demand_scale`` times
@@ -240,6 +255,16 @@ class Ingolstadt7Env(RescoEnv):
     )
     config_class = Ingolstadt7Config
     resco_name = "ingolstadt7"
+
+
+class Ingolstadt21Env(RescoEnv):
+    __doc__ = _scenario_doc(
+        "RESCO's ingolstadt21: 21 signals of Ingolstadt, ingolstadt7's arterial among them, and the priority "
+        "junctions between them (InTAS demand), 16:00-17:00.",
+        "ingolstadt21",
+    )
+    config_class = Ingolstadt21Config
+    resco_name = "ingolstadt21"
 
 
 class Grid4x4Env(RescoEnv):

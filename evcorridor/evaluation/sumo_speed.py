@@ -185,4 +185,4 @@ def table(rows: list[SpeedRow]) -> str:
 
 
 if __name__ == "__main__":  # pragma: no cover - the docs' table, by hand
-    print(table(measure(sys.argv[1:] or ["cologne1", "ingolstadt1", "grid4x4", "arterial4x4"])))
+    print(table(measure(sys.argv[1:] or list(RESCO))))

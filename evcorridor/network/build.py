@@ -217,9 +217,12 @@ def short_links(spec: NetworkSpec) -> list[tuple[int, int, int, float, float]]:
     out = []
     for j, jn in enumerate(juncs):
         for a in jn.arm_ids:
-            to = jn.arms[a].to  # type: ignore[union-attr]
+            to, shape = jn.arms[a].to, jn.arms[a].shape  # type: ignore[union-attr]
             straight = to >= 0 and (jn.far_arm(a) == (a + 2) % 4 or jn.skewed or juncs[to].skewed)
             d = math.hypot(juncs[to].x_m - jn.x_m, juncs[to].y_m - jn.y_m) if straight else math.inf
+            if to >= 0 and shape:  # (a winding road: along its points)
+                line = np.array([(jn.x_m, jn.y_m), *shape, (juncs[to].x_m, juncs[to].y_m)])
+                d = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
             if d < half[j] + half[to] + MIN_LINK_M:
                 out.append((j, a, to, d, half[j] + half[to] + MIN_LINK_M))
     return out
@@ -242,7 +245,8 @@ def check_spacing(spec: NetworkSpec) -> None:
 
 
 def build_network(spec: NetworkSpec) -> Network:
-    """Return the built network for ``spec``; raises ConfigError on an inconsistent spec or a bad phase plan."""
+    """Return the built network for ``spec``; raises ConfigError on an inconsistent spec or a bad phase plan (a
+    :class:`PhaseConflict` lists the first such conflict of every junction that has one)."""
     spec.validate()
     check_spacing(spec)
     w, vmax = LANE_WIDTH, spec.speed_limit_mps
@@ -318,6 +322,33 @@ def build_network(spec: NetworkSpec) -> Network:
             ids.append(add(a_node, b_node, lane, **row, speed=speed, speed_ev=speed_ev))
         return ids
 
+    def winding(a_node: str, b_node: str, j: int, arm: int, n: int, limit: float, **row) -> list[int]:
+        # n lanes along a winding road (its spec's points) from junction nb's box edge to junction j's, driving
+        # towards j, lane 0 on the driver's left beside the road's centre line; at the road's own limit (as SUMO
+        # drives its edges, however they wind)
+        spec_arm = juncs[j].arms[arm]
+        assert spec_arm is not None
+        nb = spec_arm.to
+        centre = _winding_centre_line(
+            centres[nb] + half[nb] * np.array(juncs[nb].direction(juncs[j].far_arm(arm))),
+            centres[j] + half[j] * np.array(juncs[j].direction(arm)),
+            np.array(spec_arm.shape[::-1], dtype=np.float64).reshape(-1, 2),
+            (centres[nb], half[nb]),
+            (centres[j], half[j]),
+        )
+        ids = []
+        for i in range(n):
+            lane = PolyLaneFixedWidth(
+                [tuple(p) for p in _offset_right(centre, (i + 0.5) * w)], line_types=lines(i, n), speed_limit=limit
+            )
+            if lane.length < MIN_LINK_M:
+                raise ConfigError(
+                    f"junction {nb} to junction {j} arm {'NESW'[arm]}: the road is {lane.length:.0f} m long, "
+                    f"needs at least {MIN_LINK_M:.0f} m"
+                )
+            ids.append(add(a_node, b_node, lane, **row, speed=limit, speed_ev=limit * spec.ev_speed_factor))
+        return ids
+
     # Approach lanes: every junction, every arm (from a neighbour's box or the boundary).
     approach_of: dict[tuple[int, int], int] = {}
     app_lanes: list[list[int]] = []
@@ -339,7 +370,9 @@ def build_network(spec: NetworkSpec) -> Network:
             nodes = (f"s{j}_{arm}", f"ir{j}_{arm}")
             limit = vmax * spec_arm.speed_in_share
             headed = nb >= 0 and (jn.skewed or juncs[nb].skewed)  # (a road between headings: straight or bent)
-            if headed and spec.link_bend_deg(j, arm) > BENT_DEG:
+            if nb >= 0 and spec_arm.shape:
+                ids = winding(*nodes, j, arm, n, limit, kind=KIND_APPROACH, approach=a_id, junction=j)
+            elif headed and spec.link_bend_deg(j, arm) > BENT_DEG:
                 ids = arc(
                     *nodes,
                     j,
@@ -489,6 +522,7 @@ def build_network(spec: NetworkSpec) -> Network:
     plans: list[tuple[tuple[str, ...], ...]] = []
     permitted_plans: list[tuple[tuple[str, ...], ...]] = []  # per junction and phase, its permitted movements
     local_mov: list[np.ndarray] = []
+    clashes: list[PhaseConflict] = []  # (each junction's first: an importer resolves them all at once)
     for j, jn in enumerate(juncs):
         ids = np.flatnonzero((kind == KIND_CONNECTOR) & (junction == j))
         # (the shape: lanes, control, curb and where each arm points, which moves the paths of a skewed junction)
@@ -514,7 +548,13 @@ def build_network(spec: NetworkSpec) -> Network:
         local, starts, mov_conflict = shapes[key]
         conflict[np.ix_(ids, ids)] = local
         shared[ids] = starts
-        plan, permitted = _check_phases(j, jn, mov_conflict)
+        try:
+            plan, permitted = _check_phases(j, jn, mov_conflict)
+        except PhaseConflict as clash:
+            clashes.append(clash)
+            continue
+        if clashes:
+            continue
         plans.append(plan)
         permitted_plans.append(permitted)
         if jn.give_way:
@@ -523,6 +563,8 @@ def build_network(spec: NetworkSpec) -> Network:
             _permitted(hw, jn, plan, permitted, ids, movement - movement_start[j], mov_conflict, yields)
         local_mov.append(mov_conflict)
 
+    if clashes:
+        raise PhaseConflict(str(clashes[0]), clashes[0].junction, clashes[0].phase, clashes[0].movements, clashes)
     p_max = max(len(p) for p in plans)
     m_max = int(np.diff(movement_start).max())
     phase_mov = np.zeros((n_j, p_max, m_max), dtype=bool)
@@ -640,11 +682,20 @@ def build_network(spec: NetworkSpec) -> Network:
 
 
 class PhaseConflict(ConfigError):
-    """A phase plan runs two movements together whose paths cross or merge: which junction, phase and movements."""
+    """A phase plan runs two movements together whose paths cross or merge: which junction, phase and movements (the
+    first such); ``every``: the first of each junction that has one."""
 
-    def __init__(self, message: str, junction: int, phase: int, movements: tuple[str, str]) -> None:
+    def __init__(
+        self,
+        message: str,
+        junction: int,
+        phase: int,
+        movements: tuple[str, str],
+        every: list[PhaseConflict] | None = None,
+    ) -> None:
         super().__init__(message)
         self.junction, self.phase, self.movements = junction, phase, movements
+        self.every: list[PhaseConflict] = every if every is not None else [self]
 
 
 def _check_phases(
@@ -794,6 +845,36 @@ def _bend_path(
     cross = np.abs(first[:, 0] * second[:, 1] - first[:, 1] * second[:, 0])
     radius = float(np.min(np.linalg.norm(first, axis=1) ** 3 / np.maximum(cross, 1e-12)))
     return PolyLaneFixedWidth([tuple(p) for p in pts], line_types=line_types), radius
+
+
+def _winding_centre_line(
+    p0: np.ndarray,
+    p1: np.ndarray,
+    shape: np.ndarray,
+    start_box: tuple[np.ndarray, float],
+    end_box: tuple[np.ndarray, float],
+) -> np.ndarray:
+    """Return [k, 2] the centre line of a winding road from p0 (a box edge) through the points of ``shape`` that
+    lie outside both boxes (centre, half-size) to p1."""
+    outside = [
+        q
+        for q in shape
+        if all(np.linalg.norm(q - c) > h + LANE_WIDTH for c, h in (start_box, end_box))  # (clear of either box)
+    ]
+    points = [p0, *outside, p1]
+    return np.array([q for k, q in enumerate(points) if k == 0 or np.linalg.norm(q - points[k - 1]) > 1e-6])
+
+
+def _offset_right(line: np.ndarray, offset_m: float) -> np.ndarray:
+    """Return polyline ``line`` [k, 2] moved ``offset_m`` to the right of its direction of travel, each corner
+    along the bisector of its two segments' normals (mitred, at most twice the offset out)."""
+    seg = np.diff(line, axis=0)
+    seg /= np.linalg.norm(seg, axis=1, keepdims=True)
+    normals = np.stack([-seg[:, 1], seg[:, 0]], axis=1)  # (screen coordinates, y down: the driver's right)
+    at = np.vstack([normals[:1], normals[:-1] + normals[1:], normals[-1:]])
+    at /= np.maximum(np.linalg.norm(at, axis=1, keepdims=True), 1e-12)
+    cos = np.sum(at * np.vstack([normals[:1], normals]), axis=1)
+    return line + at * (offset_m / np.maximum(cos, 0.5))[:, None]
 
 
 def centre_points(lane: AbstractLane, stations: np.ndarray) -> np.ndarray:

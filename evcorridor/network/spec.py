@@ -144,6 +144,10 @@ class ArmSpec:
     # opposite one); None: where the arriving lanes come from (``to``, ``to_arm``)
     out_to: int | None = None
     out_to_arm: int = -1
+    # a road between two junctions that winds (an imported loop road): the points its centre line passes through
+    # on the way, from this junction to the other (network coordinates [m]; the other end's arm lists them
+    # reversed); (): straight, or a curve between its two ends' headings
+    shape: tuple[tuple[float, float], ...] = ()
 
     @property
     def dest(self) -> int:
@@ -257,6 +261,8 @@ class NetworkSpec:
     # vehicles may also depart at the start of every road between two junctions (an imported network: SUMO's trips
     # begin on any edge); those entries follow the boundary's, in approach order
     inner_entries: bool = False
+    # a through movement bends by at most this much (an imported network: as far as SUMO names some straight) [deg]
+    through_bend_deg: float = THROUGH_BEND_DEG
 
     @property
     def n_junctions(self) -> int:
@@ -279,7 +285,7 @@ class NetworkSpec:
                 raise ConfigError(f"junction {j}: curb_m = {jn.curb_m} m; it must be at least 0")
             check_gives_way(f"junction {j}", jn)
             if jn.skewed:
-                check_headings(f"junction {j}", jn)
+                check_headings(f"junction {j}", jn, self.through_bend_deg)
             for a in jn.arm_ids:
                 arm = jn.arms[a]
                 assert arm is not None
@@ -322,7 +328,13 @@ class NetworkSpec:
                 nb = self.junctions[arm.to]
                 dx, dy = jn.direction(a)
                 along = (nb.x_m - jn.x_m) * dx + (nb.y_m - jn.y_m) * dy
-                if jn.skewed or nb.skewed:  # a road between headings: straight, or bending from one to the other
+                if arm.shape or other.shape:  # a winding road: both ends list its points
+                    if other.shape != tuple(reversed(arm.shape)):
+                        raise ConfigError(
+                            f"{where}: its shape and junction {arm.to}'s end of the road disagree (each end lists the "
+                            "road's points from itself to the other)"
+                        )
+                elif jn.skewed or nb.skewed:  # a road between headings: straight, or bending from one to the other
                     if self.link_bend_deg(j, a) > MAX_BEND_DEG:
                         raise ConfigError(
                             f"{where}: junction {arm.to} does not lie along that arm: the road would leave an end "
@@ -413,10 +425,10 @@ def gives_way_cycle(pairs: tuple[tuple[str, str], ...]) -> list[str] | None:
     return None
 
 
-def check_headings(where: str, jn: JunctionSpec) -> None:
-    """Raise ConfigError (starting with ``where``) unless the arms of skewed junction ``jn`` lie clockwise in slot order (N, E, S, W) and
-    every turn bends as its name says: left and right by ``TURN_ANGLE_DEG``, through by at most
-    ``THROUGH_BEND_DEG``."""
+def check_headings(where: str, jn: JunctionSpec, through_bend_deg: float = THROUGH_BEND_DEG) -> None:
+    """Raise ConfigError (starting with ``where``) unless the arms of skewed junction ``jn`` lie clockwise in slot
+    order (N, E, S, W) and every turn bends as its name says: left and right by ``TURN_ANGLE_DEG``, through by at
+    most ``through_bend_deg``."""
     bearings = [direction_bearing(jn.direction(a)) for a in jn.arm_ids]
     start = bearings[0]
     turned = [(b - start) % 360.0 for b in bearings]
@@ -429,7 +441,7 @@ def check_headings(where: str, jn: JunctionSpec) -> None:
             (x0, y0), (x1, y1) = jn.direction(a), jn.direction(b)
             # the bend: 180 deg minus the angle between the two arms' outward directions
             bend = 180.0 - math.degrees(math.acos(max(-1.0, min(1.0, x0 * x1 + y0 * y1))))
-            low, high = (0.0, THROUGH_BEND_DEG) if t == 1 else TURN_ANGLE_DEG
+            low, high = (0.0, through_bend_deg) if t == 1 else TURN_ANGLE_DEG
             if not low <= bend <= high:
                 raise ConfigError(
                     f"{where}: movement {movement_name(a, t)} bends by {bend:.0f} deg; "

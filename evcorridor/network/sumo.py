@@ -13,8 +13,11 @@ N, E, S, W whose turns are SUMO's own (every connection's ``dir``: the slot of t
 into is the one the turn names), or where no naming allows that (a road merging into a through
 road, both ``s`` in SUMO), the naming that renames the fewest connections, each noted. A road
 between two junctions leaves each along its own heading: straight, or bending between them (each
-end at most ``MAX_BEND_DEG`` off the line joining the two); where its lane count changes on the
-way it has the arriving end's (noted).
+end at most ``MAX_BEND_DEG`` off the line joining the two), or, winding further off, along SUMO's
+shape (``ArmSpec.shape``, noted); where its lane count changes on the way it has the arriving end's
+(noted). A turning loop (a road from a node round to itself through one node of two roads) is not
+imported (noted), as a road here joins two junctions. Through movements may bend by up to
+``SUMO_THROUGH_BEND_DEG`` (SUMO names them straight).
 
 Nodes whose roads between them are too short for two of this model's boxes and a car between
 (``build.short_links``) are joined into one junction (:class:`_Joined`), round by round, while the joined
@@ -25,7 +28,10 @@ over the edges between its nodes, to an edge leaving it), so a turn without a wa
 that turn. At a joined light a way that passes no signal (a slip road past it) goes in every phase,
 giving way, and a movement that gives way at an unsignalized node inside to another green with it is
 permitted there; a one-way road from the boundary that merges inside the group into another boundary
-road enters by that road (noted, its right of way not modelled); where more than four roads remain, the road of
+road enters by that road (noted, its right of way not modelled); an on-ramp (a one-way road from the network's
+edge merging beside another road) whose merge would join the nodes round it past ``JOIN_WITHIN_M`` is not
+imported, its vehicles entering by the road it merges into (``SumoNetwork.entered_by``, noted); where more than
+four roads remain, the road of
 lowest SUMO priority among those leaving it at a member without a light is cut off it (from its other end a road
 to the network's edge; noted, and the vehicles routed over the cut are left out). Nodes with lights of their own
 joined into one junction run their programs together as one light: a phase wherever one of them changes, a
@@ -59,7 +65,8 @@ others compatible with it under SUMO's junction logic, at the duration of the ph
 
 What the spec cannot hold raises :class:`~evcorridor.errors.ConfigError` naming the node, edge,
 traffic light or phase: junctions of more than four roads (but for the cut above), other node types (``allway_stop``,
-``traffic_light_unregulated``, ...), a road bending more than ``MAX_BEND_DEG``, a movement green on some
+``traffic_light_unregulated``, ...), a road bending more than ``MAX_BEND_DEG`` whose two carriageways end at
+different nodes, a movement green on some
 of its lanes only. A ``zipper`` node is a priority junction (SUMO's drivers merge there taking turns;
 here the junction logic's circle of giving way is broken, one road giving way, noted), and so is a
 ``traffic_light`` node whose file has no program for any of its links (noted). A road's heading at a
@@ -102,6 +109,7 @@ import dataclasses
 import itertools
 import math
 import re
+import weakref
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -120,6 +128,7 @@ from evcorridor.network.spec import (
     JunctionSpec,
     NetworkSpec,
     bearing_direction,
+    check_headings,
     direction_bearing,
     gives_way_cycle,
     movement_code,
@@ -142,6 +151,8 @@ PASS_THROUGH_DEG = 120.0  # a node of two roads this far apart is a bend in one 
 SIGNAL_TYPES = ("traffic_light", "traffic_light_right_on_red")  # SUMO node types imported as signalized junctions
 # ... as priority junctions, the right of way from SUMO's junction logic (at right-before-left nodes: the right's)
 PRIORITY_TYPES = ("priority", "priority_stop", "right_before_left", "zipper")
+SUMO_THROUGH_BEND_DEG = 80.0  # a through movement (SUMO's 's', as it names it) bends by at most this here [deg]
+WINDING_POINTS = 40  # a winding road's shape: points along it, ends included
 STRAIGHT_DEG = 2.0  # a road between two junctions may deviate this much from the line joining them [deg]
 VEHICLE_CLASS = "passenger"  # lanes this class may not use (sidewalks, bike and bus lanes) are not counted
 END_BEFORE_LINE_M = 3.0  # a trip ending on a road's last edge ends this far before the stop line [m]
@@ -172,6 +183,8 @@ class SumoNetwork:
     notes: tuple[str, ...]  # every approximation, naming what it concerns
     edge_length_m: dict[str, float] = field(default_factory=dict, compare=False)  # every arm edge's length [m]
     inner_edges: frozenset[str] = frozenset()  # the edges inside joined junctions (a route drives them as its turn)
+    # the edges of on-ramps, not imported -> the edge their vehicles enter by instead (the road the ramp merges into)
+    entered_by: Mapping[str, str] = field(default_factory=dict, compare=False)
 
 
 def read_net(path: str | Path, *, permissive: Permissive = "error", name: str | None = None) -> SumoNetwork:
@@ -243,6 +256,14 @@ class _Bent(Exception):
         self.nodes, self.error = nodes, error
 
 
+class _TooWide(ConfigError):
+    """Nodes that would have to be joined spread over more than ``JOIN_WITHIN_M``: the error and those nodes."""
+
+    def __init__(self, error: str, nodes: frozenset[str]) -> None:
+        super().__init__(error)
+        self.nodes = nodes
+
+
 class _Cut(Exception):
     """A joined junction of more than four roads: the edges (both directions) of the road cut off it."""
 
@@ -303,6 +324,40 @@ class _Path:
 
     def __str__(self) -> str:
         return " -> ".join([self.getFrom().getID()] + [c.getTo().getID() for c in self.conns])
+
+
+_LINK_INDEX: weakref.WeakKeyDictionary[Any, dict[int, int]] = weakref.WeakKeyDictionary()
+_FORBIDS: weakref.WeakKeyDictionary[Any, dict[tuple[int, int], bool]] = weakref.WeakKeyDictionary()
+
+
+def _link_index(conn: Any) -> int:
+    """Return SUMO connection ``conn``'s link index at its node (``Node.getLinkIndex``, which searches the node's
+    lanes at every call: its table here is made once per node)."""
+    node = conn.getJunction()
+    table = _LINK_INDEX.get(node)
+    if table is None:
+        table = {id(c): node.getLinkIndex(c) for c in node.getConnections()}
+        _LINK_INDEX[node] = table
+    index = table.get(id(conn))
+    return node.getLinkIndex(conn) if index is None else index
+
+
+def _sumo_forbids(prohibitor: Any, prohibited: Any) -> bool:
+    """Return whether, at their node, SUMO's junction logic lets connection ``prohibitor`` forbid ``prohibited``
+    (``Node.forbids``, which finds both link indices by search: each pair's answer is kept, as an import asks again
+    in every round of joins)."""
+    node = prohibitor.getJunction()
+    answers = _FORBIDS.setdefault(node, {})
+    key = (id(prohibitor), id(prohibited))
+    if key not in answers:
+        answers[key] = bool(node.forbids(prohibitor, prohibited))
+    return answers[key]
+
+
+def _forbids_at(node: Any, prohibitor: Any, prohibited: Any) -> bool:
+    """Return whether ``prohibitor`` may forbid ``prohibited`` at junction ``node``: a joined junction's ways, at a
+    node they both pass, or two connections of one SUMO node."""
+    return node.forbids(prohibitor, prohibited) if isinstance(node, _Joined) else _sumo_forbids(prohibitor, prohibited)
 
 
 def _tl_links(conn: Any) -> list[tuple[str, int]]:
@@ -424,7 +479,7 @@ class _Joined:
         """Return whether, at a node both ways pass (with ``unsignalized``, one without a light), SUMO's junction
         logic lets ``prohibitor``'s link forbid ``prohibited``'s."""
         return any(
-            not (unsignalized and x.getTLSID()) and x.getJunction().forbids(x, y)
+            not (unsignalized and x.getTLSID()) and _sumo_forbids(x, y)
             for x, y in _at_shared_nodes(prohibitor, prohibited)
         )
 
@@ -448,6 +503,8 @@ class _Importer:
         self._centred: set[frozenset[str]] = set()  # joined junctions whose roads' headings are from their centre
         self._cut: frozenset[str] = frozenset()  # edges of roads cut off joined junctions of five roads (_cut_road)
         self._cut_notes: list[str] = []  # ... and what each cut was
+        self._ramps: dict[str, str] = {}  # on-ramp edges, not imported -> the edge their vehicles enter by (_on_ramps)
+        self._loops: set[str] = set()  # edges of turning loops, not imported (_turning_loops)
 
     # ---- topology
     def _bearing(self, node: Any, edge: Any, centred: bool = False) -> float:
@@ -632,7 +689,12 @@ class _Importer:
 
     def _lanes(self, edge: Any | None) -> int:
         """Return the lanes of ``edge`` cars may use (0 for none, or for a path inside a junction)."""
-        if edge is None or edge.getFunction() == "internal":
+        if (
+            edge is None
+            or edge.getFunction() == "internal"
+            or edge.getID() in self._ramps
+            or edge.getID() in self._loops
+        ):
             return 0
         return sum(1 for lane in edge.getLanes() if lane.allows(VEHICLE_CLASS))
 
@@ -696,6 +758,79 @@ class _Importer:
         self._arm_cache[node.getID()] = arms
         return arms
 
+    def _turning_loops(self) -> tuple[set[str], list[str]]:
+        """Return the edges of the turning loops and their notes: a node of two roads both of which lead (through
+        nodes of two roads) to one other node, a road round from that node back to itself. This model's roads join
+        two junctions; the loop is not imported, and its vehicles (a U-turn at its node) are left out."""
+        edges: set[str] = set()
+        notes = []
+        for node in self.net.getNodes():
+            roads = self._arms(node)
+            if len(roads) != 2 or not all(r.inc is not None and r.out is not None for r in roads):
+                continue
+            ends, chains = set(), []
+            for road in roads:
+                inc, start = self._follow(road.inc, True, joined=False)
+                out, end = self._follow(road.out, False, joined=False)
+                ends |= {start.getID(), end.getID()}
+                chains += [e.getID() for e in inc + out]
+            if len(ends) == 1 and node.getID() not in ends and not set(chains) & edges:
+                edges |= set(chains)
+                notes.append(
+                    f"node {node.getID()}: on a loop from node {next(iter(ends))} round to itself (edges "
+                    f"{', '.join(sorted(chains))}), not imported: a road here joins two junctions; its vehicles are "
+                    "left out"
+                )
+        return edges, notes
+
+    def _on_ramps(self) -> dict[str, tuple[list[str], str, str]]:
+        """Return the on-ramps by the node where each merges: its edges, the edge its vehicles enter by instead, and
+        the note. An on-ramp is a one-way road from the network's edge (back through nodes of one edge in and one
+        out to a node nothing arrives at) that merges, at a node without a light where it and one other road arrive
+        and one road leaves, into that other road within ``SIDE_BY_SIDE_DEG`` of it. Where the box that merge needs
+        (the two roads' lanes arrive side by side) would join more than ``JOIN_WITHIN_M`` of nodes round it
+        (:meth:`run`), the ramp is not imported and its vehicles enter at the start of the road it merges into."""
+        ramps: dict[str, tuple[list[str], str, str]] = {}
+        for node in self.net.getNodes():
+            inc = [e for e in node.getIncoming() if self._lanes(e)]
+            out = [e for e in node.getOutgoing() if self._lanes(e)]
+            if node.getType() in SIGNAL_TYPES or len(inc) != 2 or len(out) != 1:
+                continue
+            if any(e.getFromNode() is out[0].getToNode() for e in inc):
+                continue  # (a two-way road, not a merge)
+            apart = _angle_deg(*(self._bearing(node, e) for e in inc))
+            if apart > SIDE_BY_SIDE_DEG:
+                continue
+            chains = {e.getID(): self._from_the_edge(e) for e in inc}
+            ramp = [e for e in inc if chains[e.getID()]]
+            if not ramp:
+                continue
+            edge = min(ramp, key=lambda e: (e.getPriority(), self._lanes(e), e.getID()))
+            into = next(e for e in inc if e is not edge)
+            ramps[node.getID()] = (
+                chains[edge.getID()],
+                into.getID(),
+                f"node {node.getID()}: the one-way road of edges {', '.join(chains[edge.getID()])} from the network's "
+                f"edge merges there into {into.getID()}, {apart:.0f} deg apart (side by side: the box it needs would "
+                f"join the nodes round it): not imported; its vehicles enter by {into.getID()}, at its start",
+            )
+        return ramps
+
+    def _from_the_edge(self, edge: Any) -> list[str]:
+        """Return the edge ids of the one-way road ending with ``edge``, in driving order, if it begins at the
+        network's edge (followed back through nodes of one edge in and one out to a node nothing arrives at); else
+        []."""
+        chain = [edge]
+        while True:
+            node = chain[0].getFromNode()
+            inc = [e for e in node.getIncoming() if self._lanes(e)]
+            out = [e for e in node.getOutgoing() if self._lanes(e)]
+            if not inc:
+                return [e.getID() for e in chain]
+            if len(inc) != 1 or len(out) != 1 or inc[0] in chain or inc[0].getFromNode() is chain[0].getToNode():
+                return []
+            chain.insert(0, inc[0])
+
     def _cut_road(self, node: _Joined, arms: list[_Road]) -> None:
         """Raise _Cut with the road to cut off joined junction ``node`` of more than four roads: of those leaving it
         at a member without a light, the one of lowest SUMO priority (then fewest lanes), noted; from its other end
@@ -743,6 +878,27 @@ class _Importer:
     def run(self) -> SumoNetwork:
         """Return the imported network; raises ConfigError naming the first thing it cannot represent. Nodes whose
         roads between them are too short for two boxes are joined into one junction, round by round."""
+        self._loops, loop_notes = self._turning_loops()
+        self._arm_cache = {}
+        ramps = self._on_ramps()  # (node -> its ramp's edges, the edge they enter by, the note: where needed)
+        applied: list[str] = []
+        while True:
+            try:
+                return self._rounds(loop_notes + [ramps[n][2] for n in applied])
+            except _TooWide as wide:
+                near = [n for n in sorted(ramps) if n in wide.nodes and n not in applied]
+                if not near:
+                    raise
+                # (the ramp's merge swells the boxes round it past joining: without it, from the start)
+                applied.append(near[0])
+                self._ramps.update(dict.fromkeys(ramps[near[0]][0], ramps[near[0]][1]))
+                self._arm_cache, self._cut, self._cut_notes, self._centred = {}, frozenset(), [], set()
+                self._joined_of = {}
+
+    def _rounds(self, notes: list[str]) -> SumoNetwork:
+        """Return the imported network, joining nodes round by round (see :meth:`run`), ``notes`` first among the
+        cuts'; raises _TooWide where a join would spread too far."""
+        self._cut_notes.extend(notes)
         candidates = [n for n in self.net.getNodes() if len(self._arms(n)) >= 3]
         self._folded = self._edge_nodes(candidates)
         groups: list[set[str]] = []
@@ -789,9 +945,10 @@ class _Importer:
             members = [n for n in (self.net.getNode(i) for i in merged) if len(self._arms(n)) >= 3]
             spread = max((math.dist(m.getCoord(), n.getCoord()) for m in members for n in members), default=0.0)
             if spread > JOIN_WITHIN_M:
-                raise ConfigError(
+                raise _TooWide(
                     f"{close.error} (joining them and the nodes near would make one junction {spread:.0f} m across; "
-                    f"at most {JOIN_WITHIN_M:.0f} m)"
+                    f"at most {JOIN_WITHIN_M:.0f} m)",
+                    frozenset(merged),
                 )
         return out
 
@@ -901,6 +1058,7 @@ class _Importer:
             exit_room_by_length=True,  # (SUMO's drivers do not enter a junction they could not leave)
             curved_through_paths=True,  # (SUMO's through lanes inside a junction follow the lanes they join)
             inner_entries=True,  # (SUMO's trips may begin on any edge, between junctions too)
+            through_bend_deg=SUMO_THROUGH_BEND_DEG,
         )
 
         def named(message: str) -> str:  # (each junction named by its SUMO node too)
@@ -926,6 +1084,13 @@ class _Importer:
                 for e in ends
             ]
             raise _TooClose(pairs, message, [d for *_, d, _ in short])
+        for j, node in enumerate(junctions):  # (a joined junction whose turns bend more than the built-in networks'
+            # allow takes its headings from its centre, once; then a through movement may bend as far as SUMO's do)
+            if isinstance(node, _Joined) and frozenset(node.nodes) not in self._centred and spec.junctions[j].skewed:
+                try:
+                    check_headings(f"junction {j}", spec.junctions[j])
+                except ConfigError as err:
+                    raise _Bent(frozenset(node.nodes), ConfigError(f"{self.name}: {named(str(err))}")) from err
         try:
             spec.validate()
         except ConfigError as err:
@@ -940,7 +1105,14 @@ class _Importer:
         }
         inner = frozenset(e for n in junctions if isinstance(n, _Joined) for e in n.inner)
         return SumoNetwork(
-            spec, tuple(n.getID() for n in junctions), arm_edges, tuple(greens), tuple(self.notes), lengths, inner
+            spec,
+            tuple(n.getID() for n in junctions),
+            arm_edges,
+            tuple(greens),
+            tuple(self.notes),
+            lengths,
+            inner,
+            dict(self._ramps),
         )
 
     def _give_way_where_paths_meet(
@@ -960,38 +1132,41 @@ class _Importer:
             try:
                 build_network(spec)
                 return spec
-            except PhaseConflict as clash:
-                j, p = clash.junction, clash.phase
-                node, jn = junctions[j], spec.junctions[j]
-                links = _links_by_movement(turns_of[j], slots[j])
-                x, y = clash.movements
-                if any(node.forbids(q, r) for q in links.get(x, []) for r in links.get(y, [])):
-                    major, minor = x, y
-                elif any(node.forbids(q, r) for q in links.get(y, []) for r in links.get(x, [])):
-                    major, minor = y, x
-                else:  # (neither yields in SUMO: the one going straight on goes first)
-                    straight = {m for m, conns in links.items() if all(c.getDirection() == "s" for c in conns)}
-                    major, minor = (y, x) if y in straight and x not in straight else (x, y)
-                permitted = list(jn.permitted or tuple(() for _ in jn.phases))
-                phases = list(jn.phases)
-                phases[p] = tuple(m for m in phases[p] if m != minor)
-                # (two streams into one road: the one that has a phase of its own besides leaves this one, as giving
-                # way at the end of paths that run together through the box is not modelled)
-                into = {turn_target(*movement_code(m)) for m in (minor, major)}
-                elsewhere = [k for k, phase in enumerate(phases) if minor in phase] if len(into) == 1 else []
-                if not elsewhere:
-                    permitted[p] = (*permitted[p], minor)
-                junction = dataclasses.replace(jn, phases=tuple(phases), permitted=tuple(permitted))
-                spec = dataclasses.replace(spec, junctions=(*spec.junctions[:j], junction, *spec.junctions[j + 1 :]))
-                self.notes.append(
-                    f"junction {node.getID()}, phase {p}: {minor} and {major} go together in SUMO's program and their "
-                    f"paths here cross or merge; {minor} "
-                    + (
-                        f"goes in phase {', '.join(map(str, elsewhere))} only"
-                        if elsewhere
-                        else f"gives way to {major} there (permitted)"
+            except PhaseConflict as clashes:
+                for clash in clashes.every:  # (one a junction: each resolved as it alone would be)
+                    j, p = clash.junction, clash.phase
+                    node, jn = junctions[j], spec.junctions[j]
+                    links = _links_by_movement(turns_of[j], slots[j])
+                    x, y = clash.movements
+                    if any(_forbids_at(node, q, r) for q in links.get(x, []) for r in links.get(y, [])):
+                        major, minor = x, y
+                    elif any(_forbids_at(node, q, r) for q in links.get(y, []) for r in links.get(x, [])):
+                        major, minor = y, x
+                    else:  # (neither yields in SUMO: the one going straight on goes first)
+                        straight = {m for m, conns in links.items() if all(c.getDirection() == "s" for c in conns)}
+                        major, minor = (y, x) if y in straight and x not in straight else (x, y)
+                    permitted = list(jn.permitted or tuple(() for _ in jn.phases))
+                    phases = list(jn.phases)
+                    phases[p] = tuple(m for m in phases[p] if m != minor)
+                    # (two streams into one road: the one that has a phase of its own besides leaves this one, as giving
+                    # way at the end of paths that run together through the box is not modelled)
+                    into = {turn_target(*movement_code(m)) for m in (minor, major)}
+                    elsewhere = [k for k, phase in enumerate(phases) if minor in phase] if len(into) == 1 else []
+                    if not elsewhere:
+                        permitted[p] = (*permitted[p], minor)
+                    junction = dataclasses.replace(jn, phases=tuple(phases), permitted=tuple(permitted))
+                    spec = dataclasses.replace(
+                        spec, junctions=(*spec.junctions[:j], junction, *spec.junctions[j + 1 :])
                     )
-                )
+                    self.notes.append(
+                        f"junction {node.getID()}, phase {p}: {minor} and {major} go together in SUMO's program and their "
+                        f"paths here cross or merge; {minor} "
+                        + (
+                            f"goes in phase {', '.join(map(str, elsewhere))} only"
+                            if elsewhere
+                            else f"gives way to {major} there (permitted)"
+                        )
+                    )
 
     def _match_link_lanes(self, specs: list[JunctionSpec], junctions: list[Any]) -> list[JunctionSpec]:
         """Return ``specs`` with every road between two junctions leaving one with the lanes it arrives at the other
@@ -1131,26 +1306,39 @@ class _Importer:
         ends = ((k_in, arm.inc_end if lanes_in else arm.out_end), (k_out, arm.out_end if lanes_out else arm.inc_end))
         ways = (inc if lanes_in else out, out if lanes_out else inc)  # (each direction's edges)
         x0, y0 = node.getCoord()
+        shape: tuple[tuple[float, float], ...] = ()
         for d, (k, end) in enumerate(ends):
             if k < 0:
                 continue
             x1, y1 = end.getCoord()
             to_end = direction_bearing(_unit(x1 - x0, y0 - y1))
             off = _angle_deg(to_end, heading)
-            if off > MAX_BEND_DEG:
-                raise ConfigError(
-                    f"the road from node {node.getID()} to node {end.getID()} leaves it at {heading:.1f} deg, "
-                    f"{off:.0f} deg off the line to that node ({to_end:.1f} deg); a road between junctions bends by "
-                    f"at most {MAX_BEND_DEG:.0f} deg"
-                )
-            if d == 0 or k_in < 0:
-                line = to_end if off <= STRAIGHT_DEG else heading
             mine = {e.getID() for e in ways[d]}
-            far = next(
-                s
+            far_road, far = next(
+                (road, s)
                 for road, s in zip(arms_of[k], slots[k], strict=True)
                 if mine & {e.getID() for e in (road.inc, road.out) if e}
             )
+            # (how far the road leaves the other end off the line back here: the same test at both ends)
+            off_there = _angle_deg(direction_bearing(_unit(x0 - x1, y1 - y0)), far_road.bearing)
+            if max(off, off_there) > MAX_BEND_DEG:
+                if k_in != k_out or not {e.getID() for e in inc + out} <= set().union(
+                    *({e.getID() for e in c} for c in (far_road.inc_chain, far_road.out_chain))
+                ):
+                    raise ConfigError(
+                        f"the road from node {node.getID()} to node {end.getID()} leaves it at {heading:.1f} deg, "
+                        f"{off:.0f} deg off the line to that node ({to_end:.1f} deg), and its two carriageways end at "
+                        f"different nodes; a road between junctions bends by at most {MAX_BEND_DEG:.0f} deg, unless "
+                        "it is one road winding between two"
+                    )
+                shape = self._winding_shape(node, end, inc, out)
+                ids = sorted((node.getID(), end.getID()))
+                self._note_once(
+                    f"the road between nodes {ids[0]} and {ids[1]} ({max(_length(out), _length(inc)):.0f} m) leaves its ends up "
+                    f"to {max(off, off_there):.0f} deg off the line between them: it follows SUMO's shape"
+                )
+            if d == 0 or k_in < 0:
+                line = to_end if off <= STRAIGHT_DEG else heading
             arms_at[d] = -1 if far == (slot + 2) % 4 else far
         # (a divided road whose carriageways end at different junctions, or at different arms of one)
         split = k_in != k_out or (k_in >= 0 and arms_at.get(0) != arms_at.get(1))
@@ -1165,8 +1353,38 @@ class _Importer:
             heading_deg=line,
             out_to=k_out if split else None,
             out_to_arm=arms_at.get(1, -1) if split else -1,
+            shape=shape,
             **shares,
         )
+
+    def _note_once(self, note: str) -> None:
+        """Add ``note`` to the notes unless it is there (one road's two ends may each find it)."""
+        if note not in self.notes:
+            self.notes.append(note)
+
+    def _winding_shape(self, node: Any, end: Any, inc: list[Any], out: list[Any]) -> tuple[tuple[float, float], ...]:
+        """Return the points of a winding road from ``node`` to ``end`` (the spec's coordinates, y down): the mean of
+        its two directions' SUMO shapes (edges ``out`` from here, ``inc`` towards here), each resampled at
+        ``WINDING_POINTS`` points evenly along it, taken from the end of lower node id so that both ends list the
+        same points; one direction's on a one-way road."""
+        from sumolib.geomhelper import polyLength, positionAtShapeOffset
+
+        lines = []
+        for chain, forward in ((out, True), (inc, False)):
+            if not chain:
+                continue
+            points = [p for e in chain for p in e.getShape()]
+            lines.append(points if forward else points[::-1])
+        here_first = node.getID() < end.getID()
+        if not here_first:
+            lines = [line[::-1] for line in lines]
+        sampled = [
+            [positionAtShapeOffset(line, polyLength(line) * t) for t in np.linspace(0.0, 1.0, WINDING_POINTS)]
+            for line in lines
+        ]
+        mean = np.mean(np.array(sampled, dtype=np.float64), axis=0)[1:-1]  # (the ends: the junctions' box edges)
+        points = tuple((float(x), -float(y)) for x, y in mean)
+        return points if here_first else points[::-1]
 
     def _right_of_way(
         self, node: Any, conns: list[tuple[int, int, int, Any]], slots: list[int]
@@ -1178,7 +1396,7 @@ class _Importer:
             (minor, major)
             for minor, mine in sorted(links.items())
             for major, theirs in sorted(links.items())
-            if major != minor and any(node.forbids(p, q) for p in theirs for q in mine)
+            if major != minor and any(_forbids_at(node, p, q) for p in theirs for q in mine)
         ]
         while cycle := gives_way_cycle(tuple(pairs)):  # (SUMO resolves such circles as they occur; here, dropped)
             pairs.remove((cycle[-2], cycle[-1]))
@@ -1443,10 +1661,7 @@ def _at_shared_nodes(c: Any, d: Any) -> list[tuple[Any, Any]]:
 def _foes(c: Any, d: Any) -> bool:
     """Return whether SUMO's junction logic makes two connections (or ways through a joined junction) foes at a
     node they both pass."""
-    return any(
-        x.getJunction().areFoes(x.getJunction().getLinkIndex(x), x.getJunction().getLinkIndex(y))
-        for x, y in _at_shared_nodes(c, d)
-    )
+    return any(x.getJunction().areFoes(_link_index(x), _link_index(y)) for x, y in _at_shared_nodes(c, d))
 
 
 def _slot_turn(from_slot: int, to_slot: int) -> int:
@@ -1527,6 +1742,7 @@ def read_routes(
     dests: list[tuple[int, float]] = []  # (approach, metres along it) where a trip ends inside, else (-1, 0)
     skipped: dict[str, list[str]] = {}
     later: list[str] = []  # vehicles departing on a later edge of their entry road
+    ramped: list[str] = []  # ... on an on-ramp, not imported (SumoNetwork.entered_by)
     trips = took_driven = fell_back = 0
     for veh in sumolib.xml.parse(str(path), ["vehicle", "trip"]):
         if veh.name == "vehicle" and veh.hasChild("route"):
@@ -1550,6 +1766,9 @@ def read_routes(
             skipped.setdefault(walk, []).append(veh.id)
             continue
         entry, turns, dest = walk
+        if first in net.entered_by:
+            ramped.append(veh.id)
+            first = net.entered_by[first]
         if len(turns) > width:
             skipped.setdefault(f"its route crosses more than {width} junctions", []).append(veh.id)
             continue
@@ -1566,6 +1785,11 @@ def read_routes(
     if later:
         notes += (
             f"{len(later)} vehicles depart on a later edge of their entry road and enter at its start (e.g. {later[0]})",
+        )
+    if ramped:
+        notes += (
+            f"{len(ramped)} vehicles depart on an on-ramp and enter at the start of the road it merges into (e.g. "
+            f"{ramped[0]})",
         )
     if driven is not None and trips:
         notes += (
@@ -1670,6 +1894,9 @@ def _walk(
 ) -> tuple[int, list[int], tuple[int, float]] | str:
     """Return (entry, turns, (approach, metres) where it ends inside the network, else (-1, 0)) of a route given as
     its edges, or why it cannot be driven here."""
+    if edges[0] in net.entered_by:  # (an on-ramp, not imported: from the start of the road it merges into)
+        ramp = list(itertools.takewhile(lambda e: e in net.entered_by, edges))
+        edges = [net.entered_by[edges[0]]] + [e for e in edges[len(ramp) :] if e != net.entered_by[edges[0]]]
     if edges[0] in net.inner_edges or edges[-1] in net.inner_edges:
         return INSIDE_JOINED
     edges = [e for e in edges if e not in net.inner_edges]  # (a joined junction's inner edges: the turn through it)
@@ -1717,6 +1944,7 @@ def _route_trip(
     routed to so far, kept for the next trip)."""
     from evcorridor.sim.routing import cost_to_approach, cost_to_go, plan_from, plan_to_approach
 
+    origin = net.entered_by.get(origin, origin)  # (an on-ramp, not imported: the road it merges into)
     if origin in net.inner_edges or destination in net.inner_edges:
         return INSIDE_JOINED
     entry = _entry_of(origin, where, net, graph)

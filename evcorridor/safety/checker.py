@@ -73,7 +73,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from evcorridor.network.lane_graph import KIND_APPROACH, KIND_CONNECTOR, PERM_EV, SIG_RED, LaneGraph
+from evcorridor.network.lane_graph import KIND_APPROACH, KIND_CONNECTOR, PERM_EV, SIG_GREEN, SIG_RED, LaneGraph
 from evcorridor.sim import kernel as K
 from evcorridor.sim.params import P_A, P_B
 
@@ -166,6 +166,8 @@ class SafetyMonitor:
         # slot -> (movement, lane) it was committed to when that movement went permitted
         self._from_before: dict[int, tuple[int, int]] = {}
         self._x0 = np.zeros(0)
+        self._v0 = np.zeros(0)
+        self._hold0 = np.zeros(0, dtype=np.int64)
         self._ev0 = -1
         self._counters0 = dict.fromkeys(KERNEL_COUNTERS, 0)
         self._em0 = np.zeros(graph.n_lanes, dtype=bool)
@@ -173,6 +175,7 @@ class SafetyMonitor:
         self._way_on_s = 0  # of those, the last seconds in a row with a way on open to it
         self._reported = False  # this stop has been reported
         self._rear_in: dict[int, int] = {}  # slot -> path its rear is still in, after it left the box
+        self._to_line: dict[int, np.ndarray] = {}  # junction -> [L] from each lane's end to its stop lines [m] (_lines)
         self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
         self._made_way: dict[int, int] = {}  # slot -> approach on which the ambulance came within yield distance
         self._passing: set[int] = set()  # cars the ambulance is passing in an emergency-lane corridor
@@ -205,6 +208,8 @@ class SafetyMonitor:
         self._lane0 = core.vi[K.I_LANE].copy()
         self._turn0 = core.vi[K.I_TURN].copy()
         self._x0 = core.vf[K.F_POS].copy()
+        self._v0 = core.vf[K.F_SPEED].copy()
+        self._hold0 = core.vi[K.I_HOLD].copy()
         self._ev0 = int(core.si[K.SI_EV_SLOT])
         self._ms0 = core.mov_state.copy()
         if self._permitted_go.shape != core.mov_yield.shape:
@@ -272,8 +277,9 @@ class SafetyMonitor:
             if g.give_way[c]:
                 self._check_give_way(core, t, int(s), int(c), self._gap_s(core, False))
             elif self._yield0[m] and ms0[m] != SIG_RED and self._from_before.pop(int(s), None) != (m, lane0[s]):
-                # (red before or after the substep: the signal the entering driver decided on, or the new one)
-                red = (ms0 == SIG_RED) | (ms1 == SIG_RED)
+                # (red, or yellow, before or after the substep: the signal the entering driver decided on, or the new
+                # one; at yellow a priority driver who can stop comfortably stops, as at red)
+                red = (ms0 != SIG_GREEN) | (ms1 != SIG_GREEN)
                 self._check_give_way(core, t, int(s), int(c), self._gap_s(core, True), red)
             if ms0[m] == SIG_RED or ms1[m] == SIG_RED:
                 if self._making_way(s):
@@ -379,6 +385,8 @@ class SafetyMonitor:
             # substep could not be seen (it is judged by the lane change's own checks); one stuck at its line in a
             # lane that does not serve its turn may take another there: it then waits for the box s is in
             on_src = alive[(vi[K.I_LANE, alive] == src) & (self._lane0[alive] == src)]
+            if self._held_back(core, src, cm):
+                on_src = on_src[:0]
             on_src = on_src[g.conn[src, self._turn0[on_src]] == cm]
             if red is not None and red[g.movement[cm]]:
                 v = vf[K.F_SPEED, on_src]
@@ -395,6 +403,24 @@ class SafetyMonitor:
                         f"from where they meet at {v:.1f} m/s) able to get there in {t_arr:.1f} s",
                     )
                     return
+
+    def _held_back(self, core, src: int, cm: int) -> bool:
+        """Return whether lane ``src``'s vehicles are no priority to a driver giving way to its path ``cm``: its first
+        driver stands waiting at its line (``kernel.WAITING_AT_LINE_M``), held (not let go) and, on an imported
+        network (SUMO's rule), bound for another path; those behind it cannot come before it goes."""
+        g, vi = self.graph, core.vi
+        on = np.flatnonzero(self._alive0 & (self._lane0 == src))  # (as the substep began, when drivers decided)
+        if on.size == 0:
+            return False
+        f = int(on[np.argmax(self._x0[on])])
+        if not (g.length[src] - self._x0[f] < K.WAITING_AT_LINE_M and self._v0[f] < K.STUCK_SPEED):
+            return False
+        # (held as the substep began or after it: the kernel saw one of the two, as it decided before or after f)
+        holds = {int(self._hold0[f]), int(vi[K.I_HOLD, f])}
+        if holds == {0}:
+            return False  # (let go: it and those behind it come)
+        sumo = bool(g.junction_room_by_length[g.junction[src]])
+        return sumo and g.conn[src, self._turn0[f]] != cm  # (the ambulance's crossings are not judged here)
 
     def _check_stranded(self, core) -> None:
         ev = int(core.si[K.SI_EV_SLOT])
@@ -466,11 +492,37 @@ class SafetyMonitor:
         if ((ln == lane) & (pos > x)).any():
             return ""
         box = g.junction[busy] == j  # paths in use in this junction, rears still in them too
-        near = (g.kind[ln] == KIND_APPROACH) & (g.junction[np.maximum(ln, 0)] == j) & (ln != lane)
-        moving_near = near & ~standing & (g.length[np.maximum(ln, 0)] - pos < FREE_BEHIND_M)
+        # moving within FREE_BEHIND_M of its other stop lines, along the road (over a short road, from the box
+        # before it, where a priority driver for those lines may be now)
+        to_line = self._lines(int(j), lane)[np.maximum(ln, 0)]
+        moving_near = ~standing & (g.length[np.maximum(ln, 0)] - pos + to_line < FREE_BEHIND_M)
         if not box.any() and not moving_near.any() and room(g.next[g.conn[lane, vi[K.I_TURN, ev]]]):
             return "its way through the empty junction is clear"
         return ""
+
+    def _lines(self, j: int, own: int) -> np.ndarray:
+        """Return [L] how far each lane's end lies before a stop line of junction ``j`` but that of lane ``own`` [m]
+        (0 for its approaches; through the box and the lanes before them while under ``FREE_BEHIND_M``; inf
+        elsewhere)."""
+        key = j * self.graph.n_lanes + own
+        if key not in self._to_line:
+            g = self.graph
+            dist = np.full(g.n_lanes, np.inf)
+            todo = [int(x) for x in np.flatnonzero((g.kind == KIND_APPROACH) & (g.junction == j)) if x != own]
+            dist[todo] = 0.0
+            feeding: dict[int, list[int]] = {}
+            for c in np.flatnonzero(g.kind == KIND_CONNECTOR):
+                feeding.setdefault(int(g.next[c]), []).append(int(c))
+            while todo:
+                lane = todo.pop()
+                for c in feeding.get(lane, []):  # the paths into it, and the lanes they leave
+                    for up, d in ((c, dist[lane] + g.length[lane]), (int(g.source[c]), 0.0)):
+                        d = d if up == c else dist[c] + g.length[c]
+                        if d < FREE_BEHIND_M and d < dist[up]:
+                            dist[up] = d
+                            todo.append(up)
+            self._to_line[key] = dist
+        return self._to_line[key]
 
     def _note_corridor(self, core) -> None:
         # the cars the ambulance may pass: those in an open emergency lane, and those that were when

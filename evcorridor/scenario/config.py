@@ -934,6 +934,15 @@ class Ingolstadt7Config(RescoConfig):
     ev_to_edge: str = Field("-266565295#5", description="SUMO edge it leaves by")
 
 
+class Ingolstadt21Config(RescoConfig):
+    """Configuration of ``EVCorridor/RESCO-ingolstadt21-v0``: 21 signals of Ingolstadt (ingolstadt7's arterial among
+    them) and the priority junctions between them, 16:00-17:00."""
+
+    speed_limit_mps: float = Field(13.89, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    ev_from_edge: str = Field("124812856#0", description="SUMO edge the ambulance enters by")
+    ev_to_edge: str = Field("306240162#0", description="SUMO edge it leaves by")
+
+
 class Grid4x4Config(RescoConfig):
     """Configuration of ``EVCorridor/RESCO-grid4x4-v0``: RESCO's synthetic 4 x 4 grid, its first hour."""
 
@@ -1020,6 +1029,7 @@ __all__ = [
     "Grid4x4Config",
     "GridConfig",
     "Ingolstadt1Config",
+    "Ingolstadt21Config",
     "Ingolstadt7Config",
     "IntersectionConfig",
     "LatticeConfig",

@@ -99,6 +99,10 @@ SF_PERMITTED_GAP = 20  # signals: the lag a permitted turn needs to the next veh
 SF_GIVE_WAY_HEAD_START = 21  # 1: a give-way driver's start-up from where it stands to its line counts in its lag
 SF_LAG_BY_SEGMENTS = 22  # 1: a priority vehicle speeds up to each road's own limit on its way (0: to its path's)
 NSF = SF_LAG_BY_SEGMENTS + 1
+# _gap_accepted's rules (one argument, bits)
+RULE_BY_SEGMENTS = 1  # a priority vehicle speeds up to each road's own limit on its way (SF_LAG_BY_SEGMENTS)
+RULE_BEHIND_WAITING = 2  # vehicles behind a first driver waiting at its line for another path are no threat
+RULE_EV = 4  # the one giving way is the ambulance: a driver held for its claim is no threat to it
 # Scalar int state si[SI_*]
 SI_N, SI_EV_SLOT, SI_EV_STATE, SI_EV_APPROACH, SI_EV_TURN, SI_EXITED, SI_COLLISIONS = range(7)
 SI_RED_VIOLATIONS, SI_EV_STOPS, SI_SWITCHES, SI_HARD_STOPS, SI_ENTERED, SI_EXITED_STEP = range(7, 13)
@@ -1509,7 +1513,7 @@ def _accelerations(
         ln = vi[I_LANE, s]
         cls = vi[I_CLASS, s]
         # may it cross its stop line in this substep? only the lane's front vehicle, and
-        # only if it was let go below (I_HOLD 0); the integration enforces this
+        # only if it was let go below (I_HOLD 0; 2: held for the ambulance's claim); the integration enforces this
         vi[I_HOLD, s] = 1
         if cls == CLASS_PARKED:
             vf[F_ACC, s] = 0.0
@@ -1634,6 +1638,7 @@ def _accelerations(
                         )
                     if not stop and claim[j] >= 0 and g_conflict[c, claim[j]] and can_stop:
                         stop = True  # hold for the ambulance waiting at a red
+                        vi[I_HOLD, s] = 2  # (held for the ambulance: no priority to it, _gap_accepted)
                 if not stop and yielding and not committed:
                     stop = not _yield_clear(
                         c,
@@ -1667,7 +1672,11 @@ def _accelerations(
                     head_start_s = 0.0
                     if not permitted and sf[SF_GIVE_WAY_HEAD_START] > 0.5:
                         head_start_s = earliest_arrival_s(LINE_MARGIN, 0.0, p[P_A], g_speed[c])
-                    by_segments = sf[SF_LAG_BY_SEGMENTS] > 0.5
+                    rules = RULE_BY_SEGMENTS if sf[SF_LAG_BY_SEGMENTS] > 0.5 else 0
+                    if g_room_by_length[j]:  # (an imported network: SUMO's rules)
+                        rules |= RULE_BEHIND_WAITING
+                    if cls == CLASS_EV:
+                        rules |= RULE_EV
                     need = sf[SF_PERMITTED_GAP if permitted else SF_CRITICAL_GAP]
                     need += earliest_arrival_s(dist, v, p[P_A], max(g_speed[c], v)) - head_start_s
                     stop = not _gap_accepted(
@@ -1700,7 +1709,7 @@ def _accelerations(
                         arr_n,
                         arr_ptr,
                         p,
-                        by_segments,
+                        rules,
                     )
                 if cls == CLASS_EV:
                     vi[I_COMMIT, s] = COMMIT_RED_CRAWL if (crawl and not stop) else COMMIT_NONE
@@ -1901,7 +1910,7 @@ def _integrate(
             )
             if cls == CLASS_EV:
                 legal = ms == SIG_GREEN or vi[I_COMMIT, s] == COMMIT_RED_CRAWL
-            if not legal or vi[I_HOLD, s] == 1:
+            if not legal or vi[I_HOLD, s] != 0:
                 # a vehicle told to stop never rolls over the line on its old speed (the
                 # box rules decided on it being stopped); the stop is counted as hard
                 # when it needs more braking than acc_max, so tests can assert it is rare
@@ -2435,7 +2444,7 @@ def _gap_accepted(
     arr_n,
     arr_ptr,
     p,
-    by_segments,
+    rules,
 ):
     """May a vehicle giving way enter connector c? Only if no priority vehicle bound for a path it yields to
     (``yield_idx``) is too close (``_lag_short``) to the point where the two paths meet (``yield_at_m``) for a
@@ -2450,6 +2459,7 @@ def _gap_accepted(
     speed (``_arrival_too_close``). ``by_segments``: a priority vehicle speeds up to each road's own limit on the
     way (``_lag_by_segments``), else to cm's."""
     a, b = p[P_A], p[P_B]  # (a parameter fewer: a call of more than 30 arguments builds a tuple each time)
+    by_segments = (rules & RULE_BY_SEGMENTS) != 0
     for ci in range(yield_ptr[c], yield_ptr[c + 1]):
         cm = yield_idx[ci]
         src = g_source[cm]
@@ -2459,16 +2469,26 @@ def _gap_accepted(
         # gets there sooner than cm's limit says); else at cm's limit all the way (Roundabout-v2's rule)
         ahead_s, v_src = (at / g_speed[cm], g_speed[src]) if by_segments else (-1.0, v_max)
         held = mov_held[g_movement[cm]]
+        behind = False  # (the priority lane's vehicles wait behind its first, bound elsewhere)
         if lane_n[src] > 0 and not held:
             f = order[lane_start[src] + lane_n[src] - 1]  # waiting at its line for that path: it goes first
             waiting = g_length[src] - vf[F_POS, f] < WAITING_AT_LINE_M and vf[F_SPEED, f] < STUCK_SPEED
-            if waiting and g_conn[src, vi[I_TURN, f]] == cm:
+            # SUMO's rule (RULE_BEHIND_WAITING): a first driver held at its line for another path holds back those
+            # behind it, no threat before it goes (two permitted turns from shared lanes, each waiting for the other's
+            # road, would otherwise wait for ever); by the box rule none enters a crossing path in use. A driver held
+            # for the ambulance's claim (I_HOLD 2) is no threat to it, nor are those behind (both would wait).
+            for_ev = vi[I_HOLD, f] == 2 and (rules & RULE_EV) != 0
+            if waiting and g_conn[src, vi[I_TURN, f]] == cm and not for_ev:
                 return False
+            held_now = vi[I_HOLD, f] != 0  # (held, not just let go)
+            behind = waiting and held_now and ((rules & RULE_BEHIND_WAITING) != 0 or for_ev)
         for k in range(lane_start[cm], lane_start[cm] + lane_n[cm]):
             o = order[k]  # already on the path, not yet where they meet
             d = at - vf[F_POS, o]
             if d > 0.0 and _lag_short(d, vf[F_SPEED, o], need, a, v_max, b):
                 return False
+        if behind:
+            continue
         if _too_close(
             src,
             -1,

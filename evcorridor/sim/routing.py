@@ -86,8 +86,15 @@ def turns_along(graph: LaneGraph, links: list[int] | np.ndarray, exit_index: int
 
 
 def hop_table(graph: LaneGraph) -> np.ndarray:
-    """Return [A, 3] ``hop_time`` of every approach and turn."""
-    return np.array([[hop_time(graph, a, t) for t in range(3)] for a in range(graph.n_approaches)])
+    """Return [A, 3] ``hop_time`` of every approach and turn (the same sums, all at once)."""
+    lanes = graph.approach_lanes
+    ln = np.maximum(lanes, 0)
+    conn = graph.conn[ln]  # [A, n_max, 3]
+    c = np.maximum(conn, 0)
+    total = (graph.length[ln] / graph.speed_ev[ln])[..., None] + graph.length[c] / graph.speed_ev[c]
+    column = np.arange(lanes.shape[1])[None, :, None]
+    total[(conn < 0) | (column >= graph.approach_n[:, None, None])] = np.inf
+    return total.min(axis=1, initial=np.inf)
 
 
 def next_link_costs(

@@ -120,5 +120,17 @@ def test_config_errors_name_what_is_wrong() -> None:
 def test_unknown_parallel_scenario_is_named() -> None:
     from evcorridor.envs.multi_agent import RescoParallelEnv
 
-    with pytest.raises(ValueError, match="unknown RESCO scenario 'ingolstadt21'; the ones that import: cologne1"):
-        RescoParallelEnv("ingolstadt21")
+    with pytest.raises(ValueError, match="unknown RESCO scenario 'cologne2'; the ones that import: cologne1"):
+        RescoParallelEnv("cologne2")
+
+
+@pytest.mark.slow  # about 40 s
+def test_the_ambulance_does_not_wait_for_a_driver_held_for_it() -> None:
+    # ingolstadt21's soak, seeds 104 and 114: the ambulance, turning left from a lane only it may turn from, gave way to an
+    # oncoming driver first at its line, who held for the ambulance's claim on its path; both waited (the checker:
+    # stranded 5-7 s with its way through the empty junction clear). A driver held for the claim is no priority now
+    from evcorridor.safety.soak import SoakResult, soak_episode
+
+    result = SoakResult("EVCorridor/RESCO-ingolstadt21-v0")
+    soak_episode("EVCorridor/RESCO-ingolstadt21-v0", 104, 104, 600.0, result)
+    assert not result.exceptions and result.report.findings == 0, result.report.summary()

@@ -10,10 +10,8 @@ import pytest
 if importlib.util.find_spec("sumo_rl") is None or importlib.util.find_spec("sumolib") is None:
     pytest.skip("RESCO's scenarios need the sumo extra", allow_module_level=True)
 
-from evcorridor.errors import ConfigError  # noqa: E402
 from evcorridor.evaluation.sumo_replay import (  # noqa: E402
     MIN_ROAD_VEHICLE_S,
-    RESCO,
     SUMO_REFERENCE,
     SUMO_REFERENCE_VERSION,
     SumoRun,
@@ -62,7 +60,7 @@ def test_grid4x4_replays_as_sumo_runs_it() -> None:
 
 @pytest.mark.parametrize("name", ["cologne1", "ingolstadt1"])
 def test_the_single_junction_cities_replay_within_the_bar(name: str) -> None:
-    # measured: cologne1 61.4 s mean travel time (SUMO 60.6: +1.2%), time loss 37.9 (37.8); ingolstadt1 48.6
+    # measured: cologne1 56.8 s mean travel time (SUMO 60.6: -6.3%), time loss 33.3 (37.8); ingolstadt1 48.6
     # (48.6: -0.0%), 28.3 (27.6); their permissive lefts go permitted (giving way), turns at the speeds SUMO's
     # internal lanes imply, each road at its own limit; the vehicles left out need U-turns
     ours, sumo = replay(name), SUMO_REFERENCE[name]
@@ -88,8 +86,8 @@ def _within_the_bar_on_the_window_and_the_same_vehicles(name: str):
 
 
 def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehicles_in_sumo() -> None:
-    # measured on the routes SUMO drove: 1,814 trips finished (SUMO 2,001), 126.7 s mean travel time against SUMO's
-    # whole window 114.9 s (+10.3%) and SUMO's for the same vehicles 114.2 s (+11.0%); routed here by free-flow time
+    # measured on the routes SUMO drove: 1,809 trips finished (SUMO 2,001), 126.0 s mean travel time against SUMO's
+    # whole window 114.9 s (+9.6%) and SUMO's for the same vehicles 114.2 s (+10.4%); routed here by free-flow time
     # instead, 1,811 trips, 129.4 s (+12.6%); its roads' limits differ (2.8 to 13.9 m/s), each kept; the trips
     # starting or ending on a road inside the network are carried (before they were left out: 1,155 trips, 105.1 s)
     ours = _within_the_bar_on_the_window_and_the_same_vehicles("cologne8")
@@ -106,8 +104,8 @@ def test_cologne8_replays_within_the_bar_on_its_window_and_against_the_same_vehi
 
 @pytest.mark.slow  # about 10 s
 def test_cologne3_replays_within_the_bar_with_its_close_nodes_joined() -> None:
-    # measured: 2,297 trips finished (SUMO 2,813), 69.7 s mean travel time (71.2: -2.2%), SUMO's for the same vehicles
-    # 70.4 s (-0.9%); its light and the three priority nodes 5-18 m around it are one junction, and so are two
+    # measured: 2,297 trips finished (SUMO 2,813), 69.3 s mean travel time (71.2: -2.7%), SUMO's for the same vehicles
+    # 70.4 s (-1.5%); its light and the three priority nodes 5-18 m around it are one junction, and so are two
     # priority nodes 11 m apart; a one-way road merging inside the joined junction enters by the road it joins
     ours = _within_the_bar_on_the_window_and_the_same_vehicles("cologne3")
     assert ours.finished > 0.75 * SUMO_REFERENCE["cologne3"].finished
@@ -119,8 +117,8 @@ def test_cologne3_replays_within_the_bar_with_its_close_nodes_joined() -> None:
 
 @pytest.mark.slow  # about 15 s
 def test_ingolstadt7_replays_within_the_bar_with_its_clusters_joined() -> None:
-    # measured on the routes SUMO drove: 2,812 trips finished (SUMO 2,868), 138.3 s mean travel time against SUMO's
-    # whole window 139.3 s (-0.7%) and SUMO's for the same vehicles 141.3 s (-2.1%); routed here by free-flow time,
+    # measured on the routes SUMO drove: 2,813 trips finished (SUMO 2,868), 138.6 s mean travel time against SUMO's
+    # whole window 139.3 s (-0.6%) and SUMO's for the same vehicles 141.4 s (-2.0%); routed here by free-flow time,
     # 2,814 trips, 132.9 s (-4.7%); six joined junctions; at one light SUMO runs together two movements whose
     # paths here merge: one goes only in its other phase. Before its through paths followed their lanes'
     # headings, a left turn gave way to the through lane beside it (+20.4%), and a right turn to another
@@ -162,11 +160,23 @@ def test_the_replays_find_nothing_under_the_safety_checker(name: str, random_pha
     assert ours.findings == 0 and ours.finished > 500
 
 
-def test_ingolstadt21_names_what_is_not_imported_yet() -> None:
-    # (its zipper node, stub links and a light without a program import; next, a loop road between two nodes)
-    assert (resco_dir("ingolstadt21") / RESCO["ingolstadt21"].net).is_file()
-    with pytest.raises(ConfigError, match="from node 1815670952 to node 308796066 leaves it at 285.6 deg, 93 deg off"):
-        replay("ingolstadt21")
+@pytest.mark.slow  # about 45 s, SUMO's run among them
+def test_ingolstadt21_replays_within_the_bar_with_what_it_needed_imported() -> None:
+    # measured on the routes SUMO drove: 3,612 trips finished (SUMO 4,005), 248.9 s mean travel time against SUMO's
+    # whole window 284.0 s (-12.4%) and SUMO's for the same vehicles 281.1 s (-11.4%); routed here by free-flow
+    # time, 3,549 trips, 256.6 s (-9.7%). Before a driver behind one waiting at its line for another path was no
+    # threat to a driver giving way (SUMO's rule), shared-lane permitted turns locked four junctions round its
+    # joined pair of lights: 3,054 trips, 171 vehicles standing over 900 s at the window's end
+    ours = _within_the_bar_on_the_window_and_the_same_vehicles("ingolstadt21")
+    assert ours.finished > 0.85 * SUMO_REFERENCE["ingolstadt21"].finished
+    # what it needed, each noted: roads winding between two junctions drawn along SUMO's shapes, two pairs of
+    # lights joined into one junction each running both programs, roads cut off joined junctions of five and six
+    # roads, two turning loops and an on-ramp not imported (the ramp's vehicles enter by the road it joins)
+    assert sum("it follows SUMO's shape" in n for n in ours.notes) == 3
+    assert sum("run together as one" in n for n in ours.notes) == 2
+    assert sum("is cut off it" in n for n in ours.notes) == 4
+    assert sum("on a loop from node" in n for n in ours.notes) == 2
+    assert sum("depart on an on-ramp" in n for n in ours.notes) == 1
 
 
 def test_an_unknown_scenario_is_named() -> None:

@@ -712,6 +712,37 @@ def test_a_joined_junction_runs_and_the_checker_finds_nothing(tmp_path) -> None:
     assert report.findings == 0 and report.crossings > 250, report.summary()
 
 
+def test_a_road_winding_between_two_junctions_follows_sumos_shape(tmp_path) -> None:
+    # priority nodes P and Q 80 m apart, linked straight and by a road looping 380 m round to the west (leaving P
+    # 113 deg off the line to Q: no curve between the two headings is that road), each with two boundary roads
+    nodes = {"P": (0, 0, "priority"), "Q": (0, -80, "priority"), "M": (-160, -40, "priority")}
+    nodes |= {"N": (0, 200, ""), "S": (0, -280, ""), "E": (200, 0, ""), "F": (200, -80, "")}
+    shapes = {("P", "M"): "0,0 -60,25 -140,10 -160,-40", ("M", "Q"): "-160,-40 -140,-90 -60,-105 0,-80"}
+    edges = []
+    for a, b in [("N", "P"), ("P", "Q"), ("Q", "S"), ("P", "E"), ("Q", "F"), ("P", "M"), ("M", "Q")]:
+        shape = shapes.get((a, b), "")
+        edges += [(a, b, shape), (b, a, " ".join(reversed(shape.split())))]
+    imported = _netconvert(tmp_path, nodes, edges)
+    assert imported.junction_ids == ("P", "Q")
+    assert (
+        "the road between nodes P and Q (379 m) leaves its ends up to 113 deg off the line between them: it follows "
+        "SUMO's shape"
+    ) in imported.notes
+    (j, a), ends = next(((j, a), e) for (j, a), e in imported.arm_edges.items() if "M_Q" in e.incoming)
+    arm = imported.spec.junctions[j].arms[a]
+    assert len(arm.shape) > 10 and imported.spec.junctions[arm.to].arms[imported.spec.junctions[j].far_arm(a)].shape
+    graph = build_network(imported.spec).graph
+    lanes = [int(ln) for ln in graph.approach_lanes[graph.approach_at(j, a)] if ln >= 0]
+    # each lane as long as SUMO's road, give or take the boxes at its two ends and its offset from the centre line
+    # round the loop's 270 deg (the inner lane shorter, the outer longer)
+    sumo_m = sum(imported.edge_length_m[e] for e in ends.incoming)
+    assert all(0.9 * sumo_m < graph.length[ln] < 1.1 * sumo_m for ln in lanes), [graph.length[ln] for ln in lanes]
+    core, monitor = _monitored_core(imported, 600.0, 900.0)
+    core.advance(900.0)
+    report = monitor.finish(core)
+    assert report.findings == 0 and report.crossings > 250, report.summary()
+
+
 def _two_lights(tmp_path):
     """Return the imported network of two T-junction lights 24 m apart on one north-south road, A (a road east)
     and B (a road west), each with netconvert's program of its own: too close for two boxes; made by netconvert."""
@@ -760,13 +791,15 @@ def test_two_lights_joined_into_one_junction_run_their_programs_together(tmp_pat
         going = set(jn.phases[p]) | set(jn.permitted[p])
         shown = {mv: {states[tl][k][i] for tl, i in links} for mv, links in entry.items()}
         assert going == {mv for mv, chars in shown.items() if chars <= {"G", "g"}}, (p, shown)
-    # the two lights' timing, 42 s a phase (at 700 vehicles/h an entry and random phases every 15 s, measured, the
-    # shared median lanes of the north and south roads lock: each permitted left at the head of one waits for the
-    # through cars queued behind the other, which cannot come; a kernel limit the next change takes up)
-    core, monitor = _monitored_core(imported, 500.0, 900.0)
+    # random phases every 15 s at 700 vehicles/h an entry: the north and south roads' median lanes are shared by
+    # the permitted left and the through movement; each left at the head of one gives way to the through cars
+    # queued behind the other, and until those stood behind a waiting driver no threat (SUMO's rule) the two
+    # locked the junction (measured: 136 crossings in 900 s, none after 600 s)
+    core, monitor = _monitored_core(imported, 700.0, 900.0)
+    rng = np.random.default_rng(5)
     for k in range(900):
-        if k % 45 == 0:
-            core.request_phase(0, k // 45 % 2)
+        if k % 15 == 0:
+            core.request_phase(0, int(rng.integers(core.graph.n_phases[0])))
         core.advance(1.0)
     report = monitor.finish(core)
     assert report.findings == 0 and report.crossings > 250, report.summary()
