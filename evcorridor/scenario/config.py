@@ -938,7 +938,7 @@ class Ingolstadt21Config(RescoConfig):
     """Configuration of ``EVCorridor/RESCO-ingolstadt21-v0``: 21 signals of Ingolstadt (ingolstadt7's arterial among
     them) and the priority junctions between them, 16:00-17:00."""
 
-    speed_limit_mps: float = Field(13.89, ge=3.0, le=35.0, description=_RESCO_SPEED)
+    speed_limit_mps: float = Field(27.78, ge=3.0, le=35.0, description=_RESCO_SPEED)
     ev_from_edge: str = Field("124812856#0", description="SUMO edge the ambulance enters by")
     ev_to_edge: str = Field("306240162#0", description="SUMO edge it leaves by")
 
