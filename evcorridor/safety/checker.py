@@ -175,6 +175,7 @@ class SafetyMonitor:
         self._way_on_s = 0  # of those, the last seconds in a row with a way on open to it
         self._reported = False  # this stop has been reported
         self._rear_in: dict[int, int] = {}  # slot -> path its rear is still in, after it left the box
+        self._feeding: dict[int, list[int]] | None = None
         self._to_line: dict[int, np.ndarray] = {}  # junction -> [L] from each lane's end to its stop lines [m] (_lines)
         self._committed: dict[int, set[int]] = {}  # open emergency lane -> slots committed when it opened
         self._made_way: dict[int, int] = {}  # slot -> approach on which the ambulance came within yield distance
@@ -510,9 +511,11 @@ class SafetyMonitor:
             dist = np.full(g.n_lanes, np.inf)
             todo = [int(x) for x in np.flatnonzero((g.kind == KIND_APPROACH) & (g.junction == j)) if x != own]
             dist[todo] = 0.0
-            feeding: dict[int, list[int]] = {}
-            for c in np.flatnonzero(g.kind == KIND_CONNECTOR):
-                feeding.setdefault(int(g.next[c]), []).append(int(c))
+            if self._feeding is None:  # (lane -> the paths into it, once)
+                self._feeding = {}
+                for c in np.flatnonzero(g.kind == KIND_CONNECTOR):
+                    self._feeding.setdefault(int(g.next[c]), []).append(int(c))
+            feeding = self._feeding
             while todo:
                 lane = todo.pop()
                 for c in feeding.get(lane, []):  # the paths into it, and the lanes they leave

@@ -419,6 +419,18 @@ def _monitored_core(imported, demand_vph: float, duration_s: float):
     return core, monitor
 
 
+def _random_phases(imported, demand_vph: float, seed: int):
+    """Return the safety report of ``imported`` (one light, junction 0) under ``demand_vph`` per entry for 900 s, the
+    light asked for a random phase (drawn with ``seed``) every 15 s."""
+    core, monitor = _monitored_core(imported, demand_vph, 900.0)
+    rng = np.random.default_rng(seed)
+    for k in range(900):
+        if k % 15 == 0:
+            core.request_phase(0, int(rng.integers(core.graph.n_phases[0])))
+        core.advance(1.0)
+    return monitor.finish(core)
+
+
 def test_the_priority_network_runs_and_the_checker_finds_nothing(priority_net) -> None:
     from evcorridor.network.lane_graph import KIND_APPROACH
     from evcorridor.sim import kernel as K
@@ -700,14 +712,7 @@ def test_routes_drive_a_joined_junctions_inner_edges_as_its_turn(tmp_path) -> No
 
 
 def test_a_joined_junction_runs_and_the_checker_finds_nothing(tmp_path) -> None:
-    imported = _joined_t(tmp_path)
-    core, monitor = _monitored_core(imported, 700.0, 900.0)
-    rng = np.random.default_rng(3)
-    for k in range(900):
-        if k % 15 == 0:
-            core.request_phase(0, int(rng.integers(core.graph.n_phases[0])))
-        core.advance(1.0)
-    report = monitor.finish(core)
+    report = _random_phases(_joined_t(tmp_path), 700.0, seed=3)
     # (measured: 323 crossings; the entries saturate, and the ways past the light give way through each change)
     assert report.findings == 0 and report.crossings > 250, report.summary()
 
@@ -795,13 +800,7 @@ def test_two_lights_joined_into_one_junction_run_their_programs_together(tmp_pat
     # the permitted left and the through movement; each left at the head of one gives way to the through cars
     # queued behind the other, and until those stood behind a waiting driver no threat (SUMO's rule) the two
     # locked the junction (measured: 136 crossings in 900 s, none after 600 s)
-    core, monitor = _monitored_core(imported, 700.0, 900.0)
-    rng = np.random.default_rng(5)
-    for k in range(900):
-        if k % 15 == 0:
-            core.request_phase(0, int(rng.integers(core.graph.n_phases[0])))
-        core.advance(1.0)
-    report = monitor.finish(core)
+    report = _random_phases(imported, 700.0, seed=5)
     assert report.findings == 0 and report.crossings > 250, report.summary()
 
 
